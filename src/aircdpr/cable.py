@@ -1,0 +1,473 @@
+"""The spatial cable with elasticity, mass and aerodynamic drag (Section 3.1, Eqs. 1-10).
+
+Conventions
+-----------
+A cable runs from its anchor A (Lagrangian coordinate l = 0) to its end B (l = L0, the unstretched
+length). ``t_B`` [N] is the force applied to the cable at B; the tension vector at l is
+``T(l) = t_B + q (L0 - l)`` (Eq. 5 with Eq. 8), where ``q`` [N/m] is the distributed load per unit
+*unstretched* length: the aerodynamic load ``k_w`` (Eq. 4) plus the weight ``rho_c A g``.
+Every array function is batched: ``t_B`` of shape (..., 3), ``L0`` of shape (...); no Python loop
+runs over cables.
+
+Two models share one interface:
+
+* ``closed`` -- the paper's closed form (Eq. 10): the aerodynamic load is evaluated once, on the
+  tangent ``e_t = t_B/|t_B|`` (Eq. 7), so ``q`` is constant along the cable. With no airflow this is
+  exact (the elastic catenary). We evaluate Eq. 10 in a rearranged, cancellation-free form
+  (see :func:`_tangent_integral`): the printed form is 0/0 when ``b3 -> 0`` and loses digits when
+  ``b3 L0^2 << b1``.
+* ``exact`` -- Eqs. (5)-(6) integrated with the aerodynamic load on the local tangent
+  ``T(l)/|T(l)|`` (no Eq. 7), with :func:`scipy.integrate.solve_ivp`.
+
+Derivatives for Newton use the complex step: every kernel here is written to be complex-analytic
+(no ``abs``, no ``conj``; branches decided on real parts), so ``f(x + i h)`` gives the exact
+directional derivative ``Im f / h`` to round-off -- forward-mode automatic differentiation without
+a dependency, and cheap because one batched call carries all cables.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Literal
+
+import numpy as np
+from scipy.integrate import solve_ivp
+
+from .params import Params
+
+__all__ = [
+    "CableEnv",
+    "CableProfile",
+    "CableSolution",
+    "cable_env",
+    "aero_load",
+    "distributed_load",
+    "cable_end",
+    "cable_end_jacobian",
+    "cable_profile",
+    "solve_cable",
+    "straight_elastic_end",
+]
+
+_CS_STEP = 1e-30  # complex-step size [N]: no subtractive error, so it can be tiny
+
+
+@dataclass(frozen=True)
+class CableEnv:
+    """The constants one cable model needs, extracted once from :class:`Params`.
+
+    ``wind`` [m/s] is the airflow velocity V_w, ``weight`` [N/m] is rho_c A g (per unstretched
+    length), ``EA`` [N], and the two drag prefactors of Eq. (4): ``kn = rho_a D c_n / 2`` and
+    ``kt = rho_a pi D c_t / 2`` [kg/m^2].
+    """
+
+    EA: float
+    weight: np.ndarray
+    wind: np.ndarray
+    kn: float
+    kt: float
+
+    def with_wind(self, wind: np.ndarray) -> "CableEnv":
+        return CableEnv(self.EA, self.weight, np.asarray(wind, float), self.kn, self.kt)
+
+
+def cable_env(params: Params, wind: np.ndarray | None = None) -> CableEnv:
+    """Build a :class:`CableEnv` from ``params`` (``wind`` overrides ``params.air.velocity_mps``)."""
+    c, a = params.cable, params.air
+    weight = c.mass_per_length_kg_m * np.asarray(params.gravity_mps2, float)
+    w = np.asarray(a.velocity_mps if wind is None else wind, float)
+    kn = 0.5 * a.density_kg_m3 * c.diameter_m * a.drag_coefficient
+    kt = 0.5 * a.density_kg_m3 * np.pi * c.diameter_m * a.friction_coefficient
+    return CableEnv(c.EA, weight, w, kn, kt)
+
+
+def _dot(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    # explicit components: a reduction over a length-3 axis is several times slower in numpy
+    return a[..., 0] * b[..., 0] + a[..., 1] * b[..., 1] + a[..., 2] * b[..., 2]
+
+
+def _sqrt(z: np.ndarray) -> np.ndarray:
+    """sqrt, with the complex-step derivative carried to first order (numpy's complex sqrt is
+    ~10x slower than its real one and the imaginary parts here are ~1e-30: the first-order rule is
+    exact for them)."""
+    if not np.iscomplexobj(z):
+        return np.sqrt(z)
+    r = np.sqrt(z.real)
+    return r + 1j * (z.imag / (2.0 * r))
+
+
+def _arcsinh(z: np.ndarray) -> np.ndarray:
+    """arcsinh, complex-step derivative to first order (see :func:`_sqrt`)."""
+    if not np.iscomplexobj(z):
+        return np.arcsinh(z)
+    x = z.real
+    return np.arcsinh(x) + 1j * (z.imag / np.sqrt(1.0 + x * x))
+
+
+def _rsign(x: np.ndarray) -> np.ndarray:
+    """sign of the real part: ``x * _rsign(x)`` is a complex-step-safe |x|."""
+    return np.where(np.real(x) < 0, -1.0, 1.0)
+
+
+def aero_load(tangent: np.ndarray, env: CableEnv) -> np.ndarray:
+    """Aerodynamic load per unit length k_w [N/m] on a cable with the given tangent (Eq. 4).
+
+    ``tangent`` (..., 3) need not be unit length (the paper passes t_B, Eq. 7). The tangential
+    flow is V_wt = (V_w . e_t) e_t (the paper's "x" is a dot product) and V_wn = V_w - V_wt.
+    """
+    V = env.wind
+    a1 = _dot(tangent, V)
+    a2 = _dot(tangent, tangent)
+    a3 = float(V @ V)
+    if a3 == 0.0:
+        return np.zeros_like(tangent)
+    ratio = a1 / a2
+    vt = ratio[..., None] * tangent
+    vn = V - vt
+    inside = a3 * a2 - a1 * a1
+    ok = np.real(inside) > 1e-300
+    vn_mag = np.where(ok, _sqrt(np.where(ok, inside, 1.0)) / _sqrt(a2), 0.0)
+    vt_mag = a1 * _rsign(a1) / _sqrt(a2)
+    return env.kn * vn_mag[..., None] * vn + env.kt * vt_mag[..., None] * vt
+
+
+def distributed_load(t_B: np.ndarray, env: CableEnv) -> np.ndarray:
+    """q = k_w(e_t = t_B/|t_B|) + rho_c A g [N/m] (Eqs. 7-8): constant along the cable."""
+    return aero_load(t_B, env) + env.weight
+
+
+def _asinhc(z: np.ndarray) -> np.ndarray:
+    """asinh(z)/z, accurate for small z (series below 1e-3)."""
+    small = np.abs(np.real(z)) < 1e-3
+    if not small.any():
+        return _arcsinh(z) / z
+    zs = np.where(small, 1.0, z)
+    z2 = z * z
+    return np.where(small, 1.0 - z2 / 6.0 + 3.0 * z2 * z2 / 40.0, _arcsinh(zs) / zs)
+
+
+def _tangent_integral(t_B: np.ndarray, q: np.ndarray, u0: np.ndarray, u1: np.ndarray):
+    """Integral of T/|T| du over [u0, u1] for T(u) = t_B + q u (u = L0 - l), cancellation-free.
+
+    Write q = |q| q_hat, t_B = t_par q_hat + t_perp with t_perp . q_hat = 0, s(u) = t_par + |q| u,
+    so |T| = sqrt(h^2 + s^2), h = |t_perp|. Then the integral is t_perp I0 + q_hat J with
+
+      J  = (|T1| - |T0|)/|q| = du (s1 + s0)/(|T1| + |T0|),
+      I0 = (asinh(s1/h) - asinh(s0/h))/|q|
+         = du R asinh(z)/z,  z = |q| du R,  R = (s1 + s0)/(s1|T0| + s0|T1|)   (s0 s1 >= 0),
+
+    the last from asinh(a) - asinh(b) = asinh(a sqrt(1+b^2) - b sqrt(1+a^2)). Neither form divides
+    by |q| where it is small, so b3 = |q|^2 -> 0 returns the straight cable and no digit is lost
+    when b3 L0^2 << b1. This is Eq. (10)'s Psi* and (b5 - b4)/b3 terms, rearranged.
+    Returns (integral (..., 3), |T(u0)|, |T(u1)|, slack) where ``slack`` marks a tension zero
+    inside the interval (the integral diverges; Eq. 7 has no direction there).
+    """
+    qq = _dot(q, q)
+    has_q = np.real(qq) > 0.0
+    qn = _sqrt(np.where(has_q, qq, 1.0))
+    q_hat = np.where(has_q[..., None], q / qn[..., None], 0.0)
+    qn = np.where(has_q, qn, 0.0)
+    t_par = _dot(t_B, q_hat)
+    t_perp = t_B - t_par[..., None] * q_hat
+    hh = _dot(t_perp, t_perp)
+    du = u1 - u0
+    s0 = t_par + qn * u0
+    s1 = t_par + qn * u1
+    T0 = _sqrt(hh + s0 * s0)
+    T1 = _sqrt(hh + s1 * s1)
+    J = du * (s1 + s0) / (T1 + T0)
+    same = np.real(s0) * np.real(s1) >= 0.0
+    den = s1 * T0 + s0 * T1
+    both_zero = np.real(den) == 0.0
+    R = np.where(both_zero, 1.0 / np.where(np.real(T0) > 0, T0, 1.0), (s1 + s0) /
+                 np.where(both_zero, 1.0, den))
+    I_same = du * R * _asinhc(qn * du * R)
+    slack = (~same) & (np.real(hh) <= 0.0)
+    if np.all(same):
+        I0 = I_same
+    else:  # the tension's q-component changes sign along the cable: no cancellation here
+        h = _sqrt(np.where(np.real(hh) > 0, hh, 1.0))
+        with np.errstate(divide="ignore", invalid="ignore"):
+            I_opp = (_arcsinh(s1 / h) - _arcsinh(s0 / h)) / np.where(has_q, qn, 1.0)
+        I0 = np.where(same, I_same, I_opp)
+    integral = t_perp * I0[..., None] + q_hat * J[..., None]
+    return integral, T0, T1, slack
+
+
+def _closed_position(t_B, q, L0, l, EA):
+    """Eq. (10): position at l relative to A, for constant load q (broadcast over (...))."""
+    u0 = L0 - l
+    elastic = (t_B * l[..., None] + q * (L0 * l - 0.5 * l * l)[..., None]) / EA
+    integral, _, _, slack = _tangent_integral(t_B, q, u0, L0 + 0.0 * l)
+    return elastic + integral, slack
+
+
+def cable_end(t_B: np.ndarray, L0: np.ndarray, env: CableEnv) -> np.ndarray:
+    """End point B - A [m] of cables under end force t_B [N] (closed form, Eq. 10 at l = L0).
+
+    ``t_B`` (..., 3), ``L0`` (...) [m]. Complex-step safe.
+    """
+    L0 = np.asarray(L0)
+    q = distributed_load(t_B, env)
+    pos, _ = _closed_position(t_B, q, L0, L0, env.EA)
+    return pos
+
+
+def cable_end_jacobian(t_B: np.ndarray, L0: np.ndarray, env: CableEnv):
+    """End point (..., 3) and its Jacobian d(B - A)/d t_B (..., 3, 3) [m/N], by complex step."""
+    t_B = np.asarray(t_B, float)
+    L0 = np.asarray(L0, float)
+    eye = np.eye(3) * (1j * _CS_STEP)
+    tc = t_B[..., None, :] + eye  # (..., 3 perturbations, 3)
+    end_c = cable_end(tc, L0[..., None], env)  # (..., 3, 3): [pert j, coord i]
+    jac = np.swapaxes(end_c.imag, -1, -2) / _CS_STEP
+    return end_c.real[..., 0, :], jac
+
+
+def straight_elastic_end(t_B: np.ndarray, L0: np.ndarray, EA: float) -> np.ndarray:
+    """End point of the massless cable in still air: L0 (1 + |t_B|/EA) t_B/|t_B| [m]."""
+    t = np.linalg.norm(t_B, axis=-1)
+    return (np.asarray(L0) * (1.0 + t / EA) / t)[..., None] * t_B
+
+
+@dataclass(frozen=True)
+class CableProfile:
+    """Shape and tension of cables, all arrays batched over cables (...) and points (M).
+
+    l_m (..., M) Lagrangian coordinate [m]; xyz_m (..., M, 3) position relative to A [m];
+    tension_N (..., M, 3) tension vector T(l) [N]; t_A_N (..., 3) tension vector at the drive end A;
+    model 'closed' or 'exact'; slack (...) True where the tension vanishes along the cable.
+    """
+
+    l_m: np.ndarray
+    xyz_m: np.ndarray
+    tension_N: np.ndarray
+    t_A_N: np.ndarray
+    model: str
+    slack: np.ndarray
+    info: dict = field(default_factory=dict)
+
+    @property
+    def tension_magnitude_N(self) -> np.ndarray:
+        return np.linalg.norm(self.tension_N, axis=-1)
+
+
+def cable_profile(t_B: np.ndarray, L0: np.ndarray, l: np.ndarray | int, env: CableEnv,
+                  model: Literal["closed", "exact"] = "closed", rtol: float = 1e-10) -> CableProfile:
+    """Profile x(l), y(l), z(l) of cables with end force ``t_B`` (Eq. 10, or Eqs. 5-6 exactly).
+
+    Parameters
+    ----------
+    t_B : (..., 3) end force at B [N].
+    L0 : (...) unstretched length [m], > 0.
+    l : points along each cable: an int M (M equally spaced points 0..L0) or an array (..., M) of
+        Lagrangian coordinates in [0, L0] [m].
+    env : constants from :func:`cable_env`.
+    model : 'closed' (the paper's Eq. 10) or 'exact' (no small-bending approximation).
+    """
+    t_B = np.asarray(t_B, float)
+    L0 = np.asarray(L0, float)
+    if np.any(~np.isfinite(L0)) or np.any(L0 <= 0):
+        raise ValueError("L0: unstretched length must be finite and > 0")
+    if np.any(~np.isfinite(t_B)):
+        raise ValueError("t_B: end force must be finite")
+    if isinstance(l, (int, np.integer)):
+        if l < 2:
+            raise ValueError("l: need at least 2 points")
+        l = L0[..., None] * np.linspace(0.0, 1.0, int(l))
+    l = np.asarray(l, float) + np.zeros(L0.shape + (1,))
+    if np.any(l < -1e-12 * L0[..., None]) or np.any(l > L0[..., None] * (1 + 1e-12)):
+        raise ValueError("l: points must lie in [0, L0]")
+    if model == "closed":
+        q = distributed_load(t_B, env)
+        pos, slack = _closed_position(t_B[..., None, :], q[..., None, :], L0[..., None], l, env.EA)
+        tension = t_B[..., None, :] + q[..., None, :] * (L0[..., None] - l)[..., None]
+        return CableProfile(l, pos, tension, t_B + q * L0[..., None], "closed", slack.any(-1),
+                            {"q_N_m": q})
+    if model == "exact":
+        return _exact_profile(t_B, L0, l, env, rtol)
+    raise ValueError(f"model: unknown cable model '{model}' (closed|exact)")
+
+
+def _exact_profile(t_B, L0, l, env: CableEnv, rtol: float) -> CableProfile:
+    """Integrate dT/dl = -q(T/|T|), dr/dl = T/EA + T/|T| from B (l = L0) to A (l = 0).
+
+    The independent variable is sigma = l/L0 so all cables share one integration; loads are per
+    unit unstretched length, as in the closed form, so the two differ only by Eq. (7).
+    """
+    shape = L0.shape
+    tb = t_B.reshape(-1, 3)
+    L = L0.reshape(-1)
+    n = tb.shape[0]
+
+    def rhs(_sigma, y):
+        Y = y.reshape(n, 6)
+        T = Y[:, :3]
+        tm = np.sqrt((T * T).sum(1))
+        q = aero_load(T, env) + env.weight
+        dT = q * L[:, None]  # d/dsigma of T = -L q; integrated with sigma decreasing, sign below
+        dr = (T / env.EA + T / tm[:, None]) * L[:, None]
+        return np.concatenate([-dT, dr], axis=1).ravel()
+
+    y0 = np.concatenate([tb, np.zeros((n, 3))], axis=1).ravel()
+    sol = solve_ivp(rhs, (1.0, 0.0), y0, method="DOP853", rtol=rtol, atol=1e-12 * max(1.0, np.max(L)),
+                    dense_output=True)
+    if not sol.success:
+        raise RuntimeError(f"exact cable integration failed: {sol.message}")
+    sig = (l.reshape(n, -1) / L[:, None])
+    uniq, inv = np.unique(sig, return_inverse=True)
+    dense = sol.sol(uniq).reshape(n, 6, -1)  # (n, 6, K)
+    rows = np.arange(n)[:, None]
+    states = dense[rows, :, inv.reshape(sig.shape)]  # (n, M, 6)
+    r_A = sol.y[:, -1].reshape(n, 6)[:, 3:]  # position of A relative to B
+    xyz = states[..., 3:] - r_A[:, None, :]
+    tension = states[..., :3]
+    t_A = sol.y[:, -1].reshape(n, 6)[:, :3]
+    tmin = np.sqrt((sol.y.reshape(n, 6, -1)[:, :3] ** 2).sum(1)).min(1)
+    m = sig.shape[1]
+    return CableProfile(l, xyz.reshape(shape + (m, 3)), tension.reshape(shape + (m, 3)),
+                        t_A.reshape(shape + (3,)), "exact", (tmin <= 0).reshape(shape),
+                        {"nfev": sol.nfev, "rtol": rtol})
+
+
+@dataclass(frozen=True)
+class CableSolution:
+    """Result of the inverse cable problem, per cable.
+
+    t_B_N (..., 3) end force; t_A_N (...) drive-end tension magnitude; converged (...) bool;
+    iterations (...) int; residual_m (...) |end(t_B) - (B - A)|; reason (...) str ('' if converged).
+    """
+
+    t_B_N: np.ndarray
+    t_A_N: np.ndarray
+    converged: np.ndarray
+    iterations: np.ndarray
+    residual_m: np.ndarray
+    reason: np.ndarray
+
+
+def _initial_end_force(chord: np.ndarray, L0: np.ndarray, env: CableEnv) -> np.ndarray:
+    """A starting t_B from the taut-string (parabolic sag) approximation.
+
+    The load q depends only on the tangent direction, so evaluate it on the chord e. Its normal part
+    q_n bows the cable; a shallow parabola of horizontal tension H over span d has arc-length excess
+    q_n^2 d^3 / (24 H^2), so H solves  L0 (1 + H/EA) - q_n^2 d^3/(24 H^2) = d  (increasing in H, a
+    unique root, found by safeguarded Newton). The mean tension T(L0/2) = t_B + q L0/2 is put along
+    the chord, giving t_B = H e - q L0/2.
+    """
+    d = np.linalg.norm(chord, axis=-1)
+    e = chord / d[..., None]
+    q = distributed_load(e, env)
+    qn2 = np.maximum(_dot(q, q) - _dot(q, e) ** 2, 0.0)
+    EA = env.EA
+    c = qn2 * d ** 3 / 24.0
+    H = np.maximum(EA * (d / L0 - 1.0), 0.0) + np.sqrt(c / np.maximum(np.abs(L0 - d), 1e-6 * L0))
+    H = np.maximum(H, 1e-6 * EA)
+    for _ in range(30):
+        g = L0 * (1.0 + H / EA) - c / H ** 2 - d
+        dg = L0 / EA + 2.0 * c / H ** 3
+        H = np.maximum(H - g / dg, 0.1 * H)
+    return H[..., None] * e - 0.5 * q * L0[..., None]
+
+
+def solve_cable(anchor: np.ndarray, end: np.ndarray, L0: np.ndarray, env: CableEnv,
+                t_B0: np.ndarray | None = None, tol: float = 1e-11, max_iter: int = 50,
+                min_tension_N: float | None = None) -> CableSolution:
+    """Inverse cable problem: the end force t_B that puts the end of a cable of unstretched length
+    L0 anchored at A on the point B (closed-form model).
+
+    Batched damped Newton on ``end(t_B) - (B - A) = 0`` with the complex-step Jacobian; each cable
+    has its own step length, convergence flag and reason. A root whose end tension is below
+    ``min_tension_N`` (default 1e-9 EA) is rejected: Eq. (7) has no tangent there.
+
+    ``anchor``, ``end`` (..., 3) [m]; ``L0`` (...) [m]; ``tol`` on |residual| relative to the chord.
+    """
+    anchor = np.asarray(anchor, float)
+    end = np.asarray(end, float)
+    L0 = np.asarray(L0, float)
+    shape = np.broadcast_shapes(anchor.shape[:-1], end.shape[:-1], L0.shape)
+    chord = np.broadcast_to(end - anchor, shape + (3,)).reshape(-1, 3)
+    L = np.broadcast_to(L0, shape).reshape(-1)
+    n = L.size
+    bad_len = ~np.isfinite(L) | (L <= 0)
+    if np.any(bad_len):
+        raise ValueError("L0: unstretched length must be finite and > 0")
+    dist = np.linalg.norm(chord, axis=1)
+    if np.any(dist <= 0):
+        raise ValueError("end: coincides with the anchor")
+    tmin = 1e-9 * env.EA if min_tension_N is None else min_tension_N
+    t = _initial_end_force(chord, L, env) if t_B0 is None else \
+        np.broadcast_to(np.asarray(t_B0, float), shape + (3,)).reshape(-1, 3).copy()
+    it = np.zeros(n, int)
+    conv = np.zeros(n, bool)
+    failed = np.zeros(n, bool)
+    reason = np.full(n, "", dtype=object)
+    scale = np.maximum(dist, 1.0)
+    f, jac = cable_end_jacobian(t, L, env)
+    res = f - chord
+    rn = np.linalg.norm(res, axis=1)
+    active = np.ones(n, bool)
+    for _ in range(max_iter):
+        conv |= active & (rn <= tol * scale)
+        active &= ~conv
+        if not active.any():
+            break
+        idx = np.nonzero(active)[0]
+        it[idx] += 1
+        with np.errstate(all="ignore"):
+            try:
+                step = -np.linalg.solve(jac[idx], res[idx][..., None])[..., 0]
+            except np.linalg.LinAlgError:
+                step = -np.stack([np.linalg.lstsq(j, r, rcond=None)[0] for j, r in zip(jac[idx], res[idx])])
+        # backtracking: accept the first step that reduces |residual| and keeps |t_B| > 0
+        lam = np.ones(idx.size)
+        t_new = t[idx] + step
+        accepted = np.zeros(idx.size, bool)
+        f_new = np.empty((idx.size, 3))
+        j_new = np.empty((idx.size, 3, 3))
+        for _ls in range(30):
+            todo = ~accepted
+            if not todo.any():
+                break
+            cand = t[idx[todo]] + lam[todo, None] * step[todo]
+            fc, jc = cable_end_jacobian(cand, L[idx[todo]], env)
+            rc = np.linalg.norm(fc - chord[idx[todo]], axis=1)
+            good = np.isfinite(rc) & (rc < rn[idx[todo]] * (1 - 1e-4 * lam[todo]) + 1e-300) \
+                & (np.linalg.norm(cand, axis=1) > 0)
+            sub = np.nonzero(todo)[0]
+            ok = sub[good]
+            t_new[ok] = cand[good]
+            f_new[ok] = fc[good]
+            j_new[ok] = jc[good]
+            accepted[ok] = True
+            lam[sub[~good]] *= 0.5
+        stuck = ~accepted
+        if stuck.any():
+            # no decrease possible: a local minimum of |residual| or a singular point
+            s_idx = idx[stuck]
+            fin = np.isfinite(rn[s_idx])
+            conv_now = fin & (rn[s_idx] <= 1e3 * tol * scale[s_idx])
+            conv[s_idx[conv_now]] = True
+            fail = s_idx[~conv_now]
+            failed[fail] = True
+            reason[fail] = "line search failed: no descent (no equilibrium near this start)"
+            active[s_idx] = False
+        ok = idx[accepted]
+        t[ok] = t_new[accepted]
+        res[ok] = f_new[accepted] - chord[ok]
+        jac[ok] = j_new[accepted]
+        rn[ok] = np.linalg.norm(res[ok], axis=1)
+    conv |= active & (rn <= tol * scale)
+    out_of_iter = active & ~conv
+    reason[out_of_iter] = f"no convergence in {max_iter} iterations"
+    tmag = np.linalg.norm(t, axis=1)
+    vanishing = conv & (tmag < tmin)
+    conv &= ~vanishing
+    reason[vanishing] = f"rejected root: end tension {0:.0f}..{tmin:.3g} N vanishes (Eq. 7 undefined)"
+    q = distributed_load(t, env)
+    t_A = np.linalg.norm(t + q * L[:, None], axis=1)
+    nonfinite = ~np.isfinite(rn)
+    reason[nonfinite & (reason == "")] = "non-finite residual"
+    conv &= ~nonfinite
+    return CableSolution(t.reshape(shape + (3,)), t_A.reshape(shape), conv.reshape(shape),
+                         it.reshape(shape), rn.reshape(shape), reason.reshape(shape))

@@ -1,0 +1,109 @@
+"""The single-cable study of Section 4.1: Tables 1 and 2, and where Eq. (7) holds.
+
+Table 1 (NOTES.md): t_B = 500 N along e = (1,1,1)/sqrt(3); the airflow is horizontal and normal to
+the straight cable C0, V = v unit(e x z_hat); C1 is the cable with mass and no airflow; the
+observation points p1..p6 are at l = L0/6 ... L0. Table 2: airflow 80 m/s, |t_B| raised along e,
+distances to C0 (the straight elastic cable under the original 500 N).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pandas as pd
+
+from .cable import CableEnv, cable_env, cable_profile
+from .params import Params
+
+__all__ = ["CableStudy", "cable_study", "table1", "table2", "model_comparison"]
+
+
+@dataclasses.dataclass(frozen=True)
+class CableStudy:
+    """Geometry of the Section 4.1 study: end-force direction e, airflow direction, L0, points."""
+
+    env: CableEnv
+    direction: np.ndarray
+    wind_direction: np.ndarray
+    L0: float
+    end_force_N: float
+    l_obs: np.ndarray
+
+
+def cable_study(params: Params) -> CableStudy:
+    params.require("cable_test")
+    ct = params.cable_test
+    e = np.asarray(ct.end_force_direction, float)
+    e = e / np.linalg.norm(e)
+    up = -np.asarray(params.gravity_mps2, float)
+    wdir = np.cross(e, up / np.linalg.norm(up))  # horizontal and normal to C0
+    if np.linalg.norm(wdir) == 0:
+        raise ValueError("cable_test.end_force_direction: must not be vertical (airflow undefined)")
+    wdir /= np.linalg.norm(wdir)
+    env = cable_env(params, wind=np.zeros(3))
+    return CableStudy(env, e, wdir, ct.length_m, ct.end_force_N, ct.length_m * np.arange(1, 7) / 6)
+
+
+def _straight(study: CableStudy, tension: float) -> np.ndarray:
+    env = dataclasses.replace(study.env, weight=np.zeros(3))
+    return cable_profile(tension * study.direction, study.L0, study.l_obs, env).xyz_m
+
+
+def _shape(study: CableStudy, tension, speed, model: str) -> np.ndarray:
+    """Observation points (K, 6, 3) for K (tension, speed) pairs, one batched call."""
+    tension, speed = np.broadcast_arrays(np.asarray(tension, float), np.asarray(speed, float))
+    out = np.empty(tension.shape + (6, 3))
+    for v in np.unique(speed):  # one batched call per distinct airspeed (the wind is per call)
+        sel = speed == v
+        env = study.env.with_wind(v * study.wind_direction)
+        n = int(sel.sum())
+        out[sel] = cable_profile(tension[sel, None] * study.direction, np.full(n, study.L0),
+                                 np.broadcast_to(study.l_obs, (n, 6)), env, model=model).xyz_m
+    return out
+
+
+def table1(params: Params, model: str = "closed") -> pd.DataFrame:
+    """Table 1: relative scale d_i^{1j}/d_i^{01} [%] at p1..p6 for the airspeeds of the preset."""
+    study = cable_study(params)
+    speeds = np.asarray(params.cable_test.table1_speeds_mps, float)
+    C0 = _straight(study, study.end_force_N)
+    C1 = _shape(study, [study.end_force_N], [0.0], model)[0]
+    d01 = np.linalg.norm(C1 - C0, axis=-1)
+    Cj = _shape(study, np.full(speeds.size, study.end_force_N), speeds, model)
+    rel = 100.0 * np.linalg.norm(Cj - C1, axis=-1) / d01
+    df = pd.DataFrame(rel, columns=[f"p{i}" for i in range(1, 7)])
+    df.insert(0, "v_mps", speeds)
+    df.insert(0, "configuration", [f"C{j + 1}" for j in range(speeds.size)])
+    return df
+
+
+def table2(params: Params, model: str = "closed") -> pd.DataFrame:
+    """Table 2: distances [m] of p1..p6 from C0 as |t_B| rises along e, at the preset's airspeed."""
+    study = cable_study(params)
+    kN = np.asarray(params.cable_test.table2_tensions_kN, float)
+    C0 = _straight(study, study.end_force_N)
+    C = _shape(study, kN * 1000.0, np.full(kN.size, params.cable_test.table2_speed_mps), model)
+    dist = np.linalg.norm(C - C0, axis=-1)
+    df = pd.DataFrame(dist, columns=[f"p{i}_m" for i in range(1, 7)])
+    df.insert(0, "tension_kN", kN)
+    df.insert(0, "configuration", [f"C5{k}" for k in range(kN.size)])
+    return df
+
+
+def model_comparison(params: Params, speeds_mps=None, tensions_N=None) -> pd.DataFrame:
+    """Where the small-bending approximation (Eq. 7) holds: for the Section 4.1 cable over
+    airspeed x end tension, the largest distance between the closed-form and the exact profile,
+    absolute [m] and relative to the exact deflection from the straight cable [%]."""
+    study = cable_study(params)
+    speeds = np.asarray(speeds_mps if speeds_mps is not None else [0, 10, 20, 40, 60, 80, 100, 120], float)
+    tens = np.asarray(tensions_N if tensions_N is not None else [100, 200, 500, 1000, 2000, 5000, 10000], float)
+    T, V = np.meshgrid(tens, speeds, indexing="ij")
+    closed = _shape(study, T.ravel(), V.ravel(), "closed")
+    exact = _shape(study, T.ravel(), V.ravel(), "exact")
+    straight = np.stack([_straight(study, t) for t in T.ravel()])
+    diff = np.linalg.norm(closed - exact, axis=-1).max(-1)
+    defl = np.linalg.norm(exact - straight, axis=-1).max(-1)
+    rel = 100.0 * diff / np.where(defl > 0, defl, np.inf)
+    return pd.DataFrame({"tension_N": T.ravel(), "v_mps": V.ravel(), "max_difference_m": diff,
+                         "max_deflection_m": defl, "relative_difference_pct": rel})

@@ -1,0 +1,147 @@
+"""Command-line interface: a thin layer over the library (``aircdpr --help``).
+
+Every command takes ``--preset NAME`` / ``--config FILE`` / ``--set section.key=value``; bad input
+exits with status 2 and one line on stderr, never a traceback.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+from typing import Annotated, Optional
+
+import numpy as np
+import typer
+
+from .params import ParameterError, Params, load_params
+
+app = typer.Typer(add_completion=False, no_args_is_help=True, pretty_exceptions_enable=False,
+                  help="aircdpr: UAV aerial recovery with a cable-driven parallel robot.")
+reproduce_app = typer.Typer(no_args_is_help=True, help="Reproduce the paper's results.")
+cable_app = typer.Typer(no_args_is_help=True, help="One cable: profile and inverse problem.")
+app.add_typer(reproduce_app, name="reproduce")
+app.add_typer(cable_app, name="cable")
+
+
+class UserError(Exception):
+    """Bad input: reported as one line, exit status 2."""
+
+
+PresetOpt = Annotated[Optional[str], typer.Option("--preset", help="Built-in parameter set (paper, paper-cable-test).")]
+ConfigOpt = Annotated[Optional[Path], typer.Option("--config", help="TOML file merged over the preset.")]
+SetOpt = Annotated[Optional[list[str]], typer.Option("--set", help="Override, e.g. --set robot.pb_m=0.9 (repeatable).")]
+
+
+def _params(preset: str | None, config: Path | None, overrides: list[str] | None,
+            default: str = "paper") -> Params:
+    return load_params(preset or (None if config else default) or default, config, overrides or None)
+
+
+def parse_vector(text: str, name: str) -> np.ndarray:
+    """'X,Y,Z' -> array of 3 finite floats, or a UserError naming the option."""
+    try:
+        vals = [float(x) for x in text.split(",")]
+    except ValueError:
+        raise UserError(f"{name}: expected three numbers X,Y,Z, got '{text}'") from None
+    if len(vals) != 3 or not np.all(np.isfinite(vals)):
+        raise UserError(f"{name}: expected three finite numbers X,Y,Z, got '{text}'")
+    return np.array(vals)
+
+
+def _positive(value: float, name: str) -> float:
+    if not np.isfinite(value) or value <= 0:
+        raise UserError(f"{name}: must be a finite number > 0, got {value}")
+    return value
+
+
+def _emit(obj) -> None:
+    from .report import _jsonable
+    typer.echo(json.dumps(obj, indent=2, default=_jsonable))
+
+
+@reproduce_app.command("cable")
+def reproduce_cable_cmd(
+    out: Annotated[Path, typer.Option("--out", help="Output folder.")] = Path("results/cable"),
+    preset: PresetOpt = None, config: ConfigOpt = None, set_: SetOpt = None,
+) -> None:
+    """Tables 1 and 2 (closed-form and exact models), Figures 10 and 11, and the model comparison."""
+    from .report import reproduce_cable
+    params = _params(preset, config, set_, default="paper-cable-test").require("cable_test")
+    files = reproduce_cable(params, out)
+    for key, path in files.items():
+        typer.echo(f"{key:>24s}: {path}")
+
+
+@cable_app.command("profile")
+def cable_profile_cmd(
+    L0: Annotated[float, typer.Option("--L0", help="Unstretched length L0 [m].")] = 20.0,
+    tB: Annotated[str, typer.Option("--tB", help="End force t_B FX,FY,FZ [N].")] = "288.675,288.675,288.675",
+    wind: Annotated[Optional[str], typer.Option("--wind", help="Airflow V_w VX,VY,VZ [m/s] (default: the preset's).")] = None,
+    points: Annotated[int, typer.Option("--points", help="Number of points along the cable.")] = 11,
+    model: Annotated[str, typer.Option("--model", help="closed (Eq. 10) or exact (Eqs. 5-6).")] = "closed",
+    preset: PresetOpt = None, config: ConfigOpt = None, set_: SetOpt = None,
+) -> None:
+    """Print one cable's profile as JSON (positions relative to the anchor A)."""
+    from .cable import cable_env, cable_profile
+    params = _params(preset, config, set_)
+    _positive(L0, "--L0")
+    if points < 2:
+        raise UserError(f"--points: need at least 2, got {points}")
+    if model not in ("closed", "exact"):
+        raise UserError(f"--model: expected closed or exact, got '{model}'")
+    t = parse_vector(tB, "--tB")
+    if np.linalg.norm(t) == 0:
+        raise UserError("--tB: the end force must not be zero")
+    env = cable_env(params, None if wind is None else parse_vector(wind, "--wind"))
+    prof = cable_profile(t, L0, points, env, model=model)
+    _emit({"model": model, "l_m": prof.l_m, "xyz_m": prof.xyz_m,
+           "tension_N": prof.tension_magnitude_N, "t_A_N": float(np.linalg.norm(prof.t_A_N))})
+
+
+@cable_app.command("solve")
+def cable_solve_cmd(
+    anchor: Annotated[str, typer.Option("--anchor", help="Anchor A X,Y,Z [m].")] = "0,0,0",
+    end: Annotated[str, typer.Option("--end", help="End point B X,Y,Z [m].")] = ...,
+    L0: Annotated[float, typer.Option("--L0", help="Unstretched length L0 [m].")] = ...,
+    wind: Annotated[Optional[str], typer.Option("--wind", help="Airflow V_w VX,VY,VZ [m/s] (default: the preset's).")] = None,
+    preset: PresetOpt = None, config: ConfigOpt = None, set_: SetOpt = None,
+) -> None:
+    """Inverse cable problem: the end force t_B that holds B, printed as JSON."""
+    from .cable import cable_env, solve_cable
+    params = _params(preset, config, set_)
+    _positive(L0, "--L0")
+    a, b = parse_vector(anchor, "--anchor"), parse_vector(end, "--end")
+    if np.allclose(a, b):
+        raise UserError("--end: coincides with --anchor")
+    env = cable_env(params, None if wind is None else parse_vector(wind, "--wind"))
+    sol = solve_cable(a, b, L0, env)
+    _emit({"t_B_N": sol.t_B_N, "t_A_N": float(sol.t_A_N), "converged": bool(sol.converged),
+           "iterations": int(sol.iterations), "residual_m": float(sol.residual_m), "reason": str(sol.reason)})
+    if not sol.converged:
+        raise typer.Exit(1)
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Console entry point: runs the app, turning bad input into one line on stderr."""
+    try:
+        rv = app(args=argv, standalone_mode=False, prog_name="aircdpr")
+    except (UserError, ParameterError, ValueError) as exc:
+        print(f"aircdpr: error: {exc}", file=sys.stderr)
+        return 2
+    except typer.Exit as exc:
+        return exc.exit_code
+    except typer.Abort:
+        print("aircdpr: aborted", file=sys.stderr)
+        return 130
+    except typer.TyperException as exc:  # usage errors: unknown option, missing value, ...
+        fmt = getattr(exc, "format_message", None)
+        msg = fmt() if fmt else str(exc)
+        if msg:  # no-args help raises with an empty message: the help was the answer
+            print(f"aircdpr: error: {msg}", file=sys.stderr)
+        return int(getattr(exc, "exit_code", 2))
+    return rv if isinstance(rv, int) else 0
+
+
+def entry() -> None:
+    sys.exit(main())
