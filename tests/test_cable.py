@@ -7,7 +7,7 @@ import mpmath
 import numpy as np
 import pytest
 
-from aircdpr.cable import (aero_load, cable_end, cable_end_jacobian, cable_env, cable_profile,
+from aircdpr.cable import (aero_load, cable_end, cable_end_jacobian, cable_profile,
                            solve_cable, straight_elastic_end)
 from aircdpr.cable_study import model_comparison, table1, table2
 

@@ -66,11 +66,12 @@ def reproduce_cable_cmd(
     preset: PresetOpt = None, config: ConfigOpt = None, set_: SetOpt = None,
 ) -> None:
     """Tables 1 and 2 (closed-form and exact models), Figures 10 and 11, and the model comparison."""
-    from .report import reproduce_cable
+    from .report import reproduce_cable, staged_output
     params = _params(preset, config, set_, default="paper-cable-test").require("cable_test")
-    files = reproduce_cable(params, out)
+    with staged_output(out) as stage:
+        files = reproduce_cable(params, stage)
     for key, path in files.items():
-        typer.echo(f"{key:>24s}: {path}")
+        typer.echo(f"{key:>24s}: {out / path.name}")
 
 
 @cable_app.command("profile")
@@ -120,6 +121,55 @@ def cable_solve_cmd(
            "iterations": int(sol.iterations), "residual_m": float(sol.residual_m), "reason": str(sol.reason)})
     if not sol.converged:
         raise typer.Exit(1)
+
+
+@app.command("map")
+def map_cmd(
+    ctll: Annotated[Optional[list[float]], typer.Option("--ctll", help="CTLL level [N] (repeatable; default 0, 500, 1000, 1500).")] = None,
+    compensated: Annotated[bool, typer.Option("--compensated", help="Inverse step includes the rod loads M_w + M_mg.")] = False,
+    point: Annotated[Optional[str], typer.Option("--point", help="One point X,Y,Z [m]: print its full result as JSON.")] = None,
+    out: Annotated[Path, typer.Option("--out", help="Output folder.")] = Path("results/map"),
+    preset: PresetOpt = None, config: ConfigOpt = None, set_: SetOpt = None,
+) -> None:
+    """Error and drive-power maps over the workspace (Figures 12-15), or one point as JSON."""
+    from .workspace import evaluate_points, in_workspace, workspace_grid, workspace_map
+    params = _params(preset, config, set_).require("robot", "rod_fit", "workspace", "analysis")
+    levels = list(ctll) if ctll else [0.0, 500.0, 1000.0, 1500.0]
+    for c in levels:
+        if not np.isfinite(c) or c < 0:
+            raise UserError(f"--ctll: must be a finite number >= 0, got {c}")
+    if point is not None:
+        P = parse_vector(point, "--point")
+        if not in_workspace(P, params):
+            raise UserError(f"--point: {point} is outside the workspace (Section 3.3 constraints)")
+        rows = []
+        for c in levels:
+            r = evaluate_points(P[None], c, params, compensated=compensated)
+            rows.append({"point_m": P, "ctll_N": c, "compensated": compensated, "converged": bool(r.valid[0]),
+                         "reason": str(r.reason[0]), "error_m": float(r.error_m[0]), "power_W": float(r.power_W[0]),
+                         "P_true_m": r.forward.P_m[0], "tau_N": r.inverse.tau_N[0], "L0_m": r.inverse.L0_m[0],
+                         "t_B_N": r.forward.t_B_N[0], "t_A_N": r.forward.t_A_N[0],
+                         "iterations": int(r.forward.iterations[0]), "residual_m": float(r.forward.residual_m[0]),
+                         "residual_Nm": float(r.forward.residual_Nm[0]),
+                         "power_kinematics": params.analysis.power_kinematics})
+        _emit(rows[0] if len(rows) == 1 else rows)
+        return
+    from .report import staged_output, write_maps
+    grid = workspace_grid(params)
+    with staged_output(out) as stage:
+        with _progress(len(levels), "maps") as bar:
+            results = workspace_map(params, levels, compensated=compensated, grid=grid, progress=bar.update)
+        files = write_maps(params, results, stage)
+    bad = sum(int((~r.valid).sum()) for r in results)
+    typer.echo(f"{grid.shape[0]} points x {len(levels)} CTLL levels, {bad} failed points")
+    for key, path in files.items():
+        typer.echo(f"{key:>10s}: {out / path.name}")
+
+
+def _progress(total: int, desc: str):
+    """A tqdm bar on a terminal, plain lines in a log."""
+    from tqdm import tqdm
+    return tqdm(total=total, desc=desc, disable=None, file=sys.stderr, mininterval=0.5)
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -61,7 +61,7 @@ class CableParams(_Model):
     diameter_m: float = Field(gt=0, description="D, cable diameter [m]")
     area_m2: float = Field(gt=0, description="A, cross-sectional area [m^2]")
     youngs_modulus_Pa: float = Field(gt=0, description="E, Young's modulus [Pa]")
-    density_kg_m3: float = Field(gt=0, description="rho_c, cable density [kg/m^3]")
+    density_kg_m3: float = Field(ge=0, description="rho_c, cable density [kg/m^3] (0: massless)")
 
     @property
     def EA(self) -> float:

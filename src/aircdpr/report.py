@@ -5,8 +5,12 @@ This is the top layer: it calls the analysis modules and owns all plotting and f
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import json
+import os
+import shutil
+import tempfile
 from pathlib import Path
 
 import matplotlib
@@ -23,6 +27,23 @@ __all__ = ["reproduce_cable", "figure_cable_configurations", "figure_model_compa
 
 plt.rcParams.update({"font.family": "serif", "font.size": 9, "axes.grid": True, "grid.alpha": 0.3,
                      "savefig.dpi": 150, "figure.dpi": 100})
+
+
+@contextlib.contextmanager
+def staged_output(out: Path):
+    """Write a step's files into a hidden staging folder under ``out`` and move them into place
+    only when the whole step succeeded, so a failure never leaves a partial set looking complete."""
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    stage = Path(tempfile.mkdtemp(prefix=".staging-", dir=out))
+    try:
+        yield stage
+    except BaseException:
+        shutil.rmtree(stage, ignore_errors=True)
+        raise
+    for f in sorted(stage.iterdir()):
+        os.replace(f, out / f.name)
+    stage.rmdir()
 
 
 def write_json(path: Path, obj) -> None:
@@ -132,3 +153,173 @@ def reproduce_cable(params: Params, out: Path) -> dict[str, Path]:
     files.update(figure10=out / "figure10.png", figure11=out / "figure11.png",
                  figure_model_comparison=out / "figure_model_comparison.png")
     return files
+
+
+# ---------------------------------------------------------------- maps (Section 4.2)
+
+def map_frame(results, params: Params):
+    """One row per grid point and CTLL: the columns of ``map.csv``."""
+    import pandas as pd
+    rows = []
+    for r in results:
+        d = {"x_m": r.P_m[:, 0], "y_m": r.P_m[:, 1], "z_m": r.P_m[:, 2],
+             "ctll_N": np.full(r.P_m.shape[0], r.ctll_N), "error_m": r.error_m, "power_W": r.power_W}
+        for i in range(4):
+            d[f"tA{i + 1}_N"] = np.where(r.valid, r.forward.t_A_N[:, i], np.nan)
+        d["converged"] = r.valid
+        d["reason"] = r.reason
+        rows.append(pd.DataFrame(d))
+    return pd.concat(rows, ignore_index=True)
+
+
+def map_dataset(results, params: Params):
+    """The maps as an xarray Dataset (dims ctll, point), units in the attributes."""
+    import xarray as xr
+    P = results[0].P_m
+    ds = xr.Dataset(
+        {
+            "error": (("ctll", "point"), np.stack([r.error_m for r in results]), {"units": "m", "long_name": "end-effector position error |P' - P|"}),
+            "power": (("ctll", "point"), np.stack([r.power_W for r in results]), {"units": "W", "long_name": "cable-drive power, Eq. (13)"}),
+            "t_A": (("ctll", "point", "cable"), np.stack([np.where(r.valid[:, None], r.forward.t_A_N, np.nan) for r in results]), {"units": "N", "long_name": "drive-end cable tension"}),
+            "tau": (("ctll", "point", "cable"), np.stack([r.inverse.tau_N for r in results]), {"units": "N", "long_name": "inverse-step (straight-cable) tension"}),
+            "converged": (("ctll", "point"), np.stack([r.valid for r in results]).astype(np.int8), {"long_name": "1 if inverse feasible and forward converged"}),
+            "iterations": (("ctll", "point"), np.stack([r.forward.iterations for r in results]), {"long_name": "forward Newton iterations"}),
+            "reason": (("ctll", "point"), np.stack([r.reason.astype(str) for r in results]), {"long_name": "why a point failed ('' if it did not)"}),
+        },
+        coords={"ctll": ("ctll", [r.ctll_N for r in results], {"units": "N", "long_name": "cable tension lower limit"}),
+                "x": ("point", P[:, 0], {"units": "m"}), "y": ("point", P[:, 1], {"units": "m"}),
+                "z": ("point", P[:, 2], {"units": "m"}), "cable": ("cable", [1, 2, 3, 4])},
+        attrs={"title": "aircdpr error and power maps", "preset": params.name,
+               "frame": "aircraft body axes, x forward, z down", "power_kinematics": params.analysis.power_kinematics,
+               "pb_m": params.robot.pb_m},
+    )
+    return ds
+
+
+def _save_netcdf(ds, path: Path) -> None:
+    tmp = Path(str(path) + ".tmp")
+    ds.to_netcdf(tmp, engine="h5netcdf")
+    tmp.replace(path)
+
+
+def _pick_levels(results, wanted=(0.0, 500.0, 1000.0, 1500.0)):
+    by = {r.ctll_N: r for r in results}
+    chosen = [by[c] for c in wanted if c in by]
+    if len(chosen) < min(4, len(results)):
+        chosen = results[:4]
+    return chosen
+
+
+def figure_map(results, field: str, path: Path, label: str, title: str, n_sections: int = 4) -> None:
+    """Figures 12 / 15: a field on uniformly spaced z-sections, one 3-D panel per CTLL."""
+    chosen = _pick_levels(results)
+    P = chosen[0].P_m
+    zs = np.unique(P[:, 2])
+    sections = zs[np.linspace(0, zs.size - 1, min(n_sections, zs.size)).round().astype(int)]
+    on = np.isin(P[:, 2], sections)
+    vals = np.stack([getattr(r, field) for r in chosen])[:, on]
+    vmin, vmax = np.nanmin(vals), np.nanmax(vals)
+    ncol = 2 if len(chosen) > 1 else 1
+    nrow = int(np.ceil(len(chosen) / ncol))
+    fig = plt.figure(figsize=(4.2 * ncol, 3.6 * nrow))
+    for k, r in enumerate(chosen):
+        ax = fig.add_subplot(nrow, ncol, k + 1, projection="3d")
+        sc = ax.scatter(P[on, 0], P[on, 1], P[on, 2], c=getattr(r, field)[on], cmap="jet", vmin=vmin,
+                        vmax=vmax, s=6, depthshade=False)
+        ax.invert_zaxis()
+        ax.set_xlabel("x (m)")
+        ax.set_ylabel("y (m)")
+        ax.set_zlabel("z (m)")
+        ax.set_title(f"({'abcdefgh'[k]}) CTLL = {r.ctll_N:g} N")
+    fig.subplots_adjust(right=0.86, wspace=0.05, hspace=0.15)
+    cax = fig.add_axes([0.9, 0.15, 0.02, 0.7])
+    fig.colorbar(sc, cax=cax, label=label)
+    fig.suptitle(title)
+    fig.savefig(path)
+    plt.close(fig)
+
+
+def reference_sweep(params: Params, levels=None):
+    """Error and cable tensions vs CTLL at the reference points C1, C2, C3 (Figure 13)."""
+    from .workspace import evaluate_points, reference_points
+    levels = np.asarray(params.analysis.ctll_levels_N if levels is None else levels, float)
+    refs = reference_points()
+    P = np.stack(list(refs.values()))
+    out = {}
+    res = [evaluate_points(P, c, params) for c in levels]
+    for j, name in enumerate(refs):
+        out[name] = {
+            "point_m": P[j], "ctll_N": levels,
+            "error_m": np.array([r.error_m[j] for r in res]),
+            "t_A_N": np.array([r.forward.t_A_N[j] for r in res]),
+            "converged": np.array([r.valid[j] for r in res]),
+        }
+        e = out[name]["error_m"]
+        drop = e[0] - e[-1]
+        out[name]["plateau_ctll_N"] = float(levels[np.argmax(e - e[-1] <= 0.05 * drop)]) if drop > 0 else float(levels[0])
+    return out
+
+
+def figure13(sweep: dict, path: Path) -> None:
+    fig, axes = plt.subplots(1, 3, figsize=(11, 3.4))
+    for ax, (name, d) in zip(axes, sweep.items()):
+        ax.plot(d["ctll_N"], d["error_m"], "k-o", ms=3, label="error")
+        ax.axvline(d["plateau_ctll_N"], color="0.6", ls=":", lw=1)
+        ax.set_xlabel("CTLL (N)")
+        ax.set_ylabel("error (m)")
+        ax2 = ax.twinx()
+        ax2.plot(d["ctll_N"], d["t_A_N"][:, 0], "b--s", ms=3, label="t1")
+        ax2.plot(d["ctll_N"], d["t_A_N"][:, 3], "r--^", ms=3, label="t4")
+        ax2.set_ylabel("cable tension (N)")
+        ax2.grid(False)
+        x, y, z = d["point_m"]
+        ax.set_title(f"{name}({x:g}, {y:g}, {z:g}); plateau {d['plateau_ctll_N']:g} N")
+        h1, l1 = ax.get_legend_handles_labels()
+        h2, l2 = ax2.get_legend_handles_labels()
+        ax.legend(h1 + h2, l1 + l2, fontsize=7, loc="center right")
+    fig.suptitle("Figure 13: errors and cable tensions vs CTLL at the reference points")
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
+
+
+def figure14(params: Params, path: Path, lengths=(3.5, 4.5, 5.5, 6.2)) -> None:
+    """M_w, M_mg and their sum (y components) vs the rod angle alpha in the xoz plane."""
+    from .rod import rod_loads
+    alpha = np.linspace(1, 179, 357)
+    fig, ax = plt.subplots(figsize=(6.4, 4.0))
+    colors = plt.cm.viridis(np.linspace(0, 0.9, len(lengths)))
+    for L, c in zip(lengths, colors):
+        a = np.radians(alpha)
+        P = L * np.stack([np.cos(a), np.zeros_like(a), np.sin(a)], -1)
+        loads = rod_loads(P, params)
+        ax.plot(alpha, loads.M_w[:, 1], color=c, ls="--", lw=1)
+        ax.plot(alpha, loads.M_mg[:, 1], color=c, ls=":", lw=1)
+        ax.plot(alpha, loads.moment[:, 1], color=c, lw=1.6, label=f"|OP| = {L:g} m")
+    ax.axhline(0, color="k", lw=0.6)
+    ax.axvspan(110, 125, color="0.85", zorder=0)
+    ax.set_xlabel("alpha (deg)")
+    ax.set_ylabel("moment y-component (N m)")
+    ax.set_title("Figure 14: M_w (dashed), M_mg (dotted) and their sum (solid)")
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
+
+
+def write_maps(params: Params, results, out: Path, sweep: dict | None = None) -> dict[str, Path]:
+    """map.csv, map.nc and Figures 12-15 for computed maps."""
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    _write_csv(map_frame(results, params), out / "map.csv", float_format="%.9g")
+    _save_netcdf(map_dataset(results, params), out / "map.nc")
+    figure_map(results, "error_m", out / "figure12.png", "error (m)",
+               "Figure 12: position error distribution under different CTLL")
+    figure_map(results, "power_W", out / "figure15.png", "power (W)",
+               "Figure 15: power consumption distribution under different CTLL")
+    sweep = reference_sweep(params) if sweep is None else sweep
+    figure13(sweep, out / "figure13.png")
+    figure14(params, out / "figure14.png")
+    return {k: out / f for k, f in [("map_csv", "map.csv"), ("map_nc", "map.nc"), ("figure12", "figure12.png"),
+                                     ("figure13", "figure13.png"), ("figure14", "figure14.png"),
+                                     ("figure15", "figure15.png")]}

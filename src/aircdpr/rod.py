@@ -1,0 +1,104 @@
+"""Loads on the telescopic rod: the Appendix A fits (A1)-(A5).
+
+The rod runs from the base joint O (origin) to the end-effector P. Angles (degrees, Appendix A):
+alpha is the angle between OP and +x, beta the angle between the projection of OP on the yoz plane
+and +y, so ``u = (cos a, sin a cos b, sin a sin b)``.
+
+Two choices are ours and documented in docs/theory.md:
+
+* **Direction of M_w.** (A5) prints the moment along (0, sin b, +cos b). The moment of forces that
+  lie in the plane through the x axis and the rod is normal to that plane, i.e. along
+  x_hat x u ∝ (0, -sin b, cos b); with the fit's sign (negative M_w,y at beta = 90 deg, a drag along
+  -x below O) that is (0, sin b, -cos b). The two agree on y = 0 only. ``rod_fit.mw_direction``
+  selects ``physical`` (default) or ``printed``.
+* **Other flows.** The fits are for 80 m/s and 0.9096 kg/m^3 along -x. For another airspeed or air
+  density we scale F_w and M_w by the dynamic pressure rho v^2 / (rho_ref v_ref^2) (drag
+  coefficients unchanged: the Reynolds-number effect over 60-100 m/s is neglected).
+
+Every function is vectorised over points and complex-step safe (see :mod:`aircdpr.cable`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .cable import _dot, _rsign, _sqrt
+from .params import Params
+
+__all__ = ["RodLoads", "rod_loads", "rod_frame", "mu_factor", "dynamic_pressure_ratio"]
+
+
+def _arccos_deg(x: np.ndarray) -> np.ndarray:
+    """arccos in degrees with the complex-step derivative to first order."""
+    if not np.iscomplexobj(x):
+        return np.degrees(np.arccos(np.clip(x, -1.0, 1.0)))
+    xr = np.clip(x.real, -1.0, 1.0)
+    return (np.arccos(xr) - 1j * x.imag / np.sqrt(1.0 - xr * xr)) * (180.0 / np.pi)
+
+
+def rod_frame(u: np.ndarray):
+    """(alpha_deg, cos b, sin b, e_alpha, e_beta) for rod directions u (..., 3).
+
+    e_alpha = du/dalpha and e_beta = (0, -sin b, cos b) = (du/dbeta)/sin a span the plane normal
+    to u: the two moment directions the cables must balance (Eq. 11).
+    """
+    rho = _sqrt(u[..., 1] ** 2 + u[..., 2] ** 2)
+    cb, sb = u[..., 1] / rho, u[..., 2] / rho
+    alpha = _arccos_deg(u[..., 0])
+    e_alpha = np.stack([-rho, u[..., 0] * cb, u[..., 0] * sb], axis=-1)
+    e_beta = np.stack([np.zeros_like(cb), -sb, cb], axis=-1)
+    return alpha, cb, sb, e_alpha, e_beta
+
+
+def mu_factor(length: np.ndarray, params: Params) -> np.ndarray:
+    """mu(|OP|) of (A1): OP_mg = mu OP locates the rod's centre of gravity."""
+    c0, c1, c2 = params.rod_fit.mu_coefficients
+    return c0 * length ** 2 + c1 * length + c2
+
+
+def dynamic_pressure_ratio(params: Params) -> float:
+    """rho_a |V_w|^2 / (rho_ref v_ref^2): scales the Appendix A fits to the actual flow."""
+    fit = params.rod_fit
+    v = np.asarray(params.air.velocity_mps, float)
+    if abs(v[1]) > 1e-12 * max(1.0, abs(v[0])) or abs(v[2]) > 1e-12 * max(1.0, abs(v[0])) or v[0] > 0:
+        raise ValueError("air.velocity_mps: the Appendix A rod fits hold for airflow along -x only")
+    return params.air.density_kg_m3 * float(v @ v) / (fit.reference_air_density_kg_m3 * fit.reference_speed_mps ** 2)
+
+
+@dataclass(frozen=True)
+class RodLoads:
+    """Rod loads at points (...): F_w (A4) [N], M_w (A5) [N m], M_mg (A3) [N m], all about O."""
+
+    F_w: np.ndarray
+    M_w: np.ndarray
+    M_mg: np.ndarray
+
+    @property
+    def moment(self) -> np.ndarray:
+        """M_w + M_mg [N m]."""
+        return self.M_w + self.M_mg
+
+
+def rod_loads(OP: np.ndarray, params: Params) -> RodLoads:
+    """Aerodynamic force and moment and gravity moment on rods ending at P = OP (..., 3) [m]."""
+    params.require("robot", "rod_fit")
+    fit = params.rod_fit
+    L = _sqrt(_dot(OP, OP))
+    u = OP / L[..., None]
+    alpha, cb, sb, _, _ = rod_frame(u)
+    qr = dynamic_pressure_ratio(params)
+    dx = alpha - fit.fx_centre_deg
+    fx = (fit.fx_amp_N_m * np.cos(fit.fx_rate_per_deg * dx * _rsign(dx) + fit.fx_phase_rad)
+          + fit.fx_offset_N_m) * L
+    fyz = fit.fyz_amp_N_m * np.sin(fit.fyz_rate_per_deg * alpha + fit.fyz_phase_rad) * L + fit.fyz_offset_N
+    F_w = qr * np.stack([fx, fyz * cb, fyz * sb], axis=-1)
+    dm = alpha - fit.mw_centre_deg
+    mw = (fit.mw_amp_N_per_m * np.cos(fit.mw_rate_per_deg * dm * _rsign(dm) + fit.mw_phase_rad)
+          + fit.mw_offset_N_per_m) * L ** 2
+    sign_z = -1.0 if fit.mw_direction == "physical" else 1.0
+    M_w = qr * mw[..., None] * np.stack([np.zeros_like(cb), sb, sign_z * cb], axis=-1)
+    weight = params.robot.rod_mass_kg * np.asarray(params.gravity_mps2, float)
+    M_mg = mu_factor(L, params)[..., None] * np.cross(OP, weight)
+    return RodLoads(F_w, M_w, M_mg)

@@ -1,0 +1,369 @@
+"""Static equilibrium of the 4-cable + telescopic-rod robot (Section 3.2, Eq. 11).
+
+The rod runs from the joint O (origin) to P; its length |OP| is commanded exactly and its direction
+u is free. The four cables from the anchors A_i meet the rod at B = (|OP| - |PB|) u. The joint at O
+reacts any force and any moment along u, so only the two moment components normal to u,
+along e_alpha and e_beta (:func:`aircdpr.rod.rod_frame`), constrain the cable forces:
+
+    [ (|OP| - |PB|) u x (-sum t_Bi) + M_w + M_mg ] . e_k = 0,   k = alpha, beta      (11)
+
+* :func:`tension_distribution` -- the inverse step: straight cables, tensions tau_i >= CTLL
+  (optional upper limit), minimum 2-norm. As in the paper, the rod's own loads are left out
+  (``compensated=False``); ``compensated=True`` includes M_w + M_mg (a load-aware controller).
+  Commanded unstretched lengths L0_i = |A_i B| / (1 + tau_i/EA).
+* :func:`forward_statics` -- the forward step: rod length and L0_i fixed, find the true rod
+  direction and the four end forces t_Bi from the 12 cable-closure equations (closed-form cable
+  model with mass and aerodynamics) and the two moment equations, batched Newton.
+"""
+
+from __future__ import annotations
+
+import itertools
+from dataclasses import dataclass
+
+import numpy as np
+
+from .cable import (CableEnv, _initial_end_force, cable_end, cable_end_jacobian, cable_env,
+                    distributed_load)
+from .params import Params
+from .rod import rod_frame, rod_loads
+
+__all__ = ["TensionDistribution", "ForwardResult", "tension_distribution", "forward_statics",
+           "direction", "cable_geometry"]
+
+
+def direction(alpha: np.ndarray, beta: np.ndarray) -> np.ndarray:
+    """u = (cos a, sin a cos b, sin a sin b) for angles in radians."""
+    sa = np.sin(alpha)
+    return np.stack([np.cos(alpha), sa * np.cos(beta), sa * np.sin(beta)], axis=-1)
+
+
+def _angles(u: np.ndarray):
+    return np.arccos(np.clip(u[..., 0], -1, 1)), np.arctan2(u[..., 2], u[..., 1])
+
+
+def cable_geometry(P: np.ndarray, params: Params):
+    """Rod length |OP| (N,), u (N,3), B (N,3) and straight-cable unit vectors e_i (N,4,3) and
+    lengths |A_i B| (N,4) for end-effector points P (N,3) [m]."""
+    P = np.asarray(P, float)
+    L = np.linalg.norm(P, axis=-1)
+    u = P / L[..., None]
+    B = (L - params.robot.pb_m)[..., None] * u
+    d = B[..., None, :] - params.robot.anchors()
+    chord = np.linalg.norm(d, axis=-1)
+    return L, u, B, d / chord[..., None], chord
+
+
+@dataclass(frozen=True)
+class TensionDistribution:
+    """Inverse step at N points: tau_N (N,4) straight-cable tensions, L0_m (N,4) commanded
+    unstretched lengths, feasible (N,), reason (N,) ('' if feasible), ctll_N, compensated."""
+
+    P_m: np.ndarray
+    tau_N: np.ndarray
+    L0_m: np.ndarray
+    feasible: np.ndarray
+    reason: np.ndarray
+    ctll_N: float
+    compensated: bool
+
+
+def _moment_matrix(B: np.ndarray, e: np.ndarray, u: np.ndarray):
+    """W (N,2,4): normal moment about O per unit tension of each straight cable, and the frame."""
+    _, _, _, ea, eb = rod_frame(u)
+    m = np.cross(B[:, None, :], -e)  # moment of a unit pull -e_i applied at B
+    W = np.stack([(m * ea[:, None, :]).sum(-1), (m * eb[:, None, :]).sum(-1)], axis=1)
+    return W, ea, eb
+
+
+def _min_norm_bounded(W: np.ndarray, b: np.ndarray, lo: float, hi: float | None, tol: float = 1e-9):
+    """min ||tau||_2 s.t. W tau = b, lo <= tau <= hi, for N problems with W (N,2,4), b (N,2).
+
+    Written by hand because no library solves many tiny QPs at once: the optimum is the
+    minimum-norm solution on one face of the box, so we enumerate the faces with >= 2 free
+    tensions (11 without an upper limit, 33 with one), solve each in closed form for all points,
+    and keep the feasible one of least norm (convexity makes it the global optimum).
+    """
+    n = W.shape[0]
+    best = np.full((n, 4), np.nan)
+    best_norm = np.full(n, np.inf)
+    states = (0, 1) if hi is None else (0, 1, 2)  # 0 free, 1 at lo, 2 at hi
+    scale = np.maximum(np.abs(b).max(-1), np.abs(W).max((-1, -2)) * max(lo, 1.0))
+    for combo in itertools.product(states, repeat=4):
+        free = np.array([c == 0 for c in combo])
+        if free.sum() < 2:
+            continue
+        fixed_val = np.array([0.0 if c == 0 else (lo if c == 1 else hi) for c in combo])
+        WF = W[:, :, free]
+        r = b - W @ fixed_val
+        G = WF @ np.swapaxes(WF, 1, 2)  # (N,2,2)
+        det = G[:, 0, 0] * G[:, 1, 1] - G[:, 0, 1] * G[:, 1, 0]
+        ok = np.abs(det) > 1e-14 * (G[:, 0, 0] * G[:, 1, 1] + 1e-300)
+        inv = np.stack([np.stack([G[:, 1, 1], -G[:, 0, 1]], -1), np.stack([-G[:, 1, 0], G[:, 0, 0]], -1)], 1)
+        y = (inv @ r[..., None])[..., 0] / np.where(ok, det, 1.0)[:, None]
+        tau_f = (np.swapaxes(WF, 1, 2) @ y[..., None])[..., 0]
+        tau = np.broadcast_to(fixed_val, (n, 4)).copy()
+        tau[:, free] = tau_f
+        slack_tol = tol * np.maximum(1.0, np.abs(tau).max(-1))
+        feas = ok & np.all(tau >= lo - slack_tol[:, None], -1)
+        if hi is not None:
+            feas &= np.all(tau <= hi + slack_tol[:, None], -1)
+        feas &= np.abs((W @ tau[..., None])[..., 0] - b).max(-1) <= 1e-9 * scale
+        nrm = (tau * tau).sum(-1)
+        better = feas & (nrm < best_norm)
+        best[better] = np.clip(tau[better], lo, hi if hi is not None else np.inf)
+        best_norm[better] = nrm[better]
+    return best, np.isfinite(best_norm)
+
+
+def tension_distribution(P: np.ndarray, ctll: float, params: Params, compensated: bool = False,
+                         upper: float | None = None) -> TensionDistribution:
+    """Inverse step: cable tensions and commanded lengths that hold the rod end at P.
+
+    Parameters
+    ----------
+    P : (N, 3) target end-effector points [m] (body frame, z down).
+    ctll : cable tension lower limit [N], >= 0.
+    compensated : include the rod's own loads M_w + M_mg (the paper does not).
+    upper : optional tension upper limit [N] (default ``params.robot.ctll_upper_N``).
+    """
+    params.require("robot", "rod_fit")
+    if not np.isfinite(ctll) or ctll < 0:
+        raise ValueError(f"ctll: must be a finite number >= 0, got {ctll}")
+    hi = params.robot.ctll_upper_N if upper is None else upper
+    if hi is not None and hi < ctll:
+        raise ValueError(f"upper: tension upper limit {hi} N is below the CTLL {ctll} N")
+    P = np.atleast_2d(np.asarray(P, float))
+    L, u, B, e, chord = cable_geometry(P, params)
+    W, ea, eb = _moment_matrix(B, e, u)
+    if compensated:
+        M = rod_loads(P, params).moment
+        b = -np.stack([(M * ea).sum(-1), (M * eb).sum(-1)], -1)
+    else:
+        b = np.zeros((P.shape[0], 2))
+    tau, feasible = _min_norm_bounded(W, b, float(ctll), hi)
+    reason = np.where(feasible, "", f"infeasible: no tensions in [{ctll:g}, {hi if hi else 'inf'}] N "
+                                     "balance the moment normal to the rod")
+    L0 = chord / (1.0 + tau / params.cable.EA)
+    return TensionDistribution(P, tau, L0, feasible, reason.astype(object), float(ctll), compensated)
+
+
+@dataclass(frozen=True)
+class ForwardResult:
+    """Forward step at N points.
+
+    P_m (N,3) true equilibrium end point; t_B_N (N,4,3) end forces; t_A_N (N,4) drive-end tension
+    magnitudes; converged (N,); iterations (N,); residual_m (N,) max cable-closure error;
+    residual_Nm (N,) max normal-moment error; reason (N,) ('' if converged); retries (N,).
+    """
+
+    P_m: np.ndarray
+    t_B_N: np.ndarray
+    t_A_N: np.ndarray
+    converged: np.ndarray
+    iterations: np.ndarray
+    residual_m: np.ndarray
+    residual_Nm: np.ndarray
+    reason: np.ndarray
+    retries: np.ndarray
+
+
+def _residual(x, L, L0, anchors, pb, env: CableEnv, params: Params, jac: bool):
+    """Residual (N,14) [closure (m) x12, normal moment / lever (N) x2] and its Jacobian."""
+    n = x.shape[0]
+    alpha, beta = x[:, 0], x[:, 1]
+    tB = x[:, 2:].reshape(n, 4, 3)
+    u = direction(alpha, beta)
+    lever = (L - pb)
+    Bp = lever[:, None] * u
+    if jac:
+        end, Jc = cable_end_jacobian(tB, L0, env)
+    else:
+        end = cable_end(tB, L0, env)
+    closure = anchors + end - Bp[:, None, :]
+    tsum = tB.sum(1)
+
+    def moments(a, b):
+        uu = direction(a, b)
+        _, _, _, ea, eb = rod_frame(uu)
+        M = np.cross(lever[:, None] * uu, -tsum) + rod_loads(L[:, None] * uu, params).moment
+        return np.stack([(M * ea).sum(-1), (M * eb).sum(-1)], -1) / lever[:, None]
+
+    mom = moments(alpha, beta)
+    F = np.concatenate([closure.reshape(n, 12), mom], axis=1)
+    if not jac:
+        return F, None
+    J = np.zeros((n, 14, 14))
+    for i in range(4):
+        J[:, 3 * i:3 * i + 3, 2 + 3 * i:5 + 3 * i] = Jc[:, i]
+    sa, ca, sb, cb = np.sin(alpha), np.cos(alpha), np.sin(beta), np.cos(beta)
+    du_da = np.stack([-sa, ca * cb, ca * sb], -1)
+    du_db = np.stack([np.zeros_like(sa), -sa * sb, sa * cb], -1)
+    J[:, :12, 0] = np.tile(-lever[:, None] * du_da, 4)
+    J[:, :12, 1] = np.tile(-lever[:, None] * du_db, 4)
+    _, _, _, ea, eb = rod_frame(u)
+    for k, ek in enumerate((ea, eb)):
+        J[:, 12 + k, 2:] = np.tile(-np.cross(ek, u), 4)
+    h = 1e-30  # complex step in the two angles, through frame, lever arm and Appendix A fits
+    J[:, 12:, 0] = moments(alpha + 1j * h, beta + 0j).imag / h
+    J[:, 12:, 1] = moments(alpha + 0j, beta + 1j * h).imag / h
+    return F, J
+
+
+def _newton(x, L, L0, anchors, pb, env, params, w, tol_m, tol_N, max_iter, t_floor):
+    """Damped batched Newton; returns x, converged, iterations, closure residual, moment residual,
+    reason. ``w`` weights the moment rows in the merit function (m per N)."""
+    n = x.shape[0]
+    F, J = _residual(x, L, L0, anchors, pb, env, params, True)
+    it = np.zeros(n, int)
+    conv = np.zeros(n, bool)
+    failed = np.zeros(n, bool)
+    reason = np.full(n, "", dtype=object)
+
+    def merit(F):
+        return np.sqrt((F[:, :12] ** 2).sum(-1) + ((w * F[:, 12:]) ** 2).sum(-1))
+
+    def done(F):
+        return (np.abs(F[:, :12]).max(-1) <= tol_m) & (np.abs(F[:, 12:]).max(-1) * (L - pb) <= tol_N)
+
+    m = merit(F)
+    for _ in range(max_iter):
+        conv |= ~failed & done(F)
+        active = ~conv & ~failed
+        if not active.any():
+            break
+        idx = np.nonzero(active)[0]
+        it[idx] += 1
+        with np.errstate(all="ignore"):
+            try:
+                step = -np.linalg.solve(J[idx], F[idx][..., None])[..., 0]
+            except np.linalg.LinAlgError:
+                step = -np.stack([np.linalg.lstsq(j, f, rcond=None)[0] for j, f in zip(J[idx], F[idx])])
+        lam = np.ones(idx.size)
+        pending = np.isfinite(step).all(-1)
+        bad_step = idx[~pending]
+        failed[bad_step] = True
+        reason[bad_step] = "singular Jacobian"
+        for _ls in range(25):
+            if not pending.any():
+                break
+            sub = idx[pending]
+            xc = x[sub] + lam[pending, None] * step[pending]
+            Fc, _ = _residual(xc, L[sub], L0[sub], anchors, pb, env, params, False)
+            mc = merit(Fc)
+            tmin = np.linalg.norm(xc[:, 2:].reshape(-1, 4, 3), axis=-1).min(-1)
+            good = np.isfinite(mc) & (mc < m[sub] * (1 - 1e-4 * lam[pending])) & (tmin > 0)
+            acc = sub[good]
+            x[acc] = xc[good]
+            pos = np.nonzero(pending)[0]
+            pending[pos[good]] = False
+            lam[pos[~good]] *= 0.5
+        stuck = idx[pending]
+        failed[stuck] = True
+        reason[stuck] = "line search failed: no descent from this start"
+        moved = idx[~pending & np.isfinite(step).all(-1)]
+        if moved.size:
+            Fm, Jm = _residual(x[moved], L[moved], L0[moved], anchors, pb, env, params, True)
+            F[moved], J[moved] = Fm, Jm
+            m[moved] = merit(Fm)
+    conv |= ~failed & done(F)
+    out = ~conv & ~failed
+    reason[out] = f"no convergence in {max_iter} iterations"
+    # a root where an end tension vanishes is spurious: Eq. (7) has no tangent there
+    tmin = np.linalg.norm(x[:, 2:].reshape(n, 4, 3), axis=-1).min(-1)
+    spurious = conv & (tmin < t_floor)
+    conv &= ~spurious
+    reason[spurious] = "rejected spurious root: an end tension |t_B| vanishes (Eq. 7 undefined)"
+    res_m = np.abs(F[:, :12]).max(-1)
+    res_N = np.abs(F[:, 12:]).max(-1) * (L - pb)
+    return x, conv, it, res_m, res_N, reason
+
+
+def forward_statics(rod_length: np.ndarray, L0: np.ndarray, params: Params,
+                    start_P: np.ndarray | None = None, start_tB: np.ndarray | None = None,
+                    tol_m: float = 1e-10, tol_Nm: float = 1e-8, max_iter: int = 40,
+                    retry: bool = True) -> ForwardResult:
+    """Forward step: true equilibrium of the rod for commanded rod lengths and cable lengths.
+
+    Parameters
+    ----------
+    rod_length : (N,) commanded |OP| [m].
+    L0 : (N, 4) commanded unstretched cable lengths [m].
+    start_P : (N, 3) a point along the expected rod direction (default: straight down).
+    start_tB : (N, 4, 3) starting end forces (default: the taut-string estimate per cable).
+    retry : on failure or a spurious root, retry from a larger starting tension, then by
+        continuation in L0 from taut cables.
+    """
+    params.require("robot", "rod_fit")
+    L = np.atleast_1d(np.asarray(rod_length, float))
+    L0 = np.atleast_2d(np.asarray(L0, float))
+    n = L.size
+    if L0.shape != (n, 4):
+        raise ValueError(f"L0: expected shape ({n}, 4), got {L0.shape}")
+    if np.any(~np.isfinite(L0)) or np.any(L0 <= 0):
+        raise ValueError("L0: commanded cable lengths must be finite and > 0")
+    if np.any(~np.isfinite(L)) or np.any(L <= params.robot.pb_m):
+        raise ValueError("rod_length: must be finite and longer than |PB|")
+    env = cable_env(params)
+    anchors = params.robot.anchors()
+    pb = params.robot.pb_m
+    u0 = np.tile([0.0, 0.0, 1.0], (n, 1)) if start_P is None else \
+        np.asarray(start_P, float) / np.linalg.norm(start_P, axis=-1, keepdims=True)
+    a0, b0 = _angles(u0)
+    B0 = (L - pb)[:, None] * u0
+    if start_tB is None:
+        start_tB = _initial_end_force(B0[:, None, :] - anchors, L0, env)
+    w = np.mean(L0) / env.EA
+    t_floor = 1e-9 * env.EA
+    x0 = np.concatenate([a0[:, None], b0[:, None], np.asarray(start_tB, float).reshape(n, 12)], 1)
+    x, conv, it, rm, rN, reason = _newton(x0.copy(), L, L0, anchors, pb, env, params, w, tol_m, tol_Nm,
+                                          max_iter, t_floor)
+    retries = np.zeros(n, int)
+    if retry and not conv.all():
+        # 1) a larger starting tension: the taut-string start for cables 0.5 % shorter
+        bad = np.nonzero(~conv)[0]
+        tB1 = _initial_end_force(B0[bad, None, :] - anchors, L0[bad] * 0.995, env)
+        x1 = np.concatenate([a0[bad, None], b0[bad, None], tB1.reshape(-1, 12)], 1)
+        r = _newton(x1, L[bad], L0[bad], anchors, pb, env, params, w, tol_m, tol_Nm, max_iter, t_floor)
+        _merge(bad, r, x, conv, it, rm, rN, reason)
+        retries[bad] = 1
+    if retry and not conv.all():
+        # 2) continuation in L0: from cables shortened until taut to the commanded lengths
+        bad = np.nonzero(~conv)[0]
+        chord = np.linalg.norm(B0[bad, None, :] - anchors, axis=-1)
+        L_taut = np.minimum(L0[bad], chord / 1.01)
+        xb = np.concatenate([a0[bad, None], b0[bad, None],
+                             _initial_end_force(B0[bad, None, :] - anchors, L_taut, env).reshape(-1, 12)], 1)
+        ok = np.ones(bad.size, bool)
+        steps = 8
+        total_it = np.zeros(bad.size, int)
+        for k in range(1, steps + 1):
+            Lk = L_taut + (L0[bad] - L_taut) * (k / steps)
+            r = _newton(xb.copy(), L[bad], Lk, anchors, pb, env, params, w, tol_m, tol_Nm, max_iter, t_floor)
+            ok &= r[1]
+            total_it += r[2]
+            xb = np.where(r[1][:, None], r[0], xb)
+        final = (r[0], ok & r[1], total_it, r[3], r[4], np.where(ok & r[1], "", np.where(
+            r[5] == "", "continuation in L0 failed", r[5])))
+        _merge(bad, final, x, conv, it, rm, rN, reason, keep_reason_if_failed=True)
+        retries[bad] = 2
+    alpha, beta = x[:, 0], x[:, 1]
+    P = L[:, None] * direction(alpha, beta)
+    tB = x[:, 2:].reshape(n, 4, 3)
+    q = distributed_load(tB, env)
+    t_A = np.linalg.norm(tB + q * L0[..., None], axis=-1)
+    reason = np.where(conv, "", reason)
+    return ForwardResult(P, tB, t_A, conv, it, rm, rN, reason.astype(object), retries)
+
+
+def _merge(idx, r, x, conv, it, rm, rN, reason, keep_reason_if_failed=False):
+    xs, cs, its, rms, rNs, rs = r
+    it[idx] += its
+    take = cs
+    sel = idx[take]
+    x[sel], conv[sel], rm[sel], rN[sel], reason[sel] = xs[take], True, rms[take], rNs[take], ""
+    if keep_reason_if_failed:
+        nf = idx[~take]
+        reason[nf] = rs[~take]
+        rm[nf], rN[nf] = rms[~take], rNs[~take]
+        x[nf] = xs[~take]

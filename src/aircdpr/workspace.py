@@ -1,0 +1,192 @@
+"""Workspace, interception spaces, and the error and power maps (Sections 3.3 and 4.2).
+
+Grid (NOTES.md): x = s i, y = s j, z = S_l + s k (s = 0.4 m), kept where
+|OP|min <= |P| <= |OP|max, P_z >= S_l and |atan(P_y/P_z)| <= 20 deg. An interception space of
+l_x x l_y x l_z = 0.4 x 0.8 x 1.2 m holds 2 x 3 x 4 = 24 grid points around its centre C.
+
+Error procedure (Section 4.2, NOTES.md): inverse step with straight cables and no rod loads
+(:func:`aircdpr.statics.tension_distribution`), then the forward step with gravity, the rod's
+aerodynamic moment and the full cable model; error = |P' - P|. Power (Eqs. 12-13): drive-end
+tensions t_Ai of the forward solution times cable speeds as P moves at v_P along x, y and z in
+turn, averaged over the three directions.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .params import Params
+from .statics import ForwardResult, TensionDistribution, cable_geometry, forward_statics, tension_distribution
+
+__all__ = ["workspace_grid", "in_workspace", "interception_offsets", "interception_centers",
+           "interception_space", "PointResult", "evaluate_points", "cable_speeds", "drive_power",
+           "workspace_map", "interception_metrics", "reference_points"]
+
+
+def in_workspace(P: np.ndarray, params: Params, tol: float = 1e-9) -> np.ndarray:
+    """Constraints 1-3 of Section 3.3 for points P (..., 3) [m]."""
+    params.require("robot", "workspace")
+    r, w = params.robot, params.workspace
+    P = np.asarray(P, float)
+    L = np.linalg.norm(P, axis=-1)
+    ang = np.degrees(np.arctan2(np.abs(P[..., 1]), P[..., 2]))
+    return ((L >= r.rod_length_min_m - tol) & (L <= r.rod_length_max_m + tol)
+            & (P[..., 2] >= w.z_min_m - tol) & (ang <= w.rope_angle_max_deg + tol) & (P[..., 2] > 0))
+
+
+def workspace_grid(params: Params) -> np.ndarray:
+    """The discrete workspace (Figure 9): valid grid points (N, 3) [m], sorted by (z, y, x)."""
+    params.require("robot", "workspace")
+    s, zmin, rmax = params.workspace.grid_step_m, params.workspace.z_min_m, params.robot.rod_length_max_m
+    n = int(np.ceil(rmax / s)) + 1
+    i = np.arange(-n, n + 1)
+    k = np.arange(0, int(np.ceil((rmax - zmin) / s)) + 1)
+    Z, Y, X = np.meshgrid(zmin + s * k, s * i, s * i, indexing="ij")
+    P = np.stack([X.ravel(), Y.ravel(), Z.ravel()], -1)
+    P = np.round(P, 10)
+    return P[in_workspace(P, params)]
+
+
+def interception_offsets(params: Params) -> np.ndarray:
+    """Offsets (n, 3) of the grid points of an interception space from its centre [m]."""
+    s = params.workspace.grid_step_m
+    axes = []
+    for size in params.workspace.interception_size_m:
+        m = int(round(size / s))  # points span m steps: m + 1 points
+        axes.append(s * (np.arange(m + 1) - m / 2))
+    if len(axes[0]) * len(axes[1]) * len(axes[2]) == 0:
+        raise ValueError("workspace.interception_size_m: too small for the grid")
+    X, Y, Z = np.meshgrid(*axes, indexing="ij")
+    return np.stack([X.ravel(), Y.ravel(), Z.ravel()], -1)
+
+
+def _key(P: np.ndarray, params: Params) -> np.ndarray:
+    """Integer lattice index of points on the half-step lattice of the grid (grid points and
+    interception-space centres), measured from the grid origin (0, 0, S_l) so that no
+    coordinate sits on a rounding tie."""
+    s = params.workspace.grid_step_m
+    origin = np.array([0.0, 0.0, params.workspace.z_min_m])
+    return np.round((np.asarray(P) - origin) / (s / 2)).astype(np.int64)
+
+
+def interception_centers(params: Params, grid: np.ndarray | None = None) -> np.ndarray:
+    """Centres C (M, 3) whose whole interception space lies on valid grid points [m]."""
+    grid = workspace_grid(params) if grid is None else grid
+    off = interception_offsets(params)
+    cand = (grid[:, None, :] - off[None, :, :]).reshape(-1, 3)
+    cand = np.unique(np.round(cand, 9), axis=0)
+    members = np.round(cand[:, None, :] + off[None, :, :], 9).reshape(-1, 3)
+    gk = {tuple(k) for k in _key(grid, params)}
+    inside = np.array([tuple(k) in gk for k in _key(members, params)]).reshape(cand.shape[0], -1).all(-1)
+    C = cand[inside]
+    return C[np.lexsort((C[:, 0], C[:, 1], C[:, 2]))]
+
+
+def interception_space(center, params: Params) -> np.ndarray:
+    """The grid points (n, 3) of the interception space centred at ``center`` [m]."""
+    c = np.asarray(center, float)
+    pts = c + interception_offsets(params)
+    if not in_workspace(pts, params).all():
+        raise ValueError(f"center: interception space at {tuple(c)} leaves the workspace")
+    return pts
+
+
+def reference_points() -> dict[str, np.ndarray]:
+    """The three reference points of Figure 13 [m]."""
+    return {"C1": np.array([4.8, 0.0, 2.5]), "C2": np.array([-4.8, 0.0, 2.5]), "C3": np.array([0.0, 0.0, 5.7])}
+
+
+def cable_speeds(P: np.ndarray, params: Params, kinematics: str | None = None) -> np.ndarray:
+    """Cable speeds v_i^j = d|A_i B|/dt [m/s] (N, 3 directions, 4 cables) as P moves at v_P
+    along x, y and z in turn.
+
+    ``exact``: B = (|P| - |PB|) P/|P| moves with dB/dP = u u^T + (|P| - |PB|)/|P| (I - u u^T);
+    ``b_with_p``: B is taken to move like P (v_i = e_i . v_P), the reading that reproduces the
+    paper's published powers.
+    """
+    kin = kinematics or params.analysis.power_kinematics
+    L, u, B, e, _ = cable_geometry(P, params)
+    vP = params.analysis.tuning_speed_mps * np.eye(3)
+    if kin == "b_with_p":
+        vB = np.broadcast_to(vP, (P.shape[0], 3, 3))
+    elif kin == "exact":
+        uu = u[:, :, None] * u[:, None, :]
+        JB = uu + ((L - params.robot.pb_m) / L)[:, None, None] * (np.eye(3) - uu)
+        vB = np.einsum("nab,jb->nja", JB, vP)
+    else:
+        raise ValueError(f"kinematics: unknown '{kin}' (exact|b_with_p)")
+    return np.einsum("nja,nia->nji", vB, e)
+
+
+def drive_power(t_A: np.ndarray, speeds: np.ndarray) -> np.ndarray:
+    """P_P of Eq. (13) [W]: sum over cables of t_Ai |v_i^j|, averaged over the 3 directions.
+
+    A drive paying out cable under tension is braking, not free, so every cable's |t v| counts.
+    """
+    return (t_A[:, None, :] * np.abs(speeds)).sum(-1).mean(-1)
+
+
+@dataclass(frozen=True)
+class PointResult:
+    """Error and power at N points for one CTLL: inverse and forward results kept whole."""
+
+    P_m: np.ndarray
+    ctll_N: float
+    inverse: TensionDistribution
+    forward: ForwardResult
+    error_m: np.ndarray
+    power_W: np.ndarray
+    valid: np.ndarray
+    reason: np.ndarray
+
+
+def evaluate_points(P: np.ndarray, ctll: float, params: Params, compensated: bool = False,
+                    kinematics: str | None = None) -> PointResult:
+    """Inverse step, forward step, end-effector error and drive power at points P (N, 3)."""
+    params.require("robot", "rod_fit", "analysis")
+    P = np.atleast_2d(np.asarray(P, float))
+    if P.shape[-1] != 3 or not np.isfinite(P).all():
+        raise ValueError("P: expected finite points of shape (N, 3)")
+    inv = tension_distribution(P, ctll, params, compensated=compensated)
+    L = np.linalg.norm(P, axis=-1)
+    L0 = np.where(inv.feasible[:, None], inv.L0_m, cable_geometry(P, params)[4])
+    fwd = forward_statics(L, L0, params, start_P=P)
+    err = np.linalg.norm(fwd.P_m - P, axis=-1)
+    power = drive_power(fwd.t_A_N, cable_speeds(P, params, kinematics))
+    valid = inv.feasible & fwd.converged
+    reason = np.where(~inv.feasible, inv.reason, fwd.reason).astype(object)
+    return PointResult(P, float(ctll), inv, fwd, np.where(valid, err, np.nan),
+                       np.where(valid, power, np.nan), valid, reason)
+
+
+def workspace_map(params: Params, ctll_levels, compensated: bool = False, grid: np.ndarray | None = None,
+                  kinematics: str | None = None, progress=None) -> list[PointResult]:
+    """Error and power at every workspace grid point for each CTLL level [N]."""
+    grid = workspace_grid(params) if grid is None else grid
+    out = []
+    for c in ctll_levels:
+        out.append(evaluate_points(grid, float(c), params, compensated=compensated, kinematics=kinematics))
+        if progress is not None:
+            progress(1)
+    return out
+
+
+def interception_metrics(result: PointResult, centers: np.ndarray, params: Params):
+    """E and P of Eq. (15) for interception spaces at ``centers`` (M, 3): means over their points.
+
+    Returns (E_m (M,), P_W (M,), valid (M,)); an interception space with any failed point is
+    invalid (its E and P are NaN and ``valid`` False).
+    """
+    index = {tuple(k): i for i, k in enumerate(_key(result.P_m, params))}
+    off = interception_offsets(params)
+    members = np.asarray(centers, float)[:, None, :] + off[None]
+    try:
+        ids = np.array([index[tuple(k)] for k in _key(members.reshape(-1, 3), params)]).reshape(members.shape[:2])
+    except KeyError as exc:
+        raise ValueError(f"centers: an interception-space point {exc} is not in the evaluated grid") from None
+    ok = result.valid[ids].all(-1)
+    E = np.where(ok, np.nanmean(np.where(result.valid[ids], result.error_m[ids], 0.0), -1), np.nan)
+    Pw = np.where(ok, np.nanmean(np.where(result.valid[ids], result.power_W[ids], 0.0), -1), np.nan)
+    return E, Pw, ok

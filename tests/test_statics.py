@@ -1,0 +1,129 @@
+import numpy as np
+import pytest
+from scipy.optimize import minimize
+
+from aircdpr.rod import rod_frame, rod_loads
+from aircdpr.statics import _residual, cable_geometry, forward_statics, tension_distribution
+from aircdpr.cable import cable_env
+from aircdpr.workspace import evaluate_points, workspace_grid
+
+
+@pytest.fixture(scope="module")
+def grid(paper):
+    return workspace_grid(paper)
+
+
+def _normal_moment(P, tau, params, with_loads):
+    L, u, B, e, _ = cable_geometry(P, params)
+    M = np.cross(B[:, None, :], -tau[..., None] * e).sum(1)
+    if with_loads:
+        M = M + rod_loads(P, params).moment
+    _, _, _, ea, eb = rod_frame(u)
+    return np.stack([(M * ea).sum(-1), (M * eb).sum(-1)], -1)
+
+
+@pytest.mark.parametrize("compensated", [False, True])
+@pytest.mark.parametrize("ctll", [0.0, 300.0, 1000.0])
+def test_inverse_tensions_satisfy_equations_and_bounds(paper, grid, ctll, compensated):
+    inv = tension_distribution(grid, ctll, paper, compensated=compensated)
+    assert inv.feasible.all()
+    assert (inv.tau_N >= ctll - 1e-9).all()
+    M = _normal_moment(grid, inv.tau_N, paper, compensated)
+    assert np.abs(M).max() < 1e-7 * max(1.0, np.abs(inv.tau_N).max())
+    chord = cable_geometry(grid, paper)[4]
+    np.testing.assert_allclose(inv.L0_m * (1 + inv.tau_N / paper.cable.EA), chord, rtol=1e-14)
+
+
+def test_inverse_is_the_minimum_norm_solution(paper, rng):
+    """Against SLSQP on the same QP, an independent solver."""
+    P = workspace_grid(paper)[rng.choice(1368, 12, replace=False)]
+    for ctll, comp in [(500.0, False), (200.0, True)]:
+        inv = tension_distribution(P, ctll, paper, compensated=comp)
+        b = _normal_moment(P, np.zeros((P.shape[0], 4)), paper, comp)
+        W = np.stack([_normal_moment(P, np.eye(4)[i][None].repeat(P.shape[0], 0), paper, comp) - b
+                      for i in range(4)], -1)  # the moment is affine in tau: columns by unit tensions
+        for n in range(P.shape[0]):
+            cons = {"type": "eq", "fun": lambda t: (W[n] @ t + b[n]) / 1e3, "jac": lambda t: W[n] / 1e3}
+            r = minimize(lambda t: t @ t / 1e6, inv.tau_N[n] + 50, jac=lambda t: 2 * t / 1e6, constraints=[cons],
+                         bounds=[(ctll, None)] * 4, method="SLSQP", options={"ftol": 1e-14, "maxiter": 500})
+            assert r.success, r.message
+            assert inv.tau_N[n] @ inv.tau_N[n] <= (r.x @ r.x) * (1 + 1e-9)
+            np.testing.assert_allclose(inv.tau_N[n], r.x, rtol=1e-5, atol=1e-3)
+
+
+def test_upper_limit_respected_or_flagged(paper, grid):
+    inv = tension_distribution(grid, 500.0, paper, compensated=True, upper=2000.0)
+    assert (inv.tau_N[inv.feasible] <= 2000 + 1e-9).all()
+    tight = tension_distribution(grid, 500.0, paper, compensated=True, upper=500.5)
+    assert (~tight.feasible).any()
+    assert all("infeasible" in r for r in tight.reason[~tight.feasible])
+    with pytest.raises(ValueError, match="ctll"):
+        tension_distribution(grid, -1.0, paper)
+
+
+def test_forward_jacobian_matches_finite_differences(paper, rng):
+    P = workspace_grid(paper)[rng.choice(1368, 6, replace=False)]
+    inv = tension_distribution(P, 300.0, paper)
+    fwd = forward_statics(np.linalg.norm(P, axis=1), inv.L0_m, paper, start_P=P)
+    x = np.concatenate([np.arccos(fwd.P_m[:, 0] / np.linalg.norm(P, axis=1))[:, None],
+                        np.arctan2(fwd.P_m[:, 2], fwd.P_m[:, 1])[:, None], fwd.t_B_N.reshape(-1, 12)], 1)
+    x = x + rng.normal(size=x.shape) * np.r_[0.01, 0.01, [20.0] * 12]  # off the root
+    args = (np.linalg.norm(P, axis=1), inv.L0_m, paper.robot.anchors(), paper.robot.pb_m, cable_env(paper), paper)
+    F, J = _residual(x, *args, jac=True)
+    for k in range(14):
+        h = 1e-6 if k < 2 else 1e-3
+        dx = np.zeros(14)
+        dx[k] = h
+        fd = (_residual(x + dx, *args, jac=False)[0] - _residual(x - dx, *args, jac=False)[0]) / (2 * h)
+        np.testing.assert_allclose(J[:, :, k], fd, rtol=1e-5, atol=1e-7)
+
+
+def test_forward_residual_small_at_every_converged_point(paper, grid):
+    for ctll in (0.0, 1000.0):
+        r = evaluate_points(grid, ctll, paper)
+        assert r.valid.all(), set(r.reason[~r.valid])
+        assert r.forward.residual_m.max() < 1e-8 and r.forward.residual_Nm.max() < 1e-8
+        assert np.isfinite(r.error_m).all() and np.isfinite(r.power_W).all()
+        # the residual reported is the residual of the equations themselves, recomputed here
+        L = np.linalg.norm(grid, axis=1)
+        end = r.forward.P_m * ((L - paper.robot.pb_m) / L)[:, None]
+        from aircdpr.cable import cable_end
+        closure = paper.robot.anchors() + cable_end(r.forward.t_B_N, r.inverse.L0_m, cable_env(paper)) - end[:, None]
+        assert np.abs(closure).max() < 1e-8
+
+
+def test_zero_airflow_massless_cables_and_rod_give_zero_error(paper, grid):
+    ideal = paper.replace(**{"air.velocity_mps": [0.0, 0.0, 0.0], "cable.density_kg_m3": 0.0,
+                             "robot.rod_mass_kg": 0.0})
+    r = evaluate_points(grid[::7], 500.0, ideal)
+    assert r.valid.all()
+    assert r.error_m.max() < 1e-9
+    # and the drive-end tensions are the inverse tensions (straight massless cables)
+    np.testing.assert_allclose(r.forward.t_A_N, r.inverse.tau_N, rtol=1e-6)
+
+
+def test_compensated_inverse_removes_most_of_the_error(paper, grid):
+    plain = evaluate_points(grid, 1000.0, paper)
+    comp = evaluate_points(grid, 1000.0, paper, compensated=True)
+    assert comp.valid.all()
+    assert np.mean(comp.error_m) < 0.35 * np.mean(plain.error_m)  # measured: 0.25
+
+
+def test_retry_recovers_from_a_bad_start(paper, grid):
+    P = grid[::50]
+    inv = tension_distribution(P, 0.0, paper)
+    L = np.linalg.norm(P, axis=1)
+    bad_start = np.full((P.shape[0], 4, 3), 1e-3)  # near the degenerate |t_B| -> 0 point
+    no = forward_statics(L, inv.L0_m, paper, start_P=P, start_tB=bad_start, retry=False)
+    yes = forward_statics(L, inv.L0_m, paper, start_P=P, start_tB=bad_start, retry=True)
+    ref = forward_statics(L, inv.L0_m, paper, start_P=P)
+    assert (~no.converged).any() and (no.reason[~no.converged] != "").all()
+    assert yes.converged.all() and (yes.retries[~no.converged] >= 1).all()
+    np.testing.assert_allclose(yes.P_m, ref.P_m, atol=1e-8)
+
+
+def test_bad_forward_input_refused(paper):
+    with pytest.raises(ValueError, match="L0"):
+        forward_statics(np.array([4.0]), np.array([[1.0, 2.0, -1.0, 2.0]]), paper)
+    with pytest.raises(ValueError, match="rod_length"):
+        forward_statics(np.array([0.5]), np.ones((1, 4)), paper)
