@@ -166,6 +166,60 @@ def map_cmd(
         typer.echo(f"{key:>10s}: {out / path.name}")
 
 
+@app.command("optimize")
+def optimize_cmd(
+    method: Annotated[str, typer.Option("--method", help="exhaustive | ga | nsga2.")] = "exhaustive",
+    seed: Annotated[int, typer.Option("--seed", help="Random seed (ga, nsga2).")] = 0,
+    ctll_step: Annotated[Optional[float], typer.Option("--ctll-step", help="CTLL level spacing [N] (default: the preset's levels).")] = None,
+    generations: Annotated[Optional[int], typer.Option("--generations", help="Generations (ga: 30, nsga2: 100).")] = None,
+    sensitivity: Annotated[bool, typer.Option("--sensitivity/--no-sensitivity", help="Optimum under |PB| and weights +-10 %.")] = True,
+    cache_dir: Annotated[Optional[Path], typer.Option("--cache-dir", help="Design-database cache (default $AIRCDPR_CACHE_DIR or ~/.cache/aircdpr).")] = None,
+    no_cache: Annotated[bool, typer.Option("--no-cache", help="Recompute the design database.")] = False,
+    out: Annotated[Path, typer.Option("--out", help="Output folder.")] = Path("results/optimize"),
+    preset: PresetOpt = None, config: ConfigOpt = None, set_: SetOpt = None,
+) -> None:
+    """Design optimisation of Section 5: Table 4, Figure 16, the exact optimum, a Pareto front."""
+    from . import design
+    from .report import staged_output, write_optimum
+    params = _params(preset, config, set_).require("robot", "rod_fit", "workspace", "analysis", "design")
+    if method not in ("exhaustive", "ga", "nsga2"):
+        raise UserError(f"--method: expected exhaustive, ga or nsga2, got '{method}'")
+    levels = ctll_levels_from_step(params, ctll_step)
+    if generations is not None and generations < 1:
+        raise UserError(f"--generations: must be >= 1, got {generations}")
+    kw = {} if generations is None or method == "exhaustive" else {"generations": generations}
+    with _progress(len(levels), "design database") as bar:
+        db = design.design_database(params, levels, cache_dir=cache_dir, use_cache=not no_cache, progress=bar.update)
+    obj = design.objective(params)
+    ex = design.exhaustive(db, obj)
+    res = ex if method == "exhaustive" else getattr(design, "genetic" if method == "ga" else "nsga2")(db, obj, seed=seed, **kw)
+    rows = None
+    if sensitivity:
+        with _progress(9, "sensitivity") as bar:
+            rows = design.sensitivity(params, levels, cache_dir=cache_dir, use_cache=not no_cache, progress=bar.update)
+    with staged_output(out) as stage:
+        files = write_optimum(res, db, obj, stage, rows, ex)
+    typer.echo(f"{method}: CTLL {res.ctll_N:g} N, centre {tuple(np.round(res.center_m, 3).tolist())}, OBJ {res.objective:.4f}, "
+               f"E {res.E_m:.4f} m, P {res.P_W:.1f} W, S {res.S_m:g} m")
+    for key, path in files.items():
+        typer.echo(f"{key:>10s}: {out / path.name}")
+
+
+def ctll_levels_from_step(params: Params, step: float | None) -> list[float]:
+    """0, step, 2 step, ... up to the preset's highest level, or the preset's levels."""
+    levels = list(params.analysis.ctll_levels_N)
+    if step is None:
+        return levels
+    if not np.isfinite(step) or step <= 0:
+        raise UserError(f"--ctll-step: must be a finite number > 0, got {step}")
+    top = max(levels)
+    new = list(np.round(np.arange(0.0, top + 1e-9, step), 9))
+    ref = params.design.reference_ctll_N if params.design else None
+    if ref is not None and not np.isclose(new, ref).any():
+        new = sorted(new + [ref])  # the reference design must be in the database
+    return [float(x) for x in new]
+
+
 def _progress(total: int, desc: str):
     """A tqdm bar on a terminal, plain lines in a log."""
     from tqdm import tqdm

@@ -323,3 +323,121 @@ def write_maps(params: Params, results, out: Path, sweep: dict | None = None) ->
     return {k: out / f for k, f in [("map_csv", "map.csv"), ("map_nc", "map.nc"), ("figure12", "figure12.png"),
                                      ("figure13", "figure13.png"), ("figure14", "figure14.png"),
                                      ("figure15", "figure15.png")]}
+
+
+# ---------------------------------------------------------------- optimisation (Section 5)
+
+def design_summary(res, obj, db) -> dict:
+    """The keys of optimum.json for a result."""
+    from .design import _table
+    table = _table(db, obj)
+    k, m = db.index_of(obj.reference_center, obj.reference_ctll) if np.isclose(db.ctll_N, obj.reference_ctll).any() \
+        else (None, None)
+    initial = {"ctll_N": obj.reference_ctll, "center_m": list(obj.reference_center), "objective": 1.0 if k is None
+               else float(table[k, m]), "E_m": obj.E_ref, "P_W": obj.P_ref, "S_m": obj.S_ref}
+    return {
+        "method": res.method, "seed": res.seed, "ctll_N": res.ctll_N, "center_m": res.center_m.tolist(),
+        "objective": res.objective, "E_m": res.E_m, "P_W": res.P_W, "S_m": res.S_m, "initial": initial,
+        "improvement_pct": {"E": 100 * (1 - res.E_m / obj.E_ref), "P": 100 * (1 - res.P_W / obj.P_ref)},
+        "safety_gain_m": res.S_m - obj.S_ref, "weights": list(obj.weights),
+        "ctll_levels_N": db.ctll_N.tolist(), "database_key": db.key, "database_from_cache": db.from_cache,
+        "info": res.info,
+    }
+
+
+def table4_frame(summary: dict):
+    import pandas as pd
+    from .paper_values import TABLE4
+    rows = []
+    for name, ours in (("initial", summary["initial"]), ("optimal", summary)):
+        pv = TABLE4[name]
+        rows.append({"design": name, "ctll_N": ours["ctll_N"], "cx_m": ours["center_m"][0], "cy_m": ours["center_m"][1],
+                     "cz_m": ours["center_m"][2], "E_m": ours["E_m"], "P_W": ours["P_W"], "S_m": ours["S_m"],
+                     "objective": ours["objective"], "paper_ctll_N": pv["ctll_N"], "paper_cx_m": pv["center_m"][0],
+                     "paper_cy_m": pv["center_m"][1], "paper_cz_m": pv["center_m"][2], "paper_E_m": pv["E_m"],
+                     "paper_P_W": pv["P_W"], "paper_S_m": pv["S_m"], "paper_objective": pv["objective"]})
+    return pd.DataFrame(rows)
+
+
+def figure16(history: list[dict], path: Path, optimum: float | None = None) -> None:
+    """GA convergence: (a) fitness per generation, (b) design variables per generation."""
+    g = np.array([h["generation"] for h in history])
+    fig, (a, b) = plt.subplots(1, 2, figsize=(10, 3.6))
+    a.plot(g, [h["best_objective"] for h in history], "k-o", ms=3, label="best")
+    a.plot(g, [h["mean_objective"] for h in history], "b--", lw=1, label="mean (feasible)")
+    if optimum is not None:
+        a.axhline(optimum, color="r", ls=":", lw=1, label=f"exhaustive optimum {optimum:.4f}")
+    a.set_xlabel("generation")
+    a.set_ylabel("fitness OBJ")
+    a.set_title("(a) fitness function")
+    a.legend(fontsize=7)
+    b.plot(g, [h["cx_m"] for h in history], "-o", ms=3, label="c_x (m)")
+    b.plot(g, [h["cy_m"] for h in history], "-s", ms=3, label="c_y (m)")
+    b.plot(g, [h["cz_m"] for h in history], "-^", ms=3, label="c_z (m)")
+    b.set_xlabel("generation")
+    b.set_ylabel("centre (m)")
+    b2 = b.twinx()
+    b2.plot(g, [h["ctll_N"] for h in history], "k--", lw=1.2, label="CTLL (N)")
+    b2.set_ylabel("CTLL (N)")
+    b2.grid(False)
+    h1, l1 = b.get_legend_handles_labels()
+    h2, l2 = b2.get_legend_handles_labels()
+    b.legend(h1 + h2, l1 + l2, fontsize=7, loc="center right")
+    b.set_title("(b) design variables")
+    fig.suptitle("Figure 16: convergence of the genetic algorithm")
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
+
+
+def figure_pareto(pareto: list[dict], chosen: dict, path: Path, exhaustive_opt: dict | None = None) -> None:
+    E = np.array([p["E_m"] for p in pareto])
+    P = np.array([p["P_W"] for p in pareto])
+    S = np.array([p["S_m"] for p in pareto])
+    fig, axes = plt.subplots(1, 2, figsize=(10, 3.8))
+    for ax, (x, y, xl, yl) in zip(axes, ((E, P, "E (m)", "P (W)"), (E, S, "E (m)", "S (m)"))):
+        sc = ax.scatter(x, y, c=S if yl != "S (m)" else P, cmap="viridis", s=14)
+        cx = chosen["E_m"]
+        cy = chosen["P_W"] if yl == "P (W)" else chosen["S_m"]
+        ax.scatter([cx], [cy], marker="*", s=180, c="r", label="TOPSIS choice", zorder=3)
+        if exhaustive_opt is not None:
+            ox = exhaustive_opt["E_m"]
+            oy = exhaustive_opt["P_W"] if yl == "P (W)" else exhaustive_opt["S_m"]
+            ax.scatter([ox], [oy], marker="x", s=80, c="k", label="weighted-sum optimum", zorder=3)
+        ax.set_xlabel(xl)
+        ax.set_ylabel(yl)
+        fig.colorbar(sc, ax=ax, label="S (m)" if yl != "S (m)" else "P (W)")
+        ax.legend(fontsize=7)
+    fig.suptitle(f"Pareto front of (E, P, -S) by NSGA-II: {len(pareto)} designs")
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
+
+
+def write_optimum(res, db, obj, out: Path, sensitivity_rows=None, exhaustive_res=None) -> dict[str, Path]:
+    """optimum.json, table4.csv and the method's own files."""
+    import pandas as pd
+    out = Path(out)
+    summary = design_summary(res, obj, db)
+    if sensitivity_rows is not None:
+        summary["sensitivity"] = sensitivity_rows
+    files = {}
+    if res.method == "ga":
+        summary["history"] = res.history
+        opt = exhaustive_res.objective if exhaustive_res is not None else None
+        figure16(res.history, out / "figure16.png", opt)
+        _write_csv(pd.DataFrame(res.history), out / "ga_history.csv")
+        files.update(figure16=out / "figure16.png", ga_history=out / "ga_history.csv")
+    if res.method == "nsga2":
+        _write_csv(pd.DataFrame(res.pareto), out / "pareto.csv")
+        ex = None if exhaustive_res is None else {"E_m": exhaustive_res.E_m, "P_W": exhaustive_res.P_W,
+                                                  "S_m": exhaustive_res.S_m}
+        figure_pareto(res.pareto, {"E_m": res.E_m, "P_W": res.P_W, "S_m": res.S_m}, out / "pareto.png", ex)
+        files.update(pareto=out / "pareto.csv", pareto_png=out / "pareto.png")
+    if res.method == "exhaustive":
+        _write_csv(pd.DataFrame(res.ranking), out / "ranking.csv")
+        files["ranking"] = out / "ranking.csv"
+    _write_csv(table4_frame(summary), out / "table4.csv")
+    write_json(out / "optimum.json", summary)
+    files.update(optimum=out / "optimum.json", table4=out / "table4.csv")
+    return files

@@ -1,0 +1,52 @@
+"""Design optimisation run time, from a cold cache (the design database is built: 16 maps) and
+from a warm one (loaded from disk).
+
+Run: python bench/bench_design.py [--json FILE]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import tempfile
+import time
+
+from aircdpr.design import design_database, exhaustive, genetic, nsga2, objective
+from aircdpr.params import load_params
+
+
+def timed(fn):
+    t0 = time.perf_counter()
+    out = fn()
+    return out, time.perf_counter() - t0
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--json")
+    args = ap.parse_args()
+    p = load_params("paper", overrides=["analysis.power_kinematics=b_with_p"])
+    res = {}
+    for method in ("exhaustive", "ga", "nsga2"):
+        cache = tempfile.mkdtemp()
+        for state in ("cold", "warm"):
+            t0 = time.perf_counter()
+            db = design_database(p, cache_dir=cache)
+            t_db = time.perf_counter() - t0
+            obj, t_obj = timed(lambda: objective(p))
+            fn = {"exhaustive": lambda: exhaustive(db, obj), "ga": lambda: genetic(db, obj, seed=0),
+                  "nsga2": lambda: nsga2(db, obj, seed=0)}[method]
+            r, t_m = timed(fn)
+            res[f"{method}_{state}_s"] = t_db + t_obj + t_m
+            res[f"{method}_{state}_database_s"] = t_db
+            res[f"{method}_{state}_search_s"] = t_m
+            assert db.from_cache == (state == "warm")
+    for k, v in res.items():
+        print(f"{k:>30s}: {v:.4f}")
+    if args.json:
+        with open(args.json, "w") as f:
+            json.dump(res, f, indent=2)
+
+
+if __name__ == "__main__":
+    main()

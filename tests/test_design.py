@@ -1,0 +1,146 @@
+import json
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from aircdpr.cli import main
+from aircdpr.design import (database_key, design_database, exhaustive, genetic, nsga2, objective,
+                            pareto_mask, topsis)
+from aircdpr.params import load_params
+
+
+@pytest.fixture(scope="module")
+def cache(tmp_path_factory):
+    return tmp_path_factory.mktemp("designdb")
+
+
+@pytest.fixture(scope="module")
+def paper_power():
+    """The power definition that matches the paper's published values (B moves with P)."""
+    return load_params("paper", overrides=["analysis.power_kinematics=b_with_p"])
+
+
+@pytest.fixture(scope="module")
+def db(paper_power, cache):
+    return design_database(paper_power, cache_dir=cache)
+
+
+@pytest.fixture(scope="module")
+def obj(paper_power):
+    return objective(paper_power)
+
+
+def test_exhaustive_optimum_is_table4(db, obj):
+    r = exhaustive(db, obj)
+    assert r.ctll_N == 500.0
+    np.testing.assert_allclose(r.center_m, [-3.4, 0.0, 4.3], atol=1e-9)
+    assert r.objective == pytest.approx(0.432, abs=0.005)
+    assert 100 * (1 - r.E_m / obj.E_ref) == pytest.approx(83.0, abs=3)
+    assert 100 * (1 - r.P_W / obj.P_ref) == pytest.approx(62.0, abs=3)
+    assert r.S_m - obj.S_ref == pytest.approx(1.2, abs=1e-9)
+    # the objective is the paper's Eq. 14 with the safety term S*/S, recomputed by hand
+    assert r.objective == pytest.approx(0.4 * r.E_m / obj.E_ref + 0.2 * r.P_W / obj.P_ref + 0.4 * 3.1 / 4.3, rel=1e-12)
+    # ranking is sorted and its first row is the optimum
+    objs = [row["objective"] for row in r.ranking]
+    assert objs == sorted(objs) and len(objs) == 20 and objs[0] == r.objective
+
+
+def test_exact_power_kinematics_keep_the_optimum(cache):
+    p = load_params("paper")
+    r = exhaustive(design_database(p, cache_dir=cache), objective(p))
+    assert r.ctll_N == 500.0 and np.allclose(r.center_m, [-3.4, 0, 4.3])
+
+
+def test_reference_design_scores_one(db, obj):
+    k, m = db.index_of((4.6, 0, 3.1), 1000.0)
+    assert obj(db.E_m[k, m], db.P_W[k, m], 3.1) == pytest.approx(1.0, rel=1e-12)
+
+
+def test_ga_reaches_the_exhaustive_optimum(db, obj):
+    best = exhaustive(db, obj).objective
+    runs = [genetic(db, obj, seed=s, generations=30) for s in range(10)]
+    hits = [r.info["reached_exhaustive_optimum_at_generation"] for r in runs]
+    assert sum(h is not None for h in hits) >= 8, hits
+    for r in runs:
+        assert len(r.history) == 30 and r.objective >= best - 1e-12
+        assert np.all(np.diff([h["best_objective"] for h in r.history]) <= 1e-12)  # elitism: never worse
+    assert genetic(db, obj, seed=3).history == genetic(db, obj, seed=3).history  # seeded
+
+
+def test_nsga2_front_is_non_dominated_over_every_candidate(db, obj):
+    r = nsga2(db, obj, seed=1, generations=60)
+    F = np.array([[q["E_m"], q["P_W"], -q["S_m"]] for q in r.pareto])
+    v = np.nonzero(db.valid)
+    allF = np.stack([db.E_m[v], db.P_W[v], -db.centers_m[v[1], 2]], 1)
+    for f in F:
+        assert not (np.all(allF <= f, 1) & np.any(allF < f, 1)).any()
+    assert pareto_mask(F).all()
+    # the TOPSIS choice is one of the front and has the largest closeness
+    cl = np.array([q["topsis_closeness"] for q in r.pareto])
+    assert r.pareto[int(np.argmax(cl))]["E_m"] == r.E_m
+
+
+def test_topsis_hand_example():
+    # two cost criteria, equal weights: (1, 4), (2, 2), (4, 1). Norms sqrt(21) each; the middle
+    # alternative is equidistant-balanced and wins: closeness by hand.
+    F = np.array([[1.0, 4.0], [2.0, 2.0], [4.0, 1.0]])
+    i, c = topsis(F, [0.5, 0.5], [False, False])
+    V = 0.5 * F / np.sqrt(21)
+    ideal, anti = V.min(0), V.max(0)
+    want = np.linalg.norm(V - anti, axis=1) / (np.linalg.norm(V - anti, axis=1) + np.linalg.norm(V - ideal, axis=1))
+    np.testing.assert_allclose(c, want)
+    assert i == 1
+    # vector normalisation: rescaling a criterion changes nothing; a dominated alternative never wins
+    assert topsis(F * [1000, 1], [0.5, 0.5], [False, False])[0] == 1
+    assert topsis(np.vstack([F, [5.0, 5.0]]), [0.5, 0.5], [False, False])[0] != 3
+    with pytest.raises(ValueError):
+        topsis(F, [1.0], [False])
+
+
+def test_cache_reuses_and_invalidates(paper_power, cache, db):
+    again = design_database(paper_power, cache_dir=cache)
+    assert again.from_cache and again.key == db.key
+    np.testing.assert_array_equal(again.E_m, db.E_m)
+    changed = paper_power.replace(**{"robot.pb_m": 0.81})
+    assert database_key(changed, db.ctll_N) != db.key
+    assert database_key(paper_power.replace(**{"design.weights": [0.3, 0.3, 0.4]}), db.ctll_N) == db.key
+    small = design_database(changed, [0.0, 1000.0], cache_dir=cache)
+    assert not small.from_cache and small.E_m.shape == (2, 432)
+
+
+def test_optimize_cli_outputs(tmp_path, cache, capsys):
+    out = tmp_path / "ex"
+    assert main(["optimize", "--method", "exhaustive", "--ctll-step", "500", "--no-sensitivity",
+                 "--cache-dir", str(cache), "--out", str(out), "--set", "analysis.power_kinematics=b_with_p"]) == 0
+    d = json.loads((out / "optimum.json").read_text())
+    for key in ("method", "seed", "ctll_N", "center_m", "objective", "E_m", "P_W", "S_m", "initial",
+                "improvement_pct", "safety_gain_m"):
+        assert key in d
+    assert set(d["improvement_pct"]) == {"E", "P"} and d["ctll_levels_N"] == [0.0, 500.0, 1000.0, 1500.0]
+    t4 = pd.read_csv(out / "table4.csv")
+    assert list(t4.design) == ["initial", "optimal"] and "paper_E_m" in t4.columns
+    assert len(pd.read_csv(out / "ranking.csv")) == 20
+    out2 = tmp_path / "ga"
+    assert main(["optimize", "--method", "ga", "--seed", "4", "--ctll-step", "500", "--no-sensitivity",
+                 "--cache-dir", str(cache), "--out", str(out2)]) == 0
+    d2 = json.loads((out2 / "optimum.json").read_text())
+    assert d2["seed"] == 4 and len(d2["history"]) == 30 and (out2 / "figure16.png").exists()
+    out3 = tmp_path / "nsga2"
+    assert main(["optimize", "--method", "nsga2", "--generations", "20", "--ctll-step", "500",
+                 "--no-sensitivity", "--cache-dir", str(cache), "--out", str(out3)]) == 0
+    assert (out3 / "pareto.png").exists() and len(pd.read_csv(out3 / "pareto.csv")) > 5
+    capsys.readouterr()
+    assert main(["optimize", "--method", "annealing"]) == 2
+    assert "--method" in capsys.readouterr().err
+    assert main(["optimize", "--ctll-step", "-100"]) == 2
+
+
+def test_sensitivity_reports_how_the_optimum_moves(paper_power, cache):
+    from aircdpr.design import sensitivity
+    rows = sensitivity(paper_power, cache_dir=cache)
+    assert [r["case"] for r in rows][0] == "baseline" and len(rows) == 9
+    base = rows[0]
+    assert base["ctll_N"] == 500.0 and base["top10_spread_pct"] < 2.0
+    assert all(r["ctll_N"] in (400.0, 500.0, 600.0) for r in rows)
+    assert all(np.isclose(r["center_m"][0], -3.4) for r in rows)
