@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import json
 import sys
+import time
 from pathlib import Path
 from typing import Annotated, Optional
 
@@ -220,10 +221,89 @@ def ctll_levels_from_step(params: Params, step: float | None) -> list[float]:
     return [float(x) for x in new]
 
 
+class _LineProgress:
+    """Plain progress lines for logs (stderr is not a terminal)."""
+
+    def __init__(self, total: int, desc: str):
+        self.total, self.desc, self.n, self.t0, self.last = total, desc, 0, time.perf_counter(), -1.0
+
+    def update(self, n: int = 1) -> None:
+        self.n += n
+        now = time.perf_counter() - self.t0
+        if self.n >= self.total or now - self.last >= 2.0:
+            self.last = now
+            print(f"[{self.desc}] {self.n}/{self.total} ({now:.1f} s)", file=sys.stderr, flush=True)
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        return False
+
+
 def _progress(total: int, desc: str):
     """A tqdm bar on a terminal, plain lines in a log."""
-    from tqdm import tqdm
-    return tqdm(total=total, desc=desc, disable=None, file=sys.stderr, mininterval=0.5)
+    if sys.stderr.isatty():
+        from tqdm import tqdm
+        return tqdm(total=total, desc=desc, file=sys.stderr, mininterval=0.2)
+    return _LineProgress(total, desc)
+
+
+@app.command("report")
+def report_cmd(
+    out: Annotated[Path, typer.Option("--out", help="Output folder.")] = Path("results"),
+    ctll_step: Annotated[Optional[float], typer.Option("--ctll-step", help="CTLL level spacing [N] (default: the preset's levels).")] = None,
+    seed: Annotated[int, typer.Option("--seed", help="Seed of the GA and NSGA-II.")] = 0,
+    sensitivity: Annotated[bool, typer.Option("--sensitivity/--no-sensitivity", help="Optimum under |PB| and weights +-10 %.")] = True,
+    cache_dir: Annotated[Optional[Path], typer.Option("--cache-dir", help="Design-database cache.")] = None,
+    no_cache: Annotated[bool, typer.Option("--no-cache", help="Recompute the design database.")] = False,
+    preset: PresetOpt = None, config: ConfigOpt = None, set_: SetOpt = None,
+) -> None:
+    """The whole paper into one report: DIR/report.html plus every CSV, PNG and NetCDF file."""
+    from .paper_report import ReportSteps, run_report
+    from .report import staged_output
+    params = _params(preset, config, set_).require("robot", "rod_fit", "workspace", "analysis", "design")
+    levels = ctll_levels_from_step(params, ctll_step)
+    source = f"config {config}" if config else f"preset '{preset or 'paper'}'"
+    if set_:
+        source += " with --set " + " ".join(set_)
+    steps = ReportSteps(ctll_levels_N=levels, ga_seed=seed, nsga2_seed=seed, sensitivity=sensitivity,
+                        cache_dir=cache_dir, use_cache=not no_cache)
+    bars: dict = {}
+
+    def progress(name, done, total):
+        if name not in bars:
+            bars[name] = _progress(total, name)
+            bars[name].__enter__()
+        bar = bars[name]
+        bar.update(done - bar.n)
+        if done >= total:
+            bar.__exit__(None, None, None)
+
+    with staged_output(out) as stage:
+        run_report(params, stage, steps, progress=progress, source=source)
+    typer.echo(f"report: {out / 'report.html'} ({steps.timings['total']:.1f} s)")
+
+
+@app.command("init")
+def init_cmd(
+    file: Annotated[Path, typer.Argument(help="TOML file to write.")],
+    force: Annotated[bool, typer.Option("--force", help="Overwrite an existing file.")] = False,
+) -> None:
+    """Write a commented config holding every parameter, with its unit and the paper's value."""
+    from importlib import resources
+    if file.exists() and not force:
+        raise UserError(f"{file}: exists (use --force to overwrite)")
+    text = (resources.files("aircdpr") / "presets" / "paper.toml").read_text()
+    header = ("# aircdpr design configuration, written by `aircdpr init`.\n"
+              "# Every parameter of the paper's design with its unit (in the key) and the paper's value\n"
+              "# (Table 3 and the readings of NOTES.md). Edit any value, then:\n"
+              f"#   aircdpr report --config {file.name} --out results\n"
+              "# Unknown keys and invalid values are refused with the key named, before any work.\n\n")
+    text = text.replace('name = "paper"', 'name = "my-design"            # a label for reports')
+    file.parent.mkdir(parents=True, exist_ok=True)
+    file.write_text(header + text)
+    typer.echo(f"wrote {file}")
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -80,7 +80,7 @@ class DesignDatabase:
 
 
 def design_database(params: Params, ctll_levels=None, cache_dir: Path | str | None = None,
-                    use_cache: bool = True, progress=None) -> DesignDatabase:
+                    use_cache: bool = True, progress=None, maps=None) -> DesignDatabase:
     """Build (or load from the cache) the design database from the workspace maps.
 
     One map per CTLL level (all 1368 grid points at once); E and P of a centre are the means over
@@ -107,8 +107,11 @@ def design_database(params: Params, ctll_levels=None, cache_dir: Path | str | No
     P = np.empty_like(E)
     V = np.empty(E.shape, bool)
     failed = 0
+    by_level = {} if maps is None else {float(r.ctll_N): r for r in maps}
     for k, c in enumerate(levels):
-        res = evaluate_points(grid, float(c), params)
+        res = by_level.get(float(c))
+        if res is None or res.P_m.shape != grid.shape or not np.allclose(res.P_m, grid):
+            res = evaluate_points(grid, float(c), params)
         failed += int((~res.valid).sum())
         E[k], P[k], V[k] = interception_metrics(res, centers, params)
         if progress is not None:

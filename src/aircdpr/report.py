@@ -42,7 +42,10 @@ def staged_output(out: Path):
         shutil.rmtree(stage, ignore_errors=True)
         raise
     for f in sorted(stage.iterdir()):
-        os.replace(f, out / f.name)
+        target = out / f.name
+        if target.is_dir() and not target.is_symlink():
+            shutil.rmtree(target)  # a folder of an earlier run is replaced whole
+        os.replace(f, target)
     stage.rmdir()
 
 
