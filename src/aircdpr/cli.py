@@ -306,6 +306,91 @@ def init_cmd(
     typer.echo(f"wrote {file}")
 
 
+@app.command("mission")
+def mission_cmd(
+    runs: Annotated[int, typer.Option("--runs", help="Monte Carlo runs.")] = 1000,
+    seed: Annotated[int, typer.Option("--seed", help="Master seed (per-run seeds from SeedSequence.spawn).")] = 0,
+    design_opt: Annotated[str, typer.Option("--design", help="initial | optimal | X,Y,Z (interception-space centre).")] = "optimal",
+    ctll: Annotated[Optional[float], typer.Option("--ctll", help="CTLL [N] (default: the design's).")] = None,
+    gust_rms: Annotated[Optional[float], typer.Option("--gust-rms", help="Turbulence RMS on the UAV's relative position [m].")] = None,
+    sweep_runs: Annotated[int, typer.Option("--sweep-runs", help="Runs per point of the success-vs-gust figure.")] = 300,
+    out: Annotated[Path, typer.Option("--out", help="Output folder.")] = Path("results/mission"),
+    preset: PresetOpt = None, config: ConfigOpt = None, set_: SetOpt = None,
+) -> None:
+    """Monte Carlo of the recovery mission: tracking, interception and capture (Section 2)."""
+    import pandas as pd
+    from . import design as design_mod
+    from . import mission as ms
+    from .report import (_write_csv, figure_mission_run, figure_mission_success, staged_output,
+                         write_json)
+    params = _params(preset, config, set_).require("robot", "rod_fit", "workspace", "analysis", "design", "mission")
+    if runs < 1:
+        raise UserError(f"--runs: need at least 1, got {runs}")
+    if ctll is not None and (not np.isfinite(ctll) or ctll < 0):
+        raise UserError(f"--ctll: must be a finite number >= 0, got {ctll}")
+    over = {} if gust_rms is None else {"gust_rms_m": gust_rms}
+    if gust_rms is not None and (not np.isfinite(gust_rms) or gust_rms < 0):
+        raise UserError(f"--gust-rms: must be a finite number >= 0, got {gust_rms}")
+    scenario = ms.scenario_from_params(params, **over)
+    optimum = None
+
+    def get_optimum():
+        nonlocal optimum
+        if optimum is None:
+            res, _, _ = design_mod.optimize(params, "exhaustive")
+            optimum = (tuple(res.center_m), res.ctll_N)
+        return optimum
+
+    if design_opt in ("initial", "optimal"):
+        d = ms.design_from_params(params, design_opt, ctll, optimum=get_optimum() if design_opt == "optimal" else None)
+    else:
+        c = parse_vector(design_opt, "--design")
+        from .workspace import interception_space
+        try:
+            interception_space(c, params)
+        except ValueError:
+            raise UserError(f"--design: the interception space at {design_opt} leaves the workspace") from None
+        d = ms.design_from_params(params, c, ctll)
+    with _progress(runs, "missions") as bar:
+        res = ms.monte_carlo(d, scenario, runs, seed, progress=bar.update)
+    one = ms.simulate_runs(d, scenario, res.seeds[:1], record=True)
+    counts = res.counts()
+    k = counts["captured"]
+    summary = {"runs": runs, "seed": seed, "success_rate": res.success_rate, "ci95": list(ms.wilson_interval(k, runs)),
+               "outcomes": counts,
+               "design": {"label": d.label, "center_m": d.center_m.tolist(), "ctll_N": d.ctll_N,
+                          "interception_size_m": d.size_m.tolist(), "max_static_error_m": d.max_static_error_m},
+               "scenario": scenario.p.model_dump(mode="json"),
+               "seeding": "per-run seeds = SeedSequence(seed).spawn(runs)[i].generate_state(1, uint64)[0]; "
+                          "each run draws from numpy.random.default_rng(its seed)"}
+    sweep_rows = []
+    designs = {"initial": ms.design_from_params(params, "initial", ctll),
+               "optimal": ms.design_from_params(params, "optimal", ctll, optimum=get_optimum())}
+    gusts = sorted({0.0, 0.025, 0.05, 0.1, 0.2, 0.4} | ({gust_rms} if gust_rms is not None else set()))
+    with _progress(len(gusts) * 2, "success vs gust") as bar:
+        for label, dd in designs.items():
+            for g in gusts:
+                r = ms.monte_carlo(dd, scenario.with_(gust_rms_m=g), sweep_runs, seed)
+                kk = int((r.outcome == "captured").sum())
+                sweep_rows.append({"design": label, "gust_rms_m": g, "runs": sweep_runs, "success_rate": r.success_rate,
+                                   "ci95": list(ms.wilson_interval(kk, sweep_runs)), "outcomes": r.counts()})
+                bar.update(1)
+    summary["success_vs_gust"] = sweep_rows
+    with staged_output(out) as stage:
+        write_json(stage / "mission.json", summary)
+        _write_csv(pd.DataFrame({"run": np.arange(runs), "seed": res.seeds.astype(np.uint64), "outcome": res.outcome,
+                                 "miss_lateral_m": res.miss_lateral_m, "miss_vertical_m": res.miss_vertical_m,
+                                 "capture_time_s": res.capture_time_s, "detections": res.detections}),
+                   stage / "mission_runs.csv", float_format="%.9g")
+        figure_mission_run(one, d, stage / "figure_mission_run.png")
+        figure_mission_success(sweep_rows, stage / "figure_mission_success.png")
+    lo, hi = summary["ci95"]
+    typer.echo(f"{d.label} design at {tuple(d.center_m.tolist())}, CTLL {d.ctll_N:g} N: success {res.success_rate:.3f} "
+               f"(95 % CI {lo:.3f}-{hi:.3f}) over {runs} runs; {counts}")
+    for f in ("mission.json", "mission_runs.csv", "figure_mission_run.png", "figure_mission_success.png"):
+        typer.echo(f"  {out / f}")
+
+
 def main(argv: list[str] | None = None) -> int:
     """Console entry point: runs the app, turning bad input into one line on stderr."""
     try:

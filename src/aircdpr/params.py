@@ -225,7 +225,10 @@ class MissionParams(_Model):
     hook_height_m: float = Field(gt=0)
     rope_span_m: float = Field(gt=0)
     robot_max_speed_mps: float = Field(gt=0)
-    process_noise_mps2: float = Field(gt=0)
+    process_noise_mps2: float = Field(gt=0, description="q: white-acceleration intensity [m/s^2/sqrt(Hz)]")
+    velocity_prior_sd_mps: float = Field(gt=0, description="1-sigma of the tracker's initial velocity")
+    min_detections: int = Field(ge=1, description="frames needed before the tracker is trusted")
+    horizon_margin_s: float = Field(gt=0, description="simulated time beyond the nominal crossing")
 
 
 class Params(_Model):

@@ -444,3 +444,68 @@ def write_optimum(res, db, obj, out: Path, sensitivity_rows=None, exhaustive_res
     write_json(out / "optimum.json", summary)
     files.update(optimum=out / "optimum.json", table4=out / "table4.csv")
     return files
+
+
+# ---------------------------------------------------------------- mission (Section 2)
+
+def figure_mission_run(result, design, path: Path, run: int = 0) -> None:
+    """One run: the UAV's true path, the camera's fixes and estimates, the predicted crossing and the
+    end-effector's path, in 3-D and from above."""
+    tr = result.trace
+    uav, meas, est, pred = tr["uav"][:, run], tr["meas"][:, run], tr["est"][:, run], tr["pred"][:, run]
+    cmd, rope = tr["cmd"][:, run], tr["rope"][:, run]
+    fig = plt.figure(figsize=(11, 4.4))
+    ax = fig.add_subplot(1, 2, 1, projection="3d")
+    ax.plot(uav[:, 0], uav[:, 1], uav[:, 2], "k-", lw=1, label="UAV (true)")
+    ax.plot(meas[::10, 0], meas[::10, 1], meas[::10, 2], ".", color="tab:orange", ms=2, label="camera fixes")
+    ax.plot(est[:, 0], est[:, 1], est[:, 2], "b-", lw=0.8, label="Kalman estimate")
+    ax.plot(rope[:, 0], rope[:, 1], rope[:, 2], "r-", lw=2, label="end-effector (true)")
+    ax.invert_zaxis()
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+    ax.set_zlabel("z (m)")
+    ax.legend(fontsize=7)
+    ax.set_title(f"run {run}: {result.outcome[run]} at t = {result.capture_time_s[run]:.1f} s")
+    t = tr["t"]
+    C, h = design.center_m, design.size_m / 2
+    hook_z = uav[:, 2] - result_hook(result)
+    for row, (j, truth, name) in enumerate(((1, uav[:, 1], "y"), (2, hook_z, "z"))):
+        b = fig.add_subplot(2, 2, 2 + 2 * row)
+        b.plot(t, truth, "k-", lw=1, label=f"UAV hook {name} (true)")
+        b.plot(t, pred[:, j], "g--", lw=0.8, label=f"predicted crossing {name}")
+        b.plot(t, cmd[:, j], "m-", lw=1, label=f"commanded {name}")
+        b.plot(t, rope[:, j], "r-", lw=1.6, label=f"end-effector {name} (true)")
+        b.axhspan(C[j] - h[j], C[j] + h[j], color="0.9", zorder=0, label="interception space")
+        b.set_ylim(C[j] - h[j] - 0.4, C[j] + h[j] + 0.4)
+        b.set_ylabel(f"{name} (m)")
+        b.legend(fontsize=6, ncol=3, loc="upper right")
+        if row == 1:
+            b.set_xlabel("time (s)")
+        else:
+            b.set_title("lateral and vertical tracking (predictions clipped to the view)")
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
+
+
+def result_hook(result) -> float:
+    return result.trace.get("hook_half_m", 0.0)
+
+
+def figure_mission_success(rows: list[dict], path: Path) -> None:
+    fig, ax = plt.subplots(figsize=(6.2, 3.8))
+    for label, marker in (("initial", "o"), ("optimal", "s")):
+        r = [x for x in rows if x["design"] == label]
+        g = np.array([x["gust_rms_m"] for x in r])
+        s = np.array([x["success_rate"] for x in r])
+        lo = np.array([x["ci95"][0] for x in r])
+        hi = np.array([x["ci95"][1] for x in r])
+        ax.errorbar(g, s, yerr=[s - lo, hi - s], marker=marker, capsize=3, label=f"{label} design")
+    ax.set_xlabel("gust RMS (m)")
+    ax.set_ylabel("capture success rate")
+    ax.set_ylim(0, 1.02)
+    ax.set_title("Success rate vs turbulence (95 % Wilson intervals)")
+    ax.legend()
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
