@@ -391,11 +391,51 @@ def mission_cmd(
         typer.echo(f"  {out / f}")
 
 
+@app.command("sweep")
+def sweep_cmd(
+    file: Annotated[Optional[Path], typer.Argument(help="Sweep file (TOML); see --example.")] = None,
+    out: Annotated[Path, typer.Option("--out", help="Output folder (cases/ holds one file per finished case).")] = Path("results/sweep"),
+    scheduler: Annotated[Optional[str], typer.Option("--scheduler", help="tcp://HOST:PORT of a running Dask scheduler (or $DASK_SCHEDULER_ADDRESS).")] = None,
+    workers: Annotated[int, typer.Option("--workers", help="Local worker processes when no scheduler is given.")] = 2,
+    example: Annotated[bool, typer.Option("--example", help="Print a commented example sweep file and exit.")] = False,
+) -> None:
+    """Design sweeps on Dask: one case (a full design evaluation) per task, resumable."""
+    from . import sweep as sw
+    from .report import write_sweep
+    if example:
+        typer.echo(sw.EXAMPLE, nl=False)
+        return
+    if file is None:
+        raise UserError("FILE: a sweep file is required (aircdpr sweep --example prints one)")
+    if workers < 1:
+        raise UserError(f"--workers: need at least 1, got {workers}")
+    spec = sw.load_sweep(file)
+    typer.echo(f"{len(spec.cases)} cases over {', '.join(f'{k} ({len(v)})' for k, v in spec.axes.items())}")
+    t0 = time.perf_counter()
+
+    def progress(s):
+        eta = s["eta_s"]
+        print(f"[sweep] {s['done']}/{s['total']} cases, {s['failed']} failed, "
+              f"{time.perf_counter() - t0:.0f} s elapsed, ~{eta:.0f} s left", file=sys.stderr, flush=True)
+
+    stats = sw.run_sweep(spec, out, scheduler=scheduler, workers=workers, progress=progress)
+    results, ds = sw.collect(spec, out)
+    files = write_sweep(results, ds, spec, out)
+    typer.echo(f"computed {stats['computed']}, skipped {stats['skipped']} (already done), failed {stats['failed']} "
+               f"in {stats['seconds']:.1f} s")
+    for key, path in files.items():
+        typer.echo(f"{key:>10s}: {path}")
+    if any(r["status"] != "ok" for r in results):
+        bad = [r for r in results if r["status"] != "ok"]
+        typer.echo(f"{len(bad)} case(s) failed; their errors are in sweep.csv and cases/", err=True)
+        raise typer.Exit(1)
+
+
 def main(argv: list[str] | None = None) -> int:
     """Console entry point: runs the app, turning bad input into one line on stderr."""
     try:
         rv = app(args=argv, standalone_mode=False, prog_name="aircdpr")
-    except (UserError, ParameterError, ValueError) as exc:
+    except (UserError, ParameterError, ValueError) as exc:  # SweepError is a ValueError
         print(f"aircdpr: error: {exc}", file=sys.stderr)
         return 2
     except typer.Exit as exc:

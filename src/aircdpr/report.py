@@ -509,3 +509,65 @@ def figure_mission_success(rows: list[dict], path: Path) -> None:
     fig.tight_layout()
     fig.savefig(path)
     plt.close(fig)
+
+
+# ---------------------------------------------------------------- sweeps
+
+def sweep_frame(results: list[dict], spec):
+    import pandas as pd
+    rows = []
+    for r in results:
+        row = {k.replace(".", "_"): v for k, v in r["case"].items()}
+        for k in ("status", "ctll_N", "cx_m", "cy_m", "cz_m", "objective", "E_m", "P_W", "S_m",
+                  "mission_success_rate", "error"):
+            if k in r or k in ("status",):
+                row[k] = r.get(k)
+        rows.append(row)
+    return pd.DataFrame(rows)
+
+
+def figure_sweep(ds, path: Path) -> None:
+    """The optimum against the swept parameters: lines for one axis, heat maps for two (further
+    axes fixed at their first value)."""
+    dims = list(ds["objective"].dims)
+    sel = {d: ds[d].values[0] for d in dims[2:]}
+
+    def lab(a):
+        return f"{a:g}" if isinstance(a, (int, float, np.integer, np.floating)) else str(a)
+    sub = ds.sel(sel) if sel else ds
+    fields = [("objective", "OBJ"), ("ctll_N", "optimal CTLL (N)"), ("cx_m", "optimal c_x (m)"),
+              ("cz_m", "optimal c_z (m)"), ("E_m", "E (m)"), ("P_W", "P (W)")]
+    fig, axes = plt.subplots(2, 3, figsize=(11, 6.2))
+    for ax, (f, label) in zip(axes.ravel(), fields):
+        v = sub[f].values
+        if len(dims) == 1:
+            ax.plot(range(v.size), v, "k-o", ms=4)
+            ax.set_xticks(range(v.size), [lab(a) for a in sub[dims[0]].values])
+            ax.set_xlabel(dims[0])
+            ax.set_ylabel(label)
+        else:
+            x, y = sub[dims[1]].values, sub[dims[0]].values
+            im = ax.imshow(v, origin="lower", aspect="auto", cmap="viridis")
+            ax.set_xticks(range(len(x)), [lab(a) for a in x])
+            ax.set_yticks(range(len(y)), [lab(a) for a in y])
+            ax.set_xlabel(dims[1])
+            ax.set_ylabel(dims[0])
+            for i in range(v.shape[0]):
+                for j in range(v.shape[1]):
+                    ax.text(j, i, f"{v[i, j]:.3g}", ha="center", va="center", fontsize=7, color="w")
+            fig.colorbar(im, ax=ax)
+            ax.grid(False)
+        ax.set_title(label)
+    title = "Optimum across the sweep" + (f" ({', '.join(f'{k}={lab(v)}' for k, v in sel.items())})" if sel else "")
+    fig.suptitle(title)
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
+
+
+def write_sweep(results, ds, spec, out: Path) -> dict[str, Path]:
+    out = Path(out)
+    _save_netcdf(ds, out / "sweep.nc")
+    _write_csv(sweep_frame(results, spec), out / "sweep.csv", float_format="%.9g")
+    figure_sweep(ds, out / "figure_sweep.png")
+    return {"sweep_nc": out / "sweep.nc", "sweep_csv": out / "sweep.csv", "figure": out / "figure_sweep.png"}

@@ -1,0 +1,66 @@
+"""Sweep throughput on Dask: cases per minute with 1 and 2 local workers, and the per-task
+overhead (a trivial task through the same cluster).
+
+Run: python bench/bench_sweep.py [--json FILE]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import tempfile
+import time
+from pathlib import Path
+
+from distributed import Client, LocalCluster
+
+from aircdpr.sweep import load_sweep, run_serial, run_sweep
+
+SWEEP = '''preset = "paper"
+[vary]
+"air.speed_mps" = [60.0, 70.0, 80.0, 90.0]
+"robot.pb_m" = [0.7, 0.8]
+[compute]
+ctll_step_N = 500.0
+'''
+
+
+def _noop(x):
+    return x
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--json")
+    args = ap.parse_args()
+    base = Path(tempfile.mkdtemp())
+    (base / "s.toml").write_text(SWEEP)
+    spec = load_sweep(base / "s.toml")
+    n = len(spec.cases)
+    t0 = time.perf_counter()
+    run_serial(spec)
+    serial = time.perf_counter() - t0
+    res = {"cases": n, "serial_cases_per_min": 60 * n / serial}
+    for w in (1, 2):
+        cluster = LocalCluster(n_workers=w, threads_per_worker=1, processes=True, dashboard_address=":0")
+        client = Client(cluster)
+        client.submit(_noop, 0).result()  # warm-up
+        t0 = time.perf_counter()
+        stats = run_sweep(spec, base / f"out{w}", client=client)
+        dt = time.perf_counter() - t0
+        assert stats["computed"] == n and stats["failed"] == 0
+        res[f"workers_{w}_cases_per_min"] = 60 * n / dt
+        t0 = time.perf_counter()
+        futs = client.map(_noop, range(500), pure=False)
+        client.gather(futs)
+        res[f"workers_{w}_overhead_per_task_ms"] = 1000 * (time.perf_counter() - t0) / 500
+        client.close()
+        cluster.close()
+    for k, v in res.items():
+        print(f"{k:>34s}: {v:.4g}" if isinstance(v, float) else f"{k:>34s}: {v}")
+    if args.json:
+        Path(args.json).write_text(json.dumps(res, indent=2))
+
+
+if __name__ == "__main__":
+    main()
