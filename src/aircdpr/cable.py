@@ -33,6 +33,7 @@ from typing import Literal
 import numpy as np
 from scipy.integrate import solve_ivp
 
+from .newton import damped_newton
 from .params import Params
 
 __all__ = [
@@ -396,74 +397,28 @@ def solve_cable(anchor: np.ndarray, end: np.ndarray, L0: np.ndarray, env: CableE
     if np.any(dist <= 0):
         raise ValueError("end: coincides with the anchor")
     tmin = 1e-9 * env.EA if min_tension_N is None else min_tension_N
-    t = _initial_end_force(chord, L, env) if t_B0 is None else \
+    t0 = _initial_end_force(chord, L, env) if t_B0 is None else \
         np.broadcast_to(np.asarray(t_B0, float), shape + (3,)).reshape(-1, 3).copy()
-    it = np.zeros(n, int)
-    conv = np.zeros(n, bool)
-    failed = np.zeros(n, bool)
-    reason = np.full(n, "", dtype=object)
     scale = np.maximum(dist, 1.0)
-    f, jac = cable_end_jacobian(t, L, env)
-    res = f - chord
-    rn = np.linalg.norm(res, axis=1)
-    active = np.ones(n, bool)
-    for _ in range(max_iter):
-        conv |= active & (rn <= tol * scale)
-        active &= ~conv
-        if not active.any():
-            break
-        idx = np.nonzero(active)[0]
-        it[idx] += 1
-        with np.errstate(all="ignore"):
-            try:
-                step = -np.linalg.solve(jac[idx], res[idx][..., None])[..., 0]
-            except np.linalg.LinAlgError:
-                step = -np.stack([np.linalg.lstsq(j, r, rcond=None)[0] for j, r in zip(jac[idx], res[idx])])
-        # backtracking: accept the first step that reduces |residual| and keeps |t_B| > 0
-        lam = np.ones(idx.size)
-        t_new = t[idx] + step
-        accepted = np.zeros(idx.size, bool)
-        f_new = np.empty((idx.size, 3))
-        j_new = np.empty((idx.size, 3, 3))
-        for _ls in range(30):
-            todo = ~accepted
-            if not todo.any():
-                break
-            cand = t[idx[todo]] + lam[todo, None] * step[todo]
-            fc, jc = cable_end_jacobian(cand, L[idx[todo]], env)
-            rc = np.linalg.norm(fc - chord[idx[todo]], axis=1)
-            good = np.isfinite(rc) & (rc < rn[idx[todo]] * (1 - 1e-4 * lam[todo]) + 1e-300) \
-                & (np.linalg.norm(cand, axis=1) > 0)
-            sub = np.nonzero(todo)[0]
-            ok = sub[good]
-            t_new[ok] = cand[good]
-            f_new[ok] = fc[good]
-            j_new[ok] = jc[good]
-            accepted[ok] = True
-            lam[sub[~good]] *= 0.5
-        stuck = ~accepted
-        if stuck.any():
-            # no decrease possible: a local minimum of |residual| or a singular point
-            s_idx = idx[stuck]
-            fin = np.isfinite(rn[s_idx])
-            conv_now = fin & (rn[s_idx] <= 1e3 * tol * scale[s_idx])
-            conv[s_idx[conv_now]] = True
-            fail = s_idx[~conv_now]
-            failed[fail] = True
-            reason[fail] = "line search failed: no descent (no equilibrium near this start)"
-            active[s_idx] = False
-        ok = idx[accepted]
-        t[ok] = t_new[accepted]
-        res[ok] = f_new[accepted] - chord[ok]
-        jac[ok] = j_new[accepted]
-        rn[ok] = np.linalg.norm(res[ok], axis=1)
-    conv |= active & (rn <= tol * scale)
-    out_of_iter = active & ~conv
-    reason[out_of_iter] = f"no convergence in {max_iter} iterations"
+
+    def evaluate(t, idx, jac):
+        if jac:
+            f, J = cable_end_jacobian(t, L[idx], env)
+            return f - chord[idx], J
+        return cable_end(t, L[idx], env) - chord[idx], None
+
+    def norm(F, idx):
+        return np.linalg.norm(F, axis=1)
+
+    t, F, conv, it, reason = damped_newton(
+        t0, evaluate, norm, lambda F, idx: norm(F, idx) <= tol * scale[idx], max_iter=max_iter,
+        admissible=lambda t, idx: np.linalg.norm(t, axis=1) > 0,
+        done_loose=lambda F, idx: norm(F, idx) <= 1e3 * tol * scale[idx])
+    rn = np.linalg.norm(F, axis=1)
     tmag = np.linalg.norm(t, axis=1)
     vanishing = conv & (tmag < tmin)
     conv &= ~vanishing
-    reason[vanishing] = f"rejected root: end tension {0:.0f}..{tmin:.3g} N vanishes (Eq. 7 undefined)"
+    reason[vanishing] = f"rejected root: end tension below {tmin:.3g} N (Eq. 7 undefined)"
     q = distributed_load(t, env)
     t_A = np.linalg.norm(t + q * L[:, None], axis=1)
     nonfinite = ~np.isfinite(rn)

@@ -25,6 +25,7 @@ import numpy as np
 
 from .cable import (CableEnv, _initial_end_force, cable_end, cable_end_jacobian, cable_env,
                     distributed_load)
+from .newton import damped_newton
 from .params import Params
 from .rod import rod_frame, rod_loads
 
@@ -211,72 +212,31 @@ def _residual(x, L, L0, anchors, pb, env: CableEnv, params: Params, jac: bool):
 
 
 def _newton(x, L, L0, anchors, pb, env, params, w, tol_m, tol_N, max_iter, t_floor):
-    """Damped batched Newton; returns x, converged, iterations, closure residual, moment residual,
-    reason. ``w`` weights the moment rows in the merit function (m per N)."""
-    n = x.shape[0]
-    F, J = _residual(x, L, L0, anchors, pb, env, params, True)
-    it = np.zeros(n, int)
-    conv = np.zeros(n, bool)
-    failed = np.zeros(n, bool)
-    reason = np.full(n, "", dtype=object)
+    """Damped batched Newton on the 14 equations; returns x, converged, iterations, closure
+    residual (m), moment residual (N m), reason. ``w`` weights the moment rows in the merit
+    function (m per N)."""
+    lever = L - pb
 
-    def merit(F):
+    def evaluate(xr, idx, jac):
+        return _residual(xr, L[idx], L0[idx], anchors, pb, env, params, jac)
+
+    def merit(F, idx):
         return np.sqrt((F[:, :12] ** 2).sum(-1) + ((w * F[:, 12:]) ** 2).sum(-1))
 
-    def done(F):
-        return (np.abs(F[:, :12]).max(-1) <= tol_m) & (np.abs(F[:, 12:]).max(-1) * (L - pb) <= tol_N)
+    def done(F, idx):
+        return (np.abs(F[:, :12]).max(-1) <= tol_m) & (np.abs(F[:, 12:]).max(-1) * lever[idx] <= tol_N)
 
-    m = merit(F)
-    for _ in range(max_iter):
-        conv |= ~failed & done(F)
-        active = ~conv & ~failed
-        if not active.any():
-            break
-        idx = np.nonzero(active)[0]
-        it[idx] += 1
-        with np.errstate(all="ignore"):
-            try:
-                step = -np.linalg.solve(J[idx], F[idx][..., None])[..., 0]
-            except np.linalg.LinAlgError:
-                step = -np.stack([np.linalg.lstsq(j, f, rcond=None)[0] for j, f in zip(J[idx], F[idx])])
-        lam = np.ones(idx.size)
-        pending = np.isfinite(step).all(-1)
-        bad_step = idx[~pending]
-        failed[bad_step] = True
-        reason[bad_step] = "singular Jacobian"
-        for _ls in range(25):
-            if not pending.any():
-                break
-            sub = idx[pending]
-            xc = x[sub] + lam[pending, None] * step[pending]
-            Fc, _ = _residual(xc, L[sub], L0[sub], anchors, pb, env, params, False)
-            mc = merit(Fc)
-            tmin = np.linalg.norm(xc[:, 2:].reshape(-1, 4, 3), axis=-1).min(-1)
-            good = np.isfinite(mc) & (mc < m[sub] * (1 - 1e-4 * lam[pending])) & (tmin > 0)
-            acc = sub[good]
-            x[acc] = xc[good]
-            pos = np.nonzero(pending)[0]
-            pending[pos[good]] = False
-            lam[pos[~good]] *= 0.5
-        stuck = idx[pending]
-        failed[stuck] = True
-        reason[stuck] = "line search failed: no descent from this start"
-        moved = idx[~pending & np.isfinite(step).all(-1)]
-        if moved.size:
-            Fm, Jm = _residual(x[moved], L[moved], L0[moved], anchors, pb, env, params, True)
-            F[moved], J[moved] = Fm, Jm
-            m[moved] = merit(Fm)
-    conv |= ~failed & done(F)
-    out = ~conv & ~failed
-    reason[out] = f"no convergence in {max_iter} iterations"
+    def tensions_positive(xr, idx):
+        return np.linalg.norm(xr[:, 2:].reshape(-1, 4, 3), axis=-1).min(-1) > 0
+
+    x, F, conv, it, reason = damped_newton(x, evaluate, merit, done, max_iter=max_iter,
+                                           admissible=tensions_positive, max_halvings=25)
     # a root where an end tension vanishes is spurious: Eq. (7) has no tangent there
-    tmin = np.linalg.norm(x[:, 2:].reshape(n, 4, 3), axis=-1).min(-1)
+    tmin = np.linalg.norm(x[:, 2:].reshape(-1, 4, 3), axis=-1).min(-1)
     spurious = conv & (tmin < t_floor)
     conv &= ~spurious
     reason[spurious] = "rejected spurious root: an end tension |t_B| vanishes (Eq. 7 undefined)"
-    res_m = np.abs(F[:, :12]).max(-1)
-    res_N = np.abs(F[:, 12:]).max(-1) * (L - pb)
-    return x, conv, it, res_m, res_N, reason
+    return x, conv, it, np.abs(F[:, :12]).max(-1), np.abs(F[:, 12:]).max(-1) * lever, reason
 
 
 def forward_statics(rod_length: np.ndarray, L0: np.ndarray, params: Params,

@@ -1,0 +1,91 @@
+"""Batched damped Newton: many small independent nonlinear systems solved at once.
+
+Written by hand because scipy's root finders take one system at a time (a per-point loop is
+60-170x slower here, see bench/); each system keeps its own step length, iteration count,
+convergence flag and reason, so one hard point never holds back or hides among the others.
+"""
+
+from __future__ import annotations
+
+from typing import Callable
+
+import numpy as np
+
+__all__ = ["damped_newton"]
+
+Evaluate = Callable[[np.ndarray, np.ndarray, bool], tuple[np.ndarray, np.ndarray | None]]
+RowTest = Callable[[np.ndarray, np.ndarray], np.ndarray]
+
+
+def _newton_step(J: np.ndarray, F: np.ndarray) -> np.ndarray:
+    with np.errstate(all="ignore"):
+        try:
+            return -np.linalg.solve(J, F[..., None])[..., 0]
+        except np.linalg.LinAlgError:  # a singular system somewhere in the batch: least squares
+            return -np.stack([np.linalg.lstsq(j, f, rcond=None)[0] for j, f in zip(J, F)])
+
+
+def damped_newton(x: np.ndarray, evaluate: Evaluate, merit: RowTest, done: RowTest, *, max_iter: int,
+                  admissible: RowTest | None = None, done_loose: RowTest | None = None,
+                  max_halvings: int = 30):
+    """Solve F_i(x_i) = 0 for every row i of ``x`` (n, k).
+
+    ``evaluate(x_rows, idx, jac)`` returns F (m, k) and, if ``jac``, J (m, k, k) for the rows
+    ``idx``; ``merit(F, idx)`` a scalar per row for the backtracking line search (Armijo,
+    halving); ``done(F, idx)`` the convergence test; ``admissible(x_rows, idx)`` rejects steps into
+    a forbidden region; ``done_loose(F, idx)`` accepts a row whose line search stalls close enough
+    to a root. Returns (x, F, converged, iterations, reason) with reason '' where converged.
+    """
+    x = np.array(x, float)
+    n = x.shape[0]
+    rows = np.arange(n)
+    F, J = evaluate(x, rows, True)
+    m = merit(F, rows)
+    it = np.zeros(n, int)
+    conv = np.zeros(n, bool)
+    failed = np.zeros(n, bool)
+    reason = np.full(n, "", dtype=object)
+    for _ in range(max_iter):
+        conv |= ~failed & done(F, rows)
+        active = ~conv & ~failed
+        if not active.any():
+            break
+        idx = np.nonzero(active)[0]
+        it[idx] += 1
+        step = _newton_step(J[idx], F[idx])
+        finite = np.isfinite(step).all(-1)
+        failed[idx[~finite]] = True
+        reason[idx[~finite]] = "singular Jacobian"
+        idx, step = idx[finite], step[finite]
+        lam = np.ones(idx.size)
+        pending = np.ones(idx.size, bool)
+        for _ls in range(max_halvings):
+            if not pending.any():
+                break
+            sub = idx[pending]
+            xc = x[sub] + lam[pending, None] * step[pending]
+            Fc, _ = evaluate(xc, sub, False)
+            mc = merit(Fc, sub)
+            good = np.isfinite(mc) & (mc < m[sub] * (1 - 1e-4 * lam[pending]))
+            if admissible is not None:
+                good &= admissible(xc, sub)
+            x[sub[good]] = xc[good]
+            pos = np.nonzero(pending)[0]
+            pending[pos[good]] = False
+            lam[pos[~good]] *= 0.5
+        stuck = idx[pending]
+        if stuck.size:
+            near = done_loose(F[stuck], stuck) if done_loose is not None else np.zeros(stuck.size, bool)
+            conv[stuck[near]] = True
+            failed[stuck[~near]] = True
+            reason[stuck[~near]] = "line search failed: no descent from this start"
+        moved = idx[~pending]
+        if moved.size:
+            Fm, Jm = evaluate(x[moved], moved, True)
+            F[moved], J[moved] = Fm, Jm
+            m[moved] = merit(Fm, moved)
+    conv |= ~failed & done(F, rows)
+    stalled = ~conv & ~failed
+    reason[stalled] = f"no convergence in {max_iter} iterations"
+    reason[conv] = ""
+    return x, F, conv, it, reason
