@@ -389,7 +389,6 @@ def solve_cable(anchor: np.ndarray, end: np.ndarray, L0: np.ndarray, env: CableE
     shape = np.broadcast_shapes(anchor.shape[:-1], end.shape[:-1], L0.shape)
     chord = np.broadcast_to(end - anchor, shape + (3,)).reshape(-1, 3)
     L = np.broadcast_to(L0, shape).reshape(-1)
-    n = L.size
     bad_len = ~np.isfinite(L) | (L <= 0)
     if np.any(bad_len):
         raise ValueError("L0: unstretched length must be finite and > 0")

@@ -34,6 +34,7 @@ __all__ = [
     "available_presets",
     "load_params",
     "parse_override",
+    "read_toml",
 ]
 
 
@@ -333,6 +334,17 @@ def _validate(tree: dict[str, Any], source: str) -> Params:
         raise ParameterError(f"{source}: " + "; ".join(msgs)) from None
 
 
+def read_toml(path: str | Path, error: type[ValueError] = ParameterError) -> dict[str, Any]:
+    """Parse a TOML file, or raise ``error`` naming the file (missing or malformed)."""
+    path = Path(path)
+    try:
+        return tomllib.loads(path.read_text())
+    except FileNotFoundError:
+        raise error(f"{path}: file not found") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise error(f"{path}: malformed TOML: {exc}") from None
+
+
 def load_params(preset: str | None = "paper", config: str | Path | None = None,
                 overrides: list[str] | dict[str, Any] | None = None) -> Params:
     """Load a parameter set.
@@ -350,12 +362,7 @@ def load_params(preset: str | None = "paper", config: str | Path | None = None,
     if config is not None:
         path = Path(config)
         source = str(path)
-        try:
-            user = tomllib.loads(path.read_text())
-        except FileNotFoundError:
-            raise ParameterError(f"{path}: file not found") from None
-        except tomllib.TOMLDecodeError as exc:
-            raise ParameterError(f"{path}: malformed TOML: {exc}") from None
+        user = read_toml(path)
         base = user.pop("preset", preset)
         if not isinstance(base, str):
             raise ParameterError(f"{path}: preset: must be a preset name")

@@ -26,7 +26,6 @@ import json
 import math
 import os
 import time
-import tomllib
 import traceback
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -34,7 +33,7 @@ from typing import Any, Callable
 
 import numpy as np
 
-from .params import ParameterError, Params, load_params
+from .params import ParameterError, Params, load_params, read_toml
 
 __all__ = ["SweepSpec", "load_sweep", "isa_density", "case_params", "evaluate_case", "run_sweep",
            "run_serial", "collect", "EXAMPLE", "SweepError"]
@@ -154,12 +153,7 @@ def load_sweep(path: str | Path) -> SweepSpec:
     """Read and validate a sweep file: every case's parameters are built and validated here, so a
     malformed file is refused before any work starts."""
     path = Path(path)
-    try:
-        tree = tomllib.loads(path.read_text())
-    except FileNotFoundError:
-        raise SweepError(f"{path}: file not found") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise SweepError(f"{path}: malformed TOML: {exc}") from None
+    tree = read_toml(path, SweepError)
     unknown = set(tree) - _TOP_KEYS
     if unknown:
         raise SweepError(f"{path}: unknown key(s) {', '.join(sorted(unknown))} (allowed: {', '.join(sorted(_TOP_KEYS))})")
