@@ -25,7 +25,7 @@ ctll_step_N = 500.0
 def client():
     from distributed import Client, LocalCluster
     cluster = LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=":0")
-    c = Client(cluster)
+    c = Client(cluster, set_as_default=False)
     yield c
     c.close()
     cluster.close()
@@ -62,7 +62,7 @@ def test_parallel_equals_serial_and_rerun_computes_nothing(small, tmp_path, clie
 def test_killed_worker_still_gives_every_case(small, tmp_path):
     from distributed import Client, LocalCluster
     cluster = LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=":0")
-    c = Client(cluster)
+    c = Client(cluster, set_as_default=False)
     killed = []
     try:
         def kill_one(i, res):
@@ -130,3 +130,16 @@ def test_sweep_cli_example_and_outputs(tmp_path, capsys):
     ds.close()
     assert (out / "figure_sweep.png").stat().st_size > 10_000
     assert not list((out / "cases").glob(".*tmp"))
+
+
+def test_existing_scheduler_by_address_and_mission_column(tmp_path, client):
+    f = tmp_path / "m.toml"
+    f.write_text('preset = "paper"\n[vary]\n"robot.pb_m" = [0.8]\n[compute]\nctll_step_N = 750.0\n'
+                 'mission = true\nmission_runs = 30\nmission_seed = 4\n')
+    spec = load_sweep(f)
+    stats = run_sweep(spec, tmp_path / "o", scheduler=client.scheduler.address)  # no other change
+    assert stats["computed"] == 1 and stats["failed"] == 0
+    results, ds = collect(spec, tmp_path / "o")
+    assert 0.0 <= results[0]["mission_success_rate"] <= 1.0
+    assert results[0]["mission_success_rate"] == run_serial(spec)[0]["mission_success_rate"]  # seeded
+    assert "mission_success_rate" in ds

@@ -249,14 +249,16 @@ def render_html(out: Path, params: Params) -> Path:
         h.append("<tr>" + "".join(cells) + "</tr>")
     h.append("</table>")
     h.append("<h3>Table 2: distance of p1..p6 from C0 (m)</h3><table><tr><th>config</th><th>|t_B| (kN)</th>" + "".join(
-        f"<th>p{i} paper</th><th>p{i} ours</th><th>exact</th>" for i in range(1, 7)) + "</tr>")
+        f"<th>p{i} paper</th><th>p{i} ours</th><th>exact</th><th>dev (m)</th>" for i in range(1, 7)) + "</tr>")
     for cfg, paper_row in paper_values.TABLE2_M.items():
         if cfg not in t2.index:
             continue
         cells = [f"<td class='txt'>{cfg}</td>", _ours(float(t2.loc[cfg, 'tension_kN']), f"table2.csv#{cfg}/tension_kN")]
         for i, pv in enumerate(paper_row, 1):
-            cells += [f"<td>{pv:g}</td>", _ours(float(t2.loc[cfg, f"p{i}_m"]), f"table2.csv#{cfg}/p{i}_m"),
-                      _ours(float(t2x.loc[cfg, f"p{i}_m"]), f"table2_exact.csv#{cfg}/p{i}_m")]
+            o = float(t2.loc[cfg, f"p{i}_m"])
+            cells += [f"<td>{pv:g}</td>", _ours(o, f"table2.csv#{cfg}/p{i}_m"),
+                      _ours(float(t2x.loc[cfg, f"p{i}_m"]), f"table2_exact.csv#{cfg}/p{i}_m"),
+                      f'<td class="dev">{o - pv:+.3f}</td>']
         h.append("<tr>" + "".join(cells) + "</tr>")
     h.append("</table>")
     h.append(_img(out, "figure10.png", "Figure 10: cable configurations for different airflow velocities"))
@@ -276,12 +278,13 @@ def render_html(out: Path, params: Params) -> Path:
                  + f"<td>{pv['P_W']:g}</td>" + _ours(float(row.P_W), f"table4_designs.csv#{i}/P_W")
                  + _dev(float(row.P_W), pv["P_W"]) + "</tr>")
     h.append("</table><h3>CTLL at which the error levels off (Figure 13)</h3><table><tr><th>point</th>"
-             "<th>paper (N)</th><th>ours (N)</th></tr>")
+             "<th>paper (N)</th><th>ours (N)</th><th>dev (N)</th></tr>")
     for name, pv in paper_values.ERROR_PLATEAU_CTLL_N.items():
         sub = refs[refs.point == name]
         idx = int(sub.index[0])
         h.append(f"<tr><td class='txt'>{name}</td><td>{pv:g}</td>"
-                 + _ours(float(sub.plateau_ctll_N.iloc[0]), f"reference_points.csv#{idx}/plateau_ctll_N") + "</tr>")
+                 + _ours(float(sub.plateau_ctll_N.iloc[0]), f"reference_points.csv#{idx}/plateau_ctll_N")
+                 + f'<td class="dev">{float(sub.plateau_ctll_N.iloc[0]) - pv:+g}</td></tr>')
     h.append("</table>")
     for f, cap in (("figure12.png", "Figure 12: position error distribution under different CTLL"),
                    ("figure13.png", "Figure 13: errors and cable tensions vs CTLL at C1, C2, C3"),

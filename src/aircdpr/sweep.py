@@ -272,19 +272,20 @@ def run_sweep(spec: SweepSpec, out: Path, client=None, scheduler: str | None = N
         stats["seconds"] = 0.0
         return stats
     own_cluster = None
-    address = scheduler or os.environ.get("DASK_SCHEDULER_ADDRESS")
+    own_client = client is None  # a client we open we also close (a leaked default client would
+    address = scheduler or os.environ.get("DASK_SCHEDULER_ADDRESS")  # capture later xarray writes)
     if client is None:
         if address:
-            client = Client(address)
+            client = Client(address, set_as_default=False)
         else:
             own_cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
                                        dashboard_address=":0")
-            client = Client(own_cluster)
+            client = Client(own_cluster, set_as_default=False)
     try:
         futures = {client.submit(_safe_case, spec, c, key=f"case-{i}-{case_id(spec, c)}", retries=retries,
                                  pure=False): (i, c) for i, c in todo}
         done_times = []
-        for fut in as_completed(futures):
+        for fut in as_completed(futures, loop=client.loop):
             i, c = futures[fut]
             try:
                 res = fut.result()
@@ -302,8 +303,9 @@ def run_sweep(spec: SweepSpec, out: Path, client=None, scheduler: str | None = N
                 progress({"done": n + stats["skipped"], "total": stats["total"], "failed": stats["failed"],
                           "eta_s": (len(todo) - n) / rate if rate > 0 else float("nan")})
     finally:
-        if own_cluster is not None:
+        if own_client:
             client.close()
+        if own_cluster is not None:
             own_cluster.close()
     stats["seconds"] = time.perf_counter() - t0
     return stats
