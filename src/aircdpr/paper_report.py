@@ -197,6 +197,27 @@ def _img(out: Path, name: str, caption: str) -> str:
             f'(<a href="{html.escape(name)}">{html.escape(name)}</a>)</figcaption></figure>')
 
 
+def _cable_table(title, paper, ours, exact, stem, xcol, xlabel, col, relative: bool) -> str:
+    """A published table in long form: per configuration, rows paper / ours / exact model / dev."""
+    h = [f"<h3>{title}</h3><table><tr><th>config</th><th>{xlabel}</th><th></th>"
+         + "".join(f"<th>p{i}</th>" for i in range(1, 7)) + "</tr>"]
+    for cfg, prow in paper.items():
+        if cfg not in ours.index:
+            continue
+        vals = [float(ours.loc[cfg, col.format(i=i)]) for i in range(1, 7)]
+        x = _ours(float(ours.loc[cfg, xcol]), f"{stem}.csv#{cfg}/{xcol}").replace("<td", "<td rowspan='4'", 1)
+        h.append(f"<tr><td class='txt' rowspan='4'>{cfg}</td>{x}"
+                 "<td class='txt'>paper</td>" + "".join(f"<td>{v:g}</td>" for v in prow) + "</tr>")
+        h.append("<tr><td class='txt'>ours</td>" + "".join(
+            _ours(v, f"{stem}.csv#{cfg}/{col.format(i=i)}") for i, v in enumerate(vals, 1)) + "</tr>")
+        h.append("<tr><td class='txt'>exact model</td>" + "".join(
+            _ours(float(exact.loc[cfg, col.format(i=i)]), f"{stem}_exact.csv#{cfg}/{col.format(i=i)}")
+            for i in range(1, 7)) + "</tr>")
+        devs = [(_dev(v, pv) if relative else f'<td class="dev">{v - pv:+.3f}</td>') for v, pv in zip(vals, prow)]
+        h.append("<tr><td class='txt'>dev" + ("" if relative else " (m)") + "</td>" + "".join(devs) + "</tr>")
+    return "".join(h) + "</table>"
+
+
 def _flatten(tree, prefix=""):
     for k, v in tree.items():
         key = f"{prefix}{k}"
@@ -224,7 +245,7 @@ def render_html(out: Path, params: Params) -> Path:
              "table{border-collapse:collapse;margin:0.8em 0;font-size:0.9em}"
              "td,th{border:1px solid #bbb;padding:3px 7px;text-align:right}th{background:#eee}"
              "td.ours{background:#eef6ee}td.dev{color:#555}td.txt{text-align:left}"
-             "figure{margin:1em 0}img{max-width:100%}figcaption{font-size:0.85em;color:#444}"
+             "figure{margin:1em 0}img{max-width:100%;width:780px}figcaption{font-size:0.85em;color:#444}"
              "</style></head><body>")
     h.append("<h1>aircdpr: UAV aerial recovery CDPR, the paper reproduced</h1>")
     h.append(f"<p>Parameters: {html.escape(meta['source'])} (name <code>{html.escape(meta['preset_name'])}</code>). "
@@ -235,32 +256,11 @@ def render_html(out: Path, params: Params) -> Path:
              "back from the files beside this page.</p>")
 
     # Table 1
-    h.append("<h2>Cable model (Section 4.1)</h2><h3>Table 1: relative scale d<sup>1j</sup>/d<sup>01</sup> (%)</h3>")
-    h.append("<table><tr><th>config</th><th>v (m/s)</th>" + "".join(
-        f"<th>p{i} paper</th><th>p{i} ours</th><th>exact model</th><th>dev</th>" for i in range(1, 7)) + "</tr>")
-    for cfg, paper_row in paper_values.TABLE1_PCT.items():
-        if cfg not in t1.index:
-            continue
-        cells = [f"<td class='txt'>{cfg}</td>", _ours(float(t1.loc[cfg, 'v_mps']), f"table1.csv#{cfg}/v_mps")]
-        for i, pv in enumerate(paper_row, 1):
-            o = float(t1.loc[cfg, f"p{i}"])
-            cells += [f"<td>{pv:g}</td>", _ours(o, f"table1.csv#{cfg}/p{i}"),
-                      _ours(float(t1x.loc[cfg, f"p{i}"]), f"table1_exact.csv#{cfg}/p{i}"), _dev(o, pv)]
-        h.append("<tr>" + "".join(cells) + "</tr>")
-    h.append("</table>")
-    h.append("<h3>Table 2: distance of p1..p6 from C0 (m)</h3><table><tr><th>config</th><th>|t_B| (kN)</th>" + "".join(
-        f"<th>p{i} paper</th><th>p{i} ours</th><th>exact</th><th>dev (m)</th>" for i in range(1, 7)) + "</tr>")
-    for cfg, paper_row in paper_values.TABLE2_M.items():
-        if cfg not in t2.index:
-            continue
-        cells = [f"<td class='txt'>{cfg}</td>", _ours(float(t2.loc[cfg, 'tension_kN']), f"table2.csv#{cfg}/tension_kN")]
-        for i, pv in enumerate(paper_row, 1):
-            o = float(t2.loc[cfg, f"p{i}_m"])
-            cells += [f"<td>{pv:g}</td>", _ours(o, f"table2.csv#{cfg}/p{i}_m"),
-                      _ours(float(t2x.loc[cfg, f"p{i}_m"]), f"table2_exact.csv#{cfg}/p{i}_m"),
-                      f'<td class="dev">{o - pv:+.3f}</td>']
-        h.append("<tr>" + "".join(cells) + "</tr>")
-    h.append("</table>")
+    h.append("<h2>Cable model (Section 4.1)</h2>")
+    h.append(_cable_table("Table 1: relative scale d<sup>1j</sup>/d<sup>01</sup> (%)", paper_values.TABLE1_PCT,
+                          t1, t1x, "table1", "v_mps", "v (m/s)", "p{i}", relative=True))
+    h.append(_cable_table("Table 2: distance of p1..p6 from C0 (m)", paper_values.TABLE2_M,
+                          t2, t2x, "table2", "tension_kN", "|t_B| (kN)", "p{i}_m", relative=False))
     h.append(_img(out, "figure10.png", "Figure 10: cable configurations for different airflow velocities"))
     h.append(_img(out, "figure11.png", "Figure 11: cable configurations under different tensions"))
     h.append(_img(out, "figure_model_comparison.png",
