@@ -5,6 +5,15 @@ from aircdpr.cable import cable_env
 from aircdpr.params import load_params
 
 
+@pytest.fixture(scope="session", autouse=True)
+def _private_cache(tmp_path_factory):
+    """Tests never write the user's cache (~/.cache/aircdpr)."""
+    mp = pytest.MonkeyPatch()
+    mp.setenv("AIRCDPR_CACHE_DIR", str(tmp_path_factory.mktemp("aircdpr-cache")))
+    yield
+    mp.undo()
+
+
 @pytest.fixture(scope="session")
 def paper():
     return load_params("paper")

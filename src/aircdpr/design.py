@@ -21,6 +21,7 @@ import hashlib
 import json
 import os
 import tempfile
+import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -118,12 +119,15 @@ def design_database(params: Params, ctll_levels=None, cache_dir: Path | str | No
             progress(1)
     db = DesignDatabase(centers, levels, E, P, V, key, False, failed)
     if use_cache:
-        cache.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(dir=cache, suffix=".npz.tmp")
-        os.close(fd)
-        with open(tmp, "wb") as f:
-            np.savez(f, centers=centers, ctll=levels, E=E, P=P, valid=V, key=key, failed_points=failed)
-        os.replace(tmp, path)
+        try:
+            cache.mkdir(parents=True, exist_ok=True)
+            fd, tmp = tempfile.mkstemp(dir=cache, suffix=".npz.tmp")
+            os.close(fd)
+            with open(tmp, "wb") as f:
+                np.savez(f, centers=centers, ctll=levels, E=E, P=P, valid=V, key=key, failed_points=failed)
+            os.replace(tmp, path)
+        except OSError as exc:  # an unwritable cache costs time, never the result
+            warnings.warn(f"design database not cached in {cache}: {exc}", stacklevel=2)
     return db
 
 
