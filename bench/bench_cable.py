@@ -5,31 +5,19 @@ Run: python bench/bench_cable.py [--json FILE]
 
 from __future__ import annotations
 
-import argparse
-import json
-import platform
-import time
 
 import numpy as np
 from scipy.optimize import root
 
+from _util import best_of, emit, parse_args
 from aircdpr.cable import cable_end, cable_env, solve_cable
 from aircdpr.params import load_params
 
 
-def best_of(fn, repeat=5):
-    times = []
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t0)
-    return min(times)
 
 
 def main() -> None:
-    ap = argparse.ArgumentParser()
-    ap.add_argument("--json")
-    args = ap.parse_args()
+    args = parse_args()
     env = cable_env(load_params("paper"))
     rng = np.random.default_rng(0)
     n_end, n_inv, n_loop = 100_000, 10_000, 300
@@ -53,7 +41,6 @@ def main() -> None:
         return ok
     t_root = best_of(loop, repeat=1)
     res = {
-        "machine": f"{platform.processor() or platform.machine()}, {__import__('os').cpu_count()} cores",
         "closed_form_end_points_per_s": end_rate,
         "closed_form_loop_per_s": end_loop_rate,
         "inverse_solves_per_s": n_inv / t_inv,
@@ -61,13 +48,9 @@ def main() -> None:
         "inverse_mean_iterations": float(sol.iterations.mean()),
         "inverse_scipy_root_loop_per_s": n_loop / t_root,
     }
-    for k, v in res.items():
-        print(f"{k:>34s}: {v:,.4g}" if isinstance(v, float) else f"{k:>34s}: {v}")
+    emit(res, args.json, 34)
     print(f"{'speed-up closed form':>34s}: {end_rate / end_loop_rate:,.0f}x")
     print(f"{'speed-up inverse':>34s}: {res['inverse_solves_per_s'] / res['inverse_scipy_root_loop_per_s']:,.0f}x")
-    if args.json:
-        with open(args.json, "w") as f:
-            json.dump(res, f, indent=2)
 
 
 if __name__ == "__main__":

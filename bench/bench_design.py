@@ -6,11 +6,10 @@ Run: python bench/bench_design.py [--json FILE]
 
 from __future__ import annotations
 
-import argparse
-import json
 import tempfile
 import time
 
+from _util import emit, parse_args
 from aircdpr.design import design_database, exhaustive, genetic, nsga2, objective
 from aircdpr.params import load_params
 
@@ -22,9 +21,7 @@ def timed(fn):
 
 
 def main() -> None:
-    ap = argparse.ArgumentParser()
-    ap.add_argument("--json")
-    args = ap.parse_args()
+    args = parse_args()
     p = load_params("paper", overrides=["analysis.power_kinematics=b_with_p"])
     res = {}
     for method in ("exhaustive", "ga", "nsga2"):
@@ -41,11 +38,7 @@ def main() -> None:
             res[f"{method}_{state}_database_s"] = t_db
             res[f"{method}_{state}_search_s"] = t_m
             assert db.from_cache == (state == "warm")
-    for k, v in res.items():
-        print(f"{k:>30s}: {v:.4f}")
-    if args.json:
-        with open(args.json, "w") as f:
-            json.dump(res, f, indent=2)
+    emit(res, args.json, 30)
 
 
 if __name__ == "__main__":

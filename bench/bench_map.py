@@ -6,28 +6,20 @@ Run: python bench/bench_map.py [--json FILE]
 
 from __future__ import annotations
 
-import argparse
 import cProfile
-import json
 import pstats
 import time
 
 import numpy as np
 from scipy.optimize import root
 
+from _util import best_of, emit, parse_args
 from aircdpr.cable import cable_env
 from aircdpr.params import load_params
 from aircdpr.statics import _residual, tension_distribution
 from aircdpr.workspace import evaluate_points, workspace_grid, workspace_map
 
 
-def best_of(fn, repeat=3):
-    t = []
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        fn()
-        t.append(time.perf_counter() - t0)
-    return min(t)
 
 
 def scipy_loop(P, ctll, params):
@@ -51,9 +43,7 @@ def scipy_loop(P, ctll, params):
 
 
 def main() -> None:
-    ap = argparse.ArgumentParser()
-    ap.add_argument("--json")
-    args = ap.parse_args()
+    args = parse_args()
     p = load_params("paper")
     grid = workspace_grid(p)
     evaluate_points(grid, 1000.0, p)  # warm-up (imports, caches)
@@ -72,8 +62,7 @@ def main() -> None:
         "scipy_root_loop_one_map_s_extrapolated": t_loop,
         "scipy_vs_ours_max_error_difference_m": float(np.nanmax(np.abs(e_loop - e_ours))),
     }
-    for k, v in res.items():
-        print(f"{k:>42s}: {v:.4g}" if isinstance(v, float) else f"{k:>42s}: {v}")
+    emit(res, args.json, 42)
     print(f"{'speed-up vs per-point loop':>42s}: {t_loop / t_one:.0f}x")
     prof = cProfile.Profile()
     prof.enable()
@@ -83,9 +72,6 @@ def main() -> None:
     pstats.Stats(prof).sort_stats("cumulative").print_stats(r"aircdpr.*(evaluate_points|tension_distribution|"
                                                             r"forward_statics|_newton|_residual|cable_end_jacobian|"
                                                             r"cable_end\b|rod_loads|solve|drive_power|cable_speeds)", 14)
-    if args.json:
-        with open(args.json, "w") as f:
-            json.dump(res, f, indent=2)
 
 
 if __name__ == "__main__":

@@ -6,20 +6,17 @@ Run: python bench/bench_mission.py [--json FILE]
 
 from __future__ import annotations
 
-import argparse
-import json
 import time
 
 import numpy as np
 
+from _util import emit, parse_args
 from aircdpr.mission import KalmanTracker, monte_carlo, recovery_design, scenario_from_params
 from aircdpr.params import load_params
 
 
 def main() -> None:
-    ap = argparse.ArgumentParser()
-    ap.add_argument("--json")
-    args = ap.parse_args()
+    args = parse_args()
     p = load_params("paper")
     t0 = time.perf_counter()
     d = recovery_design(p, (-3.4, 0.0, 4.3), 500.0, "optimal")
@@ -54,12 +51,8 @@ def main() -> None:
     t_fp = time.perf_counter() - t0
     res = {"design_field_s": t_design, "monte_carlo_1000_runs_s": t_mc, "success_rate": r.success_rate,
            "kalman_ours_filter_steps_per_s": n * steps / t_ours, "kalman_filterpy_filter_steps_per_s": n * steps / t_fp}
-    for k, v in res.items():
-        print(f"{k:>36s}: {v:,.4g}")
+    emit(res, args.json, 36)
     print(f"{'vectorised / filterpy':>36s}: {t_fp / t_ours:,.0f}x")
-    if args.json:
-        with open(args.json, "w") as f:
-            json.dump(res, f, indent=2)
 
 
 if __name__ == "__main__":

@@ -5,13 +5,14 @@ Run: python bench/bench_report.py [--json FILE]
 
 from __future__ import annotations
 
-import argparse
 import json
 import subprocess
 import sys
 import tempfile
 import time
 from pathlib import Path
+
+from _util import emit, parse_args
 
 
 def run(out: Path, cache: Path) -> float:
@@ -22,20 +23,15 @@ def run(out: Path, cache: Path) -> float:
 
 
 def main() -> None:
-    ap = argparse.ArgumentParser()
-    ap.add_argument("--json")
-    args = ap.parse_args()
+    args = parse_args()
     base = Path(tempfile.mkdtemp())
     cold = run(base / "cold", base / "cache")
     steps = json.loads((base / "cold" / "run.json").read_text())["timings_s"]
     warm = run(base / "warm", base / "cache")
-    res = {"report_cold_cache_s": cold, "report_warm_cache_s": warm, "steps_cold_s": steps}
-    print(f"report, cold cache: {cold:.1f} s (target <= 90 s)")
-    print(f"report, warm cache: {warm:.1f} s")
+    res = {"report_cold_cache_s (target <= 90)": cold, "report_warm_cache_s": warm}
+    emit(res, args.json, 42, extra={"steps_cold_s": steps})
     for k, v in steps.items():
-        print(f"  {k:>42s}: {v:.2f} s")
-    if args.json:
-        Path(args.json).write_text(json.dumps(res, indent=2))
+        print(f"  {k:>40s}: {v:.2f} s")
 
 
 if __name__ == "__main__":

@@ -6,14 +6,13 @@ Run: python bench/bench_sweep.py [--json FILE]
 
 from __future__ import annotations
 
-import argparse
-import json
 import tempfile
 import time
 from pathlib import Path
 
 from distributed import Client, LocalCluster
 
+from _util import emit, parse_args
 from aircdpr.sweep import load_sweep, run_serial, run_sweep
 
 SWEEP = '''preset = "paper"
@@ -30,9 +29,7 @@ def _noop(x):
 
 
 def main() -> None:
-    ap = argparse.ArgumentParser()
-    ap.add_argument("--json")
-    args = ap.parse_args()
+    args = parse_args()
     base = Path(tempfile.mkdtemp())
     (base / "s.toml").write_text(SWEEP)
     spec = load_sweep(base / "s.toml")
@@ -56,10 +53,7 @@ def main() -> None:
         res[f"workers_{w}_overhead_per_task_ms"] = 1000 * (time.perf_counter() - t0) / 500
         client.close()
         cluster.close()
-    for k, v in res.items():
-        print(f"{k:>34s}: {v:.4g}" if isinstance(v, float) else f"{k:>34s}: {v}")
-    if args.json:
-        Path(args.json).write_text(json.dumps(res, indent=2))
+    emit(res, args.json, 34)
 
 
 if __name__ == "__main__":
