@@ -142,7 +142,9 @@ def run_report(params: Params, out: Path, steps: ReportSteps | None = None, prog
     meta = {"aircdpr": __version__, "source": source, "preset_name": params.name, "timings_s": timings,
             "seeds": {"ga": steps.ga_seed, "nsga2": steps.nsga2_seed}, "ctll_levels_N": levels,
             "versions": _versions(), "generated": time.strftime("%Y-%m-%d %H:%M:%S %Z"),
-            "database_from_cache": db.from_cache, "failed_points": int(sum((~m.valid).sum() for m in maps))}
+            "database_from_cache": db.from_cache, "failed_points": int(sum((~m.valid).sum() for m in maps)),
+            "cable_study_parameters": "the run's own [cable_test] section" if params.cable_test is not None
+            else "preset 'paper-cable-test' (the Section 4.1 cable; the design's parameters have no [cable_test])"}
     write_json(out / "run.json", meta)
     progress("HTML", 0, 1)
     path = render_html(out, p)
@@ -256,7 +258,8 @@ def render_html(out: Path, params: Params) -> Path:
              "back from the files beside this page.</p>")
 
     # Table 1
-    h.append("<h2>Cable model (Section 4.1)</h2>")
+    h.append("<h2>Cable model (Section 4.1)</h2>"
+             f"<p>Parameters of the cable study: {html.escape(meta['cable_study_parameters'])}.</p>")
     h.append(_cable_table("Table 1: relative scale d<sup>1j</sup>/d<sup>01</sup> (%)", paper_values.TABLE1_PCT,
                           t1, t1x, "table1", "v_mps", "v (m/s)", "p{i}", relative=True))
     h.append(_cable_table("Table 2: distance of p1..p6 from C0 (m)", paper_values.TABLE2_M,
