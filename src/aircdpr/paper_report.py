@@ -284,6 +284,8 @@ def render_html(out: Path, params: Params) -> Path:
              "<th>paper (N)</th><th>ours (N)</th><th>dev (N)</th></tr>")
     for name, pv in paper_values.ERROR_PLATEAU_CTLL_N.items():
         sub = refs[refs.point == name]
+        if sub.empty:  # a configuration with other reference points
+            continue
         idx = int(sub.index[0])
         h.append(f"<tr><td class='txt'>{name}</td><td>{pv:g}</td>"
                  + _ours(float(sub.plateau_ctll_N.iloc[0]), f"reference_points.csv#{idx}/plateau_ctll_N")

@@ -157,8 +157,17 @@ class WorkspaceParams(_Model):
     z_min_m: float = Field(gt=0, description="S_l, minimum P_z [m] (constraint 2)")
     rope_angle_max_deg: float = Field(gt=0, lt=90, description="|atan(P_y/P_z)| limit (constraint 3)")
     interception_size_m: tuple[float, float, float] = Field(description="l_x, l_y, l_z [m]")
+    reference_points_m: dict[str, tuple[float, float, float]] = Field(
+        description="named points whose error and tensions are swept over the CTLL (Figure 13) [m]")
 
     _s = field_validator("interception_size_m", mode="before")(classmethod(lambda cls, v: _vec3(v)))
+
+    @field_validator("reference_points_m", mode="before")
+    @classmethod
+    def _refs(cls, v):
+        if not isinstance(v, dict) or not v:
+            raise ValueError("needs at least one named point, e.g. {C1 = [4.8, 0.0, 2.5]}")
+        return {str(k): _vec3(x) for k, x in v.items()}
 
     @field_validator("interception_size_m")
     @classmethod

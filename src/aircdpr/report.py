@@ -246,7 +246,7 @@ def reference_sweep(params: Params, levels=None):
     """Error and cable tensions vs CTLL at the reference points C1, C2, C3 (Figure 13)."""
     from .workspace import evaluate_points, reference_points
     levels = np.asarray(params.analysis.ctll_levels_N if levels is None else levels, float)
-    refs = reference_points()
+    refs = reference_points(params)
     P = np.stack(list(refs.values()))
     out = {}
     res = [evaluate_points(P, c, params) for c in levels]

@@ -93,9 +93,10 @@ def interception_space(center, params: Params) -> np.ndarray:
     return pts
 
 
-def reference_points() -> dict[str, np.ndarray]:
-    """The three reference points of Figure 13 [m]."""
-    return {"C1": np.array([4.8, 0.0, 2.5]), "C2": np.array([-4.8, 0.0, 2.5]), "C3": np.array([0.0, 0.0, 5.7])}
+def reference_points(params: Params) -> dict[str, np.ndarray]:
+    """The named reference points of ``workspace.reference_points_m`` (Figure 13: C1, C2, C3) [m]."""
+    params.require("workspace")
+    return {k: np.array(v) for k, v in params.workspace.reference_points_m.items()}
 
 
 def cable_speeds(P: np.ndarray, params: Params, kinematics: str | None = None) -> np.ndarray:
