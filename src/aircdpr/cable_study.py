@@ -30,6 +30,11 @@ class CableStudy:
     end_force_N: float
     l_obs: np.ndarray
 
+    @property
+    def straight_env(self) -> CableEnv:
+        """The environment of C0: no weight, no airflow (the straight elastic cable)."""
+        return dataclasses.replace(self.env, weight=np.zeros(3))
+
 
 def cable_study(params: Params) -> CableStudy:
     params.require("cable_test")
@@ -46,8 +51,7 @@ def cable_study(params: Params) -> CableStudy:
 
 
 def _straight(study: CableStudy, tension: float) -> np.ndarray:
-    env = dataclasses.replace(study.env, weight=np.zeros(3))
-    return cable_profile(tension * study.direction, study.L0, study.l_obs, env).xyz_m
+    return cable_profile(tension * study.direction, study.L0, study.l_obs, study.straight_env).xyz_m
 
 
 def _shape(study: CableStudy, tension, speed, model: str) -> np.ndarray:

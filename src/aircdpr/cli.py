@@ -56,6 +56,12 @@ def _positive(value: float, name: str) -> float:
     return value
 
 
+def _nonnegative(value: float, name: str) -> float:
+    if not np.isfinite(value) or value < 0:
+        raise UserError(f"{name}: must be a finite number >= 0, got {value}")
+    return value
+
+
 def _emit(obj) -> None:
     from .report import _jsonable
     typer.echo(json.dumps(obj, indent=2, default=_jsonable))
@@ -137,8 +143,7 @@ def map_cmd(
     params = _params(preset, config, set_).require("robot", "rod_fit", "workspace", "analysis")
     levels = list(ctll) if ctll else [0.0, 500.0, 1000.0, 1500.0]
     for c in levels:
-        if not np.isfinite(c) or c < 0:
-            raise UserError(f"--ctll: must be a finite number >= 0, got {c}")
+        _nonnegative(c, "--ctll")
     if point is not None:
         P = parse_vector(point, "--point")
         if not in_workspace(P, params):
@@ -326,11 +331,11 @@ def mission_cmd(
     params = _params(preset, config, set_).require("robot", "rod_fit", "workspace", "analysis", "design", "mission")
     if runs < 1:
         raise UserError(f"--runs: need at least 1, got {runs}")
-    if ctll is not None and (not np.isfinite(ctll) or ctll < 0):
-        raise UserError(f"--ctll: must be a finite number >= 0, got {ctll}")
+    if ctll is not None:
+        _nonnegative(ctll, "--ctll")
+    if gust_rms is not None:
+        _nonnegative(gust_rms, "--gust-rms")
     over = {} if gust_rms is None else {"gust_rms_m": gust_rms}
-    if gust_rms is not None and (not np.isfinite(gust_rms) or gust_rms < 0):
-        raise UserError(f"--gust-rms: must be a finite number >= 0, got {gust_rms}")
     scenario = ms.scenario_from_params(params, **over)
     optimum = None
 
@@ -364,8 +369,9 @@ def mission_cmd(
                "seeding": "per-run seeds = SeedSequence(seed).spawn(runs)[i].generate_state(1, uint64)[0]; "
                           "each run draws from numpy.random.default_rng(its seed)"}
     sweep_rows = []
-    designs = {"initial": ms.design_from_params(params, "initial", ctll),
-               "optimal": ms.design_from_params(params, "optimal", ctll, optimum=get_optimum())}
+    designs = {label: d if d.label == label else
+               ms.design_from_params(params, label, ctll, optimum=get_optimum() if label == "optimal" else None)
+               for label in ("initial", "optimal")}  # the flown design is not built twice
     gusts = sorted({0.0, 0.025, 0.05, 0.1, 0.2, 0.4} | ({gust_rms} if gust_rms is not None else set()))
     with _progress(len(gusts) * 2, "success vs gust") as bar:
         for label, dd in designs.items():

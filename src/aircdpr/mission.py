@@ -42,7 +42,7 @@ from .workspace import evaluate_points
 
 __all__ = ["OUTCOMES", "RecoveryDesign", "recovery_design", "Scenario", "scenario_from_params",
            "KalmanTracker", "camera_model", "simulate_runs", "monte_carlo", "MissionResult",
-           "wilson_interval", "run_seeds"]
+           "wilson_interval", "run_seeds", "design_from_params"]
 
 OUTCOMES = ("captured", "missed_lateral", "missed_vertical", "outside_interception_space", "not_acquired")
 
@@ -388,5 +388,3 @@ def design_from_params(params: Params, which: str | np.ndarray | tuple, ctll: fl
         c, k, label = tuple(np.asarray(which, float)), params.design.reference_ctll_N, "custom"
     return recovery_design(params, c, k if ctll is None else ctll, label)
 
-
-__all__ += ["design_from_params"]

@@ -6,7 +6,6 @@ This is the top layer: it calls the analysis modules and owns all plotting and f
 from __future__ import annotations
 
 import contextlib
-import dataclasses
 import json
 import os
 import shutil
@@ -76,7 +75,7 @@ def _curves(study, rows, model="closed", n=101):
     out = []
     for label, tension, speed in rows:
         if speed is None:  # the straight elastic cable C0: no weight, no airflow
-            env = dataclasses.replace(study.env, weight=np.zeros(3))
+            env = study.straight_env
         else:
             env = study.env.with_wind(speed * study.wind_direction)
         out.append((label, cable_profile(tension * study.direction, study.L0, n, env, model=model).xyz_m))
@@ -468,7 +467,7 @@ def figure_mission_run(result, design, path: Path, run: int = 0) -> None:
     ax.set_title(f"run {run}: {result.outcome[run]} at t = {result.capture_time_s[run]:.1f} s")
     t = tr["t"]
     C, h = design.center_m, design.size_m / 2
-    hook_z = uav[:, 2] - result_hook(result)
+    hook_z = uav[:, 2] - tr["hook_half_m"]
     for row, (j, truth, name) in enumerate(((1, uav[:, 1], "y"), (2, hook_z, "z"))):
         b = fig.add_subplot(2, 2, 2 + 2 * row)
         b.plot(t, truth, "k-", lw=1, label=f"UAV hook {name} (true)")
@@ -486,10 +485,6 @@ def figure_mission_run(result, design, path: Path, run: int = 0) -> None:
     fig.tight_layout()
     fig.savefig(path)
     plt.close(fig)
-
-
-def result_hook(result) -> float:
-    return result.trace.get("hook_half_m", 0.0)
 
 
 def figure_mission_success(rows: list[dict], path: Path) -> None:

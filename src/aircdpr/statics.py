@@ -69,6 +69,11 @@ class TensionDistribution:
     compensated: bool
 
 
+def _normal_components(M: np.ndarray, ea: np.ndarray, eb: np.ndarray) -> np.ndarray:
+    """(M . e_alpha, M . e_beta) (..., 2): the moment components the cables must balance."""
+    return np.stack([(M * ea).sum(-1), (M * eb).sum(-1)], -1)
+
+
 def _moment_matrix(B: np.ndarray, e: np.ndarray, u: np.ndarray):
     """W (N,2,4): normal moment about O per unit tension of each straight cable, and the frame."""
     _, _, _, ea, eb = rod_frame(u)
@@ -139,7 +144,7 @@ def tension_distribution(P: np.ndarray, ctll: float, params: Params, compensated
     W, ea, eb = _moment_matrix(B, e, u)
     if compensated:
         M = rod_loads(P, params).moment
-        b = -np.stack([(M * ea).sum(-1), (M * eb).sum(-1)], -1)
+        b = -_normal_components(M, ea, eb)
     else:
         b = np.zeros((P.shape[0], 2))
     tau, feasible = _min_norm_bounded(W, b, float(ctll), hi)
@@ -188,7 +193,7 @@ def _residual(x, L, L0, anchors, pb, env: CableEnv, params: Params, jac: bool):
         uu = direction(a, b)
         _, _, _, ea, eb = rod_frame(uu)
         M = np.cross(lever[:, None] * uu, -tsum) + rod_loads(L[:, None] * uu, params).moment
-        return np.stack([(M * ea).sum(-1), (M * eb).sum(-1)], -1) / lever[:, None]
+        return _normal_components(M, ea, eb) / lever[:, None]
 
     mom = moments(alpha, beta)
     F = np.concatenate([closure.reshape(n, 12), mom], axis=1)

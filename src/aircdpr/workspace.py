@@ -188,6 +188,6 @@ def interception_metrics(result: PointResult, centers: np.ndarray, params: Param
     except KeyError as exc:
         raise ValueError(f"centers: an interception-space point {exc} is not in the evaluated grid") from None
     ok = result.valid[ids].all(-1)
-    E = np.where(ok, np.nanmean(np.where(result.valid[ids], result.error_m[ids], 0.0), -1), np.nan)
-    Pw = np.where(ok, np.nanmean(np.where(result.valid[ids], result.power_W[ids], 0.0), -1), np.nan)
+    E = np.where(ok, result.error_m[ids].mean(-1), np.nan)  # failed points are NaN: so is their mean
+    Pw = np.where(ok, result.power_W[ids].mean(-1), np.nan)
     return E, Pw, ok
