@@ -2,9 +2,36 @@
 
 Every physical constant the package uses lives here, with its unit in the field name, and is
 loaded from a TOML preset shipped in ``aircdpr/presets`` (``paper`` is the paper's Table 3).
-A user's TOML file or ``--set section.key=value`` overrides are merged over a preset, then the
-whole tree is validated: an unknown key, a non-positive length or a non-finite number is refused
-with a :class:`ParameterError` naming the key and the file, before anything is computed.
+
+How a parameter set is built (one rule for ``--config`` and ``--set``):
+
+* Layers, applied in order: the preset, the user's TOML file (``--config``; it may name its base with a
+  top-level ``preset = "..."``), then the ``--set section.key=value`` overrides (values in TOML syntax).
+* A table that is a *section* (``[robot]`` in a file, ``--set 'robot={pb_m = 0.9}'``) is merged key by key
+  over the layers below; any other value, including a table-valued parameter such as
+  ``workspace.reference_points_m``, replaces the value below whole. An empty section table is refused
+  (it would be a silent no-op); an unknown table, empty or not, is an unknown key.
+* ``cable.area_m2`` follows ``cable.diameter_m``: a layer (the file, or the ``--set`` list) that sets the
+  diameter without the area also sets ``area_m2 = pi D^2 / 4``; give both to keep a different area
+  (e.g. a stranded rope's metallic area).
+* Strict types: a number is a TOML integer or float (``4`` is fine for a float; ``true`` and ``"4"`` are not
+  numbers); a whole number (``min_detections``) must be an integer; a list must be a list (``-80.0`` is not a
+  velocity vector). :data:`StrictFloat`, :data:`StrictInt`, :data:`StrictBool` are exported for other files'
+  validators.
+
+Then the whole tree is validated before anything is computed; the first problem is refused with a
+:class:`ParameterError` naming the source (the preset, the file, or ``--set``) and the key. Besides each
+value's own range, a set must be consistent: ``robot.ctll_upper_N`` at or above every CTLL level and the
+reference CTLL; an airflow along -x when ``rod_fit`` is present (the Appendix A fits' domain); each
+``workspace.interception_size_m`` a whole number of grid steps; ``design.reference_center_m`` an
+interception-space centre on the lattice whose whole interception space lies in the workspace;
+``workspace.reference_points_m`` in the workspace; a non-zero ``cable_test.end_force_direction`` that is not
+vertical. ``design.reference_ctll_N`` need not be one of ``analysis.ctll_levels_N``: the reference design is
+evaluated on its own (and ``--ctll-step`` adds it to the levels). What a set implies is estimated from its
+fields (:func:`workload`) and refused beyond stated bounds: any array of the workspace grid or of the
+interception-centre search above :data:`MAX_ARRAY_BYTES`, a design database of more than
+:data:`MAX_POINT_EVALUATIONS` point solutions (grid points x CTLL levels, about 0.1 ms each), a mission of
+more than :data:`MAX_MISSION_STEPS` time steps.
 """
 
 from __future__ import annotations
@@ -14,13 +41,20 @@ import math
 import tomllib
 from importlib import resources
 from pathlib import Path
-from typing import Any, Literal
+from typing import Annotated, Any, Literal
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
+from pydantic import (BaseModel, BeforeValidator, ConfigDict, Field, TypeAdapter, ValidationError,
+                      field_validator, model_validator)
+from pydantic_core import PydanticCustomError
 
 __all__ = [
     "ParameterError",
+    "StrictFloat",
+    "StrictInt",
+    "StrictBool",
+    "Vector3",
+    "validate_value",
     "CableParams",
     "AirParams",
     "RobotParams",
@@ -35,34 +69,125 @@ __all__ = [
     "load_params",
     "parse_override",
     "read_toml",
+    "workspace_mask",
+    "interception_offsets_m",
+    "workload",
+    "check_workload",
+    "MAX_ARRAY_BYTES",
+    "MAX_POINT_EVALUATIONS",
+    "MAX_MISSION_STEPS",
 ]
+
+MAX_ARRAY_BYTES = 2 * 2**30  # 2 GiB: one float64 array of the grid or of the centre search
+MAX_POINT_EVALUATIONS = 20_000_000  # grid points x CTLL levels: ~0.1 ms each, i.e. under an hour
+MAX_MISSION_STEPS = 1_000_000  # (start_distance / closing_speed + horizon_margin) x camera rate
 
 
 class ParameterError(ValueError):
     """A parameter file or override is malformed; the message names the key and the source."""
 
 
-PositiveFloat = float  # annotated through Field(gt=0) below
+# ------------------------------------------------------------------ strict value types
+
+def _show(v: Any) -> str:
+    """A value as the user wrote it (TOML spelling), without numpy reprs."""
+    if isinstance(v, (bool, np.bool_)):
+        return "true" if v else "false"
+    if isinstance(v, (np.integer, np.floating)):
+        v = v.item()
+    if isinstance(v, float):
+        text = f"{v:.10g}"
+        return text if any(c in text for c in ".ein") else text + ".0"  # 5.0 is not the integer 5
+    if isinstance(v, int):
+        return str(v) if abs(v) < 10**15 else f"an integer of {len(str(abs(v)))} digits"
+    if isinstance(v, str):
+        return f'"{v}"'
+    if isinstance(v, (list, tuple, np.ndarray)):
+        return "[" + ", ".join(_show(x) for x in v) + "]"
+    if isinstance(v, dict):
+        return "a table"
+    return type(v).__name__
+
+
+def _num(v: float) -> str:
+    """A number in prose (followed by its unit)."""
+    return f"{float(v):.10g}"
+
+
+def _bad(msg: str, v: Any) -> PydanticCustomError:
+    return PydanticCustomError("aircdpr_value", msg + ", got {got}", {"got": _show(v)})
+
+
+def _number(v: Any) -> float:
+    if isinstance(v, (bool, np.bool_)) or not isinstance(v, (int, float, np.integer, np.floating)):
+        raise _bad("must be a number", v)
+    try:
+        f = float(v)
+    except OverflowError:
+        raise _bad("must be a finite number", v) from None
+    if not math.isfinite(f):
+        raise _bad("must be a finite number", v)
+    return f
+
+
+def _integer(v: Any) -> int:
+    if isinstance(v, (bool, np.bool_)) or not isinstance(v, (int, np.integer)):
+        raise _bad("must be a whole number", v)
+    return int(v)
+
+
+def _boolean(v: Any) -> bool:
+    if not isinstance(v, (bool, np.bool_)):
+        raise _bad("must be true or false", v)
+    return bool(v)
+
+
+def _sequence(n: int | None, what: str):
+    def check(v: Any) -> list:
+        if not isinstance(v, (list, tuple, np.ndarray)):
+            raise _bad(f"must be a list of {what}", v)
+        if (n is not None and len(v) != n) or (n is None and len(v) == 0):
+            raise _bad(f"must be a list of {what}", v)
+        return list(v)
+    return check
+
+
+#: A finite number: a TOML float or integer (converted to float); not a boolean or a string.
+StrictFloat = Annotated[float, BeforeValidator(_number)]
+#: A whole number: a TOML integer; not a float, a boolean or a string.
+StrictInt = Annotated[int, BeforeValidator(_integer)]
+#: ``true`` or ``false`` only.
+StrictBool = Annotated[bool, BeforeValidator(_boolean)]
+_NonNeg = Annotated[StrictFloat, Field(ge=0)]
+_Pos = Annotated[StrictFloat, Field(gt=0)]
+#: A list of exactly 3 numbers [x, y, z].
+Vector3 = Annotated[tuple[StrictFloat, StrictFloat, StrictFloat], BeforeValidator(_sequence(3, "3 numbers [x, y, z]"))]
+_NonNeg3 = Annotated[tuple[_NonNeg, _NonNeg, _NonNeg], BeforeValidator(_sequence(3, "3 numbers >= 0"))]
+_Pos3 = Annotated[tuple[_Pos, _Pos, _Pos], BeforeValidator(_sequence(3, "3 numbers > 0"))]
+_NonNeg2 = Annotated[tuple[_NonNeg, _NonNeg], BeforeValidator(_sequence(2, "2 numbers >= 0"))]
+_NonNegList = Annotated[tuple[_NonNeg, ...], BeforeValidator(_sequence(None, "one or more numbers >= 0"))]
+_PosList = Annotated[tuple[_Pos, ...], BeforeValidator(_sequence(None, "one or more numbers > 0"))]
+
+
+def _cross(key: str, msg: str, *related: str) -> PydanticCustomError:
+    """A rule between values: reported under ``key``; ``related`` keys name where the cause may be."""
+    return PydanticCustomError("aircdpr_rule", "{text}", {"key": key, "related": (key, *related), "text": msg})
 
 
 class _Model(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False, strict=False)
 
 
-def _vec3(v: Any) -> tuple[float, float, float]:
-    arr = tuple(float(x) for x in v)
-    if len(arr) != 3:
-        raise ValueError("must be a list of 3 numbers")
-    return arr  # type: ignore[return-value]
-
+# ------------------------------------------------------------------ sections
 
 class CableParams(_Model):
     """Cable properties (Table 3; Section 4.1.1 for the cable test)."""
 
-    diameter_m: float = Field(gt=0, description="D, cable diameter [m]")
-    area_m2: float = Field(gt=0, description="A, cross-sectional area [m^2]")
-    youngs_modulus_Pa: float = Field(gt=0, description="E, Young's modulus [Pa]")
-    density_kg_m3: float = Field(ge=0, description="rho_c, cable density [kg/m^3] (0: massless)")
+    diameter_m: StrictFloat = Field(gt=0, description="D, cable diameter [m]")
+    area_m2: StrictFloat = Field(gt=0, description="A, cross-sectional area [m^2] (pi D^2/4 when a layer "
+                                 "sets only the diameter)")
+    youngs_modulus_Pa: StrictFloat = Field(gt=0, description="E, Young's modulus [Pa]")
+    density_kg_m3: StrictFloat = Field(ge=0, description="rho_c, cable density [kg/m^3] (0: massless)")
 
     @property
     def EA(self) -> float:
@@ -78,33 +203,33 @@ class CableParams(_Model):
 class AirParams(_Model):
     """Airflow seen by the cables and the rod (Eq. 4, Table 3)."""
 
-    density_kg_m3: float = Field(ge=0, description="rho_a, air density [kg/m^3]")
-    velocity_mps: tuple[float, float, float] = Field(description="V_w, airflow velocity [m/s]")
-    friction_coefficient: float = Field(ge=0, description="c_t, skin-friction coefficient [-]")
-    drag_coefficient: float = Field(ge=0, description="c_n, pressure-drag coefficient [-]")
-
-    _v = field_validator("velocity_mps", mode="before")(classmethod(lambda cls, v: _vec3(v)))
+    density_kg_m3: StrictFloat = Field(ge=0, description="rho_a, air density [kg/m^3]")
+    velocity_mps: Vector3 = Field(description="V_w, airflow velocity [m/s]")
+    friction_coefficient: StrictFloat = Field(ge=0, description="c_t, skin-friction coefficient [-]")
+    drag_coefficient: StrictFloat = Field(ge=0, description="c_n, pressure-drag coefficient [-]")
 
 
 class RobotParams(_Model):
     """CDPR geometry and rod (Section 3.2, Table 3). z points down, x forward."""
 
-    span_x_m: float = Field(gt=0, description="d1, anchor span along x [m]")
-    span_y_m: float = Field(gt=0, description="d2, anchor span along y [m]")
-    rod_mass_kg: float = Field(ge=0, description="m, telescopic rod mass [kg]")
-    rod_length_min_m: float = Field(gt=0, description="|OP|min [m]")
-    rod_length_max_m: float = Field(gt=0, description="|OP|max [m]")
-    pb_m: float = Field(ge=0, description="|PB|, distance from P to the cable attachment B [m] "
-                        "(not printed in the paper; 0.8 m is fitted to E of Table 4)")
-    ctll_upper_N: float | None = Field(default=None, gt=0,
-                                       description="optional cable tension upper limit [N]")
+    span_x_m: StrictFloat = Field(gt=0, description="d1, anchor span along x [m]")
+    span_y_m: StrictFloat = Field(gt=0, description="d2, anchor span along y [m]")
+    rod_mass_kg: StrictFloat = Field(ge=0, description="m, telescopic rod mass [kg]")
+    rod_length_min_m: StrictFloat = Field(gt=0, description="|OP|min [m]")
+    rod_length_max_m: StrictFloat = Field(gt=0, description="|OP|max [m]")
+    pb_m: StrictFloat = Field(ge=0, description="|PB|, distance from P to the cable attachment B [m] "
+                              "(not printed in the paper; 0.8 m is fitted to E of Table 4)")
+    ctll_upper_N: StrictFloat | None = Field(default=None, gt=0,
+                                             description="optional cable tension upper limit [N]")
 
     @model_validator(mode="after")
     def _lengths(self) -> "RobotParams":
         if self.rod_length_max_m <= self.rod_length_min_m:
-            raise ValueError("rod_length_max_m must exceed rod_length_min_m")
+            raise _cross("robot.rod_length_max_m", f"must exceed robot.rod_length_min_m = "
+                         f"{_num(self.rod_length_min_m)} m, got {_num(self.rod_length_max_m)}", "robot.rod_length_min_m")
         if self.pb_m >= self.rod_length_min_m:
-            raise ValueError("pb_m must be shorter than rod_length_min_m")
+            raise _cross("robot.pb_m", f"must be shorter than robot.rod_length_min_m = "
+                         f"{_num(self.rod_length_min_m)} m, got {_num(self.pb_m)}", "robot.rod_length_min_m")
         return self
 
     def anchors(self) -> np.ndarray:
@@ -124,64 +249,67 @@ class RodFitParams(_Model):
     F_w,x = (fx_amp cos(fx_rate |alpha - fx_centre_deg| + fx_phase) + fx_offset) |OP|   (A4)
     F_w,yz = (fyz_amp sin(fyz_rate alpha + fyz_phase) |OP| + fyz_offset) (cos b, sin b)
     M_w = (mw_amp cos(mw_rate |alpha - mw_centre_deg| + mw_phase) + mw_offset) |OP|^2 n (A5)
+
+    The fits hold for an airflow along -x (Appendix A); other speeds and densities scale by the
+    dynamic pressure, so with this section present ``air.velocity_mps`` must be (-v, 0, 0), v >= 0.
     """
 
-    mu_coefficients: tuple[float, float, float]
-    fx_amp_N_m: float
-    fx_rate_per_deg: float
-    fx_centre_deg: float
-    fx_phase_rad: float
-    fx_offset_N_m: float
-    fyz_amp_N_m: float
-    fyz_rate_per_deg: float
-    fyz_phase_rad: float
-    fyz_offset_N: float
-    mw_amp_N_per_m: float
-    mw_rate_per_deg: float
-    mw_centre_deg: float
-    mw_phase_rad: float
-    mw_offset_N_per_m: float
-    reference_speed_mps: float = Field(gt=0)
-    reference_air_density_kg_m3: float = Field(gt=0)
+    mu_coefficients: Vector3
+    fx_amp_N_m: StrictFloat
+    fx_rate_per_deg: StrictFloat
+    fx_centre_deg: StrictFloat
+    fx_phase_rad: StrictFloat
+    fx_offset_N_m: StrictFloat
+    fyz_amp_N_m: StrictFloat
+    fyz_rate_per_deg: StrictFloat
+    fyz_phase_rad: StrictFloat
+    fyz_offset_N: StrictFloat
+    mw_amp_N_per_m: StrictFloat
+    mw_rate_per_deg: StrictFloat
+    mw_centre_deg: StrictFloat
+    mw_phase_rad: StrictFloat
+    mw_offset_N_per_m: StrictFloat
+    reference_speed_mps: StrictFloat = Field(gt=0)
+    reference_air_density_kg_m3: StrictFloat = Field(gt=0)
     mw_direction: Literal["physical", "printed"] = Field(
         description="'physical': (0, sin b, -cos b), normal to the plane of x and the rod; "
         "'printed': (0, sin b, +cos b) as printed in (A5)")
-
-    _mu = field_validator("mu_coefficients", mode="before")(classmethod(lambda cls, v: _vec3(v)))
 
 
 class WorkspaceParams(_Model):
     """Workspace grid and geometric constraints (Section 3.3)."""
 
-    grid_step_m: float = Field(gt=0)
-    z_min_m: float = Field(gt=0, description="S_l, minimum P_z [m] (constraint 2)")
-    rope_angle_max_deg: float = Field(gt=0, lt=90, description="|atan(P_y/P_z)| limit (constraint 3)")
-    interception_size_m: tuple[float, float, float] = Field(description="l_x, l_y, l_z [m]")
-    reference_points_m: dict[str, tuple[float, float, float]] = Field(
-        description="named points whose error and tensions are swept over the CTLL (Figure 13) [m]")
-
-    _s = field_validator("interception_size_m", mode="before")(classmethod(lambda cls, v: _vec3(v)))
+    grid_step_m: StrictFloat = Field(gt=0)
+    z_min_m: StrictFloat = Field(gt=0, description="S_l, minimum P_z [m] (constraint 2)")
+    rope_angle_max_deg: StrictFloat = Field(gt=0, lt=90, description="|atan(P_y/P_z)| limit (constraint 3)")
+    interception_size_m: _Pos3 = Field(description="l_x, l_y, l_z [m], each a whole number of grid steps")
+    reference_points_m: dict[str, Vector3] = Field(
+        description="named points in the workspace whose error and tensions are swept over the CTLL (Figure 13) [m]")
 
     @field_validator("reference_points_m", mode="before")
     @classmethod
     def _refs(cls, v):
         if not isinstance(v, dict) or not v:
-            raise ValueError("needs at least one named point, e.g. {C1 = [4.8, 0.0, 2.5]}")
-        return {str(k): _vec3(x) for k, x in v.items()}
-
-    @field_validator("interception_size_m")
-    @classmethod
-    def _positive(cls, v: tuple[float, float, float]) -> tuple[float, float, float]:
-        if min(v) <= 0:
-            raise ValueError("all sizes must be > 0")
+            raise _bad("needs at least one named point, e.g. {C1 = [4.8, 0.0, 2.5]}", v)
         return v
+
+    @model_validator(mode="after")
+    def _whole_steps(self) -> "WorkspaceParams":
+        s = self.grid_step_m
+        for axis, size in zip("xyz", self.interception_size_m):
+            m = size / s
+            if round(m) < 1 or abs(m - round(m)) > 1e-6 * max(1.0, m):
+                raise _cross("workspace.interception_size_m", f"l_{axis} = {_num(size)} m of workspace.interception_size_m "
+                             f"is not a whole number of grid steps (workspace.grid_step_m = {_num(s)} m)",
+                             "workspace.grid_step_m")
+        return self
 
 
 class AnalysisParams(_Model):
     """Error and power analysis settings (Section 4.2)."""
 
-    ctll_levels_N: tuple[float, ...] = Field(description="CTLL levels of the design database [N]")
-    tuning_speed_mps: float = Field(gt=0, description="v_P, end-effector tuning speed [m/s] (Eq. 13)")
+    ctll_levels_N: _NonNegList = Field(description="CTLL levels of the design database [N]")
+    tuning_speed_mps: StrictFloat = Field(gt=0, description="v_P, end-effector tuning speed [m/s] (Eq. 13)")
     power_kinematics: Literal["exact", "b_with_p"] = Field(
         description="'exact': cable speeds from the true motion of B; 'b_with_p': v_i = e_i . v_P "
         "(what reproduces the paper's 389 W and 146.5 W)")
@@ -189,56 +317,218 @@ class AnalysisParams(_Model):
     @field_validator("ctll_levels_N")
     @classmethod
     def _levels(cls, v: tuple[float, ...]) -> tuple[float, ...]:
-        if len(v) == 0 or min(v) < 0:
-            raise ValueError("needs at least one level, all >= 0")
-        return tuple(sorted(set(float(x) for x in v)))
+        return tuple(sorted(set(v)))
 
 
 class CableTestParams(_Model):
     """The single-cable study of Section 4.1 (Tables 1 and 2)."""
 
-    length_m: float = Field(gt=0, description="L0 [m]")
-    end_force_N: float = Field(gt=0, description="|t_B| [N]")
-    end_force_direction: tuple[float, float, float]
-    table1_speeds_mps: tuple[float, ...]
-    table2_tensions_kN: tuple[float, ...]
-    table2_speed_mps: float = Field(ge=0)
+    length_m: StrictFloat = Field(gt=0, description="L0 [m]")
+    end_force_N: StrictFloat = Field(gt=0, description="|t_B| [N]")
+    end_force_direction: Vector3 = Field(description="direction of t_B: non-zero, not vertical")
+    table1_speeds_mps: _NonNegList
+    table2_tensions_kN: _PosList
+    table2_speed_mps: StrictFloat = Field(ge=0)
 
-    _d = field_validator("end_force_direction", mode="before")(classmethod(lambda cls, v: _vec3(v)))
+    @field_validator("end_force_direction")
+    @classmethod
+    def _nonzero(cls, v):
+        if not any(v):
+            raise _bad("must be a non-zero direction", v)
+        return v
 
 
 class DesignParams(_Model):
     """Objective of Eqs. (14)-(15) and its reference design."""
 
-    weights: tuple[float, float, float] = Field(description="lambda_1..3 for E, P, S")
-    reference_center_m: tuple[float, float, float]
-    reference_ctll_N: float = Field(ge=0)
+    weights: _NonNeg3 = Field(description="lambda_1..3 for E, P, S: >= 0, not all zero")
+    reference_center_m: Vector3 = Field(description="an interception-space centre on the lattice [m]")
+    reference_ctll_N: StrictFloat = Field(ge=0, description="evaluated on its own: need not be a CTLL level")
 
-    _w = field_validator("weights", "reference_center_m", mode="before")(
-        classmethod(lambda cls, v: _vec3(v)))
+    @field_validator("weights")
+    @classmethod
+    def _some_weight(cls, v):
+        if sum(v) <= 0:
+            raise _bad("need a positive weight (all three are zero)", v)
+        return v
 
 
 class MissionParams(_Model):
     """Recovery mission scenario (Section 2); all defaults documented in the preset."""
 
-    closing_speed_mps: float = Field(gt=0)
-    start_distance_m: float = Field(gt=0)
-    initial_offset_rms_m: tuple[float, float] = Field(description="lateral y, vertical z [m]")
-    gust_rms_m: float = Field(ge=0)
-    gust_time_constant_s: float = Field(gt=0)
-    camera_fov_deg: float = Field(gt=0, lt=180)
-    camera_resolution_px: int = Field(gt=0)
-    camera_rate_hz: float = Field(gt=0)
-    pixel_noise_px: float = Field(ge=0)
-    camera_max_range_m: float = Field(gt=0)
-    uav_size_m: float = Field(gt=0)
-    hook_height_m: float = Field(gt=0)
-    rope_span_m: float = Field(gt=0)
-    robot_max_speed_mps: float = Field(gt=0)
-    process_noise_mps2: float = Field(gt=0, description="q: white-acceleration intensity [m/s^2/sqrt(Hz)]")
-    velocity_prior_sd_mps: float = Field(gt=0, description="1-sigma of the tracker's initial velocity")
-    min_detections: int = Field(ge=1, description="frames needed before the tracker is trusted")
-    horizon_margin_s: float = Field(gt=0, description="simulated time beyond the nominal crossing")
+    closing_speed_mps: StrictFloat = Field(gt=0)
+    start_distance_m: StrictFloat = Field(gt=0)
+    initial_offset_rms_m: _NonNeg2 = Field(description="lateral y, vertical z [m]")
+    gust_rms_m: StrictFloat = Field(ge=0)
+    gust_time_constant_s: StrictFloat = Field(gt=0)
+    camera_fov_deg: StrictFloat = Field(gt=0, lt=180)
+    camera_resolution_px: StrictInt = Field(gt=0)
+    camera_rate_hz: StrictFloat = Field(gt=0)
+    pixel_noise_px: StrictFloat = Field(ge=0)
+    camera_max_range_m: StrictFloat = Field(gt=0)
+    uav_size_m: StrictFloat = Field(gt=0)
+    hook_height_m: StrictFloat = Field(gt=0)
+    rope_span_m: StrictFloat = Field(gt=0)
+    robot_max_speed_mps: StrictFloat = Field(gt=0)
+    process_noise_mps2: StrictFloat = Field(gt=0, description="q: white-acceleration intensity [m/s^2/sqrt(Hz)]")
+    velocity_prior_sd_mps: StrictFloat = Field(gt=0, description="1-sigma of the tracker's initial velocity")
+    min_detections: StrictInt = Field(ge=1, description="frames needed before the tracker is trusted")
+    horizon_margin_s: StrictFloat = Field(gt=0, description="simulated time beyond the nominal crossing")
+
+    @model_validator(mode="after")
+    def _steps(self) -> "MissionParams":
+        steps = (self.start_distance_m / self.closing_speed_mps + self.horizon_margin_s) * self.camera_rate_hz
+        if steps > MAX_MISSION_STEPS:
+            raise _cross("mission.closing_speed_mps", f"one run would take {steps:.3g} time steps "
+                         f"((start_distance_m / closing_speed_mps + horizon_margin_s) x camera_rate_hz; "
+                         f"limit {MAX_MISSION_STEPS:.0e})", "mission.start_distance_m", "mission.horizon_margin_s",
+                         "mission.camera_rate_hz")
+        return self
+
+
+# ------------------------------------------------------------------ workspace geometry from the fields
+# Pure functions of the parameter values, used by the validation below and by aircdpr.workspace.
+
+def workspace_mask(P: np.ndarray, robot: RobotParams, ws: WorkspaceParams, tol: float = 1e-9) -> np.ndarray:
+    """Constraints 1-3 of Section 3.3 for points P (..., 3) [m]."""
+    P = np.asarray(P, float)
+    L = np.linalg.norm(P, axis=-1)
+    ang = np.degrees(np.arctan2(np.abs(P[..., 1]), P[..., 2]))
+    return ((L >= robot.rod_length_min_m - tol) & (L <= robot.rod_length_max_m + tol)
+            & (P[..., 2] >= ws.z_min_m - tol) & (ang <= ws.rope_angle_max_deg + tol) & (P[..., 2] > 0))
+
+
+def _outside(P, robot: RobotParams, ws: WorkspaceParams, tol: float = 1e-9) -> str:
+    """Which constraint of Section 3.3 the point P (3,) breaks ('' if none)."""
+    L = float(np.linalg.norm(P))
+    if L < robot.rod_length_min_m - tol:
+        return f"|P| = {L:.4g} m < robot.rod_length_min_m = {_num(robot.rod_length_min_m)} m"
+    if L > robot.rod_length_max_m + tol:
+        return f"|P| = {L:.4g} m > robot.rod_length_max_m = {_num(robot.rod_length_max_m)} m"
+    if P[2] < ws.z_min_m - tol or P[2] <= 0:
+        return f"P_z = {_num(P[2])} m < workspace.z_min_m = {_num(ws.z_min_m)} m"
+    ang = math.degrees(math.atan2(abs(P[1]), P[2]))
+    if ang > ws.rope_angle_max_deg + tol:
+        return f"|atan(P_y/P_z)| = {ang:.4g} deg > workspace.rope_angle_max_deg = {_num(ws.rope_angle_max_deg)}"
+    return ""
+
+
+def _steps(ws: WorkspaceParams) -> list[int]:
+    return [int(round(size / ws.grid_step_m)) for size in ws.interception_size_m]
+
+
+def interception_offsets_m(ws: WorkspaceParams) -> np.ndarray:
+    """Offsets (n, 3) of the grid points of an interception space from its centre [m]: m steps span
+    m + 1 points along each axis (0.4 x 0.8 x 1.2 m at 0.4 m: 2 x 3 x 4 = 24 points)."""
+    axes = [ws.grid_step_m * (np.arange(m + 1) - m / 2) for m in _steps(ws)]
+    X, Y, Z = np.meshgrid(*axes, indexing="ij")
+    return np.stack([X.ravel(), Y.ravel(), Z.ravel()], -1)
+
+
+def _lattice_extent(robot: RobotParams, ws: WorkspaceParams) -> tuple[int, int]:
+    """(n, kmax) of the bounding lattice of aircdpr.workspace.workspace_grid: i, j in [-n, n], k in [0, kmax]."""
+    s = ws.grid_step_m
+    return math.ceil(robot.rod_length_max_m / s) + 1, math.ceil((robot.rod_length_max_m - ws.z_min_m) / s)
+
+
+def _count_grid(robot: RobotParams, ws: WorkspaceParams, s: float, tol: float = 1e-9) -> int:
+    """Exact number of workspace grid points at step s, row by row in closed form (no grid is built)."""
+    n = math.ceil(robot.rod_length_max_m / s) + 1
+    kmax = math.ceil((robot.rod_length_max_m - ws.z_min_m) / s)
+    if kmax < 0:
+        return 0
+    Y, Z = np.meshgrid(np.round(s * np.arange(-n, n + 1), 10), np.round(ws.z_min_m + s * np.arange(kmax + 1), 10),
+                       indexing="ij")
+    ok = (Z > 0) & (Z >= ws.z_min_m - tol) & (np.degrees(np.arctan2(np.abs(Y), Z)) <= ws.rope_angle_max_deg + tol)
+    q = Y * Y + Z * Z
+    outer_r2 = (robot.rod_length_max_m + tol) ** 2 - q  # |x| <= sqrt(outer_r2)
+    inner_r2 = (robot.rod_length_min_m - tol) ** 2 - q  # |x| <  sqrt(inner_r2) is excluded
+    hi = np.where(outer_r2 >= 0, np.minimum(np.floor(np.sqrt(np.maximum(outer_r2, 0)) / s), n), -1)
+    lo = np.where(inner_r2 > 0, np.ceil(np.sqrt(np.maximum(inner_r2, 0)) / s) - 1, -1)
+    count = np.maximum((2 * hi + 1) - np.where(lo >= 0, 2 * np.minimum(lo, hi) + 1, 0), 0)
+    return int(count[ok].sum())
+
+
+_EXACT_ROWS = 250_000  # beyond this many (y, z) rows the grid size is scaled from a coarser step
+
+
+def workload(params: "Params", n_levels: int | None = None) -> dict[str, Any]:
+    """What the workspace grid and the design database of ``params`` imply, from the fields alone.
+
+    Keys: ``lattice_nodes`` (bounding lattice of the grid), ``grid_points`` (exact, or scaled from a
+    coarser step when ``grid_points_exact`` is False), ``interception_points``, ``lattice_bytes`` and
+    ``centre_search_bytes`` (largest float64 arrays), ``ctll_levels`` and ``point_evaluations``
+    (grid points x CTLL levels: one database).
+    """
+    r, w = params.robot, params.workspace
+    if r is None or w is None:
+        raise ParameterError(f"parameter set '{params.name}' lacks section(s): robot, workspace")
+    s = w.grid_step_m
+    n, kmax = _lattice_extent(r, w)
+    nodes = float(2 * n + 1) ** 2 * max(kmax + 1, 0)
+    rows = float(2 * n + 1) * max(kmax + 1, 0)
+    if rows <= _EXACT_ROWS:
+        points, exact = float(_count_grid(r, w, s)), True
+    else:  # points scale as the workspace volume over s^3
+        coarse = s * math.sqrt(rows / _EXACT_ROWS)
+        points, exact = _count_grid(r, w, coarse) * (coarse / s) ** 3, False
+    ipts = math.prod(m + 1 for m in _steps(w))
+    if n_levels is None:
+        n_levels = len(params.analysis.ctll_levels_N) if params.analysis is not None else 0
+    return {"grid_step_m": s, "lattice_nodes": nodes, "lattice_bytes": 24.0 * nodes, "grid_points": points,
+            "grid_points_exact": exact, "interception_points": ipts, "centre_search_bytes": 24.0 * points * ipts,
+            "ctll_levels": int(n_levels), "point_evaluations": points * n_levels}
+
+
+def _gib(b: float) -> str:
+    return f"{b / 2**30:.3g} GiB"
+
+
+def _workload_problem(params: "Params", n_levels: int | None = None) -> tuple[str, str, tuple[str, ...]] | None:
+    """(key, message, related keys) of the first bound a set breaks, else None."""
+    w = workload(params, n_levels)
+    step = (f"the workspace grid (workspace.grid_step_m = {_num(w['grid_step_m'])} m, robot.rod_length_max_m = "
+            f"{_num(params.robot.rod_length_max_m)} m)")
+    size = ("robot.rod_length_max_m", "workspace.z_min_m")
+    pts = f"{'' if w['grid_points_exact'] else 'about '}{w['grid_points']:.4g} grid points"
+    if w["lattice_bytes"] > MAX_ARRAY_BYTES:
+        return ("workspace.grid_step_m", f"{step} needs a lattice of {w['lattice_nodes']:.3g} nodes ({pts}): {_gib(w['lattice_bytes'])} per array, "
+                f"limit {_gib(MAX_ARRAY_BYTES)}", size)
+    if w["grid_points"] == 0:
+        return ("workspace.z_min_m", "the workspace has no grid point (robot.rod_length_min_m/_max_m, workspace.z_min_m, "
+                "workspace.rope_angle_max_deg)", ("robot.rod_length_max_m", "robot.rod_length_min_m",
+                                                   "workspace.rope_angle_max_deg", "workspace.grid_step_m"))
+    if w["centre_search_bytes"] > MAX_ARRAY_BYTES:
+        return ("workspace.grid_step_m", f"{step} gives {pts} x {w['interception_points']} interception-space points: "
+                f"the interception-centre search needs {_gib(w['centre_search_bytes'])} per array, limit "
+                f"{_gib(MAX_ARRAY_BYTES)}", (*size, "workspace.interception_size_m"))
+    if w["point_evaluations"] > MAX_POINT_EVALUATIONS:
+        return ("workspace.grid_step_m", f"{step} gives {pts} x {w['ctll_levels']} CTLL levels = "
+                f"{w['point_evaluations']:.3g} point solutions per design database (about "
+                f"{w['point_evaluations'] * 1e-4 / 3600:.2g} h at 0.1 ms each), limit {MAX_POINT_EVALUATIONS:.3g}",
+                (*size, "analysis.ctll_levels_N"))
+    return None
+
+
+def check_workload(params: "Params", n_levels: int, option: str = "--ctll-step") -> None:
+    """Refuse, naming ``option``, a database of ``n_levels`` CTLL levels beyond the stated bounds."""
+    problem = _workload_problem(params, n_levels)
+    if problem is not None:
+        raise ParameterError(f"{option}: {problem[1]}")
+
+
+def _on_lattice(c, ws: WorkspaceParams) -> tuple[bool, tuple[float, float, float]]:
+    """Whether c is an interception-space centre position of the lattice, and the nearest one."""
+    s, origin = ws.grid_step_m, (0.0, 0.0, ws.z_min_m)
+    half = [m / 2 for m in _steps(ws)]
+    u = [(c[a] - origin[a]) / s - half[a] for a in range(3)]
+    near = tuple(round(origin[a] + s * (round(u[a]) + half[a]), 9) + 0.0 for a in range(3))
+    return all(abs(x - round(x)) < 1e-6 for x in u), near  # type: ignore[return-value]
+
+
+# ------------------------------------------------------------------ the whole tree
+
+_SECTIONS = ("cable", "air", "robot", "rod_fit", "workspace", "analysis", "cable_test", "design", "mission")
 
 
 class Params(_Model):
@@ -247,7 +537,7 @@ class Params(_Model):
     name: str
     cable: CableParams
     air: AirParams
-    gravity_mps2: tuple[float, float, float] = Field(description="g vector [m/s^2]")
+    gravity_mps2: Vector3 = Field(description="g vector [m/s^2]")
     robot: RobotParams | None = None
     rod_fit: RodFitParams | None = None
     workspace: WorkspaceParams | None = None
@@ -256,7 +546,56 @@ class Params(_Model):
     design: DesignParams | None = None
     mission: MissionParams | None = None
 
-    _g = field_validator("gravity_mps2", mode="before")(classmethod(lambda cls, v: _vec3(v)))
+    @model_validator(mode="after")
+    def _consistent(self) -> "Params":
+        r, w, a, d = self.robot, self.workspace, self.analysis, self.design
+        v = self.air.velocity_mps
+        if self.rod_fit is not None and (v[1] != 0 or v[2] != 0 or v[0] > 0):
+            raise _cross("air.velocity_mps", f"the Appendix A rod fits (rod_fit) hold for an airflow along -x only, "
+                         f"(-v, 0, 0) with v >= 0, got {_show(v)}")
+        if r is not None and r.ctll_upper_N is not None:
+            for key, level in (("analysis.ctll_levels_N", max(a.ctll_levels_N) if a else None),
+                               ("design.reference_ctll_N", d.reference_ctll_N if d else None)):
+                if level is not None and r.ctll_upper_N < level:
+                    raise _cross("robot.ctll_upper_N", f"{_num(r.ctll_upper_N)} N is below the CTLL "
+                                 f"{_num(level)} N of {key}", key)
+        if self.cable_test is not None:
+            g, e = np.asarray(self.gravity_mps2), np.asarray(self.cable_test.end_force_direction)
+            if not g.any():
+                raise _cross("gravity_mps2", "must not be zero for the cable test (its airflow is horizontal, "
+                             "normal to C0)", "cable_test.end_force_direction")
+            if np.linalg.norm(np.cross(e / np.linalg.norm(e), g / np.linalg.norm(g))) < 1e-9:
+                raise _cross("cable_test.end_force_direction", f"must not be vertical (along gravity_mps2): the "
+                             f"airflow of Table 1 is horizontal and normal to C0, got {_show(e)}", "gravity_mps2")
+        if r is None or w is None:
+            return self
+        problem = _workload_problem(self)
+        if problem is not None:
+            raise _cross(problem[0], problem[1], *problem[2])
+        geometry = ("robot.rod_length_min_m", "robot.rod_length_max_m", "workspace.z_min_m",
+                    "workspace.rope_angle_max_deg")
+        for name, P in w.reference_points_m.items():
+            why = _outside(np.asarray(P), r, w)
+            if why:
+                raise _cross(f"workspace.reference_points_m.{name}", f"{_show(P)} is outside the workspace: {why}",
+                             *geometry)
+        if d is not None:
+            c = d.reference_center_m
+            ok, near = _on_lattice(c, w)
+            if not ok:
+                raise _cross("design.reference_center_m", f"{_show(c)} is not an interception-space centre of the "
+                             f"lattice of workspace.grid_step_m = {_num(w.grid_step_m)} m (x = s i, y = s j, "
+                             f"z = workspace.z_min_m + s k, shifted by half a step along an axis whose "
+                             f"interception size is an odd number of steps); nearest: {_show(near)}",
+                             "workspace.grid_step_m", "workspace.z_min_m", "workspace.interception_size_m")
+            pts = np.asarray(c) + interception_offsets_m(w)
+            out = ~workspace_mask(pts, r, w)
+            if out.any():
+                first = pts[np.argmax(out)]
+                raise _cross("design.reference_center_m", f"the interception space around {_show(c)} leaves the "
+                             f"workspace at {int(out.sum())} of {len(pts)} points (e.g. {_show(np.round(first, 9))}: "
+                             f"{_outside(first, r, w)})", *geometry, "workspace.interception_size_m")
+        return self
 
     def require(self, *sections: str) -> "Params":
         """Raise ParameterError unless the named sections are present."""
@@ -266,11 +605,21 @@ class Params(_Model):
         return self
 
     def replace(self, **updates: Any) -> "Params":
-        """A copy with dotted-key updates, e.g. ``replace(**{"robot.pb_m": 0.9})``, revalidated."""
+        """A copy with dotted-key updates, e.g. ``replace(**{"robot.pb_m": 0.9})``, revalidated (same
+        rules as ``--set``)."""
         tree = self.model_dump()
-        for key, value in updates.items():
-            _set_dotted(tree, key, value, source="replace()")
-        return _validate(tree, source="replace()")
+        prov: dict[str, str] = {}
+        _apply_overrides(tree, updates.items(), "replace()", prov)
+        return _validate(tree, prov, "replace()")
+
+
+_PARAM_FIELDS = tuple(Params.model_fields)
+
+
+def _section_fields(section: str) -> tuple[str, ...]:
+    ann = Params.model_fields[section].annotation
+    model = next(t for t in getattr(ann, "__args__", (ann,)) if isinstance(t, type) and issubclass(t, BaseModel))
+    return tuple(model.model_fields)
 
 
 def available_presets() -> list[str]:
@@ -286,32 +635,89 @@ def _read_preset(name: str) -> dict[str, Any]:
     return tomllib.loads(text)
 
 
-def _deep_merge(base: dict[str, Any], over: dict[str, Any]) -> dict[str, Any]:
-    out = copy.deepcopy(base)
-    for k, v in over.items():
-        if isinstance(v, dict) and isinstance(out.get(k), dict):
-            out[k] = _deep_merge(out[k], v)
+def _derive_area(tree: dict[str, Any], touched: set[str], source: str, prov: dict[str, str]) -> None:
+    """cable.area_m2 = pi D^2 / 4 when a layer set the diameter but not the area."""
+    if "cable.diameter_m" in touched and "cable.area_m2" not in touched:
+        D = tree["cable"]["diameter_m"]
+        if isinstance(D, (int, float)) and not isinstance(D, bool) and math.isfinite(D):
+            tree["cable"]["area_m2"] = math.pi * float(D) ** 2 / 4
+            prov["cable.area_m2"] = source
+
+
+def _merge_section(tree: dict[str, Any], name: str, table: dict[str, Any], source: str,
+                   prov: dict[str, str], touched: set[str]) -> None:
+    if not table:
+        raise ParameterError(f"{source}: {name}: empty section table (give its keys, or leave it out)")
+    node = tree.get(name)
+    if not isinstance(node, dict):
+        node = tree[name] = {}
+    prov.setdefault(name, source)
+    for k, v in table.items():
+        node[k] = copy.deepcopy(v)
+        prov[f"{name}.{k}"] = source
+        touched.add(f"{name}.{k}")
+
+
+def _merge_layer(tree: dict[str, Any], layer: dict[str, Any], source: str, prov: dict[str, str]) -> None:
+    """Merge one layer (a preset or a config file) over ``tree``: sections key by key, other values whole."""
+    touched: set[str] = set()
+    for k, v in layer.items():
+        if k in _SECTIONS and isinstance(v, dict):
+            _merge_section(tree, k, v, source, prov, touched)
         else:
-            out[k] = copy.deepcopy(v)
-    return out
+            tree[k] = copy.deepcopy(v)
+            prov[k] = source
+            touched.add(k)
+    _derive_area(tree, touched, source, prov)
 
 
-def _set_dotted(tree: dict[str, Any], key: str, value: Any, source: str) -> None:
-    parts = key.split(".")
-    node = tree
-    for p in parts[:-1]:
-        if not isinstance(node.get(p), dict):
-            raise ParameterError(f"{source}: unknown key '{key}'")
-        node = node[p]
-    node[parts[-1]] = value
+def _apply_overrides(tree: dict[str, Any], items, source: str, prov: dict[str, str]) -> None:
+    """Apply dotted-key overrides (one layer), with the same merge rule as a file."""
+    touched: set[str] = set()
+    for key, value in items:
+        parts = key.split(".")
+        if not key or any(not p for p in parts):
+            raise ParameterError(f"{source}: '{key}': malformed key (expected section.key)")
+        head = parts[0]
+        if head not in _PARAM_FIELDS:
+            raise ParameterError(f"{source}: {key}: unknown key (sections: {', '.join(_SECTIONS)})")
+        if len(parts) == 1:
+            if head in _SECTIONS:
+                if not isinstance(value, dict):
+                    raise ParameterError(f"{source}: {key}: a section: set {key}.KEY=VALUE or {key}={{KEY = VALUE}}, "
+                                         f"got {_show(value)}")
+                _merge_section(tree, head, value, source, prov, touched)
+            else:
+                tree[head] = copy.deepcopy(value)
+                prov[head] = source
+            continue
+        if head not in _SECTIONS:
+            raise ParameterError(f"{source}: {key}: unknown key ({head} is not a section)")
+        if parts[1] not in _section_fields(head):
+            raise ParameterError(f"{source}: {key}: unknown key (keys of [{head}]: {', '.join(_section_fields(head))})")
+        node = tree.get(head)
+        if not isinstance(node, dict):
+            node = tree[head] = {}
+        prov.setdefault(head, source)
+        for p in parts[1:-1]:
+            if not isinstance(node.get(p), dict):
+                raise ParameterError(f"{source}: {key}: unknown key ({'.'.join(parts[:parts.index(p) + 1])} is not a table)")
+            node = node[p]
+        node[parts[-1]] = copy.deepcopy(value)
+        prov[".".join(parts[:2])] = source
+        prov[key] = source
+        touched.add(".".join(parts[:2]))
+    _derive_area(tree, touched, source, prov)
 
 
 def parse_override(text: str) -> tuple[str, Any]:
     """Parse ``section.key=value`` (value in TOML syntax, e.g. ``0.9`` or ``[1, 0, 0]``)."""
     if "=" not in text:
-        raise ParameterError(f"override '{text}': expected section.key=value")
+        raise ParameterError(f"--set '{text}': expected section.key=value")
     key, raw = text.split("=", 1)
     key = key.strip()
+    if not key:
+        raise ParameterError(f"--set '{text}': no key before '=' (expected section.key=value)")
     try:
         value = tomllib.loads(f"v = {raw.strip()}")["v"]
     except tomllib.TOMLDecodeError:
@@ -319,44 +725,95 @@ def parse_override(text: str) -> tuple[str, Any]:
     return key, value
 
 
-def _check_finite(tree: Any, path: str, source: str) -> None:
-    if isinstance(tree, dict):
-        for k, v in tree.items():
-            _check_finite(v, f"{path}.{k}" if path else k, source)
-    elif isinstance(tree, (list, tuple)):
-        for v in tree:
-            _check_finite(v, path, source)
-    elif isinstance(tree, float) and not math.isfinite(tree):
-        raise ParameterError(f"{source}: {path}: must be a finite number, got {tree}")
+def _loc(parts) -> str:
+    out = ""
+    for p in parts:
+        out += f"[{p}]" if isinstance(p, int) else (f".{p}" if out else str(p))
+    return out
 
 
-def _validate(tree: dict[str, Any], source: str) -> Params:
-    _check_finite(tree, "", source)
+def _lookup(key: str, prov: dict[str, str]) -> str | None:
+    while key:
+        if key in prov:
+            return prov[key]
+        key = key.rsplit("[", 1)[0] if key.endswith("]") else (key.rsplit(".", 1)[0] if "." in key else "")
+    return None
+
+
+_RANGE = {"greater_than": ("gt", ">"), "greater_than_equal": ("ge", ">="), "less_than": ("lt", "<"),
+          "less_than_equal": ("le", "<=")}
+
+
+def _describe(err: dict, prov: dict[str, str], default: str, user: set[str]) -> tuple[str, str]:
+    """(source, 'key: message') of one pydantic error."""
+    t, ctx, inp = err["type"], err.get("ctx") or {}, err.get("input")
+    if t == "aircdpr_rule":
+        # name the key the user set, if one of the related keys came from their file or --set
+        key = next((k for k in ctx["related"] if _lookup(k, prov) in user), ctx["key"])
+        msg = ctx["text"] if key == ctx["key"] or ctx["key"] in ctx["text"] else f"{ctx['key']}: {ctx['text']}"
+    else:
+        key = _loc(err["loc"]) or "(root)"
+        if t == "extra_forbidden":
+            msg = "unknown key"
+        elif t == "missing":
+            msg = "missing (a required key)"
+        elif t in _RANGE:
+            bound, op = _RANGE[t]
+            msg = f"must be {op} {_num(ctx[bound])}, got {_show(inp)}"
+        elif t in ("model_type", "model_attributes_type", "dict_type"):
+            msg = f"must be a table, got {_show(inp)}"
+        elif t == "literal_error":
+            msg = f"must be one of {ctx.get('expected')}, got {_show(inp)}"
+        elif t == "string_type":
+            msg = f"must be a string, got {_show(inp)}"
+        else:
+            msg = err["msg"].removeprefix("Value error, ")
+    return _lookup(key, prov) or default, f"{key}: {msg}"
+
+
+def _validate(tree: dict[str, Any], prov: dict[str, str], default: str, user: set[str] | None = None) -> Params:
     try:
         return Params.model_validate(tree)
     except ValidationError as exc:
-        msgs = []
-        for err in exc.errors():
-            loc = ".".join(str(p) for p in err["loc"] if not isinstance(p, int)) or "(root)"
-            msg = "unknown key" if err["type"] == "extra_forbidden" else err["msg"]
-            msgs.append(f"{loc}: {msg}")
-        raise ParameterError(f"{source}: " + "; ".join(msgs)) from None
+        user = {s for s in prov.values() if not s.startswith("preset ")} if user is None else user
+        parts = [_describe(e, prov, default, user) for e in exc.errors()]
+        sources = {s for s, _ in parts}
+        if len(sources) == 1:
+            raise ParameterError(f"{parts[0][0]}: " + "; ".join(m for _, m in parts)) from None
+        raise ParameterError("; ".join(f"{s}: {m}" for s, m in parts)) from None
+
+
+def validate_value(annotation: Any, value: Any, key: str, source: str) -> Any:
+    """Validate one value against a type (e.g. ``StrictFloat``, ``Annotated[StrictInt, Field(ge=1)]``)
+    with the parameter rules; a ParameterError names ``source`` and ``key``."""
+    try:
+        return TypeAdapter(annotation).validate_python(value)
+    except ValidationError as exc:
+        err = exc.errors()[0]
+        _, msg = _describe({**err, "loc": (key, *err["loc"])}, {}, source, set())
+        raise ParameterError(f"{source}: {msg}") from None
 
 
 def read_toml(path: str | Path, error: type[ValueError] = ParameterError) -> dict[str, Any]:
-    """Parse a TOML file, or raise ``error`` naming the file (missing or malformed)."""
+    """Parse a TOML file, or raise ``error`` naming the file (missing, unreadable, not UTF-8, malformed)."""
     path = Path(path)
     try:
-        return tomllib.loads(path.read_text())
+        return tomllib.loads(path.read_text(encoding="utf-8"))
     except FileNotFoundError:
         raise error(f"{path}: file not found") from None
+    except IsADirectoryError:
+        raise error(f"{path}: is a directory, not a TOML file") from None
+    except UnicodeDecodeError as exc:
+        raise error(f"{path}: not UTF-8 text (byte {exc.start}: {exc.reason})") from None
+    except OSError as exc:
+        raise error(f"{path}: cannot read: {exc.strerror or exc}") from None
     except tomllib.TOMLDecodeError as exc:
         raise error(f"{path}: malformed TOML: {exc}") from None
 
 
 def load_params(preset: str | None = "paper", config: str | Path | None = None,
                 overrides: list[str] | dict[str, Any] | None = None) -> Params:
-    """Load a parameter set.
+    """Load a parameter set (the layering and merge rules are in the module docstring).
 
     Parameters
     ----------
@@ -366,22 +823,21 @@ def load_params(preset: str | None = "paper", config: str | Path | None = None,
     overrides : ``["section.key=value", ...]`` or ``{"section.key": value}``, applied last.
     """
     tree: dict[str, Any] = {}
-    source = f"preset '{preset}'"
+    prov: dict[str, str] = {}
     user: dict[str, Any] = {}
+    path = None
     if config is not None:
         path = Path(config)
-        source = str(path)
         user = read_toml(path)
         base = user.pop("preset", preset)
         if not isinstance(base, str):
-            raise ParameterError(f"{path}: preset: must be a preset name")
+            raise ParameterError(f"{path}: preset: must be a preset name, got {_show(base)}")
         preset = base
     if preset is not None:
-        tree = _read_preset(preset)
-    tree = _deep_merge(tree, user)
+        _merge_layer(tree, _read_preset(preset), f"preset '{preset}'", prov)
+    if path is not None:
+        _merge_layer(tree, user, str(path), prov)
     if overrides:
-        items = overrides.items() if isinstance(overrides, dict) else map(parse_override, overrides)
-        for key, value in items:
-            _set_dotted(tree, key, value, source="--set")
-        source += " with overrides"
-    return _validate(tree, source)
+        items = overrides.items() if isinstance(overrides, dict) else [parse_override(o) for o in overrides]
+        _apply_overrides(tree, items, "--set", prov)
+    return _validate(tree, prov, str(path) if path is not None else f"preset '{preset}'")

@@ -17,7 +17,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .params import Params
+from .params import Params, interception_offsets_m, workspace_mask
 from .statics import ForwardResult, TensionDistribution, cable_geometry, forward_statics, tension_distribution
 
 __all__ = ["workspace_grid", "in_workspace", "interception_offsets", "interception_centers",
@@ -28,12 +28,7 @@ __all__ = ["workspace_grid", "in_workspace", "interception_offsets", "intercepti
 def in_workspace(P: np.ndarray, params: Params, tol: float = 1e-9) -> np.ndarray:
     """Constraints 1-3 of Section 3.3 for points P (..., 3) [m]."""
     params.require("robot", "workspace")
-    r, w = params.robot, params.workspace
-    P = np.asarray(P, float)
-    L = np.linalg.norm(P, axis=-1)
-    ang = np.degrees(np.arctan2(np.abs(P[..., 1]), P[..., 2]))
-    return ((L >= r.rod_length_min_m - tol) & (L <= r.rod_length_max_m + tol)
-            & (P[..., 2] >= w.z_min_m - tol) & (ang <= w.rope_angle_max_deg + tol) & (P[..., 2] > 0))
+    return workspace_mask(P, params.robot, params.workspace, tol)
 
 
 def workspace_grid(params: Params) -> np.ndarray:
@@ -51,15 +46,8 @@ def workspace_grid(params: Params) -> np.ndarray:
 
 def interception_offsets(params: Params) -> np.ndarray:
     """Offsets (n, 3) of the grid points of an interception space from its centre [m]."""
-    s = params.workspace.grid_step_m
-    axes = []
-    for size in params.workspace.interception_size_m:
-        m = int(round(size / s))  # points span m steps: m + 1 points
-        axes.append(s * (np.arange(m + 1) - m / 2))
-    if len(axes[0]) * len(axes[1]) * len(axes[2]) == 0:
-        raise ValueError("workspace.interception_size_m: too small for the grid")
-    X, Y, Z = np.meshgrid(*axes, indexing="ij")
-    return np.stack([X.ravel(), Y.ravel(), Z.ravel()], -1)
+    params.require("workspace")
+    return interception_offsets_m(params.workspace)
 
 
 def _key(P: np.ndarray, params: Params) -> np.ndarray:
@@ -89,7 +77,7 @@ def interception_space(center, params: Params) -> np.ndarray:
     c = np.asarray(center, float)
     pts = c + interception_offsets(params)
     if not in_workspace(pts, params).all():
-        raise ValueError(f"center: interception space at {tuple(c)} leaves the workspace")
+        raise ValueError(f"center: the interception space at {tuple(c.tolist())} leaves the workspace")
     return pts
 
 
