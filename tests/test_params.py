@@ -341,3 +341,8 @@ def test_source_is_the_layer_that_set_the_key(tmp_path):
     assert _refused(config=f, overrides=["robot.span_x_m=5"]).startswith(f"{f}: robot.pb_m: must be >= 0")
     f.write_text("[robot]\npb_m = 0.5\n")
     assert _refused(config=f, overrides=["robot.span_x_m=-5"]).startswith("--set: robot.span_x_m: must be > 0")
+
+
+def test_area_cannot_exceed_the_cable_section():
+    msg = _refused(["cable.diameter_m=0.008", "cable.area_m2=7.854e-5"])
+    assert msg.startswith("--set: cable.area_m2: 7.854e-05 m^2 exceeds the full section pi D^2/4 = 5.027e-05 m^2")

@@ -13,7 +13,7 @@ How a parameter set is built (one rule for ``--config`` and ``--set``):
   (it would be a silent no-op); an unknown table, empty or not, is an unknown key.
 * ``cable.area_m2`` follows ``cable.diameter_m``: a layer (the file, or the ``--set`` list) that sets the
   diameter without the area also sets ``area_m2 = pi D^2 / 4``; give both to keep a different area
-  (e.g. a stranded rope's metallic area).
+  (e.g. a stranded rope's metallic area); an area above pi D^2 / 4 is refused.
 * Strict types: a number is a TOML integer or float (``4`` is fine for a float; ``true`` and ``"4"`` are not
   numbers); a whole number (``min_detections``) must be an integer; a list must be a list (``-80.0`` is not a
   velocity vector). :data:`StrictFloat`, :data:`StrictInt`, :data:`StrictBool` are exported for other files'
@@ -188,6 +188,15 @@ class CableParams(_Model):
                                  "sets only the diameter)")
     youngs_modulus_Pa: StrictFloat = Field(gt=0, description="E, Young's modulus [Pa]")
     density_kg_m3: StrictFloat = Field(ge=0, description="rho_c, cable density [kg/m^3] (0: massless)")
+
+    @model_validator(mode="after")
+    def _area_fits(self) -> "CableParams":
+        circle = math.pi * self.diameter_m ** 2 / 4
+        if self.area_m2 > circle * (1 + 1e-3):  # the paper's 7.854e-5 rounds pi D^2/4 up by 2e-6
+            raise _cross("cable.area_m2", f"{_num(self.area_m2)} m^2 exceeds the full section pi D^2/4 = "
+                         f"{circle:.4g} m^2 of cable.diameter_m = {_num(self.diameter_m)} m (set only the diameter "
+                         "to derive the area)", "cable.diameter_m")
+        return self
 
     @property
     def EA(self) -> float:
