@@ -346,3 +346,11 @@ def test_source_is_the_layer_that_set_the_key(tmp_path):
 def test_area_cannot_exceed_the_cable_section():
     msg = _refused(["cable.diameter_m=0.008", "cable.area_m2=7.854e-5"])
     assert msg.startswith("--set: cable.area_m2: 7.854e-05 m^2 exceeds the full section pi D^2/4 = 5.027e-05 m^2")
+
+
+def test_unknown_base_preset_in_a_file_names_the_file(tmp_path):
+    f = tmp_path / "base.toml"
+    f.write_text('preset = "papr"\n')
+    assert _refused(preset=None, config=f).startswith(f"{f}: preset: unknown preset 'papr'")
+    f.write_text("preset = true\n")
+    assert _refused(preset=None, config=f) == f"{f}: preset: must be a preset name, got true"

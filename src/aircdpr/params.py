@@ -834,16 +834,22 @@ def load_params(preset: str | None = "paper", config: str | Path | None = None,
     tree: dict[str, Any] = {}
     prov: dict[str, str] = {}
     user: dict[str, Any] = {}
+    user_keys: set[str] = set()
     path = None
     if config is not None:
         path = Path(config)
         user = read_toml(path)
+        user_keys = set(user)
         base = user.pop("preset", preset)
         if not isinstance(base, str):
             raise ParameterError(f"{path}: preset: must be a preset name, got {_show(base)}")
         preset = base
     if preset is not None:
-        _merge_layer(tree, _read_preset(preset), f"preset '{preset}'", prov)
+        try:
+            base_tree = _read_preset(preset)
+        except ParameterError as exc:
+            raise ParameterError(f"{path}: preset: {exc}" if "preset" in user_keys else str(exc)) from None
+        _merge_layer(tree, base_tree, f"preset '{preset}'", prov)
     if path is not None:
         _merge_layer(tree, user, str(path), prov)
     if overrides:
