@@ -354,3 +354,30 @@ def test_unknown_base_preset_in_a_file_names_the_file(tmp_path):
     assert _refused(preset=None, config=f).startswith(f"{f}: preset: unknown preset 'papr'")
     f.write_text("preset = true\n")
     assert _refused(preset=None, config=f) == f"{f}: preset: must be a preset name, got true"
+
+
+# ---------------------------------------------------------------- fuzz: any value for any key
+
+from hypothesis import HealthCheck, given, settings  # noqa: E402
+from hypothesis import strategies as st  # noqa: E402
+
+_KEYS = sorted({key for preset in available_presets() for key, _ in _leaves(_preset_tree(preset)) if key != "name"})
+_junk = st.recursive(
+    st.none().map(lambda _: "nan") | st.booleans().map(lambda b: "true" if b else "false")
+    | st.integers(-10**30, 10**30).map(str) | st.sampled_from(["1e400", "-inf", "1e-300", "0", "-0.0", '"x"', "{}", "[]"])
+    | st.floats(allow_nan=True, allow_infinity=True).map(repr),
+    lambda inner: st.lists(inner, max_size=4).map(lambda xs: "[" + ", ".join(xs) + "]")
+    | st.dictionaries(st.sampled_from(["a", "C1", "pb_m"]), inner, max_size=2).map(
+        lambda d: "{" + ", ".join(f"{k} = {v}" for k, v in d.items()) + "}"),
+    max_leaves=6)
+
+
+@settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(key=st.sampled_from(_KEYS), raw=_junk, preset=st.sampled_from(["paper", "paper-cable-test"]))
+def test_any_value_for_any_key_is_accepted_or_refused_naming_it(key, raw, preset):
+    try:
+        load_params(preset, overrides=[f"{key}={raw}"])
+    except ParameterError as exc:
+        msg = str(exc)
+        assert msg.startswith("--set: ") and "\n" not in msg and "np.float64" not in msg
+        assert key.split(".")[0] in msg
