@@ -5,6 +5,8 @@ from importlib import resources
 
 import numpy as np
 import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 from pydantic import ValidationError
 
 from aircdpr.params import (MAX_ARRAY_BYTES, ParameterError, StrictBool, StrictFloat, StrictInt, available_presets,
@@ -357,9 +359,6 @@ def test_unknown_base_preset_in_a_file_names_the_file(tmp_path):
 
 
 # ---------------------------------------------------------------- fuzz: any value for any key
-
-from hypothesis import HealthCheck, given, settings  # noqa: E402
-from hypothesis import strategies as st  # noqa: E402
 
 _KEYS = sorted({key for preset in available_presets() for key, _ in _leaves(_preset_tree(preset)) if key != "name"})
 _junk = st.recursive(
