@@ -3,30 +3,47 @@ number it shows in an 'ours' cell is read from the run's own files, every image 
 
 import base64
 import json
+import re
+import shutil
+import subprocess
 from html.parser import HTMLParser
 from pathlib import Path
 
 import pandas as pd
 import pytest
 
+from aircdpr import paper_values
 from aircdpr.cli import main
+from aircdpr.paper_report import paper_differences, render_html
+from aircdpr.params import load_params
+
+_VOID = ("img", "meta", "br", "input")
 
 
 class _Collect(HTMLParser):
     def __init__(self):
         super().__init__()
         self.cells, self.imgs, self.links, self._cell, self.stack = [], [], [], None, []
+        self.tables, self.classes, self.text, self._td = [], {}, [], None
 
     def handle_starttag(self, tag, attrs):
         a = dict(attrs)
-        if tag not in ("img", "meta", "br"):
+        if tag not in _VOID:
             self.stack.append(tag)
-        if tag == "td" and a.get("class") == "ours":
+        if tag == "td" and a.get("class") in ("ours", "fit"):
             self._cell = [a.get("data-source"), a.get("data-value"), ""]
+        if tag == "td":
+            self.classes.setdefault(a.get("class"), []).append(a.get("data-source"))
         if tag == "img":
-            self.imgs.append(a)
+            self.imgs.append({**a, "_parents": list(self.stack)})
         if tag == "a":
             self.links.append(a.get("href"))
+        if tag == "table":
+            self.tables.append([])
+        if tag == "tr":
+            self.tables[-1].append([])
+        if tag in ("td", "th"):
+            self._td = [a.get("class"), ""]
 
     def handle_endtag(self, tag):
         assert self.stack and self.stack[-1] == tag, f"unbalanced </{tag}>"
@@ -34,10 +51,27 @@ class _Collect(HTMLParser):
         if tag == "td" and self._cell is not None:
             self.cells.append(tuple(self._cell))
             self._cell = None
+        if tag in ("td", "th") and self._td is not None:
+            self.tables[-1][-1].append(tuple(self._td))
+            self._td = None
 
     def handle_data(self, data):
+        self.text.append(data)
         if self._cell is not None:
             self._cell[2] += data
+        if self._td is not None:
+            self._td[1] += data
+
+
+def _parse(path: Path) -> _Collect:
+    p = _Collect()
+    p.feed(path.read_text())
+    p.close()
+    return p
+
+
+def _page_text(p: _Collect) -> str:
+    return re.sub(r"\s+", " ", "".join(p.text))
 
 
 def _resolve(out: Path, source: str) -> float:
@@ -85,8 +119,7 @@ def test_report_html_parses_and_numbers_come_from_files(report_dir):
 
 
 def test_report_images_exist_and_are_embedded(report_dir):
-    p = _Collect()
-    p.feed((report_dir / "report.html").read_text())
+    p = _parse(report_dir / "report.html")
     names = [img["data-file"] for img in p.imgs]
     assert {"figure10.png", "figure11.png", "figure12.png", "figure13.png", "figure14.png", "figure15.png",
             "ga/figure16.png", "nsga2/pareto.png"} <= set(names)
@@ -132,3 +165,119 @@ def test_init_refuses_to_overwrite(tmp_path, capsys):
     assert "pb_m = 0.8" in text and "youngs_modulus_Pa = 1.6e9" in text and "# D" in text
     assert main(["init", str(f)]) == 2
     assert "exists" in capsys.readouterr().err
+
+
+def _luminance(hex_colour: str) -> float:
+    """WCAG relative luminance of #rrggbb."""
+    c = [int(hex_colour[i:i + 2], 16) / 255 for i in (1, 3, 5)]
+    c = [x / 12.92 if x <= 0.03928 else ((x + 0.055) / 1.055) ** 2.4 for x in c]
+    return 0.2126 * c[0] + 0.7152 * c[1] + 0.0722 * c[2]
+
+
+def test_report_page_is_readable(report_dir):
+    """Tints visible against white, figures shown at 100 px per inch of figure (9 pt text at 12.5 px, not
+    shrunk to a fixed 780 px) and each can be enlarged, one number format per deviation column."""
+    text = (report_dir / "report.html").read_text()
+    for cls in ("ours", "fit"):
+        colour = re.search(rf"td\.{cls}{{background:(#[0-9a-f]{{6}})", text).group(1)
+        assert 1.05 / (_luminance(colour) + 0.05) > 1.2, (cls, colour)  # the old #eef6ee: 1.09
+    p = _parse(report_dir / "report.html")
+    for img in p.imgs:
+        png = (report_dir / img["data-file"]).read_bytes()
+        width_in = int.from_bytes(png[16:20], "big") / 150
+        assert int(img["width"]) == round(100 * width_in), img["data-file"]
+        assert "label" in img["_parents"]  # inside the click-to-enlarge toggle
+    assert text.count('<input type="checkbox">') == len(p.imgs)
+    assert min(int(img["width"]) for img in p.imgs) >= 600
+
+    def kind(t):
+        t = t.strip()
+        for name, rx in (("na", r"n/a"), ("pct", r"[+-]\d+\.\d\d %"), ("num", r"[+-]\d+(\.\d+)?")):
+            if re.fullmatch(rx, t):
+                return name
+        raise AssertionError(f"unexpected deviation format {t!r}")
+    n_dev = 0
+    for table in p.tables:
+        columns: dict[int, set] = {}
+        for row in table:
+            for j, (cls, t) in enumerate(reversed(row)):  # from the right: row spans sit on the left
+                if cls == "dev":
+                    columns.setdefault(j, set()).add(kind(t))
+                    n_dev += 1
+        for j, kinds in columns.items():
+            assert len(kinds - {"na"}) <= 1, (table[0], j, kinds)
+    assert n_dev > 100
+
+
+def test_report_says_whether_the_optimum_is_firm(report_dir):
+    """The statement is generated from this run's ranking and sensitivity (independent check: recount
+    from the files)."""
+    p = _parse(report_dir / "report.html")
+    text = _page_text(p)
+    rank = pd.read_csv(report_dir / "exhaustive" / "ranking.csv").sort_values("rank")
+    gap = 100 * (rank.objective.iloc[1] - rank.objective.iloc[0]) / rank.objective.iloc[0]
+    opt = json.loads((report_dir / "exhaustive" / "optimum.json").read_text())
+    base = opt["sensitivity"][0]
+    moved = [c for c in opt["sensitivity"][1:]
+             if (c["ctll_N"], c["center_m"]) != (base["ctll_N"], base["center_m"])]
+    assert f"{gap:.3f} % worse" in text
+    assert f"{len(moved)} of the {len(opt['sensitivity']) - 1} +-10 % changes" in text
+    firm = not moved and gap > 1.0
+    assert ("The optimum is firm" in text) == firm and ("The optimum is not firm" in text) == (not firm)
+    assert f"within {opt['info']['top10_spread_pct']:.3f} %" in text
+
+
+def test_table4_errors_are_flagged_as_a_fit(report_dir):
+    """|PB| was chosen to reproduce E at Table 4's designs: those cells are marked as a fit, and the
+    |PB| range that reproduces them is read from the run's scan."""
+    p = _parse(report_dir / "report.html")
+    fit_sources = [s for s in p.classes.get("fit", [])]
+    assert fit_sources and all(s.endswith("/E_m") or s.endswith("initial.E_m") for s in fit_sources)
+    assert len([s for s in fit_sources if s.startswith("table4_designs.csv")]) == 4
+    scan = pd.read_csv(report_dir / "pb_fit.csv")
+    ok = scan[scan.matches_paper.astype(bool)]
+    for label, pv in paper_values.TABLE4.items():  # independent check of the flag: round to 3 digits
+        assert (scan[f"E_{label}_m"].round(3) == pv["E_m"]).to_numpy()[scan.matches_paper.astype(bool)].all()
+    assert 0.8 in ok.pb_m.round(3).tolist()
+    assert f"|PB| from {ok.pb_m.min():g} to {ok.pb_m.max():g} m" in _page_text(p)
+
+
+def test_report_text_follows_the_parameters(report_dir, tmp_path):
+    """A user's design (|PB| = 0.9 m) does not get the paper's text: the title, the fit flags and the
+    Interpretations table follow the parameters; the paper's design (any name) keeps them."""
+    paper_text = _page_text(_parse(report_dir / "report.html"))
+    assert "the paper reproduced" in paper_text and "This design differs" not in paper_text
+    assert "not the paper's reading" not in paper_text
+    mine = load_params("paper").replace(**{"robot.pb_m": 0.9, "name": "my-design",
+                                           "analysis.ctll_levels_N": [0.0, 500.0, 1000.0, 1500.0]})
+    assert paper_differences(mine) == [("robot.pb_m", 0.9, 0.8)]
+    out = tmp_path / "mine"
+    shutil.copytree(report_dir, out)
+    p = _parse(render_html(out, mine))
+    text = _page_text(p)
+    assert "the paper reproduced" not in text
+    assert "differs from the paper's (the paper preset) in 1 parameter: robot.pb_m = 0.9 (paper 0.8)" in text
+    assert "fit" not in p.classes  # E is a result of this design, not the fitted quantity
+    rows = {t[0][1]: t for t in p.tables[-3]}  # the Interpretations table, by item
+    pb_row = next(r for r in p.tables[-3] if r[0][1].startswith("|PB|"))
+    assert "not the paper's reading" in pb_row[-1][1] and "robot.pb_m" in pb_row[-1][1]
+    assert "|PB| = 0.9 m" in pb_row[-1][1]
+    others = [r for r in p.tables[-3][1:] if r is not pb_row]
+    assert others and all("not the paper's reading" not in r[-1][1] for r in others), rows
+
+
+def test_no_file_cites_the_missing_notes():
+    """Everything the interpretations rest on is in the repository (docs/theory.md), so nothing may
+    cite the lead's notes file, which is not in it."""
+    root = Path(__file__).resolve().parents[1]
+    files = subprocess.run(["git", "ls-files"], cwd=root, capture_output=True, text=True, check=True).stdout.split()
+    assert len(files) > 20
+    name = "NOTES" + ".md"
+    hits = [f for f in files if (root / f).is_file() and name in (root / f).read_text(errors="replace")]
+    assert hits == []
+    theory = (root / "docs" / "theory.md").read_text()
+    assert "## Readings of the paper" in theory
+    for it in paper_values.INTERPRETATIONS:  # every reading the report lists is documented with evidence
+        assert it["kind"] in ("fitted", "interpreted", "assumed")
+    for evidence in ("0.1243", "0.0212", "392.0 W", "379.1 W", "5160 kg/m^3", "S*/S", "(0, sin b, -cos b)"):
+        assert evidence in theory, evidence

@@ -12,7 +12,7 @@ def _xoz(alpha_deg, L):
 def test_fit_values_in_the_symmetry_plane(paper):
     loads = rod_loads(_xoz(np.array([90.0, 84.99]), 1.0), paper)
     assert loads.F_w[0, 0] == pytest.approx(-500 * np.cos(0.0063 * 0 + 2.356) - 512.7, rel=1e-12)
-    assert loads.F_w[0, 0] == pytest.approx(-159.1, abs=0.2)  # drag per metre of rod, NOTES.md
+    assert loads.F_w[0, 0] == pytest.approx(-159.1, abs=0.2)  # drag per metre of rod, docs/theory.md
     assert loads.M_w[1, 1] == pytest.approx(-50 * np.cos(0.5256) - 38.13, rel=1e-12)  # about -81 N m
     # in y = 0 the moments have only a y component (Figure 14)
     assert np.allclose(loads.M_w[:, [0, 2]], 0) and np.allclose(loads.M_mg[:, [0, 2]], 0)

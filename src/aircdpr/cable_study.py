@@ -1,6 +1,6 @@
 """The single-cable study of Section 4.1: Tables 1 and 2, and where Eq. (7) holds.
 
-Table 1 (NOTES.md): t_B = 500 N along e = (1,1,1)/sqrt(3); the airflow is horizontal and normal to
+Table 1 (docs/theory.md): t_B = 500 N along e = (1,1,1)/sqrt(3); the airflow is horizontal and normal to
 the straight cable C0, V = v unit(e x z_hat); C1 is the cable with mass and no airflow; the
 observation points p1..p6 are at l = L0/6 ... L0. Table 2: airflow 80 m/s, |t_B| raised along e,
 distances to C0 (the straight elastic cable under the original 500 N).

@@ -22,33 +22,66 @@ import pandas as pd
 
 from . import __version__, design, paper_values
 from .params import Params, load_params
-from .report import (reference_sweep, reproduce_cable, write_json, write_maps, write_optimum,
+from .report import (FIGURE_DPI, reference_sweep, reproduce_cable, write_json, write_maps, write_optimum,
                      _write_csv)
 from .workspace import evaluate_points, interception_space, workspace_grid, workspace_map
 
-__all__ = ["run_report", "ReportSteps", "INTERPRETATIONS"]
+__all__ = ["run_report", "ReportSteps", "paper_differences", "firmness"]
 
-INTERPRETATIONS = [
-    ("robot.pb_m = 0.8 m", "fitted",
-     "|PB| is not printed in the paper. 0.8 m reproduces E = 0.124 m and 0.021 m at the two designs "
-     "of Table 4; 0.79-0.83 m fits both (NOTES.md)."),
-    ("rod_fit.mw_direction = physical", "interpreted",
-     "(A5) prints M_w along (0, sin b, +cos b); the moment of forces in the plane of x and the rod is "
-     "normal to it, (0, sin b, -cos b). Both agree on y = 0, where all published numbers lie."),
-    ("objective safety term S*/S", "interpreted",
-     "Eq. (14) prints S/S*; the paper's own fitness 0.432 is 0.4 E/E* + 0.2 P/P* + 0.4 S*/S."),
-    ("analysis.power_kinematics", "interpreted",
-     "Eq. (13) cable speeds: 'b_with_p' (v_i = e_i . v_P) reproduces 389 W and 146.5 W; the exact "
-     "kinematics of B ('exact', the default) give about 2.5 % less."),
-    ("error procedure", "interpreted",
-     "Inverse step without the rod loads (straight cables, minimum 2-norm tensions >= CTLL), forward "
-     "step with gravity, M_w and the full cable model: what reproduces the paper's errors."),
-    ("Section 4.1 cable", "interpreted",
-     "density 5.16 kg/m^3 read as 5160 kg/m^3; air density (not printed) 1.2 kg/m^3; airflow "
-     "horizontal and normal to C0; p1..p6 at L0/6 ... L0 (NOTES.md)."),
-    ("rod loads at other flows", "assumed",
-     "F_w and M_w scale with the dynamic pressure rho v^2 relative to the fit's 80 m/s, 0.9096 kg/m^3."),
-]
+# E at a Table 4 design "matches" the paper when it rounds to the paper's printed digits
+_E_DIGITS = 3
+_PB_SCAN_M = np.round(np.arange(0.70, 0.90 + 1e-9, 0.005), 3)
+
+
+def paper_differences(params: Params) -> list[tuple[str, object, object]]:
+    """(key, this run's value, the `paper` preset's value) for every model parameter that differs
+    from the paper's. The name and the CTLL levels are left out: they do not change the model.
+    A run's [cable_test] is compared with the `paper-cable-test` preset (the report's default)."""
+    ours = params.model_dump(mode="json")
+    ref = load_params("paper").model_dump(mode="json")
+    ref["cable_test"] = load_params("paper-cable-test").model_dump(mode="json")["cable_test"]
+    if ours.get("cable_test") is None:
+        ours["cable_test"] = ref["cable_test"]  # the report then uses the preset's cable
+    a, b = dict(_flatten(ours)), dict(_flatten(ref))
+    skip = {"name", "analysis.ctll_levels_N"}
+    return [(k, a.get(k), b.get(k)) for k in sorted(set(a) | set(b)) if k not in skip and a.get(k) != b.get(k)]
+
+
+def firmness(ranking: pd.DataFrame, sensitivity: list[dict] | None, spread_pct: float) -> dict:
+    """How firm the optimum is, from the run's own ranking and sensitivity: the gap to rank 2 [%] and
+    which +-10 % cases move it. Firm means no case moves it and rank 2 is more than 1 % worse."""
+    r = ranking.sort_values("rank")
+    best, second = r.iloc[0], r.iloc[1]
+    gap_pct = float(100 * (second.objective - best.objective) / best.objective)
+    moved = []
+    if sensitivity:
+        base = sensitivity[0]
+        for c in sensitivity[1:]:
+            if c["ctll_N"] != base["ctll_N"] or list(c["center_m"]) != list(base["center_m"]):
+                moved.append(c)
+    n_cases = len(sensitivity) - 1 if sensitivity else 0
+    return {"gap_pct": gap_pct, "second": second, "moved": moved, "n_cases": n_cases,
+            "spread_pct": spread_pct, "firm": not moved and gap_pct > 1.0}
+
+
+def _pb_fit(params: Params, path: Path) -> pd.DataFrame:
+    """E at both Table 4 designs for |PB| on a 5 mm scan (the run's other parameters): where |PB|
+    reproduces the paper's E to its printed digits. Written to pb_fit.csv."""
+    rows = []
+    for pb in _PB_SCAN_M:
+        q = params.replace(**{"robot.pb_m": float(pb)})
+        row = {"pb_m": float(pb)}
+        ok = True
+        for label, pv in paper_values.TABLE4.items():
+            r = evaluate_points(interception_space(pv["center_m"], q), pv["ctll_N"], q)
+            e = float(r.error_m.mean()) if r.valid.all() else float("nan")
+            row[f"E_{label}_m"] = e
+            ok &= bool(np.isfinite(e) and round(e, _E_DIGITS) == round(pv["E_m"], _E_DIGITS))
+        row["matches_paper"] = ok
+        rows.append(row)
+    df = pd.DataFrame(rows)
+    _write_csv(df, path)
+    return df
 
 
 @dataclass
@@ -138,6 +171,7 @@ def run_report(params: Params, out: Path, steps: ReportSteps | None = None, prog
                             "E_m": float(r.error_m.mean()), "P_W": float(r.power_W.mean()),
                             "all_converged": bool(r.valid.all())})
     _write_csv(pd.DataFrame(designs), out / "table4_designs.csv")
+    step("|PB| fit to Table 4's E", lambda: _pb_fit(p, out / "pb_fit.csv"))
     timings["total"] = time.perf_counter() - t_start
     meta = {"aircdpr": __version__, "source": source, "preset_name": params.name, "timings_s": timings,
             "seeds": {"ga": steps.ga_seed, "nsga2": steps.nsga2_seed}, "ctll_levels_N": levels,
@@ -174,32 +208,65 @@ def _versions() -> dict:
 
 # ---------------------------------------------------------------- HTML
 
+_CSS = (
+    "body{font-family:Georgia,serif;max-width:1200px;margin:2em auto;padding:0 1em;color:#222}"
+    "table{border-collapse:collapse;margin:0.8em 0;font-size:0.9em}"
+    "td,th{border:1px solid #bbb;padding:3px 7px;text-align:right}th{background:#eee}"
+    "td.ours{background:#c8e6c9}td.dev{color:#444;font-family:monospace}td.txt{text-align:left}"
+    "td.fit{background:#ffe0b2}span.ours{background:#c8e6c9;padding:0 4px}span.fit{background:#ffe0b2;padding:0 4px}"
+    "p.note{border-left:4px solid #e65100;padding:0.3em 0.8em;background:#fff3e0}"
+    "figure{margin:1em 0}figcaption{font-size:0.85em;color:#444}img{max-width:100%;height:auto}"
+    # click to enlarge, pure CSS: a hidden checkbox toggles a full-window view of the same image
+    ".zoom input{display:none}.zoom img{cursor:zoom-in}"
+    ".zoom input:checked+img{position:fixed;top:0;left:0;width:100vw;height:100vh;max-width:none;"
+    "object-fit:contain;background:rgba(255,255,255,0.97);z-index:9;cursor:zoom-out}"
+)
+# figures are saved at 150 dpi and shown at 100 CSS px per inch: their 9 pt text is 12.5 px on the page
+_SHOW_PX_PER_INCH = 100
+
+
 def _fmt(x, digits=4) -> str:
     if x is None or (isinstance(x, float) and not np.isfinite(x)):
         return "n/a"
     return f"{x:.{digits}g}"
 
 
-def _ours(value, source: str, digits=4) -> str:
-    return f'<td class="ours" data-source="{html.escape(source)}" data-value="{value!r}">{_fmt(value, digits)}</td>'
+def _ours(value, source: str, digits=4, cls="ours") -> str:
+    return f'<td class="{cls}" data-source="{html.escape(source)}" data-value="{value!r}">{_fmt(value, digits)}</td>'
 
 
-def _dev(ours, paper, pct=True) -> str:
+def _dev_pct(ours, paper) -> str:
+    """Relative deviation, always '+x.xx %' (n/a where the paper's value is 0)."""
     if paper in (None, 0) or ours is None or not np.isfinite(ours):
-        d = ours - paper if (ours is not None and paper is not None) else None
-        return f'<td class="dev">{_fmt(d, 3) if d is not None else "n/a"}</td>'
+        return '<td class="dev">n/a</td>'
     d = 100 * (ours - paper) / paper
     return f'<td class="dev">{0.0 if abs(d) < 0.005 else d:+.2f} %</td>'
 
 
-def _img(out: Path, name: str, caption: str) -> str:
-    data = base64.b64encode((out / name).read_bytes()).decode()
-    return (f'<figure><img data-file="{html.escape(name)}" alt="{html.escape(caption)}" '
-            f'src="data:image/png;base64,{data}"><figcaption>{html.escape(caption)} '
-            f'(<a href="{html.escape(name)}">{html.escape(name)}</a>)</figcaption></figure>')
+def _dev_abs(ours, paper, fmt="+.3f", unit="") -> str:
+    """Absolute deviation in one fixed format per column."""
+    if ours is None or paper is None or not np.isfinite(ours):
+        return '<td class="dev">n/a</td>'
+    d = ours - paper
+    return f'<td class="dev">{0.0 if abs(d) < 5e-13 else d:{fmt}}{unit}</td>'
 
 
-def _cable_table(title, paper, ours, exact, stem, xcol, xlabel, col, relative: bool) -> str:
+def _png_width_px(data: bytes) -> int:
+    return int.from_bytes(data[16:20], "big")  # PNG IHDR: width at byte 16
+
+
+def _img(out: Path, name: str, caption: str, prefix: str = "") -> str:
+    raw = (out / name).read_bytes()
+    data = base64.b64encode(raw).decode()
+    width = round(_png_width_px(raw) * _SHOW_PX_PER_INCH / FIGURE_DPI)
+    file = html.escape(prefix + name)
+    return (f'<figure><label class="zoom"><input type="checkbox"><img data-file="{file}" '
+            f'alt="{html.escape(caption)}" width="{width}" src="data:image/png;base64,{data}"></label>'
+            f'<figcaption>{html.escape(caption)} (click to enlarge; file <a href="{file}">{file}</a>)'
+            '</figcaption></figure>')
+
+
+def _cable_table(title, paper, ours, exact, stem, xcol, xlabel, col, dev_label, dev_fmt) -> str:
     """A published table in long form: per configuration, rows paper / ours / exact model / dev."""
     h = [f"<h3>{title}</h3><table><tr><th>config</th><th>{xlabel}</th><th></th>"
          + "".join(f"<th>p{i}</th>" for i in range(1, 7)) + "</tr>"]
@@ -215,8 +282,8 @@ def _cable_table(title, paper, ours, exact, stem, xcol, xlabel, col, relative: b
         h.append("<tr><td class='txt'>exact model</td>" + "".join(
             _ours(float(exact.loc[cfg, col.format(i=i)]), f"{stem}_exact.csv#{cfg}/{col.format(i=i)}")
             for i in range(1, 7)) + "</tr>")
-        devs = [(_dev(v, pv) if relative else f'<td class="dev">{v - pv:+.3f}</td>') for v, pv in zip(vals, prow)]
-        h.append("<tr><td class='txt'>dev" + ("" if relative else " (m)") + "</td>" + "".join(devs) + "</tr>")
+        h.append(f"<tr><td class='txt'>{dev_label}</td>"
+                 + "".join(_dev_abs(v, pv, dev_fmt) for v, pv in zip(vals, prow)) + "</tr>")
     return "".join(h) + "</table>"
 
 
@@ -227,6 +294,26 @@ def _flatten(tree, prefix=""):
             yield from _flatten(v, key + ".")
         else:
             yield key, v
+
+
+def _design_txt(ctll, center) -> str:
+    return f"CTLL {ctll:g} N at ({', '.join(f'{c:g}' for c in center)})"
+
+
+def _firmness_html(fm: dict) -> str:
+    s = fm["second"]
+    parts = [f"the second-best design ({_design_txt(float(s.ctll_N), (s.cx_m, s.cy_m, s.cz_m))}) is "
+             f"{fm['gap_pct']:.3f} % worse (exhaustive/ranking.csv), the ten best lie within "
+             f"{fm['spread_pct']:.3f} %"]
+    if fm["n_cases"]:
+        moved = "; ".join(f"{html.escape(c['case'])}: {_design_txt(c['ctll_N'], c['center_m'])}" for c in fm["moved"])
+        parts.append(f"{len(fm['moved'])} of the {fm['n_cases']} +-10 % changes of |PB| and the weights move it"
+                     + (f" ({moved})" if moved else ""))
+    else:
+        parts.append("the sensitivity was not run (--no-sensitivity)")
+    verdict = ("The optimum is firm" if fm["firm"] else "<b>The optimum is not firm</b>")
+    return (f"<p class='note'>{verdict}: " + "; ".join(parts) + ". (Rule: firm when no +-10 % case moves "
+            "it and rank 2 is more than 1 % worse.)</p>")
 
 
 def render_html(out: Path, params: Params) -> Path:
@@ -240,46 +327,72 @@ def render_html(out: Path, params: Params) -> Path:
     opt = {m: json.loads((out / m / "optimum.json").read_text()) for m in ("exhaustive", "ga", "nsga2")}
     designs = pd.read_csv(out / "table4_designs.csv")
     refs = pd.read_csv(out / "reference_points.csv")
+    pbfit = pd.read_csv(out / "pb_fit.csv")
+    ranking = pd.read_csv(out / "exhaustive" / "ranking.csv")
+    diffs = paper_differences(params)
+    changed = {k for k, _, _ in diffs}
+    is_paper = not diffs
     h = []
     h.append("<!DOCTYPE html><html lang='en'><head><meta charset='utf-8'>"
-             "<title>aircdpr report</title><style>"
-             "body{font-family:Georgia,serif;max-width:1100px;margin:2em auto;padding:0 1em;color:#222}"
-             "table{border-collapse:collapse;margin:0.8em 0;font-size:0.9em}"
-             "td,th{border:1px solid #bbb;padding:3px 7px;text-align:right}th{background:#eee}"
-             "td.ours{background:#eef6ee}td.dev{color:#555}td.txt{text-align:left}"
-             "figure{margin:1em 0}img{max-width:100%;width:780px}figcaption{font-size:0.85em;color:#444}"
-             "</style></head><body>")
-    h.append("<h1>aircdpr: UAV aerial recovery CDPR, the paper reproduced</h1>")
+             f"<title>aircdpr report</title><style>{_CSS}</style></head><body>")
+    if is_paper:
+        h.append("<h1>aircdpr: UAV aerial recovery CDPR, the paper reproduced</h1>")
+    else:
+        h.append(f"<h1>aircdpr: UAV aerial recovery CDPR, design <code>{html.escape(params.name)}</code> "
+                 "compared with the paper</h1>"
+                 f"<p class='note'>This design differs from the paper's (the <code>paper</code> preset) in "
+                 f"{len(diffs)} parameter{'s' if len(diffs) > 1 else ''}: "
+                 + ", ".join(f"<code>{html.escape(k)}</code> = {html.escape(str(v))} (paper {html.escape(str(r))})"
+                             for k, v, r in diffs)
+                 + ". The paper's numbers are printed beside ours for reference: deviations measure the "
+                 "change of design, not a reproduction.</p>")
     h.append(f"<p>Parameters: {html.escape(meta['source'])} (name <code>{html.escape(meta['preset_name'])}</code>). "
              f"Generated {html.escape(meta['generated'])} in {meta['timings_s']['total']:.1f} s; "
              f"aircdpr {html.escape(meta['aircdpr'])}; seeds: GA {meta['seeds']['ga']}, NSGA-II "
              f"{meta['seeds']['nsga2']}; CTLL levels {', '.join(f'{c:g}' for c in meta['ctll_levels_N'])} N; "
-             f"failed grid points: {meta['failed_points']}. Green cells are ours, computed in this run and read "
-             "back from the files beside this page.</p>")
+             f"failed grid points: {meta['failed_points']}. <span class='ours'>Green cells</span> are ours, "
+             "computed in this run and read back from the files beside this page; "
+             "<span class='fit'>orange cells</span> are ours too but are what a fitted parameter was "
+             "chosen to reproduce (a fit, not a validation).</p>")
 
     # Table 1
     h.append("<h2>Cable model (Section 4.1)</h2>"
              f"<p>Parameters of the cable study: {html.escape(meta['cable_study_parameters'])}.</p>")
     h.append(_cable_table("Table 1: relative scale d<sup>1j</sup>/d<sup>01</sup> (%)", paper_values.TABLE1_PCT,
-                          t1, t1x, "table1", "v_mps", "v (m/s)", "p{i}", relative=True))
+                          t1, t1x, "table1", "v_mps", "v (m/s)", "p{i}", "dev (pp)", "+.2f"))
     h.append(_cable_table("Table 2: distance of p1..p6 from C0 (m)", paper_values.TABLE2_M,
-                          t2, t2x, "table2", "tension_kN", "|t_B| (kN)", "p{i}_m", relative=False))
+                          t2, t2x, "table2", "tension_kN", "|t_B| (kN)", "p{i}_m", "dev (m)", "+.3f"))
     h.append(_img(out, "figure10.png", "Figure 10: cable configurations for different airflow velocities"))
     h.append(_img(out, "figure11.png", "Figure 11: cable configurations under different tensions"))
     h.append(_img(out, "figure_model_comparison.png",
                   "Where Eq. (7) holds: closed form vs exact (no small-bending approximation)"))
 
     # statics
+    match = pbfit[pbfit.matches_paper.astype(bool)]
+    pb_now = params.robot.pb_m
+    e_is_fit = "robot.pb_m" not in changed  # E at Table 4's designs is what |PB| = 0.8 m was fitted to
+    e_cls = "fit" if e_is_fit else "ours"
+    fit_txt = (f"|PB| from {match.pb_m.min():g} to {match.pb_m.max():g} m (5 mm scan, pb_fit.csv) gives E that "
+               f"rounds to the paper's {paper_values.TABLE4['initial']['E_m']:g} m and "
+               f"{paper_values.TABLE4['optimal']['E_m']:g} m at both designs" if len(match)
+               else "no |PB| from 0.7 to 0.9 m reproduces the paper's E at both designs with this run's other "
+                    "parameters (pb_fit.csv)")
     h.append("<h2>Error and power (Section 4.2)</h2><h3>E and P at the two designs of Table 4</h3>"
-             "<table><tr><th>design</th><th>power kinematics</th><th>E paper (m)</th><th>E ours</th><th>dev</th>"
-             "<th>P paper (W)</th><th>P ours</th><th>dev</th></tr>")
+             + (f"<p class='note'>The E column is a <b>fit</b>: |PB| is not in the paper and was chosen to "
+                f"reproduce these two errors ({fit_txt}; this run uses |PB| = {pb_now:g} m). P is not fitted: it "
+                "checks the power model.</p>" if e_is_fit else
+                f"<p class='note'>This run's |PB| = {pb_now:g} m is not the paper preset's fitted value, so E here "
+                f"is a result of this design, not a fit ({fit_txt}).</p>")
+             + "<table><tr><th>design</th><th>power kinematics</th><th>E paper (m)</th>"
+             + f"<th>E ours{' (fit)' if e_is_fit else ''}</th><th>dev E</th>"
+             "<th>P paper (W)</th><th>P ours</th><th>dev P</th></tr>")
     for i, row in designs.iterrows():
         pv = paper_values.TABLE4[row.design]
         h.append(f"<tr><td class='txt'>{row.design} ({row.ctll_N:g} N, ({row.cx_m:g}, {row.cy_m:g}, {row.cz_m:g}))</td>"
                  f"<td class='txt'>{row.power_kinematics}</td><td>{pv['E_m']:g}</td>"
-                 + _ours(float(row.E_m), f"table4_designs.csv#{i}/E_m") + _dev(float(row.E_m), pv["E_m"])
+                 + _ours(float(row.E_m), f"table4_designs.csv#{i}/E_m", cls=e_cls) + _dev_pct(float(row.E_m), pv["E_m"])
                  + f"<td>{pv['P_W']:g}</td>" + _ours(float(row.P_W), f"table4_designs.csv#{i}/P_W")
-                 + _dev(float(row.P_W), pv["P_W"]) + "</tr>")
+                 + _dev_pct(float(row.P_W), pv["P_W"]) + "</tr>")
     h.append("</table><h3>CTLL at which the error levels off (Figure 13)</h3><table><tr><th>point</th>"
              "<th>paper (N)</th><th>ours (N)</th><th>dev (N)</th></tr>")
     for name, pv in paper_values.ERROR_PLATEAU_CTLL_N.items():
@@ -289,7 +402,7 @@ def render_html(out: Path, params: Params) -> Path:
         idx = int(sub.index[0])
         h.append(f"<tr><td class='txt'>{name}</td><td>{pv:g}</td>"
                  + _ours(float(sub.plateau_ctll_N.iloc[0]), f"reference_points.csv#{idx}/plateau_ctll_N")
-                 + f'<td class="dev">{float(sub.plateau_ctll_N.iloc[0]) - pv:+g}</td></tr>')
+                 + _dev_abs(float(sub.plateau_ctll_N.iloc[0]), pv, "+.0f") + "</tr>")
     h.append("</table>")
     for f, cap in (("figure12.png", "Figure 12: position error distribution under different CTLL"),
                    ("figure13.png", "Figure 13: errors and cable tensions vs CTLL at C1, C2, C3"),
@@ -299,27 +412,31 @@ def render_html(out: Path, params: Params) -> Path:
 
     # optimisation
     ex = opt["exhaustive"]
-    h.append("<h2>Design optimisation (Section 5)</h2><h3>Table 4 and the objective</h3><table><tr><th>quantity</th>"
-             "<th>paper</th><th>ours (exhaustive)</th><th>dev</th></tr>")
+    h.append("<h2>Design optimisation (Section 5)</h2><h3>Table 4 and the objective</h3>"
+             f"<p>Power kinematics used for the optimisation: <code>{html.escape(params.analysis.power_kinematics)}</code>"
+             " (the paper's is <code>b_with_p</code>; see Interpretations).</p>"
+             "<table><tr><th>quantity</th><th>paper</th><th>ours (exhaustive)</th><th>dev</th><th>dev (%)</th></tr>")
     T4 = paper_values.TABLE4
-    rows = [("E* (m), initial design", T4["initial"]["E_m"], ex["initial"]["E_m"], "exhaustive/optimum.json#initial.E_m"),
-            ("P* (W), initial design", T4["initial"]["P_W"], ex["initial"]["P_W"], "exhaustive/optimum.json#initial.P_W"),
-            ("optimal CTLL (N)", T4["optimal"]["ctll_N"], ex["ctll_N"], "exhaustive/optimum.json#ctll_N"),
-            ("optimal c_x (m)", T4["optimal"]["center_m"][0], ex["center_m"][0], "exhaustive/optimum.json#center_m.0"),
-            ("optimal c_y (m)", T4["optimal"]["center_m"][1], ex["center_m"][1], "exhaustive/optimum.json#center_m.1"),
-            ("optimal c_z (m)", T4["optimal"]["center_m"][2], ex["center_m"][2], "exhaustive/optimum.json#center_m.2"),
-            ("objective OBJ", T4["optimal"]["objective"], ex["objective"], "exhaustive/optimum.json#objective"),
-            ("E at the optimum (m)", T4["optimal"]["E_m"], ex["E_m"], "exhaustive/optimum.json#E_m"),
-            ("P at the optimum (W)", T4["optimal"]["P_W"], ex["P_W"], "exhaustive/optimum.json#P_W"),
-            ("E reduction (%)", paper_values.IMPROVEMENT["E_pct"], ex["improvement_pct"]["E"], "exhaustive/optimum.json#improvement_pct.E"),
-            ("P reduction (%)", paper_values.IMPROVEMENT["P_pct"], ex["improvement_pct"]["P"], "exhaustive/optimum.json#improvement_pct.P"),
-            ("safety gain (m)", paper_values.IMPROVEMENT["safety_gain_m"], ex["safety_gain_m"], "exhaustive/optimum.json#safety_gain_m")]
-    for label, pv, ov, src in rows:
-        h.append(f"<tr><td class='txt'>{label}</td><td>{pv:g}</td>{_ours(ov, src)}{_dev(ov, pv)}</tr>")
+    rows = [("E* (m), initial design (fit)", T4["initial"]["E_m"], ex["initial"]["E_m"], "exhaustive/optimum.json#initial.E_m", "+.4f"),
+            ("P* (W), initial design", T4["initial"]["P_W"], ex["initial"]["P_W"], "exhaustive/optimum.json#initial.P_W", "+.1f"),
+            ("optimal CTLL (N)", T4["optimal"]["ctll_N"], ex["ctll_N"], "exhaustive/optimum.json#ctll_N", "+.0f"),
+            ("optimal c_x (m)", T4["optimal"]["center_m"][0], ex["center_m"][0], "exhaustive/optimum.json#center_m.0", "+.1f"),
+            ("optimal c_y (m)", T4["optimal"]["center_m"][1], ex["center_m"][1], "exhaustive/optimum.json#center_m.1", "+.1f"),
+            ("optimal c_z (m)", T4["optimal"]["center_m"][2], ex["center_m"][2], "exhaustive/optimum.json#center_m.2", "+.1f"),
+            ("objective OBJ", T4["optimal"]["objective"], ex["objective"], "exhaustive/optimum.json#objective", "+.4f"),
+            ("E at the optimum (m)", T4["optimal"]["E_m"], ex["E_m"], "exhaustive/optimum.json#E_m", "+.4f"),
+            ("P at the optimum (W)", T4["optimal"]["P_W"], ex["P_W"], "exhaustive/optimum.json#P_W", "+.1f"),
+            ("E reduction (%)", paper_values.IMPROVEMENT["E_pct"], ex["improvement_pct"]["E"], "exhaustive/optimum.json#improvement_pct.E", "+.1f"),
+            ("P reduction (%)", paper_values.IMPROVEMENT["P_pct"], ex["improvement_pct"]["P"], "exhaustive/optimum.json#improvement_pct.P", "+.1f"),
+            ("safety gain (m)", paper_values.IMPROVEMENT["safety_gain_m"], ex["safety_gain_m"], "exhaustive/optimum.json#safety_gain_m", "+.1f")]
+    for label, pv, ov, src, fmt in rows:
+        cls = "fit" if "(fit)" in label and e_is_fit else "ours"
+        label = label if e_is_fit else label.replace(" (fit)", "")
+        h.append(f"<tr><td class='txt'>{label}</td><td>{pv:g}</td>{_ours(ov, src, cls=cls)}"
+                 f"{_dev_abs(ov, pv, fmt)}{_dev_pct(ov, pv)}</tr>")
     h.append("</table>")
-    h.append(f"<p>Power kinematics used for the optimisation: <code>{html.escape(params.analysis.power_kinematics)}</code>. "
-             f"Top-10 spread of the objective: {_fmt(ex['info']['top10_spread_pct'], 3)} % (the optimum is firm "
-             "only where its neighbours are worse by more than the model's uncertainty).</p>")
+    sens = ex.get("sensitivity")
+    h.append(_firmness_html(firmness(ranking, sens, ex["info"]["top10_spread_pct"])))
     ga = opt["ga"]
     gen = ga["info"].get("reached_exhaustive_optimum_at_generation")
     h.append("<h3>Genetic algorithm (Figure 16)</h3><table><tr><th>quantity</th><th>paper</th><th>ours</th></tr>"
@@ -327,29 +444,50 @@ def render_html(out: Path, params: Params) -> Path:
              f"<tr><td class='txt'>generation reaching the optimum</td><td>{paper_values.GA_CONVERGENCE_GENERATIONS}</td>"
              + (_ours(float(gen), 'ga/optimum.json#info.reached_exhaustive_optimum_at_generation') if gen is not None
                 else "<td class='ours'>not reached</td>") + "</tr></table>")
-    h.append(_img(out / "ga", "figure16.png", "Figure 16: convergence of the GA").replace('data-file="', 'data-file="ga/').replace('href="', 'href="ga/'))
+    h.append(_img(out / "ga", "figure16.png", "Figure 16: convergence of the GA", prefix="ga/"))
     nz = opt["nsga2"]
     h.append("<h3>Pareto front and TOPSIS (beyond the paper)</h3>"
              f"<p>NSGA-II front: {nz['info']['front_size']} designs (exact front of the discrete space: "
              f"{nz['info']['exact_front_size']}). TOPSIS with weights {nz['weights']} picks CTLL "
              f"{_fmt(nz['ctll_N'])} N at ({', '.join(_fmt(c) for c in nz['center_m'])}), OBJ {_fmt(nz['objective'])}.</p>")
-    h.append(_img(out / "nsga2", "pareto.png", "Pareto front of (E, P, -S)").replace('data-file="', 'data-file="nsga2/').replace('href="', 'href="nsga2/'))
-    if "sensitivity" in ex:
+    h.append(_img(out / "nsga2", "pareto.png", "Pareto front of (E, P, -S)", prefix="nsga2/"))
+    if sens:
         h.append("<h3>How the optimum moves (+-10 %)</h3><table><tr><th>case</th><th>CTLL (N)</th><th>centre (m)</th>"
                  "<th>OBJ</th><th>top-10 spread (%)</th></tr>")
-        for j, r in enumerate(ex["sensitivity"]):
+        for j, r in enumerate(sens):
             h.append(f"<tr><td class='txt'>{html.escape(r['case'])}</td>{_ours(r['ctll_N'], f'exhaustive/optimum.json#sensitivity.{j}.ctll_N')}"
                      f"<td>({', '.join(_fmt(c) for c in r['center_m'])})</td>{_ours(r['objective'], f'exhaustive/optimum.json#sensitivity.{j}.objective')}"
-                     f"<td>{_fmt(r['top10_spread_pct'], 3)}</td></tr>")
+                     f"<td>{r['top10_spread_pct']:.3f}</td></tr>")
         h.append("</table>")
 
-    # parameters and provenance
-    h.append("<h2>Interpretations and fitted values</h2><table><tr><th>item</th><th>kind</th><th>evidence</th></tr>")
-    for item, kind, why in INTERPRETATIONS:
-        h.append(f"<tr><td class='txt'>{html.escape(item)}</td><td class='txt'>{kind}</td><td class='txt'>{html.escape(why)}</td></tr>")
-    h.append("</table><h2>Parameters used</h2><table><tr><th>key</th><th>value</th></tr>")
+    # interpretations: the text lives in paper_values; what this run did is generated here
+    kin = {(r.design, r.power_kinematics): r for r in designs.itertuples()}
+    run_evidence = {
+        "|PB| = 0.8 m": f"This run: |PB| = {pb_now:g} m, E = {kin[('initial', 'exact')].E_m:.4f} m and "
+                        f"{kin[('optimal', 'exact')].E_m:.4f} m; {fit_txt}.",
+        "cable speeds of Eq. (13)": "This run: " + "; ".join(
+            f"{k}: {kin[('initial', k)].P_W:.1f} W and {kin[('optimal', k)].P_W:.1f} W" for k in ("b_with_p", "exact"))
+            + f" (paper {T4['initial']['P_W']:g} and {T4['optimal']['P_W']:g} W); the optimisation used "
+              f"'{params.analysis.power_kinematics}'.",
+    }
+    h.append("<h2>Interpretations and fitted values</h2><p>How each reading was checked: "
+             "<code>docs/theory.md</code>, section \"Readings of the paper\".</p>"
+             "<table><tr><th>item</th><th>kind</th><th>reading</th><th>in this run</th></tr>")
+    for it in paper_values.INTERPRETATIONS:
+        off = sorted(k for k in changed if any(k == key or k.startswith(key + ".") for key in it["keys"]))
+        if off:
+            use = ("<b>not the paper's reading</b>: this run sets "
+                   + ", ".join(f"<code>{html.escape(k)}</code>" for k in off) + ". ")
+        else:
+            use = "used (the paper preset's value). " if it["keys"] else "used (built into the code). "
+        use += html.escape(run_evidence.get(it["item"], ""))
+        h.append(f"<tr><td class='txt'>{html.escape(it['item'])}</td><td class='txt'>{it['kind']}</td>"
+                 f"<td class='txt'>{html.escape(it['text'])}</td><td class='txt'>{use}</td></tr>")
+    h.append("</table><h2>Parameters used</h2><table><tr><th>key</th><th>value</th><th>paper preset</th></tr>")
+    ref = {k: r for k, _, r in diffs}
     for k, v in _flatten(params.model_dump(mode="json")):
-        h.append(f"<tr><td class='txt'><code>{html.escape(k)}</code></td><td class='txt'>{html.escape(str(v))}</td></tr>")
+        mark = f"<td class='txt'>{html.escape(str(ref[k]))}</td>" if k in ref else "<td class='txt'>same</td>"
+        h.append(f"<tr><td class='txt'><code>{html.escape(k)}</code></td><td class='txt'>{html.escape(str(v))}</td>{mark}</tr>")
     h.append("</table><h2>Software and run time</h2><table><tr><th>item</th><th>value</th></tr>")
     for k, v in meta["versions"].items():
         h.append(f"<tr><td class='txt'>{html.escape(k)}</td><td class='txt'>{html.escape(str(v))}</td></tr>")

@@ -32,3 +32,37 @@ TABLE4 = {
 IMPROVEMENT = {"E_pct": 83.0, "P_pct": 62.3, "safety_gain_m": 1.2}
 ERROR_PLATEAU_CTLL_N = {"C1": 300.0, "C2": 200.0, "C3": 1200.0}
 GA_CONVERGENCE_GENERATIONS = 15
+
+# The readings of the paper that the `paper` preset and the code make: the one place they are stated
+# in code (docs/theory.md, "Readings of the paper", gives the evidence). `keys` are the parameters a
+# reading sets (empty: built into the code); a report says whether its run uses the reading.
+INTERPRETATIONS = (
+    {"item": "|PB| = 0.8 m", "kind": "fitted", "keys": ("robot.pb_m",),
+     "text": "|PB| (where the cables meet the rod) is not printed in the paper. 0.8 m was chosen so that "
+             "E at the two designs of Table 4 matches the paper's 0.124 m and 0.021 m: those two E are "
+             "a fit, not a validation."},
+    {"item": "direction of M_w (A5)", "kind": "interpreted", "keys": ("rod_fit.mw_direction",),
+     "text": "(A5) prints M_w along (0, sin b, +cos b); the moment of forces in the plane of the x axis and "
+             "the rod is normal to that plane, (0, sin b, -cos b) ('physical'). Both agree on y = 0, where "
+             "all published numbers lie."},
+    {"item": "safety term S*/S (Eq. 14)", "kind": "interpreted", "keys": (),
+     "text": "Eq. (14) prints lambda3 S/S*; the paper's own fitness 0.432 is "
+             "0.4 E/E* + 0.2 P/P* + 0.4 S*/S with its numbers (0.021/0.124, 146.5/389, 3.1/4.3), and a "
+             "larger safety distance must lower the objective."},
+    {"item": "cable speeds of Eq. (13)", "kind": "interpreted", "keys": ("analysis.power_kinematics",),
+     "text": "'b_with_p' (v_i = e_i . v_P, B moving like P) is what the paper computed; 'exact' (the "
+             "default) moves B with the true kinematics of the rod and gives about 3 % less power. Power "
+             "uses the drive-end tensions t_A of the forward solution, not the inverse tensions."},
+    {"item": "error procedure (Section 4.2)", "kind": "interpreted", "keys": (),
+     "text": "Inverse step without the rod's own loads (straight cables, minimum 2-norm tensions >= CTLL "
+             "balancing the moment normal to the rod), forward step with gravity, M_w and the cable model "
+             "with mass and airflow. Including the rod loads in the inverse step (map --compensated) gives "
+             "errors about ten times smaller and another optimum: not what the paper computed."},
+    {"item": "Section 4.1 cable study", "kind": "interpreted", "keys": ("cable_test",),
+     "text": "density '5.16 kg/m^3' read as 5160 kg/m^3; air density (not printed) 1.2 kg/m^3; gravity "
+             "along -z; Table 1's airflow horizontal and normal to C0, v unit(e x z), e = (1,1,1)/sqrt(3); "
+             "p1..p6 at L0/6 ... L0; Table 2's distances to the straight elastic cable under 500 N."},
+    {"item": "rod loads at other flows", "kind": "assumed", "keys": ("air.velocity_mps", "air.density_kg_m3"),
+     "text": "F_w and M_w are fits at 80 m/s and 0.9096 kg/m^3; other flows scale them by the dynamic "
+             "pressure rho v^2 (unchanged coefficients)."},
+)

@@ -24,8 +24,9 @@ from .params import Params  # noqa: E402
 
 __all__ = ["reproduce_cable", "figure_cable_configurations", "figure_model_comparison", "write_json"]
 
+FIGURE_DPI = 150  # every PNG; the report shows them at 100 px per inch (9 pt text at 12.5 px)
 plt.rcParams.update({"font.family": "serif", "font.size": 9, "axes.grid": True, "grid.alpha": 0.3,
-                     "savefig.dpi": 150, "figure.dpi": 100})
+                     "savefig.dpi": FIGURE_DPI, "figure.dpi": 100})
 
 
 @contextlib.contextmanager

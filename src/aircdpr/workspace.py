@@ -1,10 +1,10 @@
 """Workspace, interception spaces, and the error and power maps (Sections 3.3 and 4.2).
 
-Grid (NOTES.md): x = s i, y = s j, z = S_l + s k (s = 0.4 m), kept where
+Grid (docs/theory.md): x = s i, y = s j, z = S_l + s k (s = 0.4 m), kept where
 |OP|min <= |P| <= |OP|max, P_z >= S_l and |atan(P_y/P_z)| <= 20 deg. An interception space of
 l_x x l_y x l_z = 0.4 x 0.8 x 1.2 m holds 2 x 3 x 4 = 24 grid points around its centre C.
 
-Error procedure (Section 4.2, NOTES.md): inverse step with straight cables and no rod loads
+Error procedure (Section 4.2, docs/theory.md): inverse step with straight cables and no rod loads
 (:func:`aircdpr.statics.tension_distribution`), then the forward step with gravity, the rod's
 aerodynamic moment and the full cable model; error = |P' - P|. Power (Eqs. 12-13): drive-end
 tensions t_Ai of the forward solution times cable speeds as P moves at v_P along x, y and z in
