@@ -32,3 +32,7 @@ def env(paper):
 @pytest.fixture
 def rng():
     return np.random.default_rng(20261213)
+
+
+def pytest_configure(config):
+    config.addinivalue_line("markers", "slow: end-to-end tests of more than a few seconds")

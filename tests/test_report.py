@@ -281,3 +281,37 @@ def test_no_file_cites_the_missing_notes():
         assert it["kind"] in ("fitted", "interpreted", "assumed")
     for evidence in ("0.1243", "0.0212", "392.0 W", "379.1 W", "5160 kg/m^3", "S*/S", "(0, sin b, -cos b)"):
         assert evidence in theory, evidence
+
+
+def _readme_numbers():
+    import importlib.util
+    path = Path(__file__).resolve().parents[1] / "docs" / "readme_numbers.py"
+    spec = importlib.util.spec_from_file_location("readme_numbers", path)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def _readme_rows(mod):
+    lines = mod.readme_table(mod.README.read_text()).splitlines()[2:]
+    return [tuple(c.strip() for c in re.split(r"(?<!\\)\|", ln)[1:-1]) for ln in lines]
+
+
+def test_readme_optimisation_table_is_what_the_code_computes():
+    """The README's optimisation numbers under both power definitions are generated, not typed: the
+    cheap rows (one design database per definition) recomputed here equal the README's."""
+    mod = _readme_numbers()
+    readme = {r[0]: r for r in _readme_rows(mod)}
+    fresh = mod.rows(full=False)
+    assert len(fresh) == 7
+    for row in fresh:
+        assert readme.get(row[0]) == row, row
+    # which is which: the report's default (exact) and the paper's b_with_p give different OBJ
+    assert readme["OBJ at the optimum"][1] != readme["OBJ at the optimum"][2]
+
+
+@pytest.mark.slow
+def test_readme_optimisation_table_full():
+    """Every row, including the GA seeds, NSGA-II and the sensitivity (about 20 s cold)."""
+    mod = _readme_numbers()
+    assert _readme_rows(mod) == mod.rows(full=True)
