@@ -315,3 +315,170 @@ def test_readme_optimisation_table_full():
     """Every row, including the GA seeds, NSGA-II and the sensitivity (about 20 s cold)."""
     mod = _readme_numbers()
     assert _readme_rows(mod) == mod.rows(full=True)
+
+
+# ---------------------------------------------------------------- figures: layout measured, not eyeballed
+
+def _boxes(fig, artists):
+    fig.canvas.draw()
+    r = fig.canvas.get_renderer()
+    return [a.get_window_extent(r) for a in artists if a.get_visible() and a.get_text()]
+
+
+def _no_overlap(boxes, pad=0.0):
+    for i in range(len(boxes)):
+        for j in range(i + 1, len(boxes)):
+            a, b = boxes[i].expanded(1 + pad, 1 + pad), boxes[j]
+            assert not a.overlaps(b), (i, j, boxes[i], boxes[j])
+
+
+@pytest.fixture(scope="module")
+def two_maps():
+    from aircdpr.workspace import workspace_map
+    return workspace_map(load_params("paper"), [0.0, 1000.0])
+
+
+@pytest.mark.parametrize("field", ["error_m", "power_W"])
+def test_map_figure_with_two_levels_keeps_labels_clear(two_maps, field):
+    """Figures 12/15 with two CTLL levels: each panel's z label lies clear of the other panel and of
+    the colour bar, and no two tick labels of an axis overlap."""
+    import matplotlib.pyplot as plt
+    from aircdpr.report import figure_map
+    fig = figure_map(two_maps, field, None, "x", "title")
+    try:
+        panels = [ax for ax in fig.axes if ax.name == "3d"]
+        cbar = [ax for ax in fig.axes if ax.name != "3d"]
+        assert len(panels) == 2 and len(cbar) == 1
+        fig.canvas.draw()
+        r = fig.canvas.get_renderer()
+        for k, ax in enumerate(panels):
+            zl = ax.zaxis.label.get_window_extent(r)
+            assert ax.zaxis.label.get_text() == "z (m)"
+            for other in panels[:k] + panels[k + 1:] + cbar:
+                assert not zl.overlaps(other.get_window_extent(r)), (k, other)
+            for axis in (ax.xaxis, ax.yaxis, ax.zaxis):
+                _no_overlap(_boxes(fig, axis.get_ticklabels()), pad=0.05)
+            title = ax.title.get_window_extent(r)
+            assert not title.overlaps(fig._suptitle.get_window_extent(r))
+    finally:
+        plt.close(fig)
+
+
+def test_figure16_legend_leaves_the_lines_visible():
+    """(b)'s legend sits outside the data: no plotted vertex of panel (b) falls inside it."""
+    import matplotlib.pyplot as plt
+    import numpy as np
+    from aircdpr.report import figure16
+    rng = np.random.default_rng(1)
+    hist = [{"generation": g, "best_objective": 0.45 - 0.001 * g, "mean_objective": 0.5 - 0.001 * g,
+             "cx_m": float(rng.uniform(-4, 4)), "cy_m": float(rng.uniform(-1, 1)), "cz_m": float(rng.uniform(2.5, 5)),
+             "ctll_N": float(rng.choice([0, 500, 1500]))} for g in range(1, 31)]
+    fig = figure16(hist, None, 0.43)
+    try:
+        fig.canvas.draw()
+        b = fig.axes[1]
+        twin = [ax for ax in fig.axes[2:] if ax.get_shared_x_axes().joined(ax, b)] or fig.axes[2:]
+        leg = b.get_legend().get_window_extent()
+        for ax in [b] + twin:
+            for line in ax.get_lines():
+                xy = ax.transData.transform(line.get_xydata())
+                assert not leg.count_contains(xy), line.get_label()
+        assert {t.get_text() for t in b.get_legend().get_texts()} == {"c_x (m)", "c_y (m)", "c_z (m)", "CTLL (N)"}
+    finally:
+        plt.close(fig)
+
+
+def test_figure14_marks_the_workspace_alpha_range():
+    """The angles the workspace reaches: at the grid's lowest plane z = 2.5 m, the farthest point with
+    |P| <= 6.22 m is x = 5.6 m (0.4 m grid), so alpha spans atan(2.5/5.6) to 180 deg minus that."""
+    import math
+    import matplotlib.pyplot as plt
+    from matplotlib.patches import Rectangle
+    from aircdpr.report import figure14, workspace_alpha_range_deg
+    p = load_params("paper")
+    lo, hi = workspace_alpha_range_deg(p)
+    expect = math.degrees(math.atan2(2.5, 5.6))
+    assert lo == pytest.approx(expect, abs=1e-9) and hi == pytest.approx(180 - expect, abs=1e-9)
+    fig = figure14(p, None)
+    try:
+        ax = fig.axes[0]
+        spans = sorted((round(float(b.x0), 6), round(float(b.x1), 6))
+                       for b in (patch.get_bbox() for patch in ax.patches if isinstance(patch, Rectangle)))
+        assert spans == [(1.0, round(lo, 6)), (round(hi, 6), 179.0)]
+        assert f"{lo:.0f}-{hi:.0f} deg" in ax.get_xlabel()
+    finally:
+        plt.close(fig)
+
+
+def test_cable_figure_colours_distinct_and_anchor_label_clear(cable_test):
+    """Figures 10/11: every pair of curves differs in colour (RGB distance) or line style, and the 'A'
+    label does not sit on its marker."""
+    import matplotlib.pyplot as plt
+    import numpy as np
+    from mpl_toolkits.mplot3d import proj3d
+    from aircdpr import cable_study
+    from aircdpr.report import figure_cable_configurations
+    study = cable_study.cable_study(cable_test)
+    ct = cable_test.cable_test
+    rows = [("C0", study.end_force_N, None)] + [(f"C{j + 1}", study.end_force_N, v)
+                                                 for j, v in enumerate(ct.table1_speeds_mps)]
+    fig = figure_cable_configurations(study, rows, None, "t")
+    try:
+        ax = fig.axes[0]
+        lines = ax.get_lines()
+        assert len(lines) == len(rows)
+        import matplotlib.colors as mc
+        for i in range(len(lines)):
+            for j in range(i + 1, len(lines)):
+                ci, cj = np.array(mc.to_rgb(lines[i].get_color())), np.array(mc.to_rgb(lines[j].get_color()))
+                assert np.linalg.norm(ci - cj) > 0.25, (lines[i].get_label(), lines[j].get_label())
+        fig.canvas.draw()
+        r = fig.canvas.get_renderer()
+        a_text = next(t for t in ax.texts if t.get_text().strip() == "A")
+        x, y, _ = proj3d.proj_transform(0, 0, 0, ax.get_proj())
+        cx, cy = ax.transData.transform((x, y))
+        size = np.sqrt(ax.collections[-1].get_sizes()[0]) / 2 * fig.dpi / 72  # the marker's half side
+        box, text = a_text.get_window_extent(r), a_text.get_text()
+        fp = a_text.get_fontproperties()
+
+        def width(s):
+            return r.get_text_width_height_descent(s, fp, ismath=False)[0] if s else 0.0
+        k = text.index("A")
+        g0 = box.x0 + width(text[:k].replace(" ", "\u00a0"))  # nbsp: spaces keep their width when measured
+        g1 = g0 + width("A")
+        clear_x = g1 < cx - size or g0 > cx + size
+        clear_y = box.y1 < cy - size or box.y0 > cy + size
+        assert clear_x or clear_y, (g0, g1, box.y0, box.y1, cx, cy, size)
+    finally:
+        plt.close(fig)
+
+
+def test_sweep_heat_map_is_readable(tmp_path):
+    """Numbers in the cells contrast with the cell colour (WCAG ratio >= 3), axes carry readable names
+    with units, not the dataset's raw keys."""
+    import matplotlib.colors as mc
+    import matplotlib.pyplot as plt
+    import numpy as np
+    import xarray as xr
+    from aircdpr.report import figure_sweep, sweep_axis_label
+    v = xr.DataArray(np.array([[0.36, 0.365], [0.50, 0.506]]), dims=("air_speed_mps", "robot_pb_m"),
+                     coords={"air_speed_mps": [60.0, 100.0], "robot_pb_m": [0.7, 0.9]})
+    ds = xr.Dataset({f: v * s for f, s in (("objective", 1), ("ctll_N", 1000), ("cx_m", -5), ("cz_m", 9),
+                                             ("E_m", 0.05), ("P_W", 300))})
+    assert sweep_axis_label("robot_pb_m") == "|PB| (m)"
+    assert sweep_axis_label("air_density_kg_m3") == "air density (kg/m^3)"
+    assert sweep_axis_label("altitude_m") == "altitude (m)"
+    fig = figure_sweep(ds, None)
+    try:
+        heat = [ax for ax in fig.axes if ax.images]
+        assert len(heat) == 6
+        for ax in heat:
+            assert ax.get_xlabel() == "|PB| (m)" and ax.get_ylabel() == "airspeed v (m/s)"
+            im = ax.images[0]
+            for t in ax.texts:
+                j, i = (round(c) for c in t.get_position())
+                cell = im.cmap(im.norm(im.get_array()[i, j]))
+                lum = [_luminance(mc.to_hex(c)) for c in (cell, t.get_color())]
+                assert (max(lum) + 0.05) / (min(lum) + 0.05) >= 3.0, (ax.get_title(), t.get_text())
+    finally:
+        plt.close(fig)

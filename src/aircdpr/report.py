@@ -65,6 +65,15 @@ def _jsonable(x):
     raise TypeError(f"not JSON serialisable: {type(x)}")
 
 
+def _finish(fig, path):
+    """Save and close a figure; with ``path=None`` return it open instead (tests measure its layout)."""
+    if path is None:
+        return fig
+    fig.savefig(path)
+    plt.close(fig)
+    return None
+
+
 def _write_csv(df, path: Path, float_format: str = "%.6g") -> None:
     tmp = Path(str(path) + ".tmp")
     df.to_csv(tmp, index=False, float_format=float_format)
@@ -83,25 +92,33 @@ def _curves(study, rows, model="closed", n=101):
     return out
 
 
-def figure_cable_configurations(study, rows, path: Path, title: str) -> None:
-    """3-D cable configurations, as the paper's Figures 10 and 11, with the observation points."""
-    fig = plt.figure(figsize=(6.4, 5.2))
+_LINESTYLES = ("-", "--", "-.", ":")
+_MARKERS = ("o", "s", "^", "D", "v", "P", "X", "*", "<", ">", "h")
+
+
+def figure_cable_configurations(study, rows, path: Path | None, title: str):
+    """3-D cable configurations, as the paper's Figures 10 and 11, with the observation points.
+    Qualitative colours, and line style and marker cycling, so that nearly coincident curves (C1, C2
+    of Figure 10) stay distinguishable."""
+    fig = plt.figure(figsize=(6.4, 5.4))
     ax = fig.add_subplot(projection="3d")
-    colors = plt.cm.viridis(np.linspace(0, 0.95, len(rows)))
-    for (label, xyz), c in zip(_curves(study, rows), colors):
-        ax.plot(xyz[:, 0], xyz[:, 1], xyz[:, 2], color=c, lw=1.4, label=label)
+    colors = plt.cm.tab10(np.arange(len(rows)) % 10)
+    for k, ((label, xyz), c) in enumerate(zip(_curves(study, rows), colors)):
+        straight = rows[k][2] is None
+        ax.plot(xyz[:, 0], xyz[:, 1], xyz[:, 2], color="k" if straight else c,
+                ls="--" if straight else _LINESTYLES[k % len(_LINESTYLES)], lw=1.5, label=label)
         obs = xyz[np.linspace(0, xyz.shape[0] - 1, 7).astype(int)[1:]]
-        ax.scatter(obs[:, 0], obs[:, 1], obs[:, 2], color=c, s=8)
-    ax.scatter([0], [0], [0], color="k", s=20, marker="s")
-    ax.text(0, 0, 0, "  A", fontsize=8)
+        ax.scatter(obs[:, 0], obs[:, 1], obs[:, 2], color="k" if straight else c, s=14,
+                   marker=_MARKERS[k % len(_MARKERS)], depthshade=False)
+    ax.scatter([0], [0], [0], color="k", s=24, marker="s", depthshade=False)
+    ax.text(0, 0, 0, "A    ", fontsize=9, ha="right", va="top")  # beside its marker, not on it
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")
     ax.set_zlabel("z (m)")
     ax.set_title(title)
     ax.legend(loc="upper left", fontsize=7, ncol=2)
     fig.tight_layout()
-    fig.savefig(path)
-    plt.close(fig)
+    return _finish(fig, path)
 
 
 def figure_model_comparison(df, path: Path) -> None:
@@ -213,8 +230,9 @@ def _pick_levels(results, wanted=(0.0, 500.0, 1000.0, 1500.0)):
     return chosen
 
 
-def figure_map(results, field: str, path: Path, label: str, title: str, n_sections: int = 4) -> None:
+def figure_map(results, field: str, path: Path | None, label: str, title: str, n_sections: int = 4):
     """Figures 12 / 15: a field on uniformly spaced z-sections, one 3-D panel per CTLL."""
+    from matplotlib.ticker import MaxNLocator
     chosen = _pick_levels(results)
     P = chosen[0].P_m
     zs = np.unique(P[:, 2])
@@ -224,22 +242,27 @@ def figure_map(results, field: str, path: Path, label: str, title: str, n_sectio
     vmin, vmax = np.nanmin(vals), np.nanmax(vals)
     ncol = 2 if len(chosen) > 1 else 1
     nrow = int(np.ceil(len(chosen) / ncol))
-    fig = plt.figure(figsize=(4.2 * ncol, 3.6 * nrow))
+    fig = plt.figure(figsize=(4.6 * ncol + 1.0, 4.0 * nrow + 0.5))
+    # panels on a grid with a column of its own for the colour bar: nothing overlaps the z labels
+    gs = fig.add_gridspec(nrow, ncol + 1, width_ratios=[1] * ncol + [0.06], left=0.02, right=0.92,
+                          bottom=0.04, top=1 - 0.55 / fig.get_figheight(), wspace=0.12, hspace=0.12)
     for k, r in enumerate(chosen):
-        ax = fig.add_subplot(nrow, ncol, k + 1, projection="3d")
+        ax = fig.add_subplot(gs[k // ncol, k % ncol], projection="3d")
         sc = ax.scatter(P[on, 0], P[on, 1], P[on, 2], c=getattr(r, field)[on], cmap="jet", vmin=vmin,
                         vmax=vmax, s=6, depthshade=False)
         ax.invert_zaxis()
+        ax.set_box_aspect(None, zoom=0.82)  # leave room inside the panel for the axis labels
+        ax.xaxis.set_major_locator(MaxNLocator(5))
+        ax.yaxis.set_major_locator(MaxNLocator(3))
+        ax.zaxis.set_major_locator(MaxNLocator(4))
         ax.set_xlabel("x (m)")
         ax.set_ylabel("y (m)")
         ax.set_zlabel("z (m)")
-        ax.set_title(f"({'abcdefgh'[k]}) CTLL = {r.ctll_N:g} N")
-    fig.subplots_adjust(right=0.86, wspace=0.05, hspace=0.15)
-    cax = fig.add_axes([0.9, 0.15, 0.02, 0.7])
+        ax.set_title(f"({'abcdefgh'[k]}) CTLL = {r.ctll_N:g} N", pad=0)
+    cax = fig.add_subplot(gs[:, ncol])
     fig.colorbar(sc, cax=cax, label=label)
     fig.suptitle(title)
-    fig.savefig(path)
-    plt.close(fig)
+    return _finish(fig, path)
 
 
 def reference_sweep(params: Params, levels=None):
@@ -286,11 +309,22 @@ def figure13(sweep: dict, path: Path) -> None:
     plt.close(fig)
 
 
-def figure14(params: Params, path: Path, lengths=(3.5, 4.5, 5.5, 6.2)) -> None:
-    """M_w, M_mg and their sum (y components) vs the rod angle alpha in the xoz plane."""
+def workspace_alpha_range_deg(params: Params) -> tuple[float, float]:
+    """The range of the rod angle alpha (between OP and +x) over the workspace grid [deg]."""
+    from .workspace import workspace_grid
+    P = workspace_grid(params)
+    a = np.degrees(np.arccos(np.clip(P[:, 0] / np.linalg.norm(P, axis=-1), -1, 1)))
+    return float(a.min()), float(a.max())
+
+
+def figure14(params: Params, path: Path | None, lengths=(3.5, 4.5, 5.5, 6.2)):
+    """M_w, M_mg and their sum (y components) vs the rod angle alpha in the xoz plane, drawn over
+    1-179 deg with the angles the workspace never reaches greyed out: the fits of Appendix A are not
+    physical there."""
     from .rod import rod_loads
     alpha = np.linspace(1, 179, 357)
-    fig, ax = plt.subplots(figsize=(6.4, 4.0))
+    lo, hi = workspace_alpha_range_deg(params)
+    fig, ax = plt.subplots(figsize=(6.4, 4.2), layout="constrained")
     colors = plt.cm.viridis(np.linspace(0, 0.9, len(lengths)))
     for L, c in zip(lengths, colors):
         a = np.radians(alpha)
@@ -300,14 +334,17 @@ def figure14(params: Params, path: Path, lengths=(3.5, 4.5, 5.5, 6.2)) -> None:
         ax.plot(alpha, loads.M_mg[:, 1], color=c, ls=":", lw=1)
         ax.plot(alpha, loads.moment[:, 1], color=c, lw=1.6, label=f"|OP| = {L:g} m")
     ax.axhline(0, color="k", lw=0.6)
-    ax.axvspan(110, 125, color="0.85", zorder=0)
-    ax.set_xlabel("alpha (deg)")
+    for a0, a1 in ((alpha[0], lo), (hi, alpha[-1])):
+        ax.axvspan(a0, a1, color="0.75", alpha=0.5, zorder=3, lw=0)
+    ax.text(0.5 * (alpha[0] + lo), 0.02, "outside the\nworkspace", transform=ax.get_xaxis_transform(),
+            ha="center", va="bottom", fontsize=7, zorder=4)
+    ax.text(0.5 * (hi + alpha[-1]), 0.02, "outside the\nworkspace", transform=ax.get_xaxis_transform(),
+            ha="center", va="bottom", fontsize=7, zorder=4)
+    ax.set_xlabel(f"alpha (deg); the workspace grid spans {lo:.0f}-{hi:.0f} deg")
     ax.set_ylabel("moment y-component (N m)")
     ax.set_title("Figure 14: M_w (dashed), M_mg (dotted) and their sum (solid)")
-    ax.legend(fontsize=7)
-    fig.tight_layout()
-    fig.savefig(path)
-    plt.close(fig)
+    ax.legend(fontsize=7, loc="upper left")
+    return _finish(fig, path)
 
 
 def write_maps(params: Params, results, out: Path, sweep: dict | None = None) -> dict[str, Path]:
@@ -362,10 +399,10 @@ def table4_frame(summary: dict):
     return pd.DataFrame(rows)
 
 
-def figure16(history: list[dict], path: Path, optimum: float | None = None) -> None:
+def figure16(history: list[dict], path: Path | None, optimum: float | None = None):
     """GA convergence: (a) fitness per generation, (b) design variables per generation."""
     g = np.array([h["generation"] for h in history])
-    fig, (a, b) = plt.subplots(1, 2, figsize=(10, 3.6))
+    fig, (a, b) = plt.subplots(1, 2, figsize=(10, 4.0), layout="constrained")
     a.plot(g, [h["best_objective"] for h in history], "k-o", ms=3, label="best")
     a.plot(g, [h["mean_objective"] for h in history], "b--", lw=1, label="mean (feasible)")
     if optimum is not None:
@@ -385,12 +422,11 @@ def figure16(history: list[dict], path: Path, optimum: float | None = None) -> N
     b2.grid(False)
     h1, l1 = b.get_legend_handles_labels()
     h2, l2 = b2.get_legend_handles_labels()
-    b.legend(h1 + h2, l1 + l2, fontsize=7, loc="center right")
-    b.set_title("(b) design variables")
+    # above the panel, outside the data: the lines fill the whole axes
+    b.legend(h1 + h2, l1 + l2, fontsize=7, loc="lower center", bbox_to_anchor=(0.5, 1.0), ncol=4, frameon=False)
+    b.set_title("(b) design variables", pad=18)
     fig.suptitle("Figure 16: convergence of the genetic algorithm")
-    fig.tight_layout()
-    fig.savefig(path)
-    plt.close(fig)
+    return _finish(fig, path)
 
 
 def figure_pareto(pareto: list[dict], chosen: dict, path: Path, exhaustive_opt: dict | None = None) -> None:
@@ -448,44 +484,47 @@ def write_optimum(res, db, obj, out: Path, sensitivity_rows=None, exhaustive_res
 
 # ---------------------------------------------------------------- mission (Section 2)
 
-def figure_mission_run(result, design, path: Path, run: int = 0) -> None:
+def figure_mission_run(result, design, path: Path | None, run: int = 0):
     """One run: the UAV's true path, the camera's fixes and estimates, the predicted crossing and the
-    end-effector's path, in 3-D and from above."""
+    end-effector's path, from above (x-y) and from the side (x-z), and y, z against time. The paths
+    are 30 m long and a few decimetres wide: the projections are not to scale."""
     tr = result.trace
     uav, meas, est, pred = tr["uav"][:, run], tr["meas"][:, run], tr["est"][:, run], tr["pred"][:, run]
     cmd, rope = tr["cmd"][:, run], tr["rope"][:, run]
-    fig = plt.figure(figsize=(11, 4.4))
-    ax = fig.add_subplot(1, 2, 1, projection="3d")
-    ax.plot(uav[:, 0], uav[:, 1], uav[:, 2], "k-", lw=1, label="UAV (true)")
-    ax.plot(meas[::10, 0], meas[::10, 1], meas[::10, 2], ".", color="tab:orange", ms=2, label="camera fixes")
-    ax.plot(est[:, 0], est[:, 1], est[:, 2], "b-", lw=0.8, label="Kalman estimate")
-    ax.plot(rope[:, 0], rope[:, 1], rope[:, 2], "r-", lw=2, label="end-effector (true)")
-    ax.invert_zaxis()
-    ax.set_xlabel("x (m)")
-    ax.set_ylabel("y (m)")
-    ax.set_zlabel("z (m)")
-    ax.legend(fontsize=7)
-    ax.set_title(f"run {run}: {result.outcome[run]} at t = {result.capture_time_s[run]:.1f} s")
-    t = tr["t"]
     C, h = design.center_m, design.size_m / 2
+    fig, axes = plt.subplots(2, 2, figsize=(11, 6.2), layout="constrained")
+    for ax, j, name in ((axes[0, 0], 1, "y"), (axes[1, 0], 2, "z")):
+        ax.plot(uav[:, 0], uav[:, j], "k-", lw=1, label="UAV (true)")
+        ax.plot(meas[::10, 0], meas[::10, j], ".", color="tab:orange", ms=3, label="camera fixes")
+        ax.plot(est[:, 0], est[:, j], "b-", lw=0.8, label="Kalman estimate")
+        ax.plot(rope[:, 0], rope[:, j], "r-", lw=2, label="end-effector (true)")
+        ax.axhspan(C[j] - h[j], C[j] + h[j], color="0.9", zorder=0, label="interception space")
+        ax.set_ylabel(f"{name} (m)")
+        ax.set_ylim(C[j] - h[j] - 0.4, C[j] + h[j] + 0.4)
+        ax.set_title(("from above (x-y)" if j == 1 else "from the side (x-z, z down)") + ", not to scale")
+    axes[1, 0].invert_yaxis()
+    axes[1, 0].set_xlabel("x (m), body frame")
+    t = tr["t"]
     hook_z = uav[:, 2] - tr["hook_half_m"]
-    for row, (j, truth, name) in enumerate(((1, uav[:, 1], "y"), (2, hook_z, "z"))):
-        b = fig.add_subplot(2, 2, 2 + 2 * row)
-        b.plot(t, truth, "k-", lw=1, label=f"UAV hook {name} (true)")
-        b.plot(t, pred[:, j], "g--", lw=0.8, label=f"predicted crossing {name}")
-        b.plot(t, cmd[:, j], "m-", lw=1, label=f"commanded {name}")
-        b.plot(t, rope[:, j], "r-", lw=1.6, label=f"end-effector {name} (true)")
-        b.axhspan(C[j] - h[j], C[j] + h[j], color="0.9", zorder=0, label="interception space")
-        b.set_ylim(C[j] - h[j] - 0.4, C[j] + h[j] + 0.4)
-        b.set_ylabel(f"{name} (m)")
-        b.legend(fontsize=6, ncol=3, loc="upper right")
-        if row == 1:
-            b.set_xlabel("time (s)")
-        else:
-            b.set_title("lateral and vertical tracking (predictions clipped to the view)")
-    fig.tight_layout()
-    fig.savefig(path)
-    plt.close(fig)
+    for ax, j, truth, name in ((axes[0, 1], 1, uav[:, 1], "y"), (axes[1, 1], 2, hook_z, "z")):
+        ax.plot(t, truth, "k-", lw=1, label="UAV hook (true, right panels)")
+        ax.plot(t, pred[:, j], "g--", lw=0.8, label="predicted crossing")
+        ax.plot(t, cmd[:, j], "m-", lw=1, label="commanded")
+        ax.plot(t, rope[:, j], "r-", lw=1.6, label="end-effector (true)")
+        ax.axhspan(C[j] - h[j], C[j] + h[j], color="0.9", zorder=0)
+        ax.set_ylim(C[j] - h[j] - 0.4, C[j] + h[j] + 0.4)
+        ax.set_ylabel(f"{name} (m)")
+        ax.set_title(f"{name} against time (predictions clipped to the view)")
+    axes[1, 1].invert_yaxis()
+    axes[1, 1].set_xlabel("time (s)")
+    # one legend below the panels, outside the data
+    hs, ls = axes[0, 0].get_legend_handles_labels()
+    h2, l2 = axes[0, 1].get_legend_handles_labels()
+    keep = [(h, lab) for h, lab in zip(h2, l2) if lab not in ls]
+    fig.legend(hs + [h for h, _ in keep], ls + [lab for _, lab in keep], loc="outside lower center", ncol=4,
+               fontsize=8, frameon=False)
+    fig.suptitle(f"run {run}: {result.outcome[run]} at t = {result.capture_time_s[run]:.1f} s")
+    return _finish(fig, path)
 
 
 def figure_mission_success(rows: list[dict], path: Path) -> None:
@@ -522,7 +561,30 @@ def sweep_frame(results: list[dict], spec):
     return pd.DataFrame(rows)
 
 
-def figure_sweep(ds, path: Path) -> None:
+_SWEEP_NAMES = {"robot_pb_m": "|PB|", "air_speed_mps": "airspeed v", "altitude_m": "altitude",
+                "cable_diameter_m": "cable diameter D", "robot_span_x_m": "d1", "robot_span_y_m": "d2"}
+_UNITS = (("_N_per_m", "N/m"), ("_kg_m3", "kg/m^3"), ("_mps2", "m/s^2"), ("_mps", "m/s"), ("_Pa", "Pa"),
+          ("_deg", "deg"), ("_Hz", "Hz"), ("_m2", "m^2"), ("_kN", "kN"), ("_N", "N"), ("_W", "W"), ("_s", "s"),
+          ("_m", "m"))
+
+
+def sweep_axis_label(dim: str) -> str:
+    """A readable label with its unit for a swept key as the sweep dataset spells it
+    ('robot_pb_m' -> '|PB| (m)', 'air_density_kg_m3' -> 'air density (kg/m^3)')."""
+    unit = next((u for suf, u in _UNITS if dim.endswith(suf)), None)
+    stem = dim[: -len(next(suf for suf, u in _UNITS if u == unit))] if unit else dim
+    name = _SWEEP_NAMES.get(dim, stem.replace("_", " "))
+    return f"{name} ({unit})" if unit else name
+
+
+def _text_colour(rgba) -> str:
+    """Black on light cells, white on dark ones (WCAG relative luminance)."""
+    c = np.asarray(rgba[:3], float)
+    c = np.where(c <= 0.03928, c / 12.92, ((c + 0.055) / 1.055) ** 2.4)
+    return "k" if 0.2126 * c[0] + 0.7152 * c[1] + 0.0722 * c[2] > 0.179 else "w"
+
+
+def figure_sweep(ds, path: Path | None):
     """The optimum against the swept parameters: lines for one axis, heat maps for two (further
     axes fixed at their first value)."""
     dims = list(ds["objective"].dims)
@@ -533,32 +595,32 @@ def figure_sweep(ds, path: Path) -> None:
     sub = ds.sel(sel) if sel else ds
     fields = [("objective", "OBJ"), ("ctll_N", "optimal CTLL (N)"), ("cx_m", "optimal c_x (m)"),
               ("cz_m", "optimal c_z (m)"), ("E_m", "E (m)"), ("P_W", "P (W)")]
-    fig, axes = plt.subplots(2, 3, figsize=(11, 6.2))
+    fig, axes = plt.subplots(2, 3, figsize=(11, 6.4), layout="constrained")
     for ax, (f, label) in zip(axes.ravel(), fields):
         v = sub[f].values
         if len(dims) == 1:
             ax.plot(range(v.size), v, "k-o", ms=4)
             ax.set_xticks(range(v.size), [lab(a) for a in sub[dims[0]].values])
-            ax.set_xlabel(dims[0])
+            ax.set_xlabel(sweep_axis_label(dims[0]))
             ax.set_ylabel(label)
         else:
             x, y = sub[dims[1]].values, sub[dims[0]].values
             im = ax.imshow(v, origin="lower", aspect="auto", cmap="viridis")
             ax.set_xticks(range(len(x)), [lab(a) for a in x])
             ax.set_yticks(range(len(y)), [lab(a) for a in y])
-            ax.set_xlabel(dims[1])
-            ax.set_ylabel(dims[0])
+            ax.set_xlabel(sweep_axis_label(dims[1]))
+            ax.set_ylabel(sweep_axis_label(dims[0]))
             for i in range(v.shape[0]):
                 for j in range(v.shape[1]):
-                    ax.text(j, i, f"{v[i, j]:.3g}", ha="center", va="center", fontsize=7, color="w")
+                    ax.text(j, i, f"{v[i, j]:.3g}", ha="center", va="center", fontsize=8,
+                            color=_text_colour(im.cmap(im.norm(v[i, j]))))
             fig.colorbar(im, ax=ax)
             ax.grid(False)
         ax.set_title(label)
-    title = "Optimum across the sweep" + (f" ({', '.join(f'{k}={lab(v)}' for k, v in sel.items())})" if sel else "")
+    title = "Optimum across the sweep" + (
+        f" ({', '.join(f'{sweep_axis_label(k)} = {lab(v)}' for k, v in sel.items())})" if sel else "")
     fig.suptitle(title)
-    fig.tight_layout()
-    fig.savefig(path)
-    plt.close(fig)
+    return _finish(fig, path)
 
 
 def write_sweep(results, ds, spec, out: Path) -> dict[str, Path]:
