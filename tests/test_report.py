@@ -112,7 +112,7 @@ def test_report_html_parses_and_numbers_come_from_files(report_dir):
             continue
         truth = _resolve(report_dir, source)
         assert float(value) == pytest.approx(truth, rel=1e-12, abs=1e-12), source
-        assert float(shown) == pytest.approx(truth, rel=2e-3, abs=1e-9), (source, shown, truth)
+        assert float(shown) == pytest.approx(truth, rel=5.01e-4, abs=1e-9), (source, shown, truth)  # 4 digits
     sources = {s.split("#")[0] for s, _, _ in p.cells}
     assert {"table1.csv", "table2_exact.csv", "table4_designs.csv", "exhaustive/optimum.json",
             "ga/optimum.json", "reference_points.csv"} <= sources
@@ -134,7 +134,7 @@ def test_report_writes_every_step_file(report_dir):
     for f in ("table1.csv", "table2.csv", "table1_exact.csv", "table2_exact.csv", "model_comparison.csv",
               "map.csv", "map.nc", "reference_points.csv", "table4_designs.csv", "run.json",
               "exhaustive/optimum.json", "exhaustive/ranking.csv", "exhaustive/table4.csv",
-              "ga/ga_history.csv", "nsga2/pareto.csv"):
+              "ga/ga_history.csv", "nsga2/pareto.csv", "pb_fit.csv"):
         assert (report_dir / f).stat().st_size > 0, f
     run = json.loads((report_dir / "run.json").read_text())
     assert run["ctll_levels_N"] == [0.0, 500.0, 1000.0, 1500.0] and run["seeds"] == {"ga": 0, "nsga2": 0}
@@ -247,7 +247,7 @@ def test_report_text_follows_the_parameters(report_dir, tmp_path):
     Interpretations table follow the parameters; the paper's design (any name) keeps them."""
     paper_text = _page_text(_parse(report_dir / "report.html"))
     assert "the paper reproduced" in paper_text and "This design differs" not in paper_text
-    assert "not the paper's reading" not in paper_text
+    assert "changed from the paper preset" not in paper_text
     mine = load_params("paper").replace(**{"robot.pb_m": 0.9, "name": "my-design",
                                            "analysis.ctll_levels_N": [0.0, 500.0, 1000.0, 1500.0]})
     assert paper_differences(mine) == [("robot.pb_m", 0.9, 0.8)]
@@ -260,10 +260,15 @@ def test_report_text_follows_the_parameters(report_dir, tmp_path):
     assert "fit" not in p.classes  # E is a result of this design, not the fitted quantity
     rows = {t[0][1]: t for t in p.tables[-3]}  # the Interpretations table, by item
     pb_row = next(r for r in p.tables[-3] if r[0][1].startswith("|PB|"))
-    assert "not the paper's reading" in pb_row[-1][1] and "robot.pb_m" in pb_row[-1][1]
+    assert "changed from the paper preset" in pb_row[-1][1] and "robot.pb_m = 0.9" in pb_row[-1][1]
     assert "|PB| = 0.9 m" in pb_row[-1][1]
     others = [r for r in p.tables[-3][1:] if r is not pb_row]
-    assert others and all("not the paper's reading" not in r[-1][1] for r in others), rows
+    assert others and all("changed" not in r[-1][1] for r in others), rows
+    # weights do not change E: it stays the fitted quantity, but the title says the design differs
+    weights = load_params("paper").replace(**{"design.weights": [0.5, 0.2, 0.3]})
+    p = _parse(render_html(out, weights))
+    assert "in 1 parameter: design.weights" in _page_text(p)
+    assert len([s for s in p.classes.get("fit", []) if s.startswith("table4_designs.csv")]) == 4
 
 
 def test_no_file_cites_the_missing_notes():

@@ -30,6 +30,7 @@ __all__ = ["run_report", "ReportSteps", "paper_differences", "firmness"]
 
 # E at a Table 4 design "matches" the paper when it rounds to the paper's printed digits
 _E_DIGITS = 3
+_E_SECTIONS = {"cable", "air", "gravity_mps2", "robot", "rod_fit", "workspace", "analysis"}  # what E depends on
 _PB_SCAN_M = np.round(np.arange(0.70, 0.90 + 1e-9, 0.005), 3)
 
 
@@ -370,7 +371,8 @@ def render_html(out: Path, params: Params) -> Path:
     # statics
     match = pbfit[pbfit.matches_paper.astype(bool)]
     pb_now = params.robot.pb_m
-    e_is_fit = "robot.pb_m" not in changed  # E at Table 4's designs is what |PB| = 0.8 m was fitted to
+    # E at Table 4's designs is what |PB| = 0.8 m was fitted to, with the paper's other model parameters
+    e_is_fit = not any(k.split(".")[0] in _E_SECTIONS for k in changed)
     e_cls = "fit" if e_is_fit else "ours"
     fit_txt = (f"|PB| from {match.pb_m.min():g} to {match.pb_m.max():g} m (5 mm scan, pb_fit.csv) gives E that "
                f"rounds to the paper's {paper_values.TABLE4['initial']['E_m']:g} m and "
@@ -381,8 +383,9 @@ def render_html(out: Path, params: Params) -> Path:
              + (f"<p class='note'>The E column is a <b>fit</b>: |PB| is not in the paper and was chosen to "
                 f"reproduce these two errors ({fit_txt}; this run uses |PB| = {pb_now:g} m). P is not fitted: it "
                 "checks the power model.</p>" if e_is_fit else
-                f"<p class='note'>This run's |PB| = {pb_now:g} m is not the paper preset's fitted value, so E here "
-                f"is a result of this design, not a fit ({fit_txt}).</p>")
+                "<p class='note'>This run's model parameters differ from the paper preset's (listed at the top), "
+                f"so E here is a result of this design, not the quantity |PB| was fitted to ({fit_txt}; this run "
+                f"uses |PB| = {pb_now:g} m).</p>")
              + "<table><tr><th>design</th><th>power kinematics</th><th>E paper (m)</th>"
              + f"<th>E ours{' (fit)' if e_is_fit else ''}</th><th>dev E</th>"
              "<th>P paper (W)</th><th>P ours</th><th>dev P</th></tr>")
@@ -476,8 +479,9 @@ def render_html(out: Path, params: Params) -> Path:
     for it in paper_values.INTERPRETATIONS:
         off = sorted(k for k in changed if any(k == key or k.startswith(key + ".") for key in it["keys"]))
         if off:
-            use = ("<b>not the paper's reading</b>: this run sets "
-                   + ", ".join(f"<code>{html.escape(k)}</code>" for k in off) + ". ")
+            use = ("<b>changed</b> from the paper preset: this run sets "
+                   + ", ".join(f"<code>{html.escape(k)}</code> = {html.escape(str(dict((d[0], d[1]) for d in diffs)[k]))}"
+                               for k in off) + ". ")
         else:
             use = "used (the paper preset's value). " if it["keys"] else "used (built into the code). "
         use += html.escape(run_evidence.get(it["item"], ""))
