@@ -222,7 +222,7 @@ def test_report_says_whether_the_optimum_is_firm(report_dir):
              if (c["ctll_N"], c["center_m"]) != (base["ctll_N"], base["center_m"])]
     assert f"{gap:.3f} % worse" in text
     assert f"{len(moved)} of the {len(opt['sensitivity']) - 1} +-10 % changes" in text
-    firm = not moved and gap > 1.0
+    firm = bool(moved is not None and opt["sensitivity"][1:]) and not moved and gap > 1.0
     assert ("The optimum is firm" in text) == firm and ("The optimum is not firm" in text) == (not firm)
     assert f"within {opt['info']['top10_spread_pct']:.3f} %" in text
 
@@ -487,3 +487,32 @@ def test_sweep_heat_map_is_readable(tmp_path):
                 assert (max(lum) + 0.05) / (min(lum) + 0.05) >= 3.0, (ax.get_title(), t.get_text())
     finally:
         plt.close(fig)
+
+
+def test_theory_readings_state_what_the_code_computes(paper):
+    """The evidence docs/theory.md gives for its readings is recomputed here and must appear as printed."""
+    import numpy as np
+    from aircdpr.rod import rod_loads
+    from aircdpr.workspace import cable_speeds, drive_power, evaluate_points, interception_space
+    theory = (Path(__file__).resolve().parents[1] / "docs" / "theory.md").read_text()
+    theory = re.sub(r"\s+", " ", theory)
+    loads = rod_loads(np.array([[0.0, 0.0, 1.0], [0.0, 0.0, 2.0]]), paper)  # alpha = 90 deg
+    assert f"{loads.F_w[0, 0]:.1f} N per metre of rod" in theory
+    assert loads.M_w[1, 1] / 4 == pytest.approx(loads.M_w[0, 1], rel=1e-9)  # grows as |OP|^2
+    assert f"M_w,y = {loads.M_w[0, 1]:.1f} |OP|^2" in theory
+    init, opt = paper_values.TABLE4["initial"], paper_values.TABLE4["optimal"]
+    pts_i, pts_o = (interception_space(d["center_m"], paper) for d in (init, opt))
+    plain = evaluate_points(pts_i, init["ctll_N"], paper)
+    comp_i = evaluate_points(pts_i, init["ctll_N"], paper, compensated=True).error_m.mean()
+    comp_o = evaluate_points(pts_o, opt["ctll_N"], paper, compensated=True).error_m.mean()
+    plain_o = evaluate_points(pts_o, opt["ctll_N"], paper).error_m.mean()
+    assert f"({comp_i:.4f} vs {plain.error_m.mean():.4f} m)" in theory
+    assert f"({comp_o:.4f} vs {plain_o:.4f} m at the optimum)" in theory
+    p_inv = {k: drive_power(plain.inverse.tau_N, cable_speeds(pts_i, paper, k)).mean() for k in ("exact", "b_with_p")}
+    assert f"give {p_inv['exact']:.1f} W ({p_inv['b_with_p']:.1f} W with `b_with_p`)" in theory
+    e = []
+    for pb in (0.79, 0.80, 0.83):
+        q = paper.replace(**{"robot.pb_m": pb})
+        e.append([evaluate_points(pts, d["ctll_N"], q).error_m.mean() for pts, d in ((pts_i, init), (pts_o, opt))])
+    assert f"({', '.join(f'{x[0]:.4f}' for x in e)} m at |PB| = 0.79, 0.80, 0.83 m)" in theory
+    assert f"({', '.join(f'{x[1]:.4f}' for x in e)} m)" in theory

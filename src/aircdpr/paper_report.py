@@ -62,7 +62,7 @@ def firmness(ranking: pd.DataFrame, sensitivity: list[dict] | None, spread_pct: 
                 moved.append(c)
     n_cases = len(sensitivity) - 1 if sensitivity else 0
     return {"gap_pct": gap_pct, "second": second, "moved": moved, "n_cases": n_cases,
-            "spread_pct": spread_pct, "firm": not moved and gap_pct > 1.0}
+            "spread_pct": spread_pct, "firm": bool(n_cases) and not moved and gap_pct > 1.0}
 
 
 def _pb_fit(params: Params, path: Path) -> pd.DataFrame:
@@ -312,7 +312,8 @@ def _firmness_html(fm: dict) -> str:
                      + (f" ({moved})" if moved else ""))
     else:
         parts.append("the sensitivity was not run (--no-sensitivity)")
-    verdict = ("The optimum is firm" if fm["firm"] else "<b>The optimum is not firm</b>")
+    verdict = ("The optimum is firm" if fm["firm"] else "<b>The optimum is not firm</b>" if fm["n_cases"] or
+               fm["gap_pct"] <= 1.0 else "Whether the optimum is firm is not known")
     return (f"<p class='note'>{verdict}: " + "; ".join(parts) + ". (Rule: firm when no +-10 % case moves "
             "it and rank 2 is more than 1 % worse.)</p>")
 
