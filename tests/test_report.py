@@ -3,30 +3,47 @@ number it shows in an 'ours' cell is read from the run's own files, every image 
 
 import base64
 import json
+import re
+import shutil
+import subprocess
 from html.parser import HTMLParser
 from pathlib import Path
 
 import pandas as pd
 import pytest
 
+from aircdpr import paper_values
 from aircdpr.cli import main
+from aircdpr.paper_report import paper_differences, render_html
+from aircdpr.params import load_params
+
+_VOID = ("img", "meta", "br", "input")
 
 
 class _Collect(HTMLParser):
     def __init__(self):
         super().__init__()
         self.cells, self.imgs, self.links, self._cell, self.stack = [], [], [], None, []
+        self.tables, self.classes, self.text, self._td = [], {}, [], None
 
     def handle_starttag(self, tag, attrs):
         a = dict(attrs)
-        if tag not in ("img", "meta", "br"):
+        if tag not in _VOID:
             self.stack.append(tag)
-        if tag == "td" and a.get("class") == "ours":
+        if tag == "td" and a.get("class") in ("ours", "fit"):
             self._cell = [a.get("data-source"), a.get("data-value"), ""]
+        if tag == "td":
+            self.classes.setdefault(a.get("class"), []).append(a.get("data-source"))
         if tag == "img":
-            self.imgs.append(a)
+            self.imgs.append({**a, "_parents": list(self.stack)})
         if tag == "a":
             self.links.append(a.get("href"))
+        if tag == "table":
+            self.tables.append([])
+        if tag == "tr":
+            self.tables[-1].append([])
+        if tag in ("td", "th"):
+            self._td = [a.get("class"), ""]
 
     def handle_endtag(self, tag):
         assert self.stack and self.stack[-1] == tag, f"unbalanced </{tag}>"
@@ -34,10 +51,27 @@ class _Collect(HTMLParser):
         if tag == "td" and self._cell is not None:
             self.cells.append(tuple(self._cell))
             self._cell = None
+        if tag in ("td", "th") and self._td is not None:
+            self.tables[-1][-1].append(tuple(self._td))
+            self._td = None
 
     def handle_data(self, data):
+        self.text.append(data)
         if self._cell is not None:
             self._cell[2] += data
+        if self._td is not None:
+            self._td[1] += data
+
+
+def _parse(path: Path) -> _Collect:
+    p = _Collect()
+    p.feed(path.read_text())
+    p.close()
+    return p
+
+
+def _page_text(p: _Collect) -> str:
+    return re.sub(r"\s+", " ", "".join(p.text))
 
 
 def _resolve(out: Path, source: str) -> float:
@@ -78,15 +112,14 @@ def test_report_html_parses_and_numbers_come_from_files(report_dir):
             continue
         truth = _resolve(report_dir, source)
         assert float(value) == pytest.approx(truth, rel=1e-12, abs=1e-12), source
-        assert float(shown) == pytest.approx(truth, rel=2e-3, abs=1e-9), (source, shown, truth)
+        assert float(shown) == pytest.approx(truth, rel=5.01e-4, abs=1e-9), (source, shown, truth)  # 4 digits
     sources = {s.split("#")[0] for s, _, _ in p.cells}
     assert {"table1.csv", "table2_exact.csv", "table4_designs.csv", "exhaustive/optimum.json",
             "ga/optimum.json", "reference_points.csv"} <= sources
 
 
 def test_report_images_exist_and_are_embedded(report_dir):
-    p = _Collect()
-    p.feed((report_dir / "report.html").read_text())
+    p = _parse(report_dir / "report.html")
     names = [img["data-file"] for img in p.imgs]
     assert {"figure10.png", "figure11.png", "figure12.png", "figure13.png", "figure14.png", "figure15.png",
             "ga/figure16.png", "nsga2/pareto.png"} <= set(names)
@@ -101,7 +134,7 @@ def test_report_writes_every_step_file(report_dir):
     for f in ("table1.csv", "table2.csv", "table1_exact.csv", "table2_exact.csv", "model_comparison.csv",
               "map.csv", "map.nc", "reference_points.csv", "table4_designs.csv", "run.json",
               "exhaustive/optimum.json", "exhaustive/ranking.csv", "exhaustive/table4.csv",
-              "ga/ga_history.csv", "nsga2/pareto.csv"):
+              "ga/ga_history.csv", "nsga2/pareto.csv", "pb_fit.csv"):
         assert (report_dir / f).stat().st_size > 0, f
     run = json.loads((report_dir / "run.json").read_text())
     assert run["ctll_levels_N"] == [0.0, 500.0, 1000.0, 1500.0] and run["seeds"] == {"ga": 0, "nsga2": 0}
@@ -132,3 +165,354 @@ def test_init_refuses_to_overwrite(tmp_path, capsys):
     assert "pb_m = 0.8" in text and "youngs_modulus_Pa = 1.6e9" in text and "# D" in text
     assert main(["init", str(f)]) == 2
     assert "exists" in capsys.readouterr().err
+
+
+def _luminance(hex_colour: str) -> float:
+    """WCAG relative luminance of #rrggbb."""
+    c = [int(hex_colour[i:i + 2], 16) / 255 for i in (1, 3, 5)]
+    c = [x / 12.92 if x <= 0.03928 else ((x + 0.055) / 1.055) ** 2.4 for x in c]
+    return 0.2126 * c[0] + 0.7152 * c[1] + 0.0722 * c[2]
+
+
+def test_report_page_is_readable(report_dir):
+    """Tints visible against white, figures shown at 100 px per inch of figure (9 pt text at 12.5 px, not
+    shrunk to a fixed 780 px) and each can be enlarged, one number format per deviation column."""
+    text = (report_dir / "report.html").read_text()
+    for cls in ("ours", "fit"):
+        colour = re.search(rf"td\.{cls}{{background:(#[0-9a-f]{{6}})", text).group(1)
+        assert 1.05 / (_luminance(colour) + 0.05) > 1.2, (cls, colour)  # the old #eef6ee: 1.09
+    p = _parse(report_dir / "report.html")
+    for img in p.imgs:
+        png = (report_dir / img["data-file"]).read_bytes()
+        width_in = int.from_bytes(png[16:20], "big") / 150
+        assert int(img["width"]) == round(100 * width_in), img["data-file"]
+        assert "label" in img["_parents"]  # inside the click-to-enlarge toggle
+    assert text.count('<input type="checkbox">') == len(p.imgs)
+    assert min(int(img["width"]) for img in p.imgs) >= 600
+
+    def kind(t):
+        t = t.strip()
+        for name, rx in (("na", r"n/a"), ("pct", r"[+-]\d+\.\d\d %"), ("num", r"[+-]\d+(\.\d+)?")):
+            if re.fullmatch(rx, t):
+                return name
+        raise AssertionError(f"unexpected deviation format {t!r}")
+    n_dev = 0
+    for table in p.tables:
+        columns: dict[int, set] = {}
+        for row in table:
+            for j, (cls, t) in enumerate(reversed(row)):  # from the right: row spans sit on the left
+                if cls == "dev":
+                    columns.setdefault(j, set()).add(kind(t))
+                    n_dev += 1
+        for j, kinds in columns.items():
+            assert len(kinds - {"na"}) <= 1, (table[0], j, kinds)
+    assert n_dev > 100
+
+
+def test_report_says_whether_the_optimum_is_firm(report_dir):
+    """The statement is generated from this run's ranking and sensitivity (independent check: recount
+    from the files)."""
+    p = _parse(report_dir / "report.html")
+    text = _page_text(p)
+    rank = pd.read_csv(report_dir / "exhaustive" / "ranking.csv").sort_values("rank")
+    gap = 100 * (rank.objective.iloc[1] - rank.objective.iloc[0]) / rank.objective.iloc[0]
+    opt = json.loads((report_dir / "exhaustive" / "optimum.json").read_text())
+    base = opt["sensitivity"][0]
+    moved = [c for c in opt["sensitivity"][1:]
+             if (c["ctll_N"], c["center_m"]) != (base["ctll_N"], base["center_m"])]
+    assert f"{gap:.3f} % worse" in text
+    assert f"{len(moved)} of the {len(opt['sensitivity']) - 1} +-10 % changes" in text
+    firm = bool(moved is not None and opt["sensitivity"][1:]) and not moved and gap > 1.0
+    assert ("The optimum is firm" in text) == firm and ("The optimum is not firm" in text) == (not firm)
+    assert f"within {opt['info']['top10_spread_pct']:.3f} %" in text
+
+
+def test_table4_errors_are_flagged_as_a_fit(report_dir):
+    """|PB| was chosen to reproduce E at Table 4's designs: those cells are marked as a fit, and the
+    |PB| range that reproduces them is read from the run's scan."""
+    p = _parse(report_dir / "report.html")
+    fit_sources = [s for s in p.classes.get("fit", [])]
+    assert fit_sources and all(s.endswith("/E_m") or s.endswith("initial.E_m") for s in fit_sources)
+    assert len([s for s in fit_sources if s.startswith("table4_designs.csv")]) == 4
+    scan = pd.read_csv(report_dir / "pb_fit.csv")
+    ok = scan[scan.matches_paper.astype(bool)]
+    for label, pv in paper_values.TABLE4.items():  # independent check of the flag: round to 3 digits
+        assert (scan[f"E_{label}_m"].round(3) == pv["E_m"]).to_numpy()[scan.matches_paper.astype(bool)].all()
+    assert 0.8 in ok.pb_m.round(3).tolist()
+    assert f"|PB| from {ok.pb_m.min():g} to {ok.pb_m.max():g} m" in _page_text(p)
+
+
+def test_report_text_follows_the_parameters(report_dir, tmp_path):
+    """A user's design (|PB| = 0.9 m) does not get the paper's text: the title, the fit flags and the
+    Interpretations table follow the parameters; the paper's design (any name) keeps them."""
+    paper_text = _page_text(_parse(report_dir / "report.html"))
+    assert "the paper reproduced" in paper_text and "This design differs" not in paper_text
+    assert "changed from the paper preset" not in paper_text
+    mine = load_params("paper").replace(**{"robot.pb_m": 0.9, "name": "my-design",
+                                           "analysis.ctll_levels_N": [0.0, 500.0, 1000.0, 1500.0]})
+    assert paper_differences(mine) == [("robot.pb_m", 0.9, 0.8)]
+    out = tmp_path / "mine"
+    shutil.copytree(report_dir, out)
+    p = _parse(render_html(out, mine))
+    text = _page_text(p)
+    assert "the paper reproduced" not in text
+    assert "differs from the paper's (the paper preset) in 1 parameter: robot.pb_m = 0.9 (paper 0.8)" in text
+    assert "fit" not in p.classes  # E is a result of this design, not the fitted quantity
+    rows = {t[0][1]: t for t in p.tables[-3]}  # the Interpretations table, by item
+    pb_row = next(r for r in p.tables[-3] if r[0][1].startswith("|PB|"))
+    assert "changed from the paper preset" in pb_row[-1][1] and "robot.pb_m = 0.9" in pb_row[-1][1]
+    assert "|PB| = 0.9 m" in pb_row[-1][1]
+    others = [r for r in p.tables[-3][1:] if r is not pb_row]
+    assert others and all("changed" not in r[-1][1] for r in others), rows
+    # weights do not change E: it stays the fitted quantity, but the title says the design differs
+    weights = load_params("paper").replace(**{"design.weights": [0.5, 0.2, 0.3]})
+    p = _parse(render_html(out, weights))
+    assert "in 1 parameter: design.weights" in _page_text(p)
+    assert len([s for s in p.classes.get("fit", []) if s.startswith("table4_designs.csv")]) == 4
+
+
+def test_no_file_cites_the_missing_notes():
+    """Everything the interpretations rest on is in the repository (docs/theory.md), so nothing may
+    cite the lead's notes file, which is not in it."""
+    root = Path(__file__).resolve().parents[1]
+    files = subprocess.run(["git", "ls-files"], cwd=root, capture_output=True, text=True, check=True).stdout.split()
+    assert len(files) > 20
+    name = "NOTES" + ".md"
+    hits = [f for f in files if (root / f).is_file() and name in (root / f).read_text(errors="replace")]
+    assert hits == []
+    theory = (root / "docs" / "theory.md").read_text()
+    assert "## Readings of the paper" in theory
+    for it in paper_values.INTERPRETATIONS:  # every reading the report lists is documented with evidence
+        assert it["kind"] in ("fitted", "interpreted", "assumed")
+    for evidence in ("0.1243", "0.0212", "392.0 W", "379.1 W", "5160 kg/m^3", "S*/S", "(0, sin b, -cos b)"):
+        assert evidence in theory, evidence
+
+
+def _readme_numbers():
+    import importlib.util
+    path = Path(__file__).resolve().parents[1] / "docs" / "readme_numbers.py"
+    spec = importlib.util.spec_from_file_location("readme_numbers", path)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def _readme_rows(mod):
+    lines = mod.readme_table(mod.README.read_text()).splitlines()[2:]
+    return [tuple(c.strip() for c in re.split(r"(?<!\\)\|", ln)[1:-1]) for ln in lines]
+
+
+def test_readme_optimisation_table_is_what_the_code_computes():
+    """The README's optimisation numbers under both power definitions are generated, not typed: the
+    cheap rows (one design database per definition) recomputed here equal the README's."""
+    mod = _readme_numbers()
+    readme = {r[0]: r for r in _readme_rows(mod)}
+    fresh = mod.rows(full=False)
+    assert len(fresh) == 7
+    for row in fresh:
+        assert readme.get(row[0]) == row, row
+    # which is which: the report's default (exact) and the paper's b_with_p give different OBJ
+    assert readme["OBJ at the optimum"][1] != readme["OBJ at the optimum"][2]
+
+
+@pytest.mark.slow
+def test_readme_optimisation_table_full():
+    """Every row, including the GA seeds, NSGA-II and the sensitivity (about 20 s cold)."""
+    mod = _readme_numbers()
+    assert _readme_rows(mod) == mod.rows(full=True)
+
+
+# ---------------------------------------------------------------- figures: layout measured, not eyeballed
+
+def _boxes(fig, artists):
+    fig.canvas.draw()
+    r = fig.canvas.get_renderer()
+    return [a.get_window_extent(r) for a in artists if a.get_visible() and a.get_text()]
+
+
+def _no_overlap(boxes, pad=0.0):
+    for i in range(len(boxes)):
+        for j in range(i + 1, len(boxes)):
+            a, b = boxes[i].expanded(1 + pad, 1 + pad), boxes[j]
+            assert not a.overlaps(b), (i, j, boxes[i], boxes[j])
+
+
+@pytest.fixture(scope="module")
+def two_maps():
+    from aircdpr.workspace import workspace_map
+    return workspace_map(load_params("paper"), [0.0, 1000.0])
+
+
+@pytest.mark.parametrize("field", ["error_m", "power_W"])
+def test_map_figure_with_two_levels_keeps_labels_clear(two_maps, field):
+    """Figures 12/15 with two CTLL levels: each panel's z label lies clear of the other panel and of
+    the colour bar, and no two tick labels of an axis overlap."""
+    import matplotlib.pyplot as plt
+    from aircdpr.report import figure_map
+    fig = figure_map(two_maps, field, None, "x", "title")
+    try:
+        panels = [ax for ax in fig.axes if ax.name == "3d"]
+        cbar = [ax for ax in fig.axes if ax.name != "3d"]
+        assert len(panels) == 2 and len(cbar) == 1
+        fig.canvas.draw()
+        r = fig.canvas.get_renderer()
+        for k, ax in enumerate(panels):
+            zl = ax.zaxis.label.get_window_extent(r)
+            assert ax.zaxis.label.get_text() == "z (m)"
+            for other in panels[:k] + panels[k + 1:] + cbar:
+                assert not zl.overlaps(other.get_window_extent(r)), (k, other)
+            for axis in (ax.xaxis, ax.yaxis, ax.zaxis):
+                _no_overlap(_boxes(fig, axis.get_ticklabels()), pad=0.05)
+            title = ax.title.get_window_extent(r)
+            assert not title.overlaps(fig._suptitle.get_window_extent(r))
+    finally:
+        plt.close(fig)
+
+
+def test_figure16_legend_leaves_the_lines_visible():
+    """(b)'s legend sits outside the data: no plotted vertex of panel (b) falls inside it."""
+    import matplotlib.pyplot as plt
+    import numpy as np
+    from aircdpr.report import figure16
+    rng = np.random.default_rng(1)
+    hist = [{"generation": g, "best_objective": 0.45 - 0.001 * g, "mean_objective": 0.5 - 0.001 * g,
+             "cx_m": float(rng.uniform(-4, 4)), "cy_m": float(rng.uniform(-1, 1)), "cz_m": float(rng.uniform(2.5, 5)),
+             "ctll_N": float(rng.choice([0, 500, 1500]))} for g in range(1, 31)]
+    fig = figure16(hist, None, 0.43)
+    try:
+        fig.canvas.draw()
+        b = fig.axes[1]
+        twin = [ax for ax in fig.axes[2:] if ax.get_shared_x_axes().joined(ax, b)] or fig.axes[2:]
+        leg = b.get_legend().get_window_extent()
+        for ax in [b] + twin:
+            for line in ax.get_lines():
+                xy = ax.transData.transform(line.get_xydata())
+                assert not leg.count_contains(xy), line.get_label()
+        assert {t.get_text() for t in b.get_legend().get_texts()} == {"c_x (m)", "c_y (m)", "c_z (m)", "CTLL (N)"}
+    finally:
+        plt.close(fig)
+
+
+def test_figure14_marks_the_workspace_alpha_range():
+    """The angles the workspace reaches: at the grid's lowest plane z = 2.5 m, the farthest point with
+    |P| <= 6.22 m is x = 5.6 m (0.4 m grid), so alpha spans atan(2.5/5.6) to 180 deg minus that."""
+    import math
+    import matplotlib.pyplot as plt
+    from matplotlib.patches import Rectangle
+    from aircdpr.report import figure14, workspace_alpha_range_deg
+    p = load_params("paper")
+    lo, hi = workspace_alpha_range_deg(p)
+    expect = math.degrees(math.atan2(2.5, 5.6))
+    assert lo == pytest.approx(expect, abs=1e-9) and hi == pytest.approx(180 - expect, abs=1e-9)
+    fig = figure14(p, None)
+    try:
+        ax = fig.axes[0]
+        spans = sorted((round(float(b.x0), 6), round(float(b.x1), 6))
+                       for b in (patch.get_bbox() for patch in ax.patches if isinstance(patch, Rectangle)))
+        assert spans == [(1.0, round(lo, 6)), (round(hi, 6), 179.0)]
+        assert f"{lo:.0f}-{hi:.0f} deg" in ax.get_xlabel()
+    finally:
+        plt.close(fig)
+
+
+def test_cable_figure_colours_distinct_and_anchor_label_clear(cable_test):
+    """Figures 10/11: every pair of curves differs in colour (RGB distance) or line style, and the 'A'
+    label does not sit on its marker."""
+    import matplotlib.pyplot as plt
+    import numpy as np
+    from mpl_toolkits.mplot3d import proj3d
+    from aircdpr import cable_study
+    from aircdpr.report import figure_cable_configurations
+    study = cable_study.cable_study(cable_test)
+    ct = cable_test.cable_test
+    rows = [("C0", study.end_force_N, None)] + [(f"C{j + 1}", study.end_force_N, v)
+                                                 for j, v in enumerate(ct.table1_speeds_mps)]
+    fig = figure_cable_configurations(study, rows, None, "t")
+    try:
+        ax = fig.axes[0]
+        lines = ax.get_lines()
+        assert len(lines) == len(rows)
+        import matplotlib.colors as mc
+        for i in range(len(lines)):
+            for j in range(i + 1, len(lines)):
+                ci, cj = np.array(mc.to_rgb(lines[i].get_color())), np.array(mc.to_rgb(lines[j].get_color()))
+                assert np.linalg.norm(ci - cj) > 0.25, (lines[i].get_label(), lines[j].get_label())
+        fig.canvas.draw()
+        r = fig.canvas.get_renderer()
+        a_text = next(t for t in ax.texts if t.get_text().strip() == "A")
+        x, y, _ = proj3d.proj_transform(0, 0, 0, ax.get_proj())
+        cx, cy = ax.transData.transform((x, y))
+        size = np.sqrt(ax.collections[-1].get_sizes()[0]) / 2 * fig.dpi / 72  # the marker's half side
+        box, text = a_text.get_window_extent(r), a_text.get_text()
+        fp = a_text.get_fontproperties()
+
+        def width(s):
+            return r.get_text_width_height_descent(s, fp, ismath=False)[0] if s else 0.0
+        k = text.index("A")
+        g0 = box.x0 + width(text[:k].replace(" ", "\u00a0"))  # nbsp: spaces keep their width when measured
+        g1 = g0 + width("A")
+        clear_x = g1 < cx - size or g0 > cx + size
+        clear_y = box.y1 < cy - size or box.y0 > cy + size
+        assert clear_x or clear_y, (g0, g1, box.y0, box.y1, cx, cy, size)
+    finally:
+        plt.close(fig)
+
+
+def test_sweep_heat_map_is_readable(tmp_path):
+    """Numbers in the cells contrast with the cell colour (WCAG ratio >= 3), axes carry readable names
+    with units, not the dataset's raw keys."""
+    import matplotlib.colors as mc
+    import matplotlib.pyplot as plt
+    import numpy as np
+    import xarray as xr
+    from aircdpr.report import figure_sweep, sweep_axis_label
+    v = xr.DataArray(np.array([[0.36, 0.365], [0.50, 0.506]]), dims=("air_speed_mps", "robot_pb_m"),
+                     coords={"air_speed_mps": [60.0, 100.0], "robot_pb_m": [0.7, 0.9]})
+    ds = xr.Dataset({f: v * s for f, s in (("objective", 1), ("ctll_N", 1000), ("cx_m", -5), ("cz_m", 9),
+                                             ("E_m", 0.05), ("P_W", 300))})
+    assert sweep_axis_label("robot_pb_m") == "|PB| (m)"
+    assert sweep_axis_label("air_density_kg_m3") == "air density (kg/m^3)"
+    assert sweep_axis_label("altitude_m") == "altitude (m)"
+    fig = figure_sweep(ds, None)
+    try:
+        heat = [ax for ax in fig.axes if ax.images]
+        assert len(heat) == 6
+        for ax in heat:
+            assert ax.get_xlabel() == "|PB| (m)" and ax.get_ylabel() == "airspeed v (m/s)"
+            im = ax.images[0]
+            for t in ax.texts:
+                j, i = (round(c) for c in t.get_position())
+                cell = im.cmap(im.norm(im.get_array()[i, j]))
+                lum = [_luminance(mc.to_hex(c)) for c in (cell, t.get_color())]
+                assert (max(lum) + 0.05) / (min(lum) + 0.05) >= 3.0, (ax.get_title(), t.get_text())
+    finally:
+        plt.close(fig)
+
+
+def test_theory_readings_state_what_the_code_computes(paper):
+    """The evidence docs/theory.md gives for its readings is recomputed here and must appear as printed."""
+    import numpy as np
+    from aircdpr.rod import rod_loads
+    from aircdpr.workspace import cable_speeds, drive_power, evaluate_points, interception_space
+    theory = (Path(__file__).resolve().parents[1] / "docs" / "theory.md").read_text()
+    theory = re.sub(r"\s+", " ", theory)
+    loads = rod_loads(np.array([[0.0, 0.0, 1.0], [0.0, 0.0, 2.0]]), paper)  # alpha = 90 deg
+    assert f"{loads.F_w[0, 0]:.1f} N per metre of rod" in theory
+    assert loads.M_w[1, 1] / 4 == pytest.approx(loads.M_w[0, 1], rel=1e-9)  # grows as |OP|^2
+    assert f"M_w,y = {loads.M_w[0, 1]:.1f} |OP|^2" in theory
+    init, opt = paper_values.TABLE4["initial"], paper_values.TABLE4["optimal"]
+    pts_i, pts_o = (interception_space(d["center_m"], paper) for d in (init, opt))
+    plain = evaluate_points(pts_i, init["ctll_N"], paper)
+    comp_i = evaluate_points(pts_i, init["ctll_N"], paper, compensated=True).error_m.mean()
+    comp_o = evaluate_points(pts_o, opt["ctll_N"], paper, compensated=True).error_m.mean()
+    plain_o = evaluate_points(pts_o, opt["ctll_N"], paper).error_m.mean()
+    assert f"({comp_i:.4f} vs {plain.error_m.mean():.4f} m)" in theory
+    assert f"({comp_o:.4f} vs {plain_o:.4f} m at the optimum)" in theory
+    p_inv = {k: drive_power(plain.inverse.tau_N, cable_speeds(pts_i, paper, k)).mean() for k in ("exact", "b_with_p")}
+    assert f"give {p_inv['exact']:.1f} W ({p_inv['b_with_p']:.1f} W with `b_with_p`)" in theory
+    e = []
+    for pb in (0.79, 0.80, 0.83):
+        q = paper.replace(**{"robot.pb_m": pb})
+        e.append([evaluate_points(pts, d["ctll_N"], q).error_m.mean() for pts, d in ((pts_i, init), (pts_o, opt))])
+    assert f"({', '.join(f'{x[0]:.4f}' for x in e)} m at |PB| = 0.79, 0.80, 0.83 m)" in theory
+    assert f"({', '.join(f'{x[1]:.4f}' for x in e)} m)" in theory
