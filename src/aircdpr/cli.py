@@ -318,7 +318,8 @@ def mission_cmd(
     design_opt: Annotated[str, typer.Option("--design", help="initial | optimal | X,Y,Z (interception-space centre).")] = "optimal",
     ctll: Annotated[Optional[float], typer.Option("--ctll", help="CTLL [N] (default: the design's).")] = None,
     gust_rms: Annotated[Optional[float], typer.Option("--gust-rms", help="Turbulence RMS on the UAV's relative position [m].")] = None,
-    sweep_runs: Annotated[int, typer.Option("--sweep-runs", help="Runs per point of the success-vs-gust figure.")] = 300,
+    gust_study: Annotated[bool, typer.Option("--gust-study", help="Also run the success-vs-gust study (initial, optimal and the flown design at 6 gust levels; figure_mission_success.png).")] = False,
+    sweep_runs: Annotated[int, typer.Option("--sweep-runs", help="Runs per design and gust level of the --gust-study.")] = 300,
     out: Annotated[Path, typer.Option("--out", help="Output folder.")] = Path("results/mission"),
     preset: PresetOpt = None, config: ConfigOpt = None, set_: SetOpt = None,
 ) -> None:
@@ -331,6 +332,8 @@ def mission_cmd(
     params = _params(preset, config, set_).require("robot", "rod_fit", "workspace", "analysis", "design", "mission")
     if runs < 1:
         raise UserError(f"--runs: need at least 1, got {runs}")
+    if sweep_runs < 1:
+        raise UserError(f"--sweep-runs: need at least 1, got {sweep_runs}")
     if ctll is not None:
         _nonnegative(ctll, "--ctll")
     if gust_rms is not None:
@@ -368,20 +371,16 @@ def mission_cmd(
                "scenario": scenario.p.model_dump(mode="json"),
                "seeding": "per-run seeds = SeedSequence(seed).spawn(runs)[i].generate_state(1, uint64)[0]; "
                           "each run draws from numpy.random.default_rng(its seed)"}
-    sweep_rows = []
-    designs = {label: d if d.label == label else
-               ms.design_from_params(params, label, ctll, optimum=get_optimum() if label == "optimal" else None)
-               for label in ("initial", "optimal")}  # the flown design is not built twice
-    gusts = sorted({0.0, 0.025, 0.05, 0.1, 0.2, 0.4} | ({gust_rms} if gust_rms is not None else set()))
-    with _progress(len(gusts) * 2, "success vs gust") as bar:
-        for label, dd in designs.items():
-            for g in gusts:
-                r = ms.monte_carlo(dd, scenario.with_(gust_rms_m=g), sweep_runs, seed)
-                kk = int((r.outcome == "captured").sum())
-                sweep_rows.append({"design": label, "gust_rms_m": g, "runs": sweep_runs, "success_rate": r.success_rate,
-                                   "ci95": list(ms.wilson_interval(kk, sweep_runs)), "outcomes": r.counts()})
-                bar.update(1)
-    summary["success_vs_gust"] = sweep_rows
+    if gust_study:
+        # the Table 4 designs and the flown one (not built twice), on common random numbers
+        designs = {label: d if d.label == label else
+                   ms.design_from_params(params, label, ctll, optimum=get_optimum() if label == "optimal" else None)
+                   for label in ("initial", "optimal")}
+        designs.setdefault(d.label, d)
+        gusts = sorted(set(ms.DEFAULT_GUSTS_M) | ({gust_rms} if gust_rms is not None else set()))
+        with _progress(len(gusts) * len(designs), "success vs gust") as bar:
+            summary["success_vs_gust"] = ms.success_vs_gust(designs, scenario, sweep_runs, seed, gusts,
+                                                            progress=bar.update)
     with staged_output(out) as stage:
         write_json(stage / "mission.json", summary)
         _write_csv(pd.DataFrame({"run": np.arange(runs), "seed": res.seeds.astype(np.uint64), "outcome": res.outcome,
@@ -389,11 +388,13 @@ def mission_cmd(
                                  "capture_time_s": res.capture_time_s, "detections": res.detections}),
                    stage / "mission_runs.csv", float_format="%.9g")
         figure_mission_run(one, d, stage / "figure_mission_run.png")
-        figure_mission_success(sweep_rows, stage / "figure_mission_success.png")
+        if gust_study:
+            figure_mission_success(summary["success_vs_gust"], stage / "figure_mission_success.png")
     lo, hi = summary["ci95"]
     typer.echo(f"{d.label} design at {tuple(d.center_m.tolist())}, CTLL {d.ctll_N:g} N: success {res.success_rate:.3f} "
                f"(95 % CI {lo:.3f}-{hi:.3f}) over {runs} runs; {counts}")
-    for f in ("mission.json", "mission_runs.csv", "figure_mission_run.png", "figure_mission_success.png"):
+    for f in ("mission.json", "mission_runs.csv", "figure_mission_run.png") + (
+            ("figure_mission_success.png",) if gust_study else ()):
         typer.echo(f"  {out / f}")
 
 

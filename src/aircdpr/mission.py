@@ -42,7 +42,9 @@ from .workspace import evaluate_points
 
 __all__ = ["OUTCOMES", "RecoveryDesign", "recovery_design", "Scenario", "scenario_from_params",
            "KalmanTracker", "camera_model", "simulate_runs", "monte_carlo", "MissionResult",
-           "wilson_interval", "run_seeds", "design_from_params"]
+           "wilson_interval", "run_seeds", "design_from_params", "success_vs_gust", "DEFAULT_GUSTS_M"]
+
+DEFAULT_GUSTS_M = (0.0, 0.025, 0.05, 0.1, 0.2, 0.4)  # gust RMS levels of the success-vs-gust study [m]
 
 OUTCOMES = ("captured", "missed_lateral", "missed_vertical", "outside_interception_space", "not_acquired")
 
@@ -95,14 +97,11 @@ class Scenario:
     p: MissionParams
 
     def __post_init__(self):
-        m = self.p
-        if m.closing_speed_mps <= 0:
-            raise ValueError(f"closing_speed_mps: the UAV must close on the robot (> 0), got {m.closing_speed_mps}")
-        for name in ("rope_span_m", "hook_height_m"):
-            if getattr(m, name) <= 0:
-                raise ValueError(f"{name}: the hookable window must have a positive size, got {getattr(m, name)}")
-        if min(m.initial_offset_rms_m) < 0 or m.gust_rms_m < 0 or m.pixel_noise_px < 0:
-            raise ValueError("initial_offset_rms_m, gust_rms_m, pixel_noise_px: must be >= 0")
+        # MissionParams bounds every scalar (speeds > 0, RMS values >= 0); the offsets' tuple is
+        # the one value it leaves open.
+        if min(self.p.initial_offset_rms_m) < 0:
+            raise ValueError(f"mission.initial_offset_rms_m: RMS values must be >= 0, "
+                             f"got {list(self.p.initial_offset_rms_m)}")
 
     @property
     def dt(self) -> float:
@@ -245,14 +244,26 @@ class MissionResult:
 
 
 def wilson_interval(k: int, n: int, z: float = 1.959963984540054) -> tuple[float, float]:
-    """Wilson score interval for k successes in n trials (95 % by default)."""
+    """Wilson score interval for k successes in n trials (95 % by default).
+
+    Written as (k + z^2/2 -+ z sqrt(k (n - k)/n + z^2/4)) / (n + z^2). At k = 0 the lower bound is
+    exactly 0 and at k = n the upper bound exactly 1: the general formula gives them only up to
+    round-off (a lower bound of ~1e-17 above a rate of 0, which made the error bars negative).
+    The interval always contains the rate k/n.
+    """
+    if isinstance(k, bool) or isinstance(n, bool) or int(k) != k or int(n) != n:
+        raise ValueError(f"k, n: need integer counts, got k={k!r}, n={n!r}")
+    k, n = int(k), int(n)
     if n <= 0:
-        raise ValueError("n: need at least one trial")
-    p = k / n
-    den = 1 + z * z / n
-    centre = (p + z * z / (2 * n)) / den
-    half = z * np.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / den
-    return float(max(0.0, centre - half)), float(min(1.0, centre + half))
+        raise ValueError(f"n: need at least one trial, got {n}")
+    if not 0 <= k <= n:
+        raise ValueError(f"k: need 0 <= k <= n = {n}, got {k}")
+    z2 = z * z
+    den = n + z2
+    half = z * np.sqrt(k * (n - k) / n + z2 / 4)
+    lo = 0.0 if k == 0 else (k + z2 / 2 - half) / den
+    hi = 1.0 if k == n else (k + z2 / 2 + half) / den
+    return float(lo), float(hi)
 
 
 def simulate_runs(design: RecoveryDesign, scenario: Scenario, seeds: np.ndarray, record: bool = False) -> MissionResult:
@@ -371,6 +382,31 @@ def monte_carlo(design: RecoveryDesign, scenario: Scenario, runs: int, seed: int
     cat = {f: np.concatenate([getattr(p, f) for p in parts]) for f in
            ("seeds", "outcome", "miss_lateral_m", "miss_vertical_m", "capture_time_s", "detections")}
     return MissionResult(**cat)
+
+
+def success_vs_gust(designs, scenario: Scenario, runs: int, seed: int,
+                    gusts_m=DEFAULT_GUSTS_M, progress=None) -> list[dict]:
+    """Capture success against turbulence: ``runs`` missions per design and gust RMS [m].
+
+    ``designs``: {label: RecoveryDesign}. Every (design, gust) cell flies the same per-run seeds
+    (SeedSequence(seed).spawn(runs)), so the designs are compared on common random numbers. One
+    row per cell: design, centre, CTLL, gust_rms_m, runs, seed, success_rate, ci95 (Wilson 95 %),
+    outcomes. ``progress(1)`` after each cell. Costs len(designs) x len(gusts) x runs missions.
+    """
+    gusts = sorted({float(g) for g in gusts_m})
+    if not gusts or min(gusts) < 0 or not np.all(np.isfinite(gusts)):
+        raise ValueError(f"gusts_m: need gust RMS values >= 0, got {gusts_m}")
+    rows = []
+    for label, d in designs.items():
+        for g in gusts:
+            r = monte_carlo(d, scenario.with_(gust_rms_m=g), runs, seed)
+            k = int((r.outcome == "captured").sum())
+            rows.append({"design": label, "center_m": d.center_m.tolist(), "ctll_N": d.ctll_N, "gust_rms_m": g,
+                         "runs": runs, "seed": seed, "success_rate": r.success_rate,
+                         "ci95": list(wilson_interval(k, runs)), "outcomes": r.counts()})
+            if progress is not None:
+                progress(1)
+    return rows
 
 
 def design_from_params(params: Params, which: str | np.ndarray | tuple, ctll: float | None = None,

@@ -22,7 +22,7 @@ import pandas as pd
 
 from . import __version__, design, paper_values
 from .params import Params, load_params
-from .report import (reference_sweep, reproduce_cable, write_json, write_maps, write_optimum,
+from .report import (reference_frame, reference_sweep, reproduce_cable, write_json, write_maps, write_optimum,
                      _write_csv)
 from .workspace import evaluate_points, interception_space, workspace_grid, workspace_map
 
@@ -108,7 +108,7 @@ def run_report(params: Params, out: Path, steps: ReportSteps | None = None, prog
     t0 = time.perf_counter()
     run_maps()
     timings["maps (Figures 12, 15)"] = time.perf_counter() - t0
-    sweep = step("reference points (Figure 13)", lambda: reference_sweep(p, levels))
+    sweep = step("reference points (Figure 13)", lambda: reference_sweep(p, maps=maps))
     step("map files and Figures 12-15", lambda: write_maps(p, maps, out, sweep=sweep))
     _write_sweep(sweep, out / "reference_points.csv")
 
@@ -153,13 +153,8 @@ def run_report(params: Params, out: Path, steps: ReportSteps | None = None, prog
 
 
 def _write_sweep(sweep: dict, path: Path) -> None:
-    rows = []
-    for name, d in sweep.items():
-        for j, c in enumerate(d["ctll_N"]):
-            rows.append({"point": name, "ctll_N": c, "error_m": d["error_m"][j],
-                         **{f"tA{i + 1}_N": d["t_A_N"][j, i] for i in range(4)},
-                         "converged": bool(d["converged"][j]), "plateau_ctll_N": d["plateau_ctll_N"]})
-    _write_csv(pd.DataFrame(rows), path)
+    # the plateau at 3/5/7 %, levelled_off and plateau_note columns come with the frame
+    _write_csv(reference_frame(sweep), path, float_format="%.9g")
 
 
 def _versions() -> dict:

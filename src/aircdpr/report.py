@@ -6,6 +6,7 @@ This is the top layer: it calls the analysis modules and owns all plotting and f
 from __future__ import annotations
 
 import contextlib
+import hashlib
 import json
 import os
 import shutil
@@ -174,10 +175,55 @@ def map_frame(results, params: Params):
     return pd.concat(rows, ignore_index=True)
 
 
+CABLE_MODEL = "closed form, Eq. (10): elastic cable with mass and airflow (forward step)"
+
+
+def params_sha256(params: Params) -> str:
+    """SHA-256 of the whole parameter tree (JSON, sorted keys): which parameters a file came from."""
+    text = json.dumps(params.model_dump(mode="json"), sort_keys=True)
+    return hashlib.sha256(text.encode()).hexdigest()
+
+
+def map_provenance(results, params: Params) -> dict:
+    """How a set of maps was computed: inverse mode, power kinematics, cable model, levels and
+    the parameters' hash (``map.json``, the attributes of ``map.nc``, the figures' subtitles)."""
+    from . import __version__
+    modes = {bool(r.inverse.compensated) for r in results}
+    kins = {r.kinematics for r in results}
+    if len(modes) != 1 or len(kins) != 1:
+        raise ValueError("results: maps of one file must share the inverse mode and the power kinematics")
+    compensated, kin = modes.pop(), kins.pop()
+    return {
+        "inverse_mode": "compensated" if compensated else "uncompensated",
+        "inverse_step": ("straight cables, minimum 2-norm tensions >= CTLL balancing the rod loads M_w + M_mg "
+                         "(a load-aware controller)") if compensated else
+                        ("straight cables, minimum 2-norm tensions >= CTLL, rod loads M_w, M_mg left out "
+                         "(the paper's procedure)"),
+        "compensated": compensated,
+        "power_kinematics": kin,
+        "cable_model": CABLE_MODEL,
+        "ctll_levels_N": [float(r.ctll_N) for r in results],
+        "points": int(results[0].P_m.shape[0]),
+        "failed_points": int(sum(int((~r.valid).sum()) for r in results)),
+        "preset": params.name,
+        "params_sha256": params_sha256(params),
+        "aircdpr_version": __version__,
+        "frame": "aircraft body axes, x forward, z down",
+    }
+
+
+def _mode_line(prov: dict) -> str:
+    return (f"inverse step {prov['inverse_mode']}, power kinematics {prov['power_kinematics']}, "
+            f"params {prov['params_sha256'][:12]}")
+
+
 def map_dataset(results, params: Params):
-    """The maps as an xarray Dataset (dims ctll, point), units in the attributes."""
+    """The maps as an xarray Dataset (dims ctll, point), units and provenance in the attributes."""
     import xarray as xr
     P = results[0].P_m
+    prov = map_provenance(results, params)
+    attrs = {"title": "aircdpr error and power maps", "pb_m": params.robot.pb_m,
+             **{k: (int(v) if isinstance(v, bool) else v) for k, v in prov.items()}}  # NetCDF has no bool
     ds = xr.Dataset(
         {
             "error": (("ctll", "point"), np.stack([r.error_m for r in results]), {"units": "m", "long_name": "end-effector position error |P' - P|"}),
@@ -191,9 +237,7 @@ def map_dataset(results, params: Params):
         coords={"ctll": ("ctll", [r.ctll_N for r in results], {"units": "N", "long_name": "cable tension lower limit"}),
                 "x": ("point", P[:, 0], {"units": "m"}), "y": ("point", P[:, 1], {"units": "m"}),
                 "z": ("point", P[:, 2], {"units": "m"}), "cable": ("cable", [1, 2, 3, 4])},
-        attrs={"title": "aircdpr error and power maps", "preset": params.name,
-               "frame": "aircraft body axes, x forward, z down", "power_kinematics": params.analysis.power_kinematics,
-               "pb_m": params.robot.pb_m},
+        attrs=attrs,
     )
     return ds
 
@@ -241,47 +285,185 @@ def figure_map(results, field: str, path: Path, label: str, title: str, n_sectio
     plt.close(fig)
 
 
-def reference_sweep(params: Params, levels=None):
-    """Error and cable tensions vs CTLL at the reference points C1, C2, C3 (Figure 13)."""
+PLATEAU_FRACTION = 0.05  # the plateau rule's band (reference_points.csv: plateau_ctll_N)
+PLATEAU_FRACTIONS = (0.03, 0.05, 0.07)  # the rule at other bands, to show how the result moves
+PLATEAU_RULE = ("plateau CTLL = the lowest CTLL level from which the error stays within {pct:g} % of its total "
+                "drop (error at the lowest level - error at the highest) above the error at the highest level")
+
+
+def plateau_ctll(levels, error, fraction: float = PLATEAU_FRACTION) -> float:
+    """The CTLL [N] where an error curve levels off, by the rule of :data:`PLATEAU_RULE`.
+
+    The lowest level from which e - e[-1] <= fraction (e[0] - e[-1]) holds at every higher level.
+    NaN with fewer than 3 levels or a failed point; the lowest level if the error does not fall.
+    The result depends on the band, the level spacing and the highest level (it is measured from
+    the error there): :func:`levelling` says whether the curve has levelled off within the range.
+    """
+    c, e = np.asarray(levels, float), np.asarray(error, float)
+    if c.size < 3 or not np.isfinite(e).all():
+        return float("nan")
+    drop = e[0] - e[-1]
+    if drop <= 0:
+        return float(c[0])
+    inside = e - e[-1] <= fraction * drop
+    # the first index of the final run of True (the last level is always inside)
+    outside = np.nonzero(~inside)[0]
+    return float(c[0 if outside.size == 0 else outside[-1] + 1])
+
+
+def levelling(levels, error, fraction: float = PLATEAU_FRACTION) -> tuple[bool, str]:
+    """(levelled_off, note): has the error curve levelled off within the CTLL range?
+
+    Not levelled off when there are fewer than 3 levels, a point failed, the error does not fall,
+    or the curve is still falling at the top: continued at its last step's slope over another range
+    of the same width, the error would fall by more than the plateau band (fraction x total drop),
+    so a wider range would move the plateau. A minimum followed by a rise larger than the band is
+    noted (the curve has levelled off, the plateau is measured from a higher top value).
+    """
+    c, e = np.asarray(levels, float), np.asarray(error, float)
+    if c.size < 3:
+        return False, f"only {c.size} CTLL level(s): no plateau (needs at least 3)"
+    if not np.isfinite(e).all():
+        return False, f"the solution failed at {int((~np.isfinite(e)).sum())} of {c.size} levels: no plateau"
+    drop = e[0] - e[-1]
+    if drop <= 0:
+        return False, f"the error does not fall from {c[0]:g} to {c[-1]:g} N: no plateau"
+    last = e[-2] - e[-1]
+    projected = last / (c[-1] - c[-2]) * (c[-1] - c[0])
+    if projected > fraction * drop:
+        return False, (f"still falling at the top level: the last step ({c[-2]:g} to {c[-1]:g} N) lowers the error "
+                       f"by {100 * last / drop:.2g} % of the total drop; at that slope it would fall "
+                       f"{100 * projected / drop:.2g} % more over another {c[-1] - c[0]:g} N "
+                       f"(band {100 * fraction:g} %)")
+    j = int(np.argmin(e))
+    rise = e[-1] - e[j]
+    if j < c.size - 1 and rise > fraction * drop:
+        return True, (f"minimum at {c[j]:g} N, then rises by {100 * rise / drop:.2g} % of the total drop "
+                      f"to {c[-1]:g} N")
+    return True, ""
+
+
+def reference_sweep(params: Params, levels=None, compensated: bool = False, kinematics: str | None = None,
+                    maps=None):
+    """Error and cable tensions vs CTLL at the reference points C1, C2, C3 (Figure 13).
+
+    With ``maps`` (results of :func:`aircdpr.workspace.workspace_map`), the values are read from
+    them at the reference points (the very numbers of map.csv), with their levels, inverse mode and
+    power kinematics; a reference point off their grid is evaluated alone in the same mode. Else
+    only the three points are evaluated at ``levels`` (default the preset's). Each point also
+    gets its plateau CTLL (:func:`plateau_ctll`) at 3, 5, 7 % and :func:`levelling`'s verdict.
+    """
     from .workspace import evaluate_points, reference_points
-    levels = np.asarray(params.analysis.ctll_levels_N if levels is None else levels, float)
     refs = reference_points(params)
     P = np.stack(list(refs.values()))
+    if maps is not None:
+        levels = np.array([r.ctll_N for r in maps], float)
+        compensated = bool(maps[0].inverse.compensated)
+        kinematics = maps[0].kinematics
+        res = []
+        for r in maps:
+            hit = np.all(np.isclose(r.P_m[None, :, :], P[:, None, :], atol=1e-9), -1)
+            if hit.any(1).all():
+                idx = hit.argmax(1)
+                res.append((r, idx))
+            else:
+                res.append((evaluate_points(P, r.ctll_N, params, compensated, kinematics), np.arange(len(P))))
+    else:
+        levels = np.asarray(params.analysis.ctll_levels_N if levels is None else levels, float)
+        res = [(evaluate_points(P, c, params, compensated, kinematics), np.arange(len(P))) for c in levels]
+    kin = res[0][0].kinematics
     out = {}
-    res = [evaluate_points(P, c, params) for c in levels]
     for j, name in enumerate(refs):
-        out[name] = {
-            "point_m": P[j], "ctll_N": levels,
-            "error_m": np.array([r.error_m[j] for r in res]),
-            "t_A_N": np.array([r.forward.t_A_N[j] for r in res]),
-            "converged": np.array([r.valid[j] for r in res]),
+        d = {
+            "point_m": P[j], "ctll_N": levels, "compensated": compensated, "kinematics": kin,
+            "error_m": np.array([r.error_m[i[j]] for r, i in res]),
+            "t_A_N": np.array([np.where(r.valid[i[j]], r.forward.t_A_N[i[j]], np.nan) for r, i in res]),
+            "tau_N": np.array([r.inverse.tau_N[i[j]] for r, i in res]),
+            "converged": np.array([bool(r.valid[i[j]]) for r, i in res]),
+            "reason": np.array([str(r.reason[i[j]]) for r, i in res], dtype=object),
         }
-        e = out[name]["error_m"]
-        drop = e[0] - e[-1]
-        out[name]["plateau_ctll_N"] = float(levels[np.argmax(e - e[-1] <= 0.05 * drop)]) if drop > 0 else float(levels[0])
+        d["plateau_ctll_N"] = plateau_ctll(levels, d["error_m"])
+        d["plateau_by_fraction"] = {f: plateau_ctll(levels, d["error_m"], f) for f in PLATEAU_FRACTIONS}
+        d["levelled_off"], d["plateau_note"] = levelling(levels, d["error_m"])
+        out[name] = d
     return out
 
 
-def figure13(sweep: dict, path: Path) -> None:
-    fig, axes = plt.subplots(1, 3, figsize=(11, 3.4))
-    for ax, (name, d) in zip(axes, sweep.items()):
-        ax.plot(d["ctll_N"], d["error_m"], "k-o", ms=3, label="error")
-        ax.axvline(d["plateau_ctll_N"], color="0.6", ls=":", lw=1)
-        ax.set_xlabel("CTLL (N)")
-        ax.set_ylabel("error (m)")
+def reference_frame(sweep: dict):
+    """The rows of ``reference_points.csv``: one per reference point and CTLL level, with the plateau
+    CTLL at each band of :data:`PLATEAU_FRACTIONS`, whether the curve levelled off and why not."""
+    import pandas as pd
+    rows = []
+    for name, d in sweep.items():
+        for j, c in enumerate(d["ctll_N"]):
+            row = {"point": name, "ctll_N": c, "error_m": d["error_m"][j],
+                   **{f"tA{i + 1}_N": d["t_A_N"][j, i] for i in range(4)},
+                   "converged": bool(d["converged"][j]), "plateau_ctll_N": d["plateau_ctll_N"]}
+            row.update({f"plateau_{100 * f:g}pct_ctll_N": v for f, v in d["plateau_by_fraction"].items()})
+            row.update({f"tau{i + 1}_N": d["tau_N"][j, i] for i in range(4)})
+            row.update({"reason": d["reason"][j], "levelled_off": bool(d["levelled_off"]),
+                        "plateau_note": d["plateau_note"],
+                        "plateau_rule": PLATEAU_RULE.format(pct=100 * PLATEAU_FRACTION),
+                        "inverse_mode": "compensated" if d["compensated"] else "uncompensated",
+                        "power_kinematics": d["kinematics"]})
+            rows.append(row)
+    return pd.DataFrame(rows)
+
+
+def figure13(sweep: dict, path: Path, anchors=None, subtitle: str = "") -> None:
+    """Figure 13: error (left axis) and the realised drive-end tensions t1, t4 (right axis) vs CTLL.
+
+    t1, t4 are |t_A| of the forward solution, the tensions the cables really carry; the CTLL bounds
+    the inverse step's straight-cable tensions, so a realised tension may lie below it (t4 at C3).
+    """
+    names = list(sweep)
+    fig, axes = plt.subplots(1, len(names), figsize=(4.4 * len(names), 5.2), squeeze=False)
+    for k, (ax, name) in enumerate(zip(axes[0], names)):
+        d = sweep[name]
+        c = d["ctll_N"]
+        ax.plot(c, d["error_m"], "k-o", ms=3.5, label="error |P' - P|")
+        ax.set_xlabel("CTLL (N)", fontsize=10)
+        ax.set_ylabel("error (m)", fontsize=10)
         ax2 = ax.twinx()
-        ax2.plot(d["ctll_N"], d["t_A_N"][:, 0], "b--s", ms=3, label="t1")
-        ax2.plot(d["ctll_N"], d["t_A_N"][:, 3], "r--^", ms=3, label="t4")
-        ax2.set_ylabel("cable tension (N)")
+        ax2.plot(c, d["t_A_N"][:, 0], "b--s", ms=3.5, label="t1 (cable 1)")
+        ax2.plot(c, d["t_A_N"][:, 3], "r--^", ms=3.5, label="t4 (cable 4)")
+        ax2.plot(c, c, color="0.5", lw=1, ls="-.", label="tension = CTLL")
+        ax2.set_ylabel("drive-end tension |t_A| (N)", fontsize=10)
         ax2.grid(False)
         x, y, z = d["point_m"]
-        ax.set_title(f"{name}({x:g}, {y:g}, {z:g}); plateau {d['plateau_ctll_N']:g} N")
-        h1, l1 = ax.get_legend_handles_labels()
-        h2, l2 = ax2.get_legend_handles_labels()
-        ax.legend(h1 + h2, l1 + l2, fontsize=7, loc="center right")
-    fig.suptitle("Figure 13: errors and cable tensions vs CTLL at the reference points")
-    fig.tight_layout()
-    fig.savefig(path)
+        pl = d["plateau_ctll_N"]
+        if np.isfinite(pl):
+            ax.axvline(pl, color="0.4", ls=":", lw=1.2)
+            others = ", ".join(f"{100 * f:g} %: {v:g} N" for f, v in d["plateau_by_fraction"].items()
+                               if f != PLATEAU_FRACTION)
+            note = f"plateau {pl:g} N ({others})"
+        else:
+            note = "no plateau"
+        if not d["levelled_off"]:
+            note += "\nNOT levelled off: " + d["plateau_note"].split(":")[0]
+        elif d["plateau_note"]:
+            note += "\n" + d["plateau_note"].replace(" of the total drop", "")
+        ax.set_title(f"({'abcdefgh'[k]}) {name} ({x:g}, {y:g}, {z:g}) m\n{note}", fontsize=9)
+        ax.tick_params(labelsize=9)
+        ax2.tick_params(labelsize=9)
+        if k == 0:
+            h1, l1 = ax.get_legend_handles_labels()
+            h2, l2 = ax2.get_legend_handles_labels()
+    which = ""
+    if anchors is not None:
+        a = np.asarray(anchors)
+        which = (f"cable 1 from A1 ({a[0, 0]:g}, {a[0, 1]:g}, 0) m (front, +y), cable 4 from A4 "
+                 f"({a[3, 0]:g}, {a[3, 1]:g}, 0) m (rear, +y); t2, t3 are their -y mirrors. ")
+    fig.suptitle("Figure 13: error and realised drive-end tensions t1, t4 (forward solution) vs CTLL", fontsize=11)
+    foot = (which + "The CTLL bounds the inverse step's straight-cable tensions; the realised tensions may be lower."
+            f"\n{PLATEAU_RULE.format(pct=100 * PLATEAU_FRACTION)} (dotted line)."
+            + (f"\n{subtitle}" if subtitle else ""))
+    nlines = foot.count("\n") + 1
+    fig.legend(h1 + h2, l1 + l2, fontsize=9, loc="lower center", ncol=4, bbox_to_anchor=(0.5, 0.025 * nlines + 0.02),
+               frameon=False)
+    fig.text(0.5, 0.01, foot, ha="center", va="bottom", fontsize=8)
+    fig.tight_layout(rect=(0, 0.035 * nlines + 0.08, 1, 0.96))
+    fig.savefig(path, metadata={"Description": foot})
     plt.close(fig)
 
 
@@ -310,21 +492,49 @@ def figure14(params: Params, path: Path, lengths=(3.5, 4.5, 5.5, 6.2)) -> None:
 
 
 def write_maps(params: Params, results, out: Path, sweep: dict | None = None) -> dict[str, Path]:
-    """map.csv, map.nc and Figures 12-15 for computed maps."""
+    """map.csv, map.json, map.nc, reference_points.csv and Figures 12-15 for computed maps.
+
+    Figure 13 and reference_points.csv are read from the same maps at the reference points
+    (:func:`reference_sweep` with ``maps``): the same levels, inverse mode and power kinematics
+    as map.csv. A ``sweep`` handed in must match the maps in all three. map.json records how
+    every file was computed (:func:`map_provenance`) and the whole parameter tree.
+    """
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
+    prov = map_provenance(results, params)
+    if sweep is None:
+        sweep = reference_sweep(params, maps=results)
+    else:
+        d = next(iter(sweep.values()))
+        if (not np.array_equal(np.asarray(d["ctll_N"], float), np.array(prov["ctll_levels_N"]))
+                or bool(d["compensated"]) != prov["compensated"] or d["kinematics"] != prov["power_kinematics"]):
+            raise ValueError("sweep: the reference-point sweep was computed for other CTLL levels, inverse "
+                             "mode or power kinematics than the maps")
+    names = {"map_csv": "map.csv", "map_json": "map.json", "map_nc": "map.nc",
+             "reference_points": "reference_points.csv", "figure12": "figure12.png",
+             "figure13": "figure13.png", "figure14": "figure14.png", "figure15": "figure15.png"}
     _write_csv(map_frame(results, params), out / "map.csv", float_format="%.9g")
     _save_netcdf(map_dataset(results, params), out / "map.nc")
+    _write_csv(reference_frame(sweep), out / "reference_points.csv", float_format="%.9g")
+    mode = _mode_line(prov)
     figure_map(results, "error_m", out / "figure12.png", "error (m)",
-               "Figure 12: position error distribution under different CTLL")
+               f"Figure 12: position error distribution under different CTLL\n({mode})")
     figure_map(results, "power_W", out / "figure15.png", "power (W)",
-               "Figure 15: power consumption distribution under different CTLL")
-    sweep = reference_sweep(params) if sweep is None else sweep
-    figure13(sweep, out / "figure13.png")
+               f"Figure 15: power consumption distribution under different CTLL\n({mode})")
+    figure13(sweep, out / "figure13.png", params.robot.anchors(), subtitle=mode)
     figure14(params, out / "figure14.png")
-    return {k: out / f for k, f in [("map_csv", "map.csv"), ("map_nc", "map.nc"), ("figure12", "figure12.png"),
-                                     ("figure13", "figure13.png"), ("figure14", "figure14.png"),
-                                     ("figure15", "figure15.png")]}
+    columns = {"x_m": "m", "y_m": "m", "z_m": "m", "ctll_N": "N", "error_m": "m", "power_W": "W",
+               **{f"tA{i}_N": "N" for i in range(1, 5)}, "converged": "bool", "reason": "text"}
+    write_json(out / "map.json", {
+        **prov,
+        "files": {v: ("figure 14 depends on the rod fit only" if v == "figure14.png" else "computed as above")
+                  for v in names.values() if v != "map.json"},
+        "map_csv_columns": columns,
+        "plateau_rule": PLATEAU_RULE.format(pct=100 * PLATEAU_FRACTION),
+        "plateau_fractions": list(PLATEAU_FRACTIONS),
+        "parameters": params.model_dump(mode="json"),
+    })
+    return {k: out / f for k, f in names.items()}
 
 
 # ---------------------------------------------------------------- optimisation (Section 5)
@@ -488,19 +698,25 @@ def figure_mission_run(result, design, path: Path, run: int = 0) -> None:
 
 
 def figure_mission_success(rows: list[dict], path: Path) -> None:
+    """Success rate vs gust RMS, one curve per design of the rows (Wilson 95 % error bars)."""
     fig, ax = plt.subplots(figsize=(6.2, 3.8))
-    for label, marker in (("initial", "o"), ("optimal", "s")):
+    labels = list(dict.fromkeys(x["design"] for x in rows))
+    for label, marker in zip(labels, "os^Dv<>p"):
         r = [x for x in rows if x["design"] == label]
         g = np.array([x["gust_rms_m"] for x in r])
         s = np.array([x["success_rate"] for x in r])
         lo = np.array([x["ci95"][0] for x in r])
         hi = np.array([x["ci95"][1] for x in r])
-        ax.errorbar(g, s, yerr=[s - lo, hi - s], marker=marker, capsize=3, label=f"{label} design")
+        where = "" if "center_m" not in r[0] else \
+            f" ({', '.join(f'{c:g}' for c in r[0]['center_m'])}; {r[0]['ctll_N']:g} N)"
+        ax.errorbar(g, s, yerr=[s - lo, hi - s], marker=marker, capsize=3, label=f"{label}{where}")
     ax.set_xlabel("gust RMS (m)")
     ax.set_ylabel("capture success rate")
     ax.set_ylim(0, 1.02)
-    ax.set_title("Success rate vs turbulence (95 % Wilson intervals)")
-    ax.legend()
+    n = sorted({x["runs"] for x in rows})
+    ax.set_title(f"Success rate vs turbulence ({'/'.join(map(str, n))} runs per point, 95 % Wilson intervals)",
+                 fontsize=8)
+    ax.legend(fontsize=7)
     fig.tight_layout()
     fig.savefig(path)
     plt.close(fig)

@@ -141,6 +141,7 @@ class PointResult:
     power_W: np.ndarray
     valid: np.ndarray
     reason: np.ndarray
+    kinematics: str = "exact"  # cable-speed definition of power_W (see cable_speeds)
 
 
 def evaluate_points(P: np.ndarray, ctll: float, params: Params, compensated: bool = False,
@@ -155,11 +156,12 @@ def evaluate_points(P: np.ndarray, ctll: float, params: Params, compensated: boo
     L0 = np.where(inv.feasible[:, None], inv.L0_m, cable_geometry(P, params)[4])
     fwd = forward_statics(L, L0, params, start_P=P)
     err = np.linalg.norm(fwd.P_m - P, axis=-1)
-    power = drive_power(fwd.t_A_N, cable_speeds(P, params, kinematics))
+    kin = kinematics or params.analysis.power_kinematics
+    power = drive_power(fwd.t_A_N, cable_speeds(P, params, kin))
     valid = inv.feasible & fwd.converged
     reason = np.where(~inv.feasible, inv.reason, fwd.reason).astype(object)
     return PointResult(P, float(ctll), inv, fwd, np.where(valid, err, np.nan),
-                       np.where(valid, power, np.nan), valid, reason)
+                       np.where(valid, power, np.nan), valid, reason, kin)
 
 
 def workspace_map(params: Params, ctll_levels, compensated: bool = False, grid: np.ndarray | None = None,
