@@ -3,7 +3,9 @@ import json
 import numpy as np
 import pandas as pd
 import pytest
-from scipy.stats import chi2
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from scipy.stats import binomtest, chi2
 
 from aircdpr.cli import main
 from aircdpr.mission import (OUTCOMES, KalmanTracker, camera_model, monte_carlo, recovery_design, run_seeds,
@@ -60,23 +62,49 @@ def test_small_hook_window_lowers_success(initial, scenario):
     assert narrow.success_rate < wide.success_rate - 0.2
 
 
-def test_far_start_beyond_camera_range_is_not_acquired_until_close(paper, initial, scenario):
+def test_camera_blind_below_the_frame_fit_limit_never_acquires(initial, scenario):
     blind = scenario.with_(camera_max_range_m=0.5)  # never detects: closer than the frame-fit limit
     r = monte_carlo(initial, blind, 20, seed=1)
-    assert r.counts()["not_acquired"] == 20
+    assert r.counts()["not_acquired"] == 20 and r.detections.max() == 0
+
+
+def test_far_start_beyond_camera_range_is_not_acquired_until_close(initial, scenario):
+    """Starting 30 m back with a 6 m camera range, the UAV is first seen only once it is within
+    6 m (the first frame after it crosses that range), and then tracked and acquired before the
+    crossing."""
+    R = 6.0
+    short = scenario.with_(camera_max_range_m=R, gust_rms_m=0.0, pixel_noise_px=0.0)
+    r = simulate_runs(initial, short, run_seeds(3, 8), record=True)
+    tr = r.trace
+    dist = np.linalg.norm(tr["uav"] - tr["rope"], axis=-1)  # (frames, runs) at the camera frames
+    seen = np.isfinite(tr["meas"][..., 0])
+    for j in range(8):
+        first = np.argmax(seen[:, j])
+        assert seen[:, j].any() and not seen[:first, j].any()
+        assert dist[first, j] <= R < dist[first - 1, j]  # acquired the frame it comes within range
+        assert tr["t"][first] > (short.p.start_distance_m - R) / short.p.closing_speed_mps - 1.0
+    assert "not_acquired" not in set(r.outcome)  # close enough for min_detections frames
+    assert (r.detections >= short.p.min_detections).all()
 
 
 def test_impossible_scenarios_refused(scenario, capsys):
-    with pytest.raises(ValueError, match="closing_speed_mps"):
-        scenario.with_(closing_speed_mps=0.0)
-    with pytest.raises(ValueError, match="hook_height_m"):
-        scenario.with_(hook_height_m=-0.1)
-    with pytest.raises(ValueError, match="rope_span_m"):
-        scenario.with_(rope_span_m=0.0)
+    from pydantic import ValidationError
+    # bounds of MissionParams (pydantic), reached through Scenario.with_
+    for kw in ({"closing_speed_mps": 0.0}, {"hook_height_m": -0.1}, {"rope_span_m": 0.0}):
+        with pytest.raises(ValidationError, match=next(iter(kw))):
+            scenario.with_(**kw)
+    # the check of Scenario itself: the one value MissionParams leaves unbounded
+    with pytest.raises(ValueError, match=r"mission\.initial_offset_rms_m"):
+        scenario.with_(initial_offset_rms_m=(-0.1, 0.2))
+    assert scenario.with_(initial_offset_rms_m=(0.0, 0.0)).p.initial_offset_rms_m == (0.0, 0.0)
     assert main(["mission", "--runs", "5", "--set", "mission.closing_speed_mps=-1"]) == 2
     assert "mission.closing_speed_mps" in capsys.readouterr().err
+    assert main(["mission", "--runs", "5", "--set", "mission.initial_offset_rms_m=[-0.1, 0.2]"]) == 2
+    assert "mission.initial_offset_rms_m" in capsys.readouterr().err
     assert main(["mission", "--runs", "0"]) == 2
     assert main(["mission", "--runs", "5", "--gust-rms", "-1"]) == 2
+    assert main(["mission", "--runs", "5", "--gust-study", "--sweep-runs", "0"]) == 2
+    assert "--sweep-runs" in capsys.readouterr().err
 
 
 def test_kalman_filter_gives_filterpys_numbers(paper):
@@ -139,18 +167,79 @@ def test_camera_range_noise_grows_with_range(paper):
     assert R[1, 0, 0] / R[0, 0, 0] == pytest.approx(4.0 ** 4, rel=1e-6)  # depth sd ~ d^2
 
 
-def test_wilson_interval_and_seeds():
+Z95 = 1.959963984540054
+
+
+def test_wilson_interval_known_values_and_seeds():
     lo, hi = wilson_interval(50, 100)
     assert lo == pytest.approx(0.4038, abs=1e-4) and hi == pytest.approx(0.5962, abs=1e-4)
-    assert wilson_interval(0, 10)[0] == 0.0 and wilson_interval(10, 10)[1] == pytest.approx(1.0)
+    # 0 of n and n of n by hand: [0, z^2/(n + z^2)] and [n/(n + z^2), 1], exact ends
+    for n in (1, 3, 10, 200, 300):
+        assert wilson_interval(0, n) == (0.0, pytest.approx(Z95 ** 2 / (n + Z95 ** 2), rel=1e-14))
+        assert wilson_interval(n, n) == (pytest.approx(n / (n + Z95 ** 2), rel=1e-14), 1.0)
+    assert wilson_interval(0, 10)[1] == pytest.approx(0.2775, abs=1e-4)  # the textbook 0/10 value
+    for bad in ((-1, 5), (6, 5), (1, 0), (True, 5), (1.5, 5)):
+        with pytest.raises(ValueError):
+            wilson_interval(*bad)
     s = run_seeds(7, 5)
     assert len(set(s.tolist())) == 5 and np.array_equal(s, run_seeds(7, 5)) and np.array_equal(s[:3], run_seeds(7, 3))
 
 
+@settings(max_examples=400, deadline=None)
+@given(st.integers(1, 10 ** 6).flatmap(lambda n: st.tuples(st.integers(0, n), st.just(n))))
+def test_wilson_interval_contains_the_rate_and_matches_scipy(kn):
+    k, n = kn
+    lo, hi = wilson_interval(k, n)
+    assert 0.0 <= lo <= k / n <= hi <= 1.0
+    assert (lo == 0.0) == (k == 0) and (hi == 1.0) == (k == n)
+    # an independent implementation: scipy's binomial test
+    ref = binomtest(k, n).proportion_ci(0.95, method="wilson")
+    assert lo == pytest.approx(ref.low, abs=1e-12) and hi == pytest.approx(ref.high, abs=1e-12)
+    # the defining property: at each inner end the score statistic equals z
+    for p0 in (lo, hi):
+        if 0.0 < p0 < 1.0:
+            assert abs(k / n - p0) == pytest.approx(Z95 * np.sqrt(p0 * (1 - p0) / n), rel=1e-7, abs=1e-15)
+
+
+def test_wilson_interval_small_samples_exhaustively():
+    for n in range(1, 301):
+        for k in range(n + 1):
+            lo, hi = wilson_interval(k, n)
+            assert 0.0 <= lo <= k / n <= hi <= 1.0, (k, n, lo, hi)
+
+
+@pytest.mark.parametrize("n", [3, 7, 200, 300])
+def test_success_figure_draws_all_or_nothing_levels(tmp_path, n):
+    """0 and n successes (gust levels where everything or nothing is captured) must draw: the
+    error bars are never negative (`mission --runs 200 --seed 8` crashed on them)."""
+    from aircdpr.report import figure_mission_success
+    rows = [{"design": "initial", "gust_rms_m": g, "runs": n, "success_rate": k / n,
+             "ci95": list(wilson_interval(k, n))} for g, k in ((0.0, n), (0.2, n // 2), (0.4, 0))]
+    figure_mission_success(rows, tmp_path / "s.png")
+    assert (tmp_path / "s.png").stat().st_size > 10_000
+
+
+def test_success_vs_gust_library_function(initial, scenario):
+    from aircdpr.mission import success_vs_gust
+    scenario = scenario.with_(start_distance_m=8.0)  # short approaches: fewer camera frames
+    rows = success_vs_gust({"a": initial, "b": initial}, scenario, runs=30, seed=4, gusts_m=(0.4, 0.0))
+    assert [(r["design"], r["gust_rms_m"]) for r in rows] == [("a", 0.0), ("a", 0.4), ("b", 0.0), ("b", 0.4)]
+    for r in rows:
+        assert sum(r["outcomes"].values()) == 30 and r["seed"] == 4 and r["center_m"] == [4.6, 0.0, 3.1]
+        assert r["ci95"][0] <= r["success_rate"] <= r["ci95"][1]
+        assert r["success_rate"] == pytest.approx(r["outcomes"]["captured"] / 30)
+    # common random numbers: one design under two labels gives the same cells
+    assert rows[0]["outcomes"] == rows[2]["outcomes"] and rows[1]["outcomes"] == rows[3]["outcomes"]
+    # each cell flies the runs of a plain Monte Carlo with that seed and gust level
+    assert rows[1]["outcomes"] == monte_carlo(initial, scenario.with_(gust_rms_m=0.4), 30, seed=4).counts()
+    assert rows[0]["outcomes"] != rows[1]["outcomes"]
+    with pytest.raises(ValueError, match="gusts_m"):
+        success_vs_gust({"a": initial}, scenario, 5, 0, gusts_m=(-0.1,))
+
+
 def test_mission_cli_outputs(tmp_path, capsys):
     out = tmp_path / "m"
-    assert main(["mission", "--runs", "40", "--seed", "9", "--design", "initial", "--sweep-runs", "20",
-                 "--out", str(out)]) == 0
+    assert main(["mission", "--runs", "40", "--seed", "9", "--design", "initial", "--out", str(out)]) == 0
     d = json.loads((out / "mission.json").read_text())
     for key in ("runs", "seed", "success_rate", "ci95", "outcomes", "design", "scenario"):
         assert key in d
@@ -159,7 +248,24 @@ def test_mission_cli_outputs(tmp_path, capsys):
     df = pd.read_csv(out / "mission_runs.csv")
     assert list(df.columns[:6]) == ["run", "seed", "outcome", "miss_lateral_m", "miss_vertical_m", "capture_time_s"]
     assert len(df) == 40 and (df.outcome == "captured").mean() == pytest.approx(d["success_rate"])
-    for f in ("figure_mission_run.png", "figure_mission_success.png"):
-        assert (out / f).stat().st_size > 10_000
+    assert (out / "figure_mission_run.png").stat().st_size > 10_000
+    # the success-vs-gust study is opt-in
+    assert "success_vs_gust" not in d and not (out / "figure_mission_success.png").exists()
     assert main(["mission", "--runs", "5", "--design", "9,9,9"]) == 2
     assert "--design" in capsys.readouterr().err
+
+
+def test_mission_cli_gust_study_shows_the_flown_design(tmp_path):
+    out = tmp_path / "g"
+    # two CTLL levels keep the optimum's design database small, a short approach the runs short
+    assert main(["mission", "--runs", "10", "--seed", "2", "--design", "-3.4,0,4.3", "--ctll", "500",
+                 "--set", "analysis.ctll_levels_N=[500.0, 1000.0]", "--set", "mission.start_distance_m=8.0",
+                 "--gust-study", "--sweep-runs", "12",
+                 "--out", str(out)]) == 0
+    d = json.loads((out / "mission.json").read_text())
+    rows = d["success_vs_gust"]
+    assert {r["design"] for r in rows} == {"initial", "optimal", "custom"}
+    custom = [r for r in rows if r["design"] == "custom"]
+    assert len(custom) == 6 and all(r["center_m"] == [-3.4, 0.0, 4.3] and r["ctll_N"] == 500 for r in custom)
+    assert all(r["runs"] == 12 and r["ci95"][0] <= r["success_rate"] <= r["ci95"][1] for r in rows)
+    assert (out / "figure_mission_success.png").stat().st_size > 10_000

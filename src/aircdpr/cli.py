@@ -202,7 +202,8 @@ def optimize_cmd(
     rows = None
     if sensitivity:
         with _progress(9, "sensitivity") as bar:
-            rows = design.sensitivity(params, levels, cache_dir=cache_dir, use_cache=not no_cache, progress=bar.update)
+            rows = design.sensitivity(params, levels, cache_dir=cache_dir, use_cache=not no_cache, progress=bar.update,
+                                      database=db)
     with staged_output(out) as stage:
         files = write_optimum(res, db, obj, stage, rows, ex)
     typer.echo(f"{method}: CTLL {res.ctll_N:g} N, centre {tuple(np.round(res.center_m, 3).tolist())}, OBJ {res.objective:.4f}, "

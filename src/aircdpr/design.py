@@ -428,25 +428,41 @@ def optimize(params: Params, method: str = "exhaustive", seed: int = 0, ctll_lev
 
 
 def sensitivity(params: Params, ctll_levels=None, cache_dir=None, use_cache: bool = True,
-                rel: float = 0.10, progress=None) -> list[dict]:
-    """How the exhaustive optimum moves when |PB| or each weight changes by +-rel."""
+                rel: float = 0.10, progress=None, database: DesignDatabase | None = None) -> list[dict]:
+    """How the exhaustive optimum moves when |PB| or each weight changes by +-rel.
+
+    The baseline and the six weight cases share one design database (the weights do not change
+    E or P) and one reference design E*, P*; only the two |PB| cases need databases of their own.
+    ``database``: the base database if the caller has it already (it must be for ``params`` and
+    ``ctll_levels``). ``progress(1)`` after each of the 9 cases.
+    """
+    import dataclasses
+    levels = np.unique(np.asarray(params.analysis.ctll_levels_N if ctll_levels is None else ctll_levels, float))
+    if database is not None and (database.key != database_key(params, levels)):
+        raise ValueError("database: not the design database of these parameters and CTLL levels")
+    base_db = database if database is not None else \
+        design_database(params, levels, cache_dir=cache_dir, use_cache=use_cache)
+    base_obj = objective(params)
+    base_w = np.asarray(base_obj.weights, float)
     rows = []
-    base_w = np.asarray(params.design.weights, float)
-    cases = [("baseline", params, None)]
-    for sgn in (-1, 1):
-        cases.append((f"pb_m {'+' if sgn > 0 else '-'}{rel:.0%}",
-                      params.replace(**{"robot.pb_m": params.robot.pb_m * (1 + sgn * rel)}), None))
-    for i, name in enumerate(("lambda1", "lambda2", "lambda3")):
-        for sgn in (-1, 1):
-            w = base_w.copy()
-            w[i] *= 1 + sgn * rel
-            cases.append((f"{name} {'+' if sgn > 0 else '-'}{rel:.0%}", params, tuple(w)))
-    for label, p, w in cases:
-        db = design_database(p, ctll_levels, cache_dir=cache_dir, use_cache=use_cache)
-        r = exhaustive(db, objective(p, weights=w), top_k=10)
-        rows.append({"case": label, "pb_m": p.robot.pb_m, "weights": list(w if w is not None else base_w),
+
+    def row(label, p, db, obj):
+        r = exhaustive(db, obj, top_k=10)
+        rows.append({"case": label, "pb_m": p.robot.pb_m, "weights": list(obj.weights),
                      "ctll_N": r.ctll_N, "center_m": r.center_m.tolist(), "objective": r.objective,
                      "E_m": r.E_m, "P_W": r.P_W, "top10_spread_pct": r.info["top10_spread_pct"]})
         if progress is not None:
             progress(1)
+
+    row("baseline", params, base_db, base_obj)
+    for sgn in (-1, 1):
+        p = params.replace(**{"robot.pb_m": params.robot.pb_m * (1 + sgn * rel)})
+        row(f"pb_m {'+' if sgn > 0 else '-'}{rel:.0%}", p,
+            design_database(p, levels, cache_dir=cache_dir, use_cache=use_cache), objective(p))
+    for i, name in enumerate(("lambda1", "lambda2", "lambda3")):
+        for sgn in (-1, 1):
+            w = base_w.copy()
+            w[i] *= 1 + sgn * rel
+            row(f"{name} {'+' if sgn > 0 else '-'}{rel:.0%}", params, base_db,
+                dataclasses.replace(base_obj, weights=tuple(float(x) for x in w)))
     return rows

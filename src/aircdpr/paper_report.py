@@ -117,7 +117,7 @@ def run_report(params: Params, out: Path, steps: ReportSteps | None = None, prog
     obj = design.objective(p)
     ex = design.exhaustive(db, obj)
     rows = step("sensitivity", lambda: design.sensitivity(p, levels, cache_dir=steps.cache_dir,
-                                                          use_cache=steps.use_cache)) if steps.sensitivity else None
+                                                          use_cache=steps.use_cache, database=db)) if steps.sensitivity else None
     for name, res in (("exhaustive", ex),
                       ("ga", step("genetic algorithm", lambda: design.genetic(
                           db, obj, seed=steps.ga_seed, generations=steps.ga_generations))),
