@@ -52,18 +52,99 @@ def test_paper_error_and_power_at_table4_designs(paper, center, ctll, E, P_paper
 def test_error_plateaus_at_reference_points(paper):
     sweep = reference_sweep(paper)
     assert {k: v["plateau_ctll_N"] for k, v in sweep.items()} == {"C1": 300.0, "C2": 200.0, "C3": 1200.0}
+    # how the result moves with the rule's band (issue 10: 3-4 %: C1 400 N; 7 %: C3 1100 N)
+    assert {k: v["plateau_by_fraction"][0.03] for k, v in sweep.items()} == {"C1": 400.0, "C2": 200.0, "C3": 1300.0}
+    assert {k: v["plateau_by_fraction"][0.07] for k, v in sweep.items()} == {"C1": 300.0, "C2": 200.0, "C3": 1100.0}
     for d in sweep.values():
         assert d["converged"].all()
         assert d["error_m"][0] > d["error_m"][-1]
+    # C3 is still falling at 1500 N; C2 has a minimum at 300 N and then rises
+    assert not sweep["C3"]["levelled_off"] and sweep["C3"]["plateau_note"].startswith("still falling at the top level")
+    assert sweep["C1"]["levelled_off"] and sweep["C1"]["plateau_note"] == ""
+    assert sweep["C2"]["levelled_off"] and sweep["C2"]["plateau_note"].startswith("minimum at 300 N")
+    # and with the level spacing: 250 N steps move C1 to 500 N
+    coarse = reference_sweep(paper, np.arange(0.0, 1501.0, 250.0))
+    assert coarse["C1"]["plateau_ctll_N"] == 500.0
 
 
-def test_maps_symmetric_in_y_and_never_silently_nan(paper, grid):
+@pytest.mark.parametrize("tau_N, levelled", [(150.0, True), (400.0, False), (4000.0, False)])
+def test_plateau_rule_on_exponential_decay(tau_N, levelled):
+    """e(c) = a + b exp(-c / tau): the band condition e - e(top) <= f (e(0) - e(top)) holds from
+    c* = -tau ln(f (1 - E) + E), E = exp(-top / tau): the plateau is the first level >= c*."""
+    from aircdpr.report import levelling, plateau_ctll
+    c = np.arange(0.0, 1501.0, 50.0)
+    e = 0.07 + 0.08 * np.exp(-c / tau_N)
+    E = np.exp(-c[-1] / tau_N)
+    for f in (0.03, 0.05, 0.07):
+        star = -tau_N * np.log(f * (1 - E) + E)
+        assert plateau_ctll(c, e, f) == c[np.argmax(c >= star - 1e-9)]
+    ok, note = levelling(c, e)
+    assert ok == levelled and (ok or note.startswith("still falling"))
+    # what the rule cannot judge is said, never a silent number
+    assert np.isnan(plateau_ctll(c[:2], e[:2])) and not levelling(c[:2], e[:2])[0]
+    bad = e.copy()
+    bad[3] = np.nan
+    assert np.isnan(plateau_ctll(c, bad)) and "failed at 1 of" in levelling(c, bad)[1]
+    assert levelling(c, e[::-1])[1].startswith("the error does not fall")
+
+
+def test_maps_symmetric_in_y(paper, grid):
     mi = _mirror_index(grid)
     for r in workspace_map(paper, [0.0, 100.0, 200.0, 1500.0], grid=grid):
         assert r.valid.all()
         assert np.abs(r.error_m - r.error_m[mi]).max() < 1e-9
         assert np.abs(r.power_W - r.power_W[mi]).max() < 1e-9 * r.power_W.max()
-        assert np.isnan(r.error_m).sum() == (~r.valid).sum()
+
+
+def _check_failures_in_map_csv(out, expect_reason):
+    """Failed points: converged False, a reason, and NaN (empty) error, power and tensions; the
+    others finite with no reason. map.json counts them."""
+    df = pd.read_csv(out / "map.csv")
+    bad = ~df.converged.astype(bool)
+    assert bad.any() and (~bad).any()
+    assert df.loc[bad, "reason"].str.contains(expect_reason).all()
+    assert df.loc[~bad, "reason"].isna().all()  # '' in the file
+    for col in ("error_m", "power_W", "tA1_N", "tA4_N"):
+        assert df.loc[bad, col].isna().all() and np.isfinite(df.loc[~bad, col]).all()
+    assert json.loads((out / "map.json").read_text())["failed_points"] == int(bad.sum())
+    return df, bad
+
+
+def test_infeasible_points_are_flagged_through_the_map_files(tmp_path):
+    """A tension upper limit of 1100 N leaves no tensions in [1000, 1100] N at most points."""
+    assert main(["map", "--ctll", "0", "--ctll", "500", "--ctll", "1000", "--set", "robot.ctll_upper_N=1100",
+                 "--out", str(tmp_path)]) == 0
+    df, bad = _check_failures_in_map_csv(tmp_path, "infeasible: no tensions in")
+    assert bad[df.ctll_N == 1000].mean() > 0.5 > bad[df.ctll_N == 0].mean()
+    ds = xr.open_dataset(tmp_path / "map.nc", engine="h5netcdf")
+    assert int((ds.converged == 0).sum()) == int(bad.sum()) and int(np.isnan(ds.error).sum()) == int(bad.sum())
+    ds.close()
+    ref = pd.read_csv(tmp_path / "reference_points.csv")
+    c1 = ref[ref.point == "C1"]
+    assert not c1.converged.iloc[-1] and "infeasible" in c1.reason.iloc[-1] and np.isnan(c1.error_m.iloc[-1])
+    assert not c1.levelled_off.any() and c1.plateau_ctll_N.isna().all()
+    assert c1.plateau_note.str.contains("failed at 1 of 3 levels").all()
+
+
+def test_forward_failures_are_flagged_through_the_map_files(paper, grid, tmp_path, monkeypatch):
+    """A forward solver that fails at the points ahead of x = 3 m (forced): flagged, never NaN alone."""
+    import dataclasses
+
+    from aircdpr import workspace
+    from aircdpr.report import write_maps
+    real = workspace.forward_statics
+
+    def failing(L, L0, params, start_P=None, **kw):
+        r = real(L, L0, params, start_P=start_P, **kw)
+        off = start_P[:, 0] > 3.0
+        return dataclasses.replace(r, converged=r.converged & ~off,
+                                   reason=np.where(off, "forced failure (test)", r.reason).astype(object))
+
+    monkeypatch.setattr(workspace, "forward_statics", failing)
+    results = workspace_map(paper, [500.0], grid=grid)
+    write_maps(paper, results, tmp_path)
+    df, bad = _check_failures_in_map_csv(tmp_path, "forced failure")
+    np.testing.assert_array_equal(bad.to_numpy(), df.x_m.to_numpy() > 3.0)
 
 
 def test_error_falls_and_power_rises_with_ctll(paper, grid):
@@ -96,19 +177,57 @@ def test_interception_metrics_are_means_over_24_points(paper, grid):
     assert Pw[k] == pytest.approx(direct.power_W.mean(), rel=1e-9)
 
 
-def test_map_cli_writes_csv_netcdf_and_figures(tmp_path, capsys):
-    assert main(["map", "--ctll", "0", "--ctll", "1000", "--out", str(tmp_path)]) == 0
-    df = pd.read_csv(tmp_path / "map.csv", keep_default_na=False)
-    assert list(df.columns) == ["x_m", "y_m", "z_m", "ctll_N", "error_m", "power_W", "tA1_N", "tA2_N",
-                                "tA3_N", "tA4_N", "converged", "reason"]
-    assert len(df) == 2 * 1368 and df.converged.all()
-    ds = xr.open_dataset(tmp_path / "map.nc", engine="h5netcdf")
-    assert ds.error.attrs["units"] == "m" and ds.power.attrs["units"] == "W"
-    np.testing.assert_allclose(ds.error.sel(ctll=1000.0).values, df[df.ctll_N == 1000].error_m.values)
-    ds.close()
-    for f in ("figure12.png", "figure13.png", "figure14.png", "figure15.png"):
-        assert (tmp_path / f).stat().st_size > 10_000
-    assert not list(tmp_path.glob(".staging-*"))
+def _at_reference_points(out):
+    """reference_points.csv joined with the map.csv rows at the same points and levels."""
+    ref = pd.read_csv(out / "reference_points.csv")
+    m = pd.read_csv(out / "map.csv")
+    pts = {"C1": (4.8, 0.0, 2.5), "C2": (-4.8, 0.0, 2.5), "C3": (0.0, 0.0, 5.7)}
+    ref[["x_m", "y_m", "z_m"]] = [pts[p] for p in ref.point]
+    return ref.merge(m, on=["x_m", "y_m", "z_m", "ctll_N"], suffixes=("", "_map"), validate="one_to_one")
+
+
+def test_map_files_say_how_they_were_computed_and_figure13_follows(tmp_path):
+    """`map --compensated` once wrote the uncompensated Figure 13 and said nowhere that it was
+    compensated. Every file now records the mode, and Figure 13 / reference_points.csv are the
+    map's own numbers at C1-C3, at the map's levels only."""
+    from PIL import Image
+    runs = {}
+    for mode, extra in (("uncompensated", []), ("compensated", ["--compensated"])):
+        out = tmp_path / mode
+        assert main(["map", "--ctll", "0", "--ctll", "1000", *extra, "--out", str(out)]) == 0
+        df = pd.read_csv(out / "map.csv", keep_default_na=False)
+        assert list(df.columns) == ["x_m", "y_m", "z_m", "ctll_N", "error_m", "power_W", "tA1_N", "tA2_N",
+                                    "tA3_N", "tA4_N", "converged", "reason"]  # unchanged: the report reads them
+        assert len(df) == 2 * 1368 and df.converged.all()
+        for f in ("figure12.png", "figure13.png", "figure14.png", "figure15.png"):
+            assert (out / f).stat().st_size > 10_000
+        assert not list(out.glob(".staging-*"))
+        meta = json.loads((out / "map.json").read_text())
+        assert meta["inverse_mode"] == mode and meta["compensated"] == (mode == "compensated")
+        assert meta["power_kinematics"] == "exact" and "Eq. (10)" in meta["cable_model"]
+        assert meta["ctll_levels_N"] == [0.0, 1000.0] and meta["parameters"]["robot"]["pb_m"] == 0.8
+        ds = xr.open_dataset(out / "map.nc", engine="h5netcdf")
+        assert ds.error.attrs["units"] == "m" and ds.power.attrs["units"] == "W"
+        np.testing.assert_allclose(ds.error.sel(ctll=1000.0).values, df[df.ctll_N == 1000].error_m.values)
+        assert ds.attrs["inverse_mode"] == mode and ds.attrs["params_sha256"] == meta["params_sha256"]
+        assert ds.attrs["power_kinematics"] == "exact" and ds.attrs["cable_model"] == meta["cable_model"]
+        ds.close()
+        j = _at_reference_points(out)
+        assert len(j) == 6 and sorted(set(j.ctll_N)) == [0.0, 1000.0]  # the map's levels, not the preset's 16
+        np.testing.assert_array_equal(j.error_m, j.error_m_map)  # the very numbers of map.csv
+        np.testing.assert_array_equal(j.tA4_N, j.tA4_N_map)
+        assert (j.inverse_mode == mode).all()
+        assert f"inverse step {mode}" in Image.open(out / "figure13.png").text["Description"]
+        runs[mode] = j
+    c1 = {m: j[j.point == "C1"].error_m.to_numpy() for m, j in runs.items()}
+    assert c1["uncompensated"].min() > 0.13 and c1["compensated"].max() < 0.02  # issue 10: 0.135-0.153 vs 0.011-0.017
+    assert (tmp_path / "compensated" / "figure13.png").read_bytes() != \
+        (tmp_path / "uncompensated" / "figure13.png").read_bytes()
+    # a changed parameter changes the recorded hash; one level, one row per point
+    assert main(["map", "--ctll", "500", "--set", "robot.pb_m=0.81", "--out", str(tmp_path / "pb")]) == 0
+    meta = json.loads((tmp_path / "pb" / "map.json").read_text())
+    assert meta["params_sha256"] != json.loads((tmp_path / "compensated" / "map.json").read_text())["params_sha256"]
+    assert list(pd.read_csv(tmp_path / "pb" / "reference_points.csv").ctll_N) == [500.0] * 3
 
 
 def test_map_point_json_and_refusals(capsys):
