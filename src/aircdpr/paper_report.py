@@ -275,16 +275,25 @@ def render_html(out: Path, params: Params) -> Path:
                  + _ours(float(row.E_m), f"table4_designs.csv#{i}/E_m") + _dev(float(row.E_m), pv["E_m"])
                  + f"<td>{pv['P_W']:g}</td>" + _ours(float(row.P_W), f"table4_designs.csv#{i}/P_W")
                  + _dev(float(row.P_W), pv["P_W"]) + "</tr>")
-    h.append("</table><h3>CTLL at which the error levels off (Figure 13)</h3><table><tr><th>point</th>"
-             "<th>paper (N)</th><th>ours (N)</th><th>dev (N)</th></tr>")
+    rule = html.escape(str(refs.plateau_rule.iloc[0])) if "plateau_rule" in refs else ""
+    h.append("</table><h3>CTLL at which the error levels off (Figure 13)</h3>"
+             f"<p>Rule (the paper states none): {rule}. The result moves with the band (3 %, 7 % columns) "
+             "and with the level spacing and the highest level.</p><table><tr><th>point</th>"
+             "<th>paper (N)</th><th>ours (N)</th><th>dev (N)</th><th>3 % band (N)</th><th>7 % band (N)</th>"
+             "<th>levelled off within the range</th></tr>")
     for name, pv in paper_values.ERROR_PLATEAU_CTLL_N.items():
         sub = refs[refs.point == name]
         if sub.empty:  # a configuration with other reference points
             continue
         idx = int(sub.index[0])
+        extra = "".join(_ours(float(sub[c].iloc[0]), f"reference_points.csv#{idx}/{c}")
+                        for c in ("plateau_3pct_ctll_N", "plateau_7pct_ctll_N"))
+        note = str(sub.plateau_note.fillna("").iloc[0])
+        level = ("yes" if bool(sub.levelled_off.iloc[0]) else "<b>no</b>") + (f": {html.escape(note)}" if note else "")
         h.append(f"<tr><td class='txt'>{name}</td><td>{pv:g}</td>"
                  + _ours(float(sub.plateau_ctll_N.iloc[0]), f"reference_points.csv#{idx}/plateau_ctll_N")
-                 + f'<td class="dev">{float(sub.plateau_ctll_N.iloc[0]) - pv:+g}</td></tr>')
+                 + f'<td class="dev">{float(sub.plateau_ctll_N.iloc[0]) - pv:+g}</td>' + extra
+                 + f"<td class='txt'>{level}</td></tr>")
     h.append("</table>")
     for f, cap in (("figure12.png", "Figure 12: position error distribution under different CTLL"),
                    ("figure13.png", "Figure 13: errors and cable tensions vs CTLL at C1, C2, C3"),
