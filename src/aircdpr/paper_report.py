@@ -22,7 +22,7 @@ import pandas as pd
 
 from . import __version__, design, paper_values
 from .params import Params, load_params
-from .report import (reference_frame, reference_sweep, reproduce_cable, write_json, write_maps, write_optimum,
+from .report import (reference_sweep, reproduce_cable, write_json, write_maps, write_optimum,
                      _write_csv)
 from .workspace import evaluate_points, interception_space, workspace_grid, workspace_map
 
@@ -109,8 +109,8 @@ def run_report(params: Params, out: Path, steps: ReportSteps | None = None, prog
     run_maps()
     timings["maps (Figures 12, 15)"] = time.perf_counter() - t0
     sweep = step("reference points (Figure 13)", lambda: reference_sweep(p, maps=maps))
+    # also reference_points.csv (plateau at 3/5/7 %, levelled_off, plateau_note)
     step("map files and Figures 12-15", lambda: write_maps(p, maps, out, sweep=sweep))
-    _write_sweep(sweep, out / "reference_points.csv")
 
     db = step("design database", lambda: design.design_database(p, levels, cache_dir=steps.cache_dir,
                                                                   use_cache=steps.use_cache, maps=maps))
@@ -150,11 +150,6 @@ def run_report(params: Params, out: Path, steps: ReportSteps | None = None, prog
     path = render_html(out, p)
     progress("HTML", 1, 1)
     return path
-
-
-def _write_sweep(sweep: dict, path: Path) -> None:
-    # the plateau at 3/5/7 %, levelled_off and plateau_note columns come with the frame
-    _write_csv(reference_frame(sweep), path, float_format="%.9g")
 
 
 def _versions() -> dict:
