@@ -714,8 +714,9 @@ def figure_mission_success(rows: list[dict], path: Path) -> None:
     ax.set_ylabel("capture success rate")
     ax.set_ylim(0, 1.02)
     n = sorted({x["runs"] for x in rows})
-    ax.set_title(f"Success rate vs turbulence ({'/'.join(map(str, n))} runs per point, 95 % Wilson intervals)",
-                 fontsize=8)
+    seeds = sorted({x["seed"] for x in rows if "seed" in x})
+    ax.set_title(f"Success rate vs turbulence ({'/'.join(map(str, n))} runs per point"
+                 + (f", seed {'/'.join(map(str, seeds))}" if seeds else "") + ", 95 % Wilson intervals)", fontsize=8)
     ax.legend(fontsize=7)
     fig.tight_layout()
     fig.savefig(path)
