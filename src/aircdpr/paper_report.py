@@ -142,16 +142,16 @@ def run_report(params: Params, out: Path, steps: ReportSteps | None = None, prog
     t0 = time.perf_counter()
     run_maps()
     timings["maps (Figures 12, 15)"] = time.perf_counter() - t0
-    sweep = step("reference points (Figure 13)", lambda: reference_sweep(p, levels))
+    sweep = step("reference points (Figure 13)", lambda: reference_sweep(p, maps=maps))
+    # also reference_points.csv (plateau at 3/5/7 %, levelled_off, plateau_note)
     step("map files and Figures 12-15", lambda: write_maps(p, maps, out, sweep=sweep))
-    _write_sweep(sweep, out / "reference_points.csv")
 
     db = step("design database", lambda: design.design_database(p, levels, cache_dir=steps.cache_dir,
                                                                   use_cache=steps.use_cache, maps=maps))
     obj = design.objective(p)
     ex = design.exhaustive(db, obj)
     rows = step("sensitivity", lambda: design.sensitivity(p, levels, cache_dir=steps.cache_dir,
-                                                          use_cache=steps.use_cache)) if steps.sensitivity else None
+                                                          use_cache=steps.use_cache, database=db)) if steps.sensitivity else None
     for name, res in (("exhaustive", ex),
                       ("ga", step("genetic algorithm", lambda: design.genetic(
                           db, obj, seed=steps.ga_seed, generations=steps.ga_generations))),
@@ -185,16 +185,6 @@ def run_report(params: Params, out: Path, steps: ReportSteps | None = None, prog
     path = render_html(out, p)
     progress("HTML", 1, 1)
     return path
-
-
-def _write_sweep(sweep: dict, path: Path) -> None:
-    rows = []
-    for name, d in sweep.items():
-        for j, c in enumerate(d["ctll_N"]):
-            rows.append({"point": name, "ctll_N": c, "error_m": d["error_m"][j],
-                         **{f"tA{i + 1}_N": d["t_A_N"][j, i] for i in range(4)},
-                         "converged": bool(d["converged"][j]), "plateau_ctll_N": d["plateau_ctll_N"]})
-    _write_csv(pd.DataFrame(rows), path)
 
 
 def _versions() -> dict:
@@ -397,16 +387,25 @@ def render_html(out: Path, params: Params) -> Path:
                  + _ours(float(row.E_m), f"table4_designs.csv#{i}/E_m", cls=e_cls) + _dev_pct(float(row.E_m), pv["E_m"])
                  + f"<td>{pv['P_W']:g}</td>" + _ours(float(row.P_W), f"table4_designs.csv#{i}/P_W")
                  + _dev_pct(float(row.P_W), pv["P_W"]) + "</tr>")
-    h.append("</table><h3>CTLL at which the error levels off (Figure 13)</h3><table><tr><th>point</th>"
-             "<th>paper (N)</th><th>ours (N)</th><th>dev (N)</th></tr>")
+    rule = html.escape(str(refs.plateau_rule.iloc[0])) if "plateau_rule" in refs else ""
+    h.append("</table><h3>CTLL at which the error levels off (Figure 13)</h3>"
+             f"<p>Rule (the paper states none): {rule}. The result moves with the band (3 %, 7 % columns) "
+             "and with the level spacing and the highest level.</p><table><tr><th>point</th>"
+             "<th>paper (N)</th><th>ours (N)</th><th>dev (N)</th><th>3 % band (N)</th><th>7 % band (N)</th>"
+             "<th>levelled off within the range</th></tr>")
     for name, pv in paper_values.ERROR_PLATEAU_CTLL_N.items():
         sub = refs[refs.point == name]
         if sub.empty:  # a configuration with other reference points
             continue
         idx = int(sub.index[0])
+        extra = "".join(_ours(float(sub[c].iloc[0]), f"reference_points.csv#{idx}/{c}")
+                        for c in ("plateau_3pct_ctll_N", "plateau_7pct_ctll_N"))
+        note = str(sub.plateau_note.fillna("").iloc[0])
+        level = ("yes" if bool(sub.levelled_off.iloc[0]) else "<b>no</b>") + (f": {html.escape(note)}" if note else "")
         h.append(f"<tr><td class='txt'>{name}</td><td>{pv:g}</td>"
                  + _ours(float(sub.plateau_ctll_N.iloc[0]), f"reference_points.csv#{idx}/plateau_ctll_N")
-                 + _dev_abs(float(sub.plateau_ctll_N.iloc[0]), pv, "+.0f") + "</tr>")
+                 + _dev_abs(float(sub.plateau_ctll_N.iloc[0]), pv, "+.0f") + extra
+                 + f"<td class='txt'>{level}</td></tr>")
     h.append("</table>")
     for f, cap in (("figure12.png", "Figure 12: position error distribution under different CTLL"),
                    ("figure13.png", "Figure 13: errors and cable tensions vs CTLL at C1, C2, C3"),
