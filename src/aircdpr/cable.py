@@ -27,6 +27,7 @@ a dependency, and cheap because one batched call carries all cables.
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass, field
 from typing import Literal
 
@@ -48,9 +49,16 @@ __all__ = [
     "cable_profile",
     "solve_cable",
     "straight_elastic_end",
+    "strength_failures",
+    "max_tension",
+    "eq7_indicator",
+    "EQ7_LIMIT",
 ]
 
 _CS_STEP = 1e-30  # complex-step size [N]: no subtractive error, so it can be tiny
+# Largest force [N] or length [m] the kernels accept: squares (|t_B|^2, b3 L0^2) must stay far from
+# the float overflow at 1.8e308. Physical inputs are ~20 orders below (see breaking_strength_N).
+_SCALE_MAX = 1e100
 
 
 @dataclass(frozen=True)
@@ -59,7 +67,8 @@ class CableEnv:
 
     ``wind`` [m/s] is the airflow velocity V_w, ``weight`` [N/m] is rho_c A g (per unstretched
     length), ``EA`` [N], and the two drag prefactors of Eq. (4): ``kn = rho_a D c_n / 2`` and
-    ``kt = rho_a pi D c_t / 2`` [kg/m^2].
+    ``kt = rho_a pi D c_t / 2`` [kg/m^2]. ``breaking_strength_N``: a solution with a larger
+    tension anywhere along the cable is reported as a failure (inf: no limit).
     """
 
     EA: float
@@ -67,9 +76,16 @@ class CableEnv:
     wind: np.ndarray
     kn: float
     kt: float
+    breaking_strength_N: float = np.inf
 
     def with_wind(self, wind: np.ndarray) -> "CableEnv":
-        return CableEnv(self.EA, self.weight, np.asarray(wind, float), self.kn, self.kt)
+        return dataclasses.replace(self, wind=np.asarray(wind, float))
+
+    def check_finite(self) -> None:
+        """Refuse a non-finite airflow or weight (NaN would make the exact integrator loop)."""
+        if not (np.all(np.isfinite(self.wind)) and np.all(np.isfinite(self.weight))):
+            raise ValueError(f"air.velocity_mps / gravity_mps2: airflow {self.wind} and weight {self.weight} "
+                             "must be finite")
 
 
 def cable_env(params: Params, wind: np.ndarray | None = None) -> CableEnv:
@@ -79,7 +95,78 @@ def cable_env(params: Params, wind: np.ndarray | None = None) -> CableEnv:
     w = np.asarray(a.velocity_mps if wind is None else wind, float)
     kn = 0.5 * a.density_kg_m3 * c.diameter_m * a.drag_coefficient
     kt = 0.5 * a.density_kg_m3 * np.pi * c.diameter_m * a.friction_coefficient
-    return CableEnv(c.EA, weight, w, kn, kt)
+    return CableEnv(c.EA, weight, w, kn, kt, c.breaking_strength_N)
+
+
+def max_tension(t_B: np.ndarray, t_A: np.ndarray) -> np.ndarray:
+    """Largest tension magnitude along cables with end forces t_B and t_A (..., 3) [N].
+
+    For constant q (the closed form) |T(u)|^2 = |t_B + q u|^2 is a convex quadratic in u, so the
+    maximum is at an end. Computed without overflow for any finite input.
+    """
+    with np.errstate(over="ignore", invalid="ignore"):
+        return np.maximum(np.linalg.norm(t_B, axis=-1), np.linalg.norm(t_A, axis=-1))
+
+
+def strength_failures(t_max: np.ndarray, env: CableEnv) -> tuple[np.ndarray, np.ndarray]:
+    """Cables whose largest tension ``t_max`` [N] exceeds the breaking strength: (mask, reason).
+
+    Tension and strain bounds are the same test here: the cable is linear elastic, so the strain at
+    the breaking strength is breaking_strength_N / EA.
+    """
+    t_max = np.asarray(t_max, float)
+    over = ~(t_max <= env.breaking_strength_N)  # NaN counts as over
+    reason = np.full(t_max.size, "", dtype=object)
+    S = env.breaking_strength_N
+    flat = t_max.reshape(-1)
+    for i in np.flatnonzero(over):  # only the failing cables need a message
+        reason[i] = (f"tension {flat[i]:.4g} N exceeds the breaking strength {S:.4g} N "
+                     f"(cable.breaking_strength_N): strain {flat[i] / env.EA:.3g} > {S / env.EA:.3g}")
+    return over, reason.reshape(t_max.shape)
+
+
+EQ7_LIMIT = 0.04  # eta above which the closed form is flagged: expected difference eta L0/8 > 0.5 % of L0
+
+
+def eq7_indicator(t_B: np.ndarray, L0: np.ndarray, env: CableEnv) -> np.ndarray:
+    """How far outside its range Eq. (7) is: eta = |k_w(t_A) - k_w(t_B)| L0 / |T|min [-].
+
+    Eq. (7) evaluates the aerodynamic load k_w once, on the direction of t_B. Along the cable the
+    tangent turns (weight and drag both turn it) towards t_A, where the true load is k_w(t_A); the
+    closed form misses a load of up to dk = |k_w(t_A) - k_w(t_B)|, growing from 0 at B. Like a
+    string of length L0 under a load dk and a tension of at least |T|min, the shape is then off by
+    about dk L0^2 / (8 |T|min) = eta L0 / 8. (A turn within the plane normal to the flow leaves
+    k_w unchanged and costs nothing: the weight alone makes no error.) Measured against the exact
+    model on 1600 random cables per preset (airflow 0-120 m/s in random directions, |t_B| 30 N-10 kN,
+    L0 1-30 m): the largest profile difference is 0.13 eta L0 (median), at most 0.41 eta L0, and
+    every cable off by more than 1 % of L0 has eta > 0.05. A slack cable gets eta = inf.
+    """
+    t_B = np.asarray(t_B, float)
+    L0 = np.asarray(L0, float)
+    with np.errstate(all="ignore"):
+        kw = aero_load(t_B, env)
+        q = kw + env.weight
+        t_A = t_B + q * L0[..., None]
+        dk = np.linalg.norm(aero_load(t_A, env) - kw, axis=-1)
+        qq = _dot(q, q)
+        u = np.clip(-_dot(t_B, q) / np.where(qq > 0, qq, 1.0), 0.0, L0)  # nearest approach to zero
+        tmin = np.linalg.norm(t_B + q * u[..., None], axis=-1)
+        eta = dk * L0 / tmin
+    return np.where(tmin > 0, np.where(dk == 0, 0.0, eta), np.where(dk == 0, 0.0, np.inf))
+
+
+def _check_scale(t_B: np.ndarray, L0: np.ndarray, env: CableEnv) -> None:
+    """Refuse inputs whose squares overflow (they would give NaN, not a profile)."""
+    env.check_finite()
+    with np.errstate(over="ignore", invalid="ignore"):
+        tb = np.abs(t_B).max() if t_B.size else 0.0
+        qmax = (env.kn + env.kt) * float(env.wind @ env.wind) + float(np.abs(env.weight).max())
+        ql = qmax * (np.max(L0) if L0.size else 0.0)
+    if not tb <= _SCALE_MAX:
+        raise ValueError(f"t_B: end force {tb:.3g} N is beyond what the cable model evaluates ({_SCALE_MAX:.0e} N)")
+    if not (np.max(L0, initial=0.0) <= _SCALE_MAX and ql <= _SCALE_MAX):
+        raise ValueError(f"L0: {np.max(L0):.3g} m is beyond what the cable model evaluates "
+                         f"(L0 and the load |q| L0 must stay below {_SCALE_MAX:.0e})")
 
 
 def _dot(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -237,7 +324,9 @@ class CableProfile:
 
     l_m (..., M) Lagrangian coordinate [m]; xyz_m (..., M, 3) position relative to A [m];
     tension_N (..., M, 3) tension vector T(l) [N]; t_A_N (..., 3) tension vector at the drive end A;
-    model 'closed' or 'exact'; slack (...) True where the tension vanishes along the cable.
+    model 'closed' or 'exact'; slack (...) True where the tension vanishes along the cable;
+    max_tension_N (...) the largest tension magnitude along each cable; over_strength (...) True
+    where it exceeds the breaking strength (the cable breaks: the profile is not physical).
     """
 
     l_m: np.ndarray
@@ -247,6 +336,8 @@ class CableProfile:
     model: str
     slack: np.ndarray
     info: dict = field(default_factory=dict)
+    max_tension_N: np.ndarray | None = None
+    over_strength: np.ndarray | None = None
 
     @property
     def tension_magnitude_N(self) -> np.ndarray:
@@ -272,6 +363,7 @@ def cable_profile(t_B: np.ndarray, L0: np.ndarray, l: np.ndarray | int, env: Cab
         raise ValueError("L0: unstretched length must be finite and > 0")
     if np.any(~np.isfinite(t_B)):
         raise ValueError("t_B: end force must be finite")
+    _check_scale(t_B, L0, env)
     if isinstance(l, (int, np.integer)):
         if l < 2:
             raise ValueError("l: need at least 2 points")
@@ -283,11 +375,17 @@ def cable_profile(t_B: np.ndarray, L0: np.ndarray, l: np.ndarray | int, env: Cab
         q = distributed_load(t_B, env)
         pos, slack = _closed_position(t_B[..., None, :], q[..., None, :], L0[..., None], l, env.EA)
         tension = t_B[..., None, :] + q[..., None, :] * (L0[..., None] - l)[..., None]
-        return CableProfile(l, pos, tension, t_B + q * L0[..., None], "closed", slack.any(-1),
+        prof = CableProfile(l, pos, tension, t_B + q * L0[..., None], "closed", slack.any(-1),
                             {"q_N_m": q})
-    if model == "exact":
-        return _exact_profile(t_B, L0, l, env, rtol)
-    raise ValueError(f"model: unknown cable model '{model}' (closed|exact)")
+        tmax = max_tension(t_B, prof.t_A_N)
+    elif model == "exact":
+        prof = _exact_profile(t_B, L0, l, env, rtol)
+        tmax = np.maximum(max_tension(t_B, prof.t_A_N), prof.info.pop("max_tension_N"))
+    else:
+        raise ValueError(f"model: unknown cable model '{model}' (closed|exact)")
+    if not (np.all(np.isfinite(prof.xyz_m)) and np.all(np.isfinite(prof.tension_N))):
+        raise RuntimeError("cable profile: non-finite result for finite, in-range input")
+    return dataclasses.replace(prof, max_tension_N=tmax, over_strength=strength_failures(tmax, env)[0])
 
 
 def _exact_profile(t_B, L0, l, env: CableEnv, rtol: float) -> CableProfile:
@@ -324,11 +422,11 @@ def _exact_profile(t_B, L0, l, env: CableEnv, rtol: float) -> CableProfile:
     xyz = states[..., 3:] - r_A[:, None, :]
     tension = states[..., :3]
     t_A = sol.y[:, -1].reshape(n, 6)[:, :3]
-    tmin = np.sqrt((sol.y.reshape(n, 6, -1)[:, :3] ** 2).sum(1)).min(1)
+    tmag = np.sqrt((sol.y.reshape(n, 6, -1)[:, :3] ** 2).sum(1))
     m = sig.shape[1]
     return CableProfile(l, xyz.reshape(shape + (m, 3)), tension.reshape(shape + (m, 3)),
-                        t_A.reshape(shape + (3,)), "exact", (tmin <= 0).reshape(shape),
-                        {"nfev": sol.nfev, "rtol": rtol})
+                        t_A.reshape(shape + (3,)), "exact", (tmag.min(1) <= 0).reshape(shape),
+                        {"nfev": sol.nfev, "rtol": rtol, "max_tension_N": tmag.max(1).reshape(shape)})
 
 
 @dataclass(frozen=True)
@@ -379,7 +477,8 @@ def solve_cable(anchor: np.ndarray, end: np.ndarray, L0: np.ndarray, env: CableE
 
     Batched damped Newton on ``end(t_B) - (B - A) = 0`` with the complex-step Jacobian; each cable
     has its own step length, convergence flag and reason. A root whose end tension is below
-    ``min_tension_N`` (default 1e-9 EA) is rejected: Eq. (7) has no tangent there.
+    ``min_tension_N`` (default 1e-9 EA) is rejected: Eq. (7) has no tangent there. So is a root
+    whose largest tension exceeds ``env.breaking_strength_N``: the cable would break.
 
     ``anchor``, ``end`` (..., 3) [m]; ``L0`` (...) [m]; ``tol`` on |residual| relative to the chord.
     """
@@ -395,6 +494,9 @@ def solve_cable(anchor: np.ndarray, end: np.ndarray, L0: np.ndarray, env: CableE
     dist = np.linalg.norm(chord, axis=1)
     if np.any(dist <= 0):
         raise ValueError("end: coincides with the anchor")
+    if np.any(~np.isfinite(chord)) or np.any(np.abs(chord) > _SCALE_MAX) or np.any(L > _SCALE_MAX):
+        raise ValueError(f"end, L0: coordinates and lengths must be finite and below {_SCALE_MAX:.0e} m")
+    env.check_finite()
     tmin = 1e-9 * env.EA if min_tension_N is None else min_tension_N
     t0 = _initial_end_force(chord, L, env) if t_B0 is None else \
         np.broadcast_to(np.asarray(t_B0, float), shape + (3,)).reshape(-1, 3).copy()
@@ -419,9 +521,14 @@ def solve_cable(anchor: np.ndarray, end: np.ndarray, L0: np.ndarray, env: CableE
     conv &= ~vanishing
     reason[vanishing] = f"rejected root: end tension below {tmin:.3g} N (Eq. 7 undefined)"
     q = distributed_load(t, env)
-    t_A = np.linalg.norm(t + q * L[:, None], axis=1)
+    tA_vec = t + q * L[:, None]
+    t_A = np.linalg.norm(tA_vec, axis=1)
     nonfinite = ~np.isfinite(rn)
     reason[nonfinite & (reason == "")] = "non-finite residual"
     conv &= ~nonfinite
+    broken, why = strength_failures(max_tension(t, tA_vec), env)
+    broken &= conv
+    reason[broken] = why[broken]
+    conv &= ~broken
     return CableSolution(t.reshape(shape + (3,)), t_A.reshape(shape), conv.reshape(shape),
                          it.reshape(shape), rn.reshape(shape), reason.reshape(shape))

@@ -13,7 +13,7 @@ import dataclasses
 import numpy as np
 import pandas as pd
 
-from .cable import CableEnv, cable_env, cable_profile
+from .cable import CableEnv, cable_env, cable_profile, eq7_indicator
 from .params import Params
 
 __all__ = ["CableStudy", "cable_study", "table1", "table2", "model_comparison"]
@@ -40,12 +40,22 @@ def cable_study(params: Params) -> CableStudy:
     params.require("cable_test")
     ct = params.cable_test
     e = np.asarray(ct.end_force_direction, float)
-    e = e / np.linalg.norm(e)
     up = -np.asarray(params.gravity_mps2, float)
+    # Table 1 is relative to the sag under the cable's weight (d01), and its airflow is horizontal:
+    # without weight both are undefined (0/0, and a NaN airflow the exact integrator never finishes)
+    if not np.any(up):
+        raise ValueError("gravity_mps2: the cable test needs non-zero gravity (Table 1 is relative to "
+                         "the sag under the cable's weight, and its airflow is horizontal)")
+    if params.cable.density_kg_m3 == 0:
+        raise ValueError("cable.density_kg_m3: the cable test needs a cable with mass (Table 1 is "
+                         "relative to the sag under the cable's weight)")
+    if not np.any(e):
+        raise ValueError("cable_test.end_force_direction: must not be zero")
     wdir = np.cross(e, up / np.linalg.norm(up))  # horizontal and normal to C0
-    if np.linalg.norm(wdir) == 0:
+    if np.linalg.norm(wdir) <= 1e-12:
         raise ValueError("cable_test.end_force_direction: must not be vertical (airflow undefined)")
     wdir /= np.linalg.norm(wdir)
+    e = e / np.linalg.norm(e)
     env = cable_env(params, wind=np.zeros(3))
     return CableStudy(env, e, wdir, ct.length_m, ct.end_force_N, ct.length_m * np.arange(1, 7) / 6)
 
@@ -98,7 +108,8 @@ def table2(params: Params, model: str = "closed") -> pd.DataFrame:
 def model_comparison(params: Params, speeds_mps=None, tensions_N=None) -> pd.DataFrame:
     """Where the small-bending approximation (Eq. 7) holds: for the Section 4.1 cable over
     airspeed x end tension, the largest distance between the closed-form and the exact profile,
-    absolute [m] and relative to the exact deflection from the straight cable [%]."""
+    absolute [m] and relative to the exact deflection from the straight cable [%], beside the
+    a-priori indicator eta of :func:`aircdpr.cable.eq7_indicator` (difference of order eta L0)."""
     study = cable_study(params)
     speeds = np.asarray(speeds_mps if speeds_mps is not None else [0, 10, 20, 40, 60, 80, 100, 120], float)
     tens = np.asarray(tensions_N if tensions_N is not None else [100, 200, 500, 1000, 2000, 5000, 10000], float)
@@ -109,5 +120,10 @@ def model_comparison(params: Params, speeds_mps=None, tensions_N=None) -> pd.Dat
     diff = np.linalg.norm(closed - exact, axis=-1).max(-1)
     defl = np.linalg.norm(exact - straight, axis=-1).max(-1)
     rel = 100.0 * diff / np.where(defl > 0, defl, np.inf)
+    eta = np.empty(T.shape)
+    for j, v in enumerate(speeds):  # one batched call per airspeed (the wind is per call)
+        eta[:, j] = eq7_indicator(tens[:, None] * study.direction, np.full(tens.size, study.L0),
+                                  study.env.with_wind(v * study.wind_direction))
+    eta = eta.ravel()
     return pd.DataFrame({"tension_N": T.ravel(), "v_mps": V.ravel(), "max_difference_m": diff,
-                         "max_deflection_m": defl, "relative_difference_pct": rel})
+                         "max_deflection_m": defl, "relative_difference_pct": rel, "eq7_indicator": eta})

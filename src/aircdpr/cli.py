@@ -91,20 +91,44 @@ def cable_profile_cmd(
     preset: PresetOpt = None, config: ConfigOpt = None, set_: SetOpt = None,
 ) -> None:
     """Print one cable's profile as JSON (positions relative to the anchor A)."""
-    from .cable import cable_env, cable_profile
+    from .cable import _SCALE_MAX, EQ7_LIMIT, cable_env, cable_profile, distributed_load, eq7_indicator, max_tension
     params = _params(preset, config, set_)
     _positive(L0, "--L0")
+    if L0 > _SCALE_MAX:
+        raise UserError(f"--L0: must be <= {_SCALE_MAX:.0e} m, got {L0:g}")
     if points < 2:
         raise UserError(f"--points: need at least 2, got {points}")
     if model not in ("closed", "exact"):
         raise UserError(f"--model: expected closed or exact, got '{model}'")
     t = parse_vector(tB, "--tB")
-    if np.linalg.norm(t) == 0:
+    if not np.any(t):
         raise UserError("--tB: the end force must not be zero")
+    if np.abs(t).max() > _SCALE_MAX:
+        raise UserError(f"--tB: components must be <= {_SCALE_MAX:.0e} N, got '{tB}'")
     env = cable_env(params, None if wind is None else parse_vector(wind, "--wind"))
+    strength = params.cable.breaking_strength_N
+    with np.errstate(all="ignore"):  # the estimate may overflow to inf: then it is refused
+        t_max = float(max_tension(t, t + distributed_load(t, env) * L0))
+
+    def too_strong(tension: float) -> UserError:
+        return UserError(f"--tB/--L0/--wind: the tension along the cable reaches {tension:.4g} N, above "
+                         f"cable.breaking_strength_N = {strength:.4g} N: the cable would break")
+    if not t_max <= strength:
+        raise too_strong(t_max)
     prof = cable_profile(t, L0, points, env, model=model)
+    if prof.over_strength:  # the exact model's tension differs slightly from the estimate
+        raise too_strong(float(prof.max_tension_N))
+    eta = float(eq7_indicator(t, np.asarray(L0), env))
+    warning = None
+    if model == "closed" and eta > EQ7_LIMIT:
+        warning = (f"closed form outside the range of Eq. 7 (aerodynamic load taken on the t_B "
+                   f"direction): eta = |k_w(t_A) - k_w(t_B)| L0 / |T|min = {eta:.3g} > {EQ7_LIMIT:g}; expect a difference "
+                   f"from --model exact of order eta L0/8 = {eta * L0 / 8:.3g} m")
+        typer.echo(f"aircdpr: warning: {warning}", err=True)
     _emit({"model": model, "l_m": prof.l_m, "xyz_m": prof.xyz_m,
-           "tension_N": prof.tension_magnitude_N, "t_A_N": float(np.linalg.norm(prof.t_A_N))})
+           "tension_N": prof.tension_magnitude_N, "t_A_N": float(np.linalg.norm(prof.t_A_N)),
+           "max_tension_N": float(prof.max_tension_N), "breaking_strength_N": strength,
+           "eq7_indicator": eta, "eq7_valid": bool(eta <= EQ7_LIMIT), "eq7_warning": warning})
 
 
 @cable_app.command("solve")
@@ -123,6 +147,8 @@ def cable_solve_cmd(
     if np.allclose(a, b):
         raise UserError("--end: coincides with --anchor")
     env = cable_env(params, None if wind is None else parse_vector(wind, "--wind"))
+    if max(np.abs(a).max(), np.abs(b).max(), L0) > 1e100:
+        raise UserError("--anchor/--end/--L0: coordinates and lengths must be <= 1e+100 m")
     sol = solve_cable(a, b, L0, env)
     _emit({"t_B_N": sol.t_B_N, "t_A_N": float(sol.t_A_N), "converged": bool(sol.converged),
            "iterations": int(sol.iterations), "residual_m": float(sol.residual_m), "reason": str(sol.reason)})

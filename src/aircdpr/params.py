@@ -63,6 +63,8 @@ class CableParams(_Model):
     area_m2: float = Field(gt=0, description="A, cross-sectional area [m^2]")
     youngs_modulus_Pa: float = Field(gt=0, description="E, Young's modulus [Pa]")
     density_kg_m3: float = Field(ge=0, description="rho_c, cable density [kg/m^3] (0: massless)")
+    breaking_strength_N: float = Field(gt=0, description="minimum breaking load [N]: a solution with a "
+                                       "larger tension is a failure (not printed in the paper; see the presets)")
 
     @property
     def EA(self) -> float:

@@ -24,7 +24,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .cable import (CableEnv, _initial_end_force, cable_end, cable_end_jacobian, cable_env,
-                    distributed_load)
+                    distributed_load, max_tension, strength_failures)
 from .newton import damped_newton
 from .params import Params
 from .rod import rod_frame, rod_loads
@@ -316,8 +316,14 @@ def forward_statics(rod_length: np.ndarray, L0: np.ndarray, params: Params,
     P = L[:, None] * direction(alpha, beta)
     tB = x[:, 2:].reshape(n, 4, 3)
     q = distributed_load(tB, env)
-    t_A = np.linalg.norm(tB + q * L0[..., None], axis=-1)
+    tA_vec = tB + q * L0[..., None]
+    t_A = np.linalg.norm(tA_vec, axis=-1)
     reason = np.where(conv, "", reason)
+    # a cable above its breaking strength is no equilibrium: fail the point with the cable's reason
+    broken, why = strength_failures(max_tension(tB, tA_vec), env)
+    for i, j in zip(*np.nonzero(broken & conv[:, None])):
+        reason[i] = f"cable {j + 1}: {why[i, j]}"
+    conv = conv & ~broken.any(-1)
     return ForwardResult(P, tB, t_A, conv, it, rm, rN, reason.astype(object), retries)
 
 
