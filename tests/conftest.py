@@ -1,8 +1,49 @@
+import os
+
 import numpy as np
 import pytest
 
 from aircdpr.cable import cable_env
 from aircdpr.params import load_params
+
+
+# Slow end-to-end tests (tens of seconds each, minutes on a loaded machine): marked here by node id so
+# their files stay untouched, deselected by default to keep `python -m pytest` under 90 s, and run
+# when CI=true (`.ci/run`), with --run-slow, or when asked for with -m. New slow tests may also carry
+# @pytest.mark.slow themselves.
+SLOW = {
+    "tests/test_docs.py::test_readme_python_examples_run",  # runs every README example, incl. a sweep
+    "tests/test_mission.py::test_same_seed_same_output_and_batching_does_not_matter",
+    "tests/test_sweep.py::test_killed_worker_still_gives_every_case",
+}
+
+
+def pytest_addoption(parser):
+    parser.addoption("--run-slow", action="store_true", help="also run the tests marked slow")
+
+
+def _run_slow(config) -> bool:
+    return (os.environ.get("CI", "").strip().lower() in ("true", "1") or config.getoption("--run-slow")
+            or "slow" in (config.getoption("markexpr") or ""))
+
+
+def pytest_collection_modifyitems(config, items):
+    for item in items:
+        if item.nodeid.split("[")[0] in SLOW:
+            item.add_marker(pytest.mark.slow)
+    if _run_slow(config):
+        return
+    named = {a.split("[")[0] for a in config.args if "::" in a}  # a test asked for by name runs
+    slow = [it for it in items if it.get_closest_marker("slow") and not any(
+        it.nodeid.split("[")[0].endswith(n.split("tests/", 1)[-1]) for n in named)]
+    if slow:
+        config.hook.pytest_deselected(items=slow)
+        items[:] = [it for it in items if it not in slow]
+
+
+def pytest_report_header(config):
+    return ("slow tests: run (CI=true, --run-slow or -m)" if _run_slow(config)
+            else "slow tests: deselected (set CI=true or pass --run-slow to run them)")
 
 
 @pytest.fixture(scope="session", autouse=True)
