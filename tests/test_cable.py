@@ -2,13 +2,16 @@
 high-precision evaluation of the printed Eq. (10), symmetry and finite differences."""
 
 import dataclasses
+import json
 
 import mpmath
 import numpy as np
 import pytest
 
-from aircdpr.cable import (aero_load, cable_end, cable_end_jacobian, cable_profile,
-                           solve_cable, straight_elastic_end)
+from aircdpr.cable import (EQ7_LIMIT, aero_load, cable_end, cable_end_jacobian, cable_env, cable_profile,
+                           eq7_indicator, solve_cable, straight_elastic_end)
+from aircdpr.cli import main
+from aircdpr.params import load_params
 from aircdpr.cable_study import model_comparison, table1, table2
 
 PAPER_TABLE1 = np.array([
@@ -35,14 +38,18 @@ def test_table1_reproduced(cable_test):
     df = table1(cable_test)
     assert list(df.columns) == ["configuration", "v_mps", "p1", "p2", "p3", "p4", "p5", "p6"]
     got = df[[f"p{i}" for i in range(1, 7)]].to_numpy()
-    tol = np.maximum(0.01 * PAPER_TABLE1, 0.15)
+    # per cell: half a unit of the printed 0.1 % plus 0.075 % of the value. Measured: beyond the
+    # rounding we are systematically lower by at most 0.069 % of the value (C6/p6: 987.70 vs 988.4,
+    # 0.70 pp against a tolerance of 0.79 pp), e.g. from the unprinted air density.
+    tol = 0.05 + 0.00075 * PAPER_TABLE1
     assert np.all(np.abs(got - PAPER_TABLE1) <= tol), np.abs(got - PAPER_TABLE1) - tol
 
 
 def test_table2_reproduced(cable_test):
     df = table2(cable_test)
     got = df[[f"p{i}_m" for i in range(1, 7)]].to_numpy()
-    assert np.all(np.abs(got - PAPER_TABLE2) <= 0.01 + 1e-9)
+    # half a unit of the printed 0.01 m plus 1 mm; measured max deviation 5.09 mm
+    assert np.all(np.abs(got - PAPER_TABLE2) <= 0.006), np.abs(got - PAPER_TABLE2).max()
 
 
 def test_exact_model_tables_close_to_closed_form(cable_test):
@@ -189,3 +196,143 @@ def test_model_comparison_shows_where_eq7_holds(cable_test):
     assert at200[80] > at200[40] > at200[0]
     at80 = df[df.v_mps == 80].set_index("tension_N").relative_difference_pct
     assert at80[2000] < at80[200]
+
+
+# ---- physical limits: a solution above the breaking strength is a failure, never NaN with success
+
+@pytest.mark.parametrize("end, L0", [((3.7, 0, 0), 0.001), ((0, 0, 10), 3.7), ((100, 0, 0), 3.7),
+                                     ((3.7, 0, 0), 1e-6)])
+def test_solve_fails_above_breaking_strength(env, end, L0):
+    """Issue 10 items 12/23: these 'converged' with 214 kN - 4.6e11 N before."""
+    sol = solve_cable(np.zeros(3), np.array(end, float), L0, env)
+    assert not sol.converged
+    reason = str(sol.reason)
+    assert "breaking strength" in reason and "cable.breaking_strength_N" in reason
+    # the root itself is fine (tiny residual): it is rejected for the physics, not the numerics
+    assert sol.residual_m < 1e-9 * max(1.0, np.linalg.norm(end))
+    assert max(np.linalg.norm(sol.t_B_N), sol.t_A_N) > env.breaking_strength_N
+
+
+def test_strength_limit_is_per_cable_and_at_the_limit(env):
+    """Batched: only the over-strength cables fail; the limit sits at the breaking strength (the
+    strain of a straight massless cable at S is S/EA, so its stretched length gives the boundary)."""
+    bare = dataclasses.replace(env, weight=np.zeros(3), wind=np.zeros(3))
+    S, EA, L0 = bare.breaking_strength_N, bare.EA, 2.0
+    chords = L0 * (1 + np.array([0.5, 0.99, 1.01, 3.0]) * S / EA)  # strain 0.5, 0.99, 1.01, 3 x S/EA
+    B = chords[:, None] * np.array([0.6, 0.0, 0.8])
+    sol = solve_cable(np.zeros((4, 3)), B, np.full(4, L0), bare)
+    np.testing.assert_array_equal(sol.converged, [True, True, False, False])
+    np.testing.assert_allclose(np.linalg.norm(sol.t_B_N[:2], axis=1), [0.5 * S, 0.99 * S], rtol=1e-9)
+    assert (sol.reason[:2] == "").all() and all("breaking strength" in r for r in sol.reason[2:])
+
+
+def test_forward_statics_fails_points_whose_cables_break(paper):
+    from aircdpr.workspace import evaluate_points
+    P = np.array([[-3.4, 0.0, 4.3], [4.6, 0.0, 3.1]])
+    ok = evaluate_points(P, 1000.0, paper)
+    assert ok.valid.all()
+    weak = paper.replace(**{"cable.breaking_strength_N": 0.9 * ok.forward.t_A_N.max()})
+    r = evaluate_points(P, 1000.0, weak)
+    k = int(np.argmax(ok.forward.t_A_N.max(1)))
+    assert not r.valid[k] and "breaking strength" in r.reason[k] and np.isnan(r.error_m[k])
+
+
+def test_profile_guards_never_return_nan(env):
+    """Issue 10 item 22: --tB 1e308 and --L0 1e200 gave NaN with exit 0."""
+    with pytest.raises(ValueError, match="t_B"):
+        cable_profile(np.array([1e308, 1e308, 1e308]), 20.0, 11, env)
+    with pytest.raises(ValueError, match="L0"):
+        cable_profile(np.array([300.0, 0, 900]), 1e200, 11, env)
+    with pytest.raises(ValueError, match="velocity|gravity"):
+        cable_profile(np.array([300.0, 0, 900]), 4.0, 11, env.with_wind(np.array([np.nan, 0, 0])), model="exact")
+    big = cable_profile(np.array([1e6, 0, 1e6]), 4.0, 5, env)  # finite but far above the strength
+    assert np.isfinite(big.xyz_m).all() and big.over_strength
+    assert not cable_profile(np.array([300.0, 0, 900]), 4.0, 5, env).over_strength
+
+
+def test_cable_test_without_gravity_is_refused_not_nan(cable_test):
+    """Issue 10 item 22: gravity 0 gave an all-NaN Table 1 and an exact integration that hung."""
+    with pytest.raises(ValueError, match="gravity_mps2"):
+        table1(cable_test.replace(gravity_mps2=[0.0, 0.0, 0.0]), model="exact")
+    with pytest.raises(ValueError, match="cable.density_kg_m3"):
+        table1(cable_test.replace(**{"cable.density_kg_m3": 0.0}))
+
+
+@pytest.mark.parametrize("argv, needle", [
+    (["--tB", "1e308,1e308,1e308"], "--tB"), (["--L0", "1e200"], "--L0"),
+    (["--tB", "1e5,0,1e5"], "breaking_strength_N"), (["--L0", "1e8"], "breaking_strength_N"),
+    (["--wind", "1e200,0,0"], "breaking_strength_N")])
+def test_cli_profile_refuses_out_of_range_input(capsys, argv, needle):
+    assert main(["cable", "profile"] + argv) == 2
+    cap = capsys.readouterr()
+    assert cap.out == "" and needle in cap.err and len(cap.err.strip().splitlines()) == 1
+
+
+@pytest.mark.parametrize("argv", [["--end", "0,0,10", "--L0", "3.7"], ["--end", "100,0,0", "--L0", "3.7"],
+                                  ["--end", "3.7,0,0", "--L0", "1e-6"]])
+def test_cli_solve_reports_breaking_as_failure(capsys, argv):
+    assert main(["cable", "solve"] + argv) == 1
+    d = json.loads(capsys.readouterr().out)
+    assert d["converged"] is False and "breaking strength" in d["reason"]
+
+
+# ---- where Eq. 7 holds: the a-priori indicator against the measured closed-vs-exact difference
+
+def _measured_difference(tB, L0, env):
+    c = cable_profile(tB, L0, 21, env)
+    e = cable_profile(tB, L0, 21, env, model="exact")
+    return np.linalg.norm(c.xyz_m - e.xyz_m, axis=-1).max(-1), c.slack | e.slack
+
+
+@pytest.mark.parametrize("preset", ["paper", "paper-cable-test"])
+def test_eq7_indicator_predicts_the_model_difference(preset):
+    """Random cables (seed 7, independent of the docstring's sample): every cable whose closed form
+    is off by more than 1 % of L0 is flagged, and nearly no cable off by less than 0.1 % is."""
+    rng = np.random.default_rng(7)
+    p = load_params(preset)
+    big, tiny, flagged_tiny, ratio = 0, 0, 0, []
+    for _ in range(12):
+        v, d = rng.uniform(0, 120), rng.normal(size=3)
+        env = cable_env(p, wind=v * d / np.linalg.norm(d))
+        tB = rng.normal(size=(40, 3))
+        tB *= (10 ** rng.uniform(1.5, 4, 40) / np.linalg.norm(tB, axis=1))[:, None]
+        L0 = 10 ** rng.uniform(0, 1.5, 40)
+        diff, slack = _measured_difference(tB, L0, env)
+        eta = eq7_indicator(tB, L0, env)
+        keep = ~slack
+        rel, eta = diff[keep] / L0[keep], eta[keep]
+        assert np.all(eta[rel > 0.01] > EQ7_LIMIT), "a large model difference was not flagged"
+        big += int((rel > 0.01).sum())
+        tiny += int((rel < 0.001).sum())
+        flagged_tiny += int(((rel < 0.001) & (eta > EQ7_LIMIT)).sum())
+        ratio.extend(rel[eta > 0] / eta[eta > 0])
+    assert big > 20 and tiny > 100
+    assert flagged_tiny <= 0.03 * tiny, (flagged_tiny, tiny)
+    assert np.max(ratio) < 0.5  # difference below eta L0 / 2: eta L0 / 8 is the typical size
+
+
+def test_eq7_indicator_zero_where_the_closed_form_is_exact(env):
+    still = env.with_wind(np.zeros(3))
+    tB = np.array([[300.0, 0, 900], [50.0, 20.0, -10.0]])
+    np.testing.assert_array_equal(eq7_indicator(tB, np.array([4.0, 30.0]), still), 0.0)
+
+
+def test_cli_profile_warns_outside_eq7_and_is_silent_inside(capsys):
+    """The README example (1.9 m between the models) warns; a taut short cable does not."""
+    assert main(["cable", "profile"]) == 0
+    cap = capsys.readouterr()
+    d = json.loads(cap.out)
+    assert d["eq7_valid"] is False and d["eq7_warning"] and "Eq. 7" in cap.err
+    assert len(cap.err.strip().splitlines()) == 1
+    assert main(["cable", "profile", "--model", "exact"]) == 0
+    ex = json.loads(capsys.readouterr().out)
+    gap = np.linalg.norm(np.array(d["xyz_m"]) - np.array(ex["xyz_m"]), axis=-1).max()
+    assert gap > 1.0 and 0.1 * d["eq7_indicator"] * 20 < gap < 0.5 * d["eq7_indicator"] * 20
+    argv = ["cable", "profile", "--tB", "2000,0,-3000", "--L0", "4"]
+    assert main(argv) == 0
+    cap = capsys.readouterr()
+    d = json.loads(cap.out)
+    assert d["eq7_valid"] is True and d["eq7_warning"] is None and cap.err == ""
+    assert main(argv + ["--model", "exact"]) == 0
+    ex = json.loads(capsys.readouterr().out)
+    assert np.linalg.norm(np.array(d["xyz_m"]) - np.array(ex["xyz_m"]), axis=-1).max() < 0.005 * 4
