@@ -30,8 +30,26 @@ def test_inverse_tensions_satisfy_equations_and_bounds(paper, grid, ctll, compen
     assert (inv.tau_N >= ctll - 1e-9).all()
     M = _normal_moment(grid, inv.tau_N, paper, compensated)
     assert np.abs(M).max() < 1e-7 * max(1.0, np.abs(inv.tau_N).max())
-    chord = cable_geometry(grid, paper)[4]
-    np.testing.assert_allclose(inv.L0_m * (1 + inv.tau_N / paper.cable.EA), chord, rtol=1e-14)
+
+
+
+@pytest.mark.parametrize("compensated", [False, True])
+@pytest.mark.parametrize("ctll", [100.0, 1000.0])  # at CTLL 0 a cable may carry 0 N: no tangent
+def test_forward_of_inverse_returns_p_for_ideal_cables(paper, grid, ctll, compensated):
+    """Massless cables in still air are straight and elastic, so the forward step (an independent
+    Newton on closure and rod moments) must put the rod back on P exactly; the inverse's rod loads
+    (only the gravity moment here) must be those the forward step applies, hence the massless rod
+    when the inverse leaves them out."""
+    over = {"air.velocity_mps": [0.0, 0.0, 0.0], "cable.density_kg_m3": 0.0}
+    if not compensated:
+        over["robot.rod_mass_kg"] = 0.0
+    ideal = paper.replace(**over)
+    P = grid[::9]
+    inv = tension_distribution(P, ctll, ideal, compensated=compensated)
+    fwd = forward_statics(np.linalg.norm(P, axis=1), inv.L0_m, ideal, start_P=P)
+    assert fwd.converged.all(), set(fwd.reason[~fwd.converged])
+    np.testing.assert_allclose(fwd.P_m, P, atol=1e-9)
+    np.testing.assert_allclose(fwd.t_A_N, inv.tau_N, rtol=1e-7, atol=1e-6)
 
 
 def test_inverse_is_the_minimum_norm_solution(paper, rng):

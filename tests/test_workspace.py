@@ -72,16 +72,31 @@ def test_error_falls_and_power_rises_with_ctll(paper, grid):
     assert np.mean(hi.power_W) > 2 * np.mean(lo.power_W)
 
 
-def test_cable_speeds_b_with_p_is_projection(paper, grid):
-    v = cable_speeds(grid[:10], paper, "b_with_p")
-    from aircdpr.statics import cable_geometry
-    e = cable_geometry(grid[:10], paper)[3]
-    np.testing.assert_allclose(v, 0.1 * np.swapaxes(e, 1, 2), rtol=1e-14)
-    # exact kinematics: finite difference of |A_i B| along x
-    h = 1e-6
-    chord = lambda P: cable_geometry(P, paper)[4]  # noqa: E731
-    fd = (chord(grid[:10] + [h, 0, 0]) - chord(grid[:10] - [h, 0, 0])) / (2 * h) * 0.1
-    np.testing.assert_allclose(cable_speeds(grid[:10], paper, "exact")[:, 0, :], fd, rtol=1e-6)
+def test_cable_speeds_are_finite_differences_of_cable_lengths(paper, grid):
+    """Both kinematics against a central difference of the cable lengths |A_i B| along the tuning
+    motion v_P = 0.1 m/s in x, y, z, with B and the anchors written out here: ``exact`` moves P
+    (B stays on the rod, |PB| before P), ``b_with_p`` translates B with P."""
+    P = grid[::97]
+    pb, v = paper.robot.pb_m, paper.analysis.tuning_speed_mps
+    a, b = paper.robot.span_x_m / 2, paper.robot.span_y_m / 2
+    A = np.array([[a, b, 0], [a, -b, 0], [-a, -b, 0], [-a, b, 0]])
+
+    def lengths_exact(Q):
+        n = np.linalg.norm(Q, axis=1, keepdims=True)
+        return np.linalg.norm(Q * (1 - pb / n) - A[:, None, :], axis=-1).T  # (N, 4)
+
+    def lengths_b_with_p(shift):
+        n = np.linalg.norm(P, axis=1, keepdims=True)
+        return np.linalg.norm(P * (1 - pb / n) + shift - A[:, None, :], axis=-1).T
+
+    h = 1e-5
+    for j, d in enumerate(np.eye(3)):
+        fd_exact = (lengths_exact(P + h * d) - lengths_exact(P - h * d)) / (2 * h) * v
+        fd_b = (lengths_b_with_p(h * d) - lengths_b_with_p(-h * d)) / (2 * h) * v
+        np.testing.assert_allclose(cable_speeds(P, paper, "exact")[:, j, :], fd_exact, rtol=1e-7, atol=1e-10)
+        np.testing.assert_allclose(cable_speeds(P, paper, "b_with_p")[:, j, :], fd_b, rtol=1e-7, atol=1e-10)
+    # the two readings differ (B does not move like P): by ~|PB|/|P| of the transverse motion
+    assert np.abs(cable_speeds(P, paper, "exact") - cable_speeds(P, paper, "b_with_p")).max() > 1e-3 * v
 
 
 def test_interception_metrics_are_means_over_24_points(paper, grid):
