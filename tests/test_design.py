@@ -105,8 +105,79 @@ def test_cache_reuses_and_invalidates(paper_power, cache, db):
     changed = paper_power.replace(**{"robot.pb_m": 0.81})
     assert database_key(changed, db.ctll_N) != db.key
     assert database_key(paper_power.replace(**{"design.weights": [0.3, 0.3, 0.4]}), db.ctll_N) == db.key
+    # a database that IS cached for the old |PB| must not be served for the new one
+    base = design_database(paper_power, [0.0, 1000.0], cache_dir=cache)
+    assert design_database(paper_power, [0.0, 1000.0], cache_dir=cache).from_cache
     small = design_database(changed, [0.0, 1000.0], cache_dir=cache)
     assert not small.from_cache and small.E_m.shape == (2, 432)
+    assert np.abs(small.E_m - base.E_m)[small.valid & base.valid].max() > 1e-4  # and it differs
+
+
+# Fields that do not change E or P (each checked below by evaluating one interception space).
+NOT_IN_E_P = ("name", "design.", "mission.", "cable_test.", "analysis.ctll_levels_N",
+              "workspace.reference_points_m")
+
+
+def _leaves(tree, prefix=""):
+    for k, v in tree.items():
+        if isinstance(v, dict) and not k.endswith("_m"):  # reference_points_m is one value
+            yield from _leaves(v, f"{prefix}{k}.")
+        else:
+            yield f"{prefix}{k}", v
+
+
+def _perturbed(params, key, value):
+    """A valid copy of params with ``key`` changed, or None if no simple change is valid."""
+    from aircdpr.params import ParameterError
+    if isinstance(value, bool):
+        candidates = [not value]
+    elif isinstance(value, str):
+        candidates = ["printed", "physical", "b_with_p", "exact", value + "-x"]
+    elif value is None:
+        candidates = [5000.0]
+    elif isinstance(value, (int, float)):
+        candidates = [value * 1.02 + 0.01, value * 0.98, value + 1]
+    elif isinstance(value, (list, tuple)):
+        first = value[0]
+        candidates = [[first * 1.02 + 0.01, *value[1:]], [first * 0.98 - 0.01, *value[1:]], list(value[:-1])]
+    elif isinstance(value, dict):
+        candidates = [{**value, "extra": [0.0, 0.0, 3.0]}]
+    else:
+        raise AssertionError(f"{key}: unhandled type {type(value)}")
+    for c in candidates:
+        if c == value:
+            continue
+        try:
+            return params.replace(**{key: c})
+        except (ParameterError, ValueError):
+            continue
+    return None
+
+
+def test_every_parameter_that_changes_e_and_p_reaches_the_cache_key(paper_power):
+    """Walk every leaf of Params: a field that can change E or P must change database_key; the
+    fields said not to (NOT_IN_E_P) must leave one interception space's E and P unchanged."""
+    from aircdpr.workspace import evaluate_points, interception_space
+    levels = [0.0, 1000.0]
+    key = database_key(paper_power, levels)
+    pts = interception_space((4.6, 0.0, 3.1), paper_power)
+    ref = evaluate_points(pts, 1000.0, paper_power)
+    walked, missing, skipped = 0, [], []
+    for name, value in _leaves(paper_power.model_dump()):
+        changed = _perturbed(paper_power, name, value)
+        if changed is None:
+            skipped.append(name)
+            continue
+        walked += 1
+        if name.startswith(NOT_IN_E_P) or name in NOT_IN_E_P:
+            r = evaluate_points(pts, 1000.0, changed)
+            np.testing.assert_array_equal(r.error_m, ref.error_m, err_msg=name)
+            np.testing.assert_array_equal(r.power_W, ref.power_W, err_msg=name)
+        elif database_key(changed, levels) == key:
+            missing.append(name)
+    assert not missing, f"fields that change E/P but not the cache key: {missing}"
+    assert walked >= 60 and len(skipped) <= 2, (walked, skipped)
+    assert database_key(paper_power, [0.0, 500.0]) != key  # and the levels themselves
 
 
 def test_optimize_cli_outputs(tmp_path, cache, capsys):
