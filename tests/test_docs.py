@@ -5,6 +5,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import typer
 
 from aircdpr.cli import app
@@ -36,8 +37,38 @@ def test_every_command_and_option_is_documented():
                     assert opt in text, f"option {opt} of 'aircdpr {name}' missing from README"
 
 
+def _python_blocks() -> list[str]:
+    return re.findall(r"```python\n(.*?)```", README.read_text(), re.S)
+
+
+# What each number stated in a README Python comment is, as an expression in the examples' names.
+STATED = {"E": "box.error_m.mean()", "P": "box.power_W.mean()", "OBJ": "best.objective",
+          "CTLL": "best.ctll_N"}
+
+
+def test_readme_numbers_are_what_the_examples_compute(tmp_path, monkeypatch):
+    """The numbers in the README examples' comments (E = 0.1243 m, OBJ 0.4318, ...) are what the
+    examples compute, to the printed digits. Runs the cable, map and design blocks in-process (the
+    mission and sweep block is left to the slow test below)."""
+    monkeypatch.chdir(tmp_path)
+    blocks = [b for b in _python_blocks() if "run_sweep" not in b and "monte_carlo" not in b]
+    ns: dict = {}
+    for block in blocks:
+        exec(compile(block, "README.md", "exec"), ns)
+    comments = "\n".join(line.split("#", 1)[1] for b in blocks for line in b.splitlines() if "#" in line)
+    checked = set()
+    for label, number in re.findall(r"\b(E|P|OBJ|CTLL)\s*=?\s*(-?\d+(?:\.\d+)?)\b", comments):
+        digits = len(number.split(".")[1]) if "." in number else 0
+        value = float(eval(STATED[label], ns))
+        assert round(value, digits) == float(number), f"README says {label} {number}, the example gives {value}"
+        checked.add(label)
+    assert checked == set(STATED), f"stated numbers not found in the README comments: {set(STATED) - checked}"
+    centre = re.search(r"at \((-?[\d.]+), (-?[\d.]+), (-?[\d.]+)\)", comments)
+    assert centre and np.allclose(ns["best"].center_m, [float(c) for c in centre.groups()], atol=1e-9)
+
+
 def test_readme_python_examples_run(tmp_path):
-    blocks = re.findall(r"```python\n(.*?)```", README.read_text(), re.S)
+    blocks = _python_blocks()
     assert len(blocks) >= 4
     body = "\n".join("    " + line for line in "\n".join(blocks).splitlines())
     script = tmp_path / "readme_examples.py"
