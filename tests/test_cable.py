@@ -245,6 +245,8 @@ def test_profile_guards_never_return_nan(env):
         cable_profile(np.array([300.0, 0, 900]), 1e200, 11, env)
     with pytest.raises(ValueError, match="velocity|gravity"):
         cable_profile(np.array([300.0, 0, 900]), 4.0, 11, env.with_wind(np.array([np.nan, 0, 0])), model="exact")
+    with pytest.raises(ValueError, match="t_B"):
+        cable_profile(np.zeros(3), 4.0, 5, env, model="exact")
     big = cable_profile(np.array([1e6, 0, 1e6]), 4.0, 5, env)  # finite but far above the strength
     assert np.isfinite(big.xyz_m).all() and big.over_strength
     assert not cable_profile(np.array([300.0, 0, 900]), 4.0, 5, env).over_strength
@@ -336,3 +338,8 @@ def test_cli_profile_warns_outside_eq7_and_is_silent_inside(capsys):
     assert main(argv + ["--model", "exact"]) == 0
     ex = json.loads(capsys.readouterr().out)
     assert np.linalg.norm(np.array(d["xyz_m"]) - np.array(ex["xyz_m"]), axis=-1).max() < 0.005 * 4
+    # a slack cable (its tension passes through zero): Eq. 7 has no tangent there; valid JSON, no inf
+    assert main(["cable", "profile", "--tB", "0,0,-1", "--L0", "20", "--wind", "0,0,0"]) == 0
+    cap = capsys.readouterr()
+    d = json.loads(cap.out)
+    assert d["slack"] is True and d["eq7_warning"] and "slack" in cap.err

@@ -379,6 +379,8 @@ def cable_profile(t_B: np.ndarray, L0: np.ndarray, l: np.ndarray | int, env: Cab
                             {"q_N_m": q})
         tmax = max_tension(t_B, prof.t_A_N)
     elif model == "exact":
+        if np.any(_dot(t_B, t_B) == 0):
+            raise ValueError("t_B: the exact model needs a non-zero end force (the tangent T/|T| is undefined at B)")
         prof = _exact_profile(t_B, L0, l, env, rtol)
         tmax = np.maximum(max_tension(t_B, prof.t_A_N), prof.info.pop("max_tension_N"))
     else:

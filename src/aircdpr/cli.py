@@ -120,15 +120,20 @@ def cable_profile_cmd(
         raise too_strong(float(prof.max_tension_N))
     eta = float(eq7_indicator(t, np.asarray(L0), env))
     warning = None
-    if model == "closed" and eta > EQ7_LIMIT:
-        warning = (f"closed form outside the range of Eq. 7 (aerodynamic load taken on the t_B "
-                   f"direction): eta = |k_w(t_A) - k_w(t_B)| L0 / |T|min = {eta:.3g} > {EQ7_LIMIT:g}; expect a difference "
-                   f"from --model exact of order eta L0/8 = {eta * L0 / 8:.3g} m")
+    if prof.slack or not np.isfinite(eta):
+        warning = ("the tension vanishes along the cable (slack): a cable cannot push, so this profile is "
+                   "not an equilibrium there, and Eq. 7 has no tangent")
+        typer.echo(f"aircdpr: warning: {warning}", err=True)
+    elif model == "closed" and eta > EQ7_LIMIT:
+        warning = (f"closed form outside the range of Eq. 7 (aerodynamic load taken on the t_B direction): "
+                   f"eta = |k_w(t_A) - k_w(t_B)| L0 / |T|min = {eta:.3g} > {EQ7_LIMIT:g}; expect a difference "
+                   f"from --model exact of order min(eta/8, 1) L0 = {min(eta / 8, 1.0) * L0:.3g} m")
         typer.echo(f"aircdpr: warning: {warning}", err=True)
     _emit({"model": model, "l_m": prof.l_m, "xyz_m": prof.xyz_m,
            "tension_N": prof.tension_magnitude_N, "t_A_N": float(np.linalg.norm(prof.t_A_N)),
            "max_tension_N": float(prof.max_tension_N), "breaking_strength_N": strength,
-           "eq7_indicator": eta, "eq7_valid": bool(eta <= EQ7_LIMIT), "eq7_warning": warning})
+           "slack": bool(prof.slack), "eq7_indicator": eta if np.isfinite(eta) else None,
+           "eq7_valid": bool(eta <= EQ7_LIMIT), "eq7_warning": warning})
 
 
 @cable_app.command("solve")
