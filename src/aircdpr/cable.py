@@ -137,9 +137,10 @@ def eq7_indicator(t_B: np.ndarray, L0: np.ndarray, env: CableEnv) -> np.ndarray:
     string of length L0 under a load dk and a tension of at least |T|min, the shape is then off by
     about dk L0^2 / (8 |T|min) = eta L0 / 8. (A turn within the plane normal to the flow leaves
     k_w unchanged and costs nothing: the weight alone makes no error.) Measured against the exact
-    model on 1600 random cables per preset (airflow 0-120 m/s in random directions, |t_B| 30 N-10 kN,
-    L0 1-30 m): the largest profile difference is 0.13 eta L0 (median), at most 0.41 eta L0, and
-    every cable off by more than 1 % of L0 has eta > 0.05. A slack cable gets eta = inf.
+    model on 1600 random cables per preset (seed 1; airflow 0-120 m/s in random directions, |t_B|
+    30 N-10 kN, L0 1-30 m): the largest profile difference is 0.13 eta L0 (median), at most
+    0.41 eta L0, and every cable off by more than 1 % of L0 has eta > 0.05 (tests/test_cable.py
+    repeats this on another sample). A cable slack in an airflow gets eta = inf.
     """
     t_B = np.asarray(t_B, float)
     L0 = np.asarray(L0, float)
