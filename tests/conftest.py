@@ -15,6 +15,7 @@ SLOW = {
     "tests/test_docs.py::test_readme_python_examples_run",  # runs every README example, incl. a sweep
     "tests/test_mission.py::test_same_seed_same_output_and_batching_does_not_matter",
     "tests/test_sweep.py::test_killed_worker_still_gives_every_case",
+    "tests/test_design.py::test_sensitivity_reports_how_the_optimum_moves",  # 9 databases
 }
 
 
