@@ -136,12 +136,13 @@ def _perturbed(params, key, value):
     elif value is None:
         candidates = [5000.0]
     elif isinstance(value, (int, float)):
-        candidates = [value * 1.02 + 0.01, value * 0.98, value + 1]
+        # small changes first; then whole grid steps (0.4 m), which keep the lattice consistent
+        candidates = [value * 1.02 + 0.01, value * 0.98, value + 1, value - 0.4, value + 0.4, value / 2]
     elif isinstance(value, (list, tuple)):
-        first = value[0]
-        candidates = [[first * 1.02 + 0.01, *value[1:]], [first * 0.98 - 0.01, *value[1:]], list(value[:-1])]
+        candidates = [[*value[:i], x, *value[i + 1:]] for i, v in enumerate(value)
+                      for x in (v * 1.02 + 0.01, v * 0.98 - 0.01, v - 0.4, v + 0.8)] + [list(value[:-1])]
     elif isinstance(value, dict):
-        candidates = [{**value, "extra": [0.0, 0.0, 3.0]}]
+        candidates = [{**value, "extra": [0.0, 0.0, 3.3]}, {**value, "extra": [0.0, 0.0, 4.1]}]
     else:
         raise AssertionError(f"{key}: unhandled type {type(value)}")
     for c in candidates:
