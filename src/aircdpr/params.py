@@ -188,6 +188,8 @@ class CableParams(_Model):
                                  "sets only the diameter)")
     youngs_modulus_Pa: StrictFloat = Field(gt=0, description="E, Young's modulus [Pa]")
     density_kg_m3: StrictFloat = Field(ge=0, description="rho_c, cable density [kg/m^3] (0: massless)")
+    breaking_strength_N: StrictFloat = Field(gt=0, description="minimum breaking load [N]: a solution with a "
+                                             "larger tension is a failure (not printed in the paper; see the presets)")
 
     @model_validator(mode="after")
     def _area_fits(self) -> "CableParams":
