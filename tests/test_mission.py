@@ -90,12 +90,10 @@ def test_far_start_beyond_camera_range_is_not_acquired_until_close(initial, scen
 def test_impossible_scenarios_refused(scenario, capsys):
     from pydantic import ValidationError
     # bounds of MissionParams (pydantic), reached through Scenario.with_
-    for kw in ({"closing_speed_mps": 0.0}, {"hook_height_m": -0.1}, {"rope_span_m": 0.0}):
+    for kw in ({"closing_speed_mps": 0.0}, {"hook_height_m": -0.1}, {"rope_span_m": 0.0},
+               {"initial_offset_rms_m": (-0.1, 0.2)}):
         with pytest.raises(ValidationError, match=next(iter(kw))):
             scenario.with_(**kw)
-    # the check of Scenario itself: the one value MissionParams leaves unbounded
-    with pytest.raises(ValueError, match=r"mission\.initial_offset_rms_m"):
-        scenario.with_(initial_offset_rms_m=(-0.1, 0.2))
     assert scenario.with_(initial_offset_rms_m=(0.0, 0.0)).p.initial_offset_rms_m == (0.0, 0.0)
     assert main(["mission", "--runs", "5", "--set", "mission.closing_speed_mps=-1"]) == 2
     assert "mission.closing_speed_mps" in capsys.readouterr().err

@@ -96,13 +96,6 @@ class Scenario:
 
     p: MissionParams
 
-    def __post_init__(self):
-        # MissionParams bounds every scalar (speeds > 0, RMS values >= 0); the offsets' tuple is
-        # the one value it leaves open.
-        if min(self.p.initial_offset_rms_m) < 0:
-            raise ValueError(f"mission.initial_offset_rms_m: RMS values must be >= 0, "
-                             f"got {list(self.p.initial_offset_rms_m)}")
-
     @property
     def dt(self) -> float:
         return 1.0 / self.p.camera_rate_hz
