@@ -113,7 +113,7 @@ def _check_failures_in_map_csv(out, expect_reason):
 def test_infeasible_points_are_flagged_through_the_map_files(tmp_path):
     """A tension upper limit of 1100 N leaves no tensions in [1000, 1100] N at most points."""
     assert main(["map", "--ctll", "0", "--ctll", "500", "--ctll", "1000", "--set", "robot.ctll_upper_N=1100",
-                 "--out", str(tmp_path)]) == 0
+                 "--set", "analysis.ctll_levels_N=[0, 500, 1000]", "--out", str(tmp_path)]) == 0
     df, bad = _check_failures_in_map_csv(tmp_path, "infeasible: no tensions in")
     assert bad[df.ctll_N == 1000].mean() > 0.5 > bad[df.ctll_N == 0].mean()
     ds = xr.open_dataset(tmp_path / "map.nc", engine="h5netcdf")
