@@ -1,42 +1,185 @@
 """Command-line interface: a thin layer over the library (``aircdpr --help``).
 
-Every command takes ``--preset NAME`` / ``--config FILE`` / ``--set section.key=value``; bad input
-exits with status 2 and one line on stderr, never a traceback.
+Bad input (an option, a parameter key, a path) exits with status 2 and one line on stderr naming
+it, checked before any work; an internal failure exits 1 with one line (``--debug`` or
+``AIRCDPR_DEBUG=1`` shows the traceback); a full disk exits 1 and leaves no partial output.
 """
 
 from __future__ import annotations
 
+import errno
 import json
+import math
+import os
 import sys
 import time
+import tomllib
+import traceback
+import warnings
+from contextlib import contextmanager
+from importlib import resources
 from pathlib import Path
 from typing import Annotated, Optional
 
 import numpy as np
 import typer
+from typer.core import TyperGroup
 
-from .params import ParameterError, Params, load_params
-
-app = typer.Typer(add_completion=False, no_args_is_help=True, pretty_exceptions_enable=False,
-                  help="aircdpr: UAV aerial recovery with a cable-driven parallel robot.")
-reproduce_app = typer.Typer(no_args_is_help=True, help="Reproduce the paper's results.")
-cable_app = typer.Typer(no_args_is_help=True, help="One cable: profile and inverse problem.")
-app.add_typer(reproduce_app, name="reproduce")
-app.add_typer(cable_app, name="cable")
+from .params import ParameterError, Params, available_presets, load_params
+from .sweep import SweepError
 
 
 class UserError(Exception):
     """Bad input: reported as one line, exit status 2."""
 
 
-PresetOpt = Annotated[Optional[str], typer.Option("--preset", help="Built-in parameter set (paper, paper-cable-test).")]
+_STATE = {"debug": False}
+_USER_ERRNOS = {errno.EACCES, errno.EPERM, errno.EROFS, errno.ENOTDIR, errno.EISDIR, errno.EEXIST,
+                errno.ENOENT, errno.ENAMETOOLONG}
+_FULL_ERRNOS = {errno.ENOSPC, errno.EDQUOT}
+
+
+def _one_line(text: str) -> str:
+    return " ".join(str(text).split("\n")).strip()
+
+
+def _show_warning(message, category, filename, lineno, file=None, line=None):
+    """Warnings as one line each, without the source line."""
+    print(f"aircdpr: warning: {category.__name__}: {_one_line(message)} ({Path(filename).name}:{lineno})",
+          file=sys.stderr)
+
+
+def _run(call) -> int:
+    """Run the app; map every outcome to an exit status and at most one line on stderr."""
+    with warnings.catch_warnings():
+        warnings.showwarning = _show_warning
+        try:
+            rv = call()
+        except (UserError, ParameterError, SweepError) as exc:
+            print(f"aircdpr: error: {_one_line(exc)}", file=sys.stderr)
+            return 2
+        except typer.Exit as exc:
+            return exc.exit_code
+        except (typer.Abort, KeyboardInterrupt):
+            print("aircdpr: aborted", file=sys.stderr)
+            return 130
+        except typer.TyperException as exc:  # usage errors: unknown option, missing value, ...
+            fmt = getattr(exc, "format_message", None)
+            msg = fmt() if fmt else str(exc)
+            if type(exc).__name__ == "NoArgsIsHelpError":  # `aircdpr` alone: the help is the answer
+                typer.echo(msg)
+                return 0
+            if msg:
+                print(f"aircdpr: error: {_one_line(msg)}", file=sys.stderr)
+            return int(getattr(exc, "exit_code", 2))
+        except OSError as exc:
+            where = f": {exc.filename}" if exc.filename else ""
+            if _STATE["debug"]:
+                traceback.print_exc()
+            if exc.errno in _FULL_ERRNOS:  # not the user's input, but no traceback either
+                print(f"aircdpr: error: {exc.strerror}{where} (nothing was written)", file=sys.stderr)
+                return 1
+            if exc.errno in _USER_ERRNOS:
+                print(f"aircdpr: error: {exc.strerror}{where}", file=sys.stderr)
+                return 2
+            return _internal(exc)
+        except Exception as exc:  # noqa: BLE001 - anything else is our bug, not the user's input
+            return _internal(exc)
+    return rv if isinstance(rv, int) else 0
+
+
+def _internal(exc: BaseException) -> int:
+    if _STATE["debug"]:
+        traceback.print_exception(exc)
+        hint = ""
+    else:
+        hint = " (a bug, not your input; rerun with --debug or AIRCDPR_DEBUG=1 for the traceback)"
+    print(f"aircdpr: internal error: {type(exc).__name__}: {_one_line(exc)}{hint}", file=sys.stderr)
+    return 1
+
+
+class _Group(TyperGroup):
+    """The root command: the same error handling for the console script and typer's CliRunner."""
+
+    def main(self, args=None, prog_name=None, complete_var=None, standalone_mode=True, **extra):
+        _STATE["debug"] = os.environ.get("AIRCDPR_DEBUG", "") not in ("", "0")
+        code = _run(lambda: super(_Group, self).main(args, prog_name or "aircdpr", complete_var,
+                                                     standalone_mode=False, **extra))
+        if standalone_mode:
+            sys.exit(code)
+        return code
+
+
+# rich_markup_mode=None: help text is printed as written (rich markup would eat "[m]", "[N]").
+app = typer.Typer(cls=_Group, add_completion=False, no_args_is_help=True, pretty_exceptions_enable=False,
+                  rich_markup_mode=None, help="aircdpr: UAV aerial recovery with a cable-driven parallel robot.")
+reproduce_app = typer.Typer(no_args_is_help=True, rich_markup_mode=None, help="Reproduce the paper's results.")
+cable_app = typer.Typer(no_args_is_help=True, rich_markup_mode=None, help="One cable: profile and inverse problem.")
+app.add_typer(reproduce_app, name="reproduce")
+app.add_typer(cable_app, name="cable")
+
+
+@app.callback()
+def _root(debug: Annotated[bool, typer.Option("--debug", help="Show the traceback of an internal error.")] = False) -> None:
+    if debug:
+        _STATE["debug"] = True
+
+
+def _presets_with(*sections: str) -> list[str]:
+    """The shipped presets that hold every one of ``sections`` (read from their TOML tables)."""
+    root = resources.files("aircdpr") / "presets"
+    names = []
+    for name in available_presets():
+        tree = tomllib.loads((root / f"{name}.toml").read_text())
+        if all(isinstance(tree.get(s), dict) for s in sections):
+            names.append(name)
+    return names
+
+
+_BASE = ("cable", "air")
+_ROBOT = ("robot", "rod_fit", "workspace", "analysis")
+_DESIGN = _ROBOT + ("design",)
+_MISSION = _DESIGN + ("mission",)
+_CABLE_TEST = ("cable_test",)
+
+
+def _preset_opt(sections: tuple[str, ...]):
+    names = ", ".join(_presets_with(*sections))
+    return Annotated[Optional[str], typer.Option("--preset", help=f"Built-in parameter set ({names}).")]
+
+
 ConfigOpt = Annotated[Optional[Path], typer.Option("--config", help="TOML file merged over the preset.")]
 SetOpt = Annotated[Optional[list[str]], typer.Option("--set", help="Override, e.g. --set robot.pb_m=0.9 (repeatable).")]
+OutOpt = Annotated[Path, typer.Option("--out", help="Output folder.")]
 
 
 def _params(preset: str | None, config: Path | None, overrides: list[str] | None,
-            default: str = "paper") -> Params:
-    return load_params(preset or (None if config else default) or default, config, overrides or None)
+            sections: tuple[str, ...], default: str = "paper") -> Params:
+    """Load and validate the parameters; refuse a set that lacks a section the command needs."""
+    if config is not None:
+        if config.is_dir():
+            raise UserError(f"--config: {config} is a directory, not a TOML file")
+        try:
+            config.read_bytes().decode("utf-8")
+        except UnicodeDecodeError as exc:
+            raise UserError(f"--config: {config}: not UTF-8 text (byte {exc.start})") from None
+        except OSError:
+            pass  # missing or unreadable: load_params names the file
+    params = load_params(preset or (None if config else default) or default, config, overrides or None)
+    missing = [s for s in sections if getattr(params, s) is None]
+    if missing:
+        ok = ", ".join(_presets_with(*sections)) or "none"
+        raise UserError(f"parameter set '{params.name}' lacks section(s) {', '.join(missing)} needed here "
+                        f"(presets that have them: {ok})")
+    return params
+
+
+def _num(x) -> str:
+    """A number as a reader writes it (never np.float64(...))."""
+    try:
+        return f"{float(x):g}"
+    except (TypeError, ValueError):
+        return str(x)
 
 
 def parse_vector(text: str, name: str) -> np.ndarray:
@@ -51,78 +194,164 @@ def parse_vector(text: str, name: str) -> np.ndarray:
 
 
 def _positive(value: float, name: str) -> float:
-    if not np.isfinite(value) or value <= 0:
-        raise UserError(f"{name}: must be a finite number > 0, got {value}")
+    if not math.isfinite(value) or value <= 0:
+        raise UserError(f"{name}: must be a finite number > 0, got {_num(value)}")
     return value
 
 
 def _nonnegative(value: float, name: str) -> float:
-    if not np.isfinite(value) or value < 0:
-        raise UserError(f"{name}: must be a finite number >= 0, got {value}")
+    if not math.isfinite(value) or value < 0:
+        raise UserError(f"{name}: must be a finite number >= 0, got {_num(value)}")
     return value
 
 
+def _count(value: int, name: str, lo: int, hi: int, what: str = "") -> int:
+    """A whole number in [lo, hi]; ``what`` says why there is an upper bound."""
+    if value < lo:
+        raise UserError(f"{name}: need at least {lo}, got {value}")
+    if value > hi:
+        raise UserError(f"{name}: {value} is more than {hi}{what}")
+    return value
+
+
+def _seed(value: int, name: str = "--seed", hi: int = 2**32 - 1) -> int:
+    if not 0 <= value <= hi:
+        raise UserError(f"{name}: must be a whole number from 0 to {hi}, got {value}")
+    return value
+
+
+def _writable_dir(path: Path, name: str) -> None:
+    """Refuse an output folder that is a file, lies inside a file, or cannot be created or written."""
+    path = Path(path)
+    if path.exists() and not path.is_dir():
+        raise UserError(f"{name}: {path} is a file, not a folder")
+    probe = path
+    while not probe.exists():
+        if probe.parent == probe:
+            break
+        probe = probe.parent
+    if probe.exists() and not probe.is_dir():
+        raise UserError(f"{name}: {path} lies inside the file {probe}")
+    if not os.access(probe, os.W_OK | os.X_OK):
+        raise UserError(f"{name}: {probe} is not writable")
+
+
+@contextmanager
+def _output(out: Path):
+    """staged_output, plus: a folder this run created is removed again when the run fails."""
+    from .report import staged_output
+    out = Path(out)
+    created = []
+    p = out
+    while not p.exists() and p.parent != p:
+        created.append(p)
+        p = p.parent
+    try:
+        with staged_output(out) as stage:
+            yield stage
+    except BaseException:
+        for d in created:  # innermost first; only empty folders
+            try:
+                d.rmdir()
+            except OSError:
+                break
+        raise
+
+
+def _finite_json(obj):
+    """numpy -> Python, non-finite floats -> None (JSON has no NaN)."""
+    if isinstance(obj, dict):
+        return {str(k): _finite_json(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_finite_json(v) for v in obj]
+    if isinstance(obj, np.ndarray):
+        return _finite_json(obj.tolist())
+    if isinstance(obj, np.generic):
+        obj = obj.item()
+    if isinstance(obj, float) and not math.isfinite(obj):
+        return None
+    return obj
+
+
 def _emit(obj) -> None:
-    from .report import _jsonable
-    typer.echo(json.dumps(obj, indent=2, default=_jsonable))
+    """Print strict JSON: NaN and inf become null."""
+    typer.echo(json.dumps(_finite_json(obj), indent=2, allow_nan=False))
 
 
-@reproduce_app.command("cable")
+MAX_POINTS = 1_000_000  # cable profile: 1e6 points ~ 100 MB of work arrays
+MAX_RUNS = 1_000_000  # mission: ~2.5 ms per run, so 1e6 runs ~ 40 min
+MAX_GENERATIONS = 10_000  # NSGA-II: ~0.03 s per generation
+_SEC_PER_RUN = 2.5e-3
+
+
+def _ctll_levels(params: Params, step: float | None) -> list[float]:
+    from .workspace import ctll_levels_from_step
+    return ctll_levels_from_step(params, step, "--ctll-step")
+
+
+StepOpt = Annotated[Optional[float], typer.Option(
+    "--ctll-step", help="CTLL level spacing N [N]: levels 0, N, 2N, ... up to the preset's top level "
+    "(N must divide it), plus the reference CTLL (default: the preset's levels).")]
+
+
+@reproduce_app.command("cable", short_help="Tables 1-2, Figures 10-11.")
 def reproduce_cable_cmd(
-    out: Annotated[Path, typer.Option("--out", help="Output folder.")] = Path("results/cable"),
-    preset: PresetOpt = None, config: ConfigOpt = None, set_: SetOpt = None,
+    out: OutOpt = Path("results/cable"),
+    preset: _preset_opt(_CABLE_TEST) = None, config: ConfigOpt = None, set_: SetOpt = None,
 ) -> None:
     """Tables 1 and 2 (closed-form and exact models), Figures 10 and 11, and the model comparison."""
-    from .report import reproduce_cable, staged_output
-    params = _params(preset, config, set_, default="paper-cable-test").require("cable_test")
-    with staged_output(out) as stage:
+    from .report import reproduce_cable
+    params = _params(preset, config, set_, _CABLE_TEST, default="paper-cable-test")
+    _writable_dir(out, "--out")
+    with _output(out) as stage:
         files = reproduce_cable(params, stage)
     for key, path in files.items():
         typer.echo(f"{key:>24s}: {out / path.name}")
 
 
-@cable_app.command("profile")
+@cable_app.command("profile", short_help="One cable's profile [m] as JSON.")
 def cable_profile_cmd(
     L0: Annotated[float, typer.Option("--L0", help="Unstretched length L0 [m].")] = 20.0,
     tB: Annotated[str, typer.Option("--tB", help="End force t_B FX,FY,FZ [N].")] = "288.675,288.675,288.675",
     wind: Annotated[Optional[str], typer.Option("--wind", help="Airflow V_w VX,VY,VZ [m/s] (default: the preset's).")] = None,
-    points: Annotated[int, typer.Option("--points", help="Number of points along the cable.")] = 11,
+    points: Annotated[int, typer.Option("--points", help=f"Number of points along the cable (2 to {MAX_POINTS}).")] = 11,
     model: Annotated[str, typer.Option("--model", help="closed (Eq. 10) or exact (Eqs. 5-6).")] = "closed",
-    preset: PresetOpt = None, config: ConfigOpt = None, set_: SetOpt = None,
+    preset: _preset_opt(_BASE) = None, config: ConfigOpt = None, set_: SetOpt = None,
 ) -> None:
-    """Print one cable's profile as JSON (positions relative to the anchor A)."""
+    """Print one cable's profile as JSON (positions [m] relative to the anchor A)."""
     from .cable import cable_env, cable_profile
-    params = _params(preset, config, set_)
     _positive(L0, "--L0")
-    if points < 2:
-        raise UserError(f"--points: need at least 2, got {points}")
+    _count(points, "--points", 2, MAX_POINTS)
     if model not in ("closed", "exact"):
         raise UserError(f"--model: expected closed or exact, got '{model}'")
     t = parse_vector(tB, "--tB")
     if np.linalg.norm(t) == 0:
         raise UserError("--tB: the end force must not be zero")
-    env = cable_env(params, None if wind is None else parse_vector(wind, "--wind"))
+    w = None if wind is None else parse_vector(wind, "--wind")
+    params = _params(preset, config, set_, _BASE)
+    env = cable_env(params, w)
     prof = cable_profile(t, L0, points, env, model=model)
     _emit({"model": model, "l_m": prof.l_m, "xyz_m": prof.xyz_m,
            "tension_N": prof.tension_magnitude_N, "t_A_N": float(np.linalg.norm(prof.t_A_N))})
 
 
-@cable_app.command("solve")
+@cable_app.command("solve", short_help="End force t_B [N] that holds B, as JSON.")
 def cable_solve_cmd(
     anchor: Annotated[str, typer.Option("--anchor", help="Anchor A X,Y,Z [m].")] = "0,0,0",
     end: Annotated[str, typer.Option("--end", help="End point B X,Y,Z [m].")] = ...,
     L0: Annotated[float, typer.Option("--L0", help="Unstretched length L0 [m].")] = ...,
     wind: Annotated[Optional[str], typer.Option("--wind", help="Airflow V_w VX,VY,VZ [m/s] (default: the preset's).")] = None,
-    preset: PresetOpt = None, config: ConfigOpt = None, set_: SetOpt = None,
+    preset: _preset_opt(_BASE) = None, config: ConfigOpt = None, set_: SetOpt = None,
 ) -> None:
-    """Inverse cable problem: the end force t_B that holds B, printed as JSON."""
+    """Inverse cable problem: the end force t_B [N] that holds B, printed as JSON."""
     from .cable import cable_env, solve_cable
-    params = _params(preset, config, set_)
     _positive(L0, "--L0")
     a, b = parse_vector(anchor, "--anchor"), parse_vector(end, "--end")
     if np.allclose(a, b):
         raise UserError("--end: coincides with --anchor")
-    env = cable_env(params, None if wind is None else parse_vector(wind, "--wind"))
+    w = None if wind is None else parse_vector(wind, "--wind")
+    params = _params(preset, config, set_, _BASE)
+    env = cable_env(params, w)
     sol = solve_cable(a, b, L0, env)
     _emit({"t_B_N": sol.t_B_N, "t_A_N": float(sol.t_A_N), "converged": bool(sol.converged),
            "iterations": int(sol.iterations), "residual_m": float(sol.residual_m), "reason": str(sol.reason)})
@@ -130,22 +359,23 @@ def cable_solve_cmd(
         raise typer.Exit(1)
 
 
-@app.command("map")
+@app.command("map", short_help="Error [m] and drive-power [W] maps, Figures 12-15.")
 def map_cmd(
     ctll: Annotated[Optional[list[float]], typer.Option("--ctll", help="CTLL level [N] (repeatable; default 0, 500, 1000, 1500).")] = None,
     compensated: Annotated[bool, typer.Option("--compensated", help="Inverse step includes the rod loads M_w + M_mg.")] = False,
     point: Annotated[Optional[str], typer.Option("--point", help="One point X,Y,Z [m]: print its full result as JSON.")] = None,
-    out: Annotated[Path, typer.Option("--out", help="Output folder.")] = Path("results/map"),
-    preset: PresetOpt = None, config: ConfigOpt = None, set_: SetOpt = None,
+    out: OutOpt = Path("results/map"),
+    preset: _preset_opt(_ROBOT) = None, config: ConfigOpt = None, set_: SetOpt = None,
 ) -> None:
-    """Error and drive-power maps over the workspace (Figures 12-15), or one point as JSON."""
-    from .workspace import evaluate_points, in_workspace, workspace_grid, workspace_map
-    params = _params(preset, config, set_).require("robot", "rod_fit", "workspace", "analysis")
+    """Error [m] and drive-power [W] maps over the workspace (Figures 12-15), or one point as JSON."""
+    from .workspace import MAX_CTLL_LEVELS, evaluate_points, in_workspace, workspace_grid, workspace_map
     levels = list(ctll) if ctll else [0.0, 500.0, 1000.0, 1500.0]
     for c in levels:
         _nonnegative(c, "--ctll")
-    if point is not None:
-        P = parse_vector(point, "--point")
+    _count(len(levels), "--ctll (number of levels)", 1, MAX_CTLL_LEVELS, " (about 0.12 s of maps each)")
+    P = None if point is None else parse_vector(point, "--point")
+    params = _params(preset, config, set_, _ROBOT)
+    if P is not None:
         if not in_workspace(P, params):
             raise UserError(f"--point: {point} is outside the workspace (Section 3.3 constraints)")
         rows = []
@@ -160,9 +390,10 @@ def map_cmd(
                          "power_kinematics": params.analysis.power_kinematics})
         _emit(rows[0] if len(rows) == 1 else rows)
         return
-    from .report import staged_output, write_maps
+    _writable_dir(out, "--out")
+    from .report import write_maps
     grid = workspace_grid(params)
-    with staged_output(out) as stage:
+    with _output(out) as stage:
         with _progress(len(levels), "maps") as bar:
             results = workspace_map(params, levels, compensated=compensated, grid=grid, progress=bar.update)
         files = write_maps(params, results, stage)
@@ -172,27 +403,35 @@ def map_cmd(
         typer.echo(f"{key:>10s}: {out / path.name}")
 
 
-@app.command("optimize")
+CacheOpt = Annotated[Optional[Path], typer.Option(
+    "--cache-dir", help="Design-database cache (default $AIRCDPR_CACHE_DIR or ~/.cache/aircdpr).")]
+
+
+@app.command("optimize", short_help="Design optimisation of Section 5, Table 4.")
 def optimize_cmd(
     method: Annotated[str, typer.Option("--method", help="exhaustive | ga | nsga2.")] = "exhaustive",
-    seed: Annotated[int, typer.Option("--seed", help="Random seed (ga, nsga2).")] = 0,
-    ctll_step: Annotated[Optional[float], typer.Option("--ctll-step", help="CTLL level spacing [N] (default: the preset's levels).")] = None,
-    generations: Annotated[Optional[int], typer.Option("--generations", help="Generations (ga: 30, nsga2: 100).")] = None,
+    seed: Annotated[int, typer.Option("--seed", help="Random seed (ga, nsga2), 0 to 2^32-1.")] = 0,
+    ctll_step: StepOpt = None,
+    generations: Annotated[Optional[int], typer.Option("--generations", help=f"Generations (ga: 30, nsga2: 100; at most {MAX_GENERATIONS}).")] = None,
     sensitivity: Annotated[bool, typer.Option("--sensitivity/--no-sensitivity", help="Optimum under |PB| and weights +-10 %.")] = True,
-    cache_dir: Annotated[Optional[Path], typer.Option("--cache-dir", help="Design-database cache (default $AIRCDPR_CACHE_DIR or ~/.cache/aircdpr).")] = None,
+    cache_dir: CacheOpt = None,
     no_cache: Annotated[bool, typer.Option("--no-cache", help="Recompute the design database.")] = False,
-    out: Annotated[Path, typer.Option("--out", help="Output folder.")] = Path("results/optimize"),
-    preset: PresetOpt = None, config: ConfigOpt = None, set_: SetOpt = None,
+    out: OutOpt = Path("results/optimize"),
+    preset: _preset_opt(_DESIGN) = None, config: ConfigOpt = None, set_: SetOpt = None,
 ) -> None:
     """Design optimisation of Section 5: Table 4, Figure 16, the exact optimum, a Pareto front."""
     from . import design
-    from .report import staged_output, write_optimum
-    params = _params(preset, config, set_).require("robot", "rod_fit", "workspace", "analysis", "design")
+    from .report import write_optimum
     if method not in ("exhaustive", "ga", "nsga2"):
         raise UserError(f"--method: expected exhaustive, ga or nsga2, got '{method}'")
-    levels = ctll_levels_from_step(params, ctll_step)
-    if generations is not None and generations < 1:
-        raise UserError(f"--generations: must be >= 1, got {generations}")
+    _seed(seed)
+    if generations is not None:
+        _count(generations, "--generations", 1, MAX_GENERATIONS)
+    params = _params(preset, config, set_, _DESIGN)
+    levels = _ctll_levels(params, ctll_step)
+    _writable_dir(out, "--out")
+    if cache_dir is not None:
+        _writable_dir(cache_dir, "--cache-dir")
     kw = {} if generations is None or method == "exhaustive" else {"generations": generations}
     with _progress(len(levels), "design database") as bar:
         db = design.design_database(params, levels, cache_dir=cache_dir, use_cache=not no_cache, progress=bar.update)
@@ -203,27 +442,12 @@ def optimize_cmd(
     if sensitivity:
         with _progress(9, "sensitivity") as bar:
             rows = design.sensitivity(params, levels, cache_dir=cache_dir, use_cache=not no_cache, progress=bar.update)
-    with staged_output(out) as stage:
+    with _output(out) as stage:
         files = write_optimum(res, db, obj, stage, rows, ex)
     typer.echo(f"{method}: CTLL {res.ctll_N:g} N, centre {tuple(np.round(res.center_m, 3).tolist())}, OBJ {res.objective:.4f}, "
                f"E {res.E_m:.4f} m, P {res.P_W:.1f} W, S {res.S_m:g} m")
     for key, path in files.items():
         typer.echo(f"{key:>10s}: {out / path.name}")
-
-
-def ctll_levels_from_step(params: Params, step: float | None) -> list[float]:
-    """0, step, 2 step, ... up to the preset's highest level, or the preset's levels."""
-    levels = list(params.analysis.ctll_levels_N)
-    if step is None:
-        return levels
-    if not np.isfinite(step) or step <= 0:
-        raise UserError(f"--ctll-step: must be a finite number > 0, got {step}")
-    top = max(levels)
-    new = list(np.round(np.arange(0.0, top + 1e-9, step), 9))
-    ref = params.design.reference_ctll_N if params.design else None
-    if ref is not None and not np.isclose(new, ref).any():
-        new = sorted(new + [ref])  # the reference design must be in the database
-    return [float(x) for x in new]
 
 
 class _LineProgress:
@@ -254,21 +478,24 @@ def _progress(total: int, desc: str):
     return _LineProgress(total, desc)
 
 
-@app.command("report")
+@app.command("report", short_help="The whole paper into DIR/report.html.")
 def report_cmd(
-    out: Annotated[Path, typer.Option("--out", help="Output folder.")] = Path("results"),
-    ctll_step: Annotated[Optional[float], typer.Option("--ctll-step", help="CTLL level spacing [N] (default: the preset's levels).")] = None,
-    seed: Annotated[int, typer.Option("--seed", help="Seed of the GA and NSGA-II.")] = 0,
+    out: OutOpt = Path("results"),
+    ctll_step: StepOpt = None,
+    seed: Annotated[int, typer.Option("--seed", help="Seed of the GA and NSGA-II, 0 to 2^32-1.")] = 0,
     sensitivity: Annotated[bool, typer.Option("--sensitivity/--no-sensitivity", help="Optimum under |PB| and weights +-10 %.")] = True,
-    cache_dir: Annotated[Optional[Path], typer.Option("--cache-dir", help="Design-database cache.")] = None,
+    cache_dir: CacheOpt = None,
     no_cache: Annotated[bool, typer.Option("--no-cache", help="Recompute the design database.")] = False,
-    preset: PresetOpt = None, config: ConfigOpt = None, set_: SetOpt = None,
+    preset: _preset_opt(_DESIGN) = None, config: ConfigOpt = None, set_: SetOpt = None,
 ) -> None:
     """The whole paper into one report: DIR/report.html plus every CSV, PNG and NetCDF file."""
     from .paper_report import ReportSteps, run_report
-    from .report import staged_output
-    params = _params(preset, config, set_).require("robot", "rod_fit", "workspace", "analysis", "design")
-    levels = ctll_levels_from_step(params, ctll_step)
+    _seed(seed)
+    params = _params(preset, config, set_, _DESIGN)
+    levels = _ctll_levels(params, ctll_step)
+    _writable_dir(out, "--out")
+    if cache_dir is not None:
+        _writable_dir(cache_dir, "--cache-dir")
     source = f"config {config}" if config else f"preset '{preset or 'paper'}'"
     if set_:
         source += " with --set " + " ".join(set_)
@@ -285,20 +512,22 @@ def report_cmd(
         if done >= total:
             bar.__exit__(None, None, None)
 
-    with staged_output(out) as stage:
+    with _output(out) as stage:
         run_report(params, stage, steps, progress=progress, source=source)
     typer.echo(f"report: {out / 'report.html'} ({steps.timings['total']:.1f} s)")
 
 
-@app.command("init")
+@app.command("init", short_help="Write a commented config of every parameter.")
 def init_cmd(
     file: Annotated[Path, typer.Argument(help="TOML file to write.")],
     force: Annotated[bool, typer.Option("--force", help="Overwrite an existing file.")] = False,
 ) -> None:
     """Write a commented config holding every parameter, with its unit and the paper's value."""
-    from importlib import resources
+    if file.is_dir():
+        raise UserError(f"FILE: {file} is a directory (give a file name, e.g. {file / 'my-design.toml'})")
     if file.exists() and not force:
-        raise UserError(f"{file}: exists (use --force to overwrite)")
+        raise UserError(f"FILE: {file} exists (use --force to overwrite)")
+    _writable_dir(file.parent, "FILE")
     text = (resources.files("aircdpr") / "presets" / "paper.toml").read_text()
     header = ("# aircdpr design configuration, written by `aircdpr init`.\n"
               "# Every parameter of the paper's design with its unit (in the key) and the paper's value\n"
@@ -307,34 +536,58 @@ def init_cmd(
               "# Unknown keys and invalid values are refused with the key named, before any work.\n\n")
     text = text.replace('name = "paper"', 'name = "my-design"            # a label for reports')
     file.parent.mkdir(parents=True, exist_ok=True)
-    file.write_text(header + text)
+    tmp = file.with_name(f".{file.name}.tmp")
+    try:
+        tmp.write_text(header + text)  # whole or nothing: a full disk leaves no half-written config
+        tmp.replace(file)
+    finally:
+        tmp.unlink(missing_ok=True)
     typer.echo(f"wrote {file}")
 
 
-@app.command("mission")
+_GUSTS_M = (0.0, 0.025, 0.05, 0.1, 0.2, 0.4)
+
+
+@app.command("mission", short_help="Monte Carlo of the recovery mission.")
 def mission_cmd(
-    runs: Annotated[int, typer.Option("--runs", help="Monte Carlo runs.")] = 1000,
-    seed: Annotated[int, typer.Option("--seed", help="Master seed (per-run seeds from SeedSequence.spawn).")] = 0,
-    design_opt: Annotated[str, typer.Option("--design", help="initial | optimal | X,Y,Z (interception-space centre).")] = "optimal",
+    runs: Annotated[int, typer.Option("--runs", help=f"Monte Carlo runs (1 to {MAX_RUNS}).")] = 1000,
+    seed: Annotated[int, typer.Option("--seed", help="Master seed, 0 to 2^63-1 (per-run seeds from SeedSequence.spawn).")] = 0,
+    design_opt: Annotated[str, typer.Option("--design", help="initial | optimal | X,Y,Z (interception-space centre [m]).")] = "optimal",
     ctll: Annotated[Optional[float], typer.Option("--ctll", help="CTLL [N] (default: the design's).")] = None,
     gust_rms: Annotated[Optional[float], typer.Option("--gust-rms", help="Turbulence RMS on the UAV's relative position [m].")] = None,
     sweep_runs: Annotated[int, typer.Option("--sweep-runs", help="Runs per point of the success-vs-gust figure.")] = 300,
-    out: Annotated[Path, typer.Option("--out", help="Output folder.")] = Path("results/mission"),
-    preset: PresetOpt = None, config: ConfigOpt = None, set_: SetOpt = None,
+    out: OutOpt = Path("results/mission"),
+    preset: _preset_opt(_MISSION) = None, config: ConfigOpt = None, set_: SetOpt = None,
 ) -> None:
     """Monte Carlo of the recovery mission: tracking, interception and capture (Section 2)."""
     import pandas as pd
     from . import design as design_mod
     from . import mission as ms
-    from .report import (_write_csv, figure_mission_run, figure_mission_success, staged_output,
-                         write_json)
-    params = _params(preset, config, set_).require("robot", "rod_fit", "workspace", "analysis", "design", "mission")
-    if runs < 1:
-        raise UserError(f"--runs: need at least 1, got {runs}")
+    from .report import _write_csv, figure_mission_run, figure_mission_success, write_json
+    # every option before any work
+    _count(runs, "--runs", 1, MAX_RUNS, f" (~{MAX_RUNS * _SEC_PER_RUN / 60:.0f} min)")
+    _count(sweep_runs, "--sweep-runs", 1, MAX_RUNS)
+    _seed(seed, hi=2**63 - 1)
     if ctll is not None:
         _nonnegative(ctll, "--ctll")
     if gust_rms is not None:
         _nonnegative(gust_rms, "--gust-rms")
+    gusts = sorted(set(_GUSTS_M) | ({gust_rms} if gust_rms is not None else set()))
+    total = runs + 2 * len(gusts) * sweep_runs
+    if total > MAX_RUNS:
+        raise UserError(f"--runs/--sweep-runs: {runs} + 2 x {len(gusts)} x {sweep_runs} = {total} runs "
+                        f"(~{total * _SEC_PER_RUN / 60:.0f} min) is more than {MAX_RUNS}")
+    custom = None
+    if design_opt not in ("initial", "optimal"):
+        custom = parse_vector(design_opt, "--design")
+    params = _params(preset, config, set_, _MISSION)
+    if custom is not None:
+        from .workspace import interception_space
+        try:
+            interception_space(custom, params)
+        except ValueError:
+            raise UserError(f"--design: the interception space at {design_opt} leaves the workspace") from None
+    _writable_dir(out, "--out")
     over = {} if gust_rms is None else {"gust_rms_m": gust_rms}
     scenario = ms.scenario_from_params(params, **over)
     optimum = None
@@ -346,16 +599,10 @@ def mission_cmd(
             optimum = (tuple(res.center_m), res.ctll_N)
         return optimum
 
-    if design_opt in ("initial", "optimal"):
+    if custom is None:
         d = ms.design_from_params(params, design_opt, ctll, optimum=get_optimum() if design_opt == "optimal" else None)
     else:
-        c = parse_vector(design_opt, "--design")
-        from .workspace import interception_space
-        try:
-            interception_space(c, params)
-        except ValueError:
-            raise UserError(f"--design: the interception space at {design_opt} leaves the workspace") from None
-        d = ms.design_from_params(params, c, ctll)
+        d = ms.design_from_params(params, custom, ctll)
     with _progress(runs, "missions") as bar:
         res = ms.monte_carlo(d, scenario, runs, seed, progress=bar.update)
     one = ms.simulate_runs(d, scenario, res.seeds[:1], record=True)
@@ -372,7 +619,6 @@ def mission_cmd(
     designs = {label: d if d.label == label else
                ms.design_from_params(params, label, ctll, optimum=get_optimum() if label == "optimal" else None)
                for label in ("initial", "optimal")}  # the flown design is not built twice
-    gusts = sorted({0.0, 0.025, 0.05, 0.1, 0.2, 0.4} | ({gust_rms} if gust_rms is not None else set()))
     with _progress(len(gusts) * 2, "success vs gust") as bar:
         for label, dd in designs.items():
             for g in gusts:
@@ -382,7 +628,7 @@ def mission_cmd(
                                    "ci95": list(ms.wilson_interval(kk, sweep_runs)), "outcomes": r.counts()})
                 bar.update(1)
     summary["success_vs_gust"] = sweep_rows
-    with staged_output(out) as stage:
+    with _output(out) as stage:
         write_json(stage / "mission.json", summary)
         _write_csv(pd.DataFrame({"run": np.arange(runs), "seed": res.seeds.astype(np.uint64), "outcome": res.outcome,
                                  "miss_lateral_m": res.miss_lateral_m, "miss_vertical_m": res.miss_vertical_m,
@@ -397,7 +643,7 @@ def mission_cmd(
         typer.echo(f"  {out / f}")
 
 
-@app.command("sweep")
+@app.command("sweep", short_help="Design sweeps on Dask, resumable.")
 def sweep_cmd(
     file: Annotated[Optional[Path], typer.Argument(help="Sweep file (TOML); see --example.")] = None,
     out: Annotated[Path, typer.Option("--out", help="Output folder (cases/ holds one file per finished case).")] = Path("results/sweep"),
@@ -405,7 +651,9 @@ def sweep_cmd(
     workers: Annotated[int, typer.Option("--workers", help="Local worker processes when no scheduler is given.")] = 2,
     example: Annotated[bool, typer.Option("--example", help="Print a commented example sweep file and exit.")] = False,
 ) -> None:
-    """Design sweeps on Dask: one case (a full design evaluation) per task, resumable."""
+    """Design sweeps on Dask: one case (a full design evaluation) per task, resumable.
+
+    The sweep file names its own preset, config and fixed overrides (no --preset/--config/--set)."""
     from . import sweep as sw
     from .report import write_sweep
     if example:
@@ -413,9 +661,11 @@ def sweep_cmd(
         return
     if file is None:
         raise UserError("FILE: a sweep file is required (aircdpr sweep --example prints one)")
-    if workers < 1:
-        raise UserError(f"--workers: need at least 1, got {workers}")
+    if file.is_dir():
+        raise UserError(f"FILE: {file} is a directory, not a sweep file")
+    _count(workers, "--workers", 1, 4 * (os.cpu_count() or 1), " (4 per core of this machine)")
     spec = sw.load_sweep(file)
+    _writable_dir(out, "--out")
     typer.echo(f"{len(spec.cases)} cases over {', '.join(f'{k} ({len(v)})' for k, v in spec.axes.items())}")
     t0 = time.perf_counter()
 
@@ -438,24 +688,8 @@ def sweep_cmd(
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Console entry point: runs the app, turning bad input into one line on stderr."""
-    try:
-        rv = app(args=argv, standalone_mode=False, prog_name="aircdpr")
-    except (UserError, ParameterError, ValueError) as exc:  # SweepError is a ValueError
-        print(f"aircdpr: error: {exc}", file=sys.stderr)
-        return 2
-    except typer.Exit as exc:
-        return exc.exit_code
-    except typer.Abort:
-        print("aircdpr: aborted", file=sys.stderr)
-        return 130
-    except typer.TyperException as exc:  # usage errors: unknown option, missing value, ...
-        fmt = getattr(exc, "format_message", None)
-        msg = fmt() if fmt else str(exc)
-        if msg:  # no-args help raises with an empty message: the help was the answer
-            print(f"aircdpr: error: {msg}", file=sys.stderr)
-        return int(getattr(exc, "exit_code", 2))
-    return rv if isinstance(rv, int) else 0
+    """Console entry point: runs the app and returns its exit status (see :func:`_run`)."""
+    return typer.main.get_command(app).main(args=argv, prog_name="aircdpr", standalone_mode=False)
 
 
 def entry() -> None:

@@ -197,13 +197,11 @@ def evaluate_case(spec: SweepSpec, case: dict[str, Any]) -> dict:
     """One full design evaluation: design database, exhaustive optimum, optional mission success.
 
     Pure: same input, same output, wherever it runs (no cache, seeded mission)."""
-    from . import design
+    from . import design, workspace
     t0 = time.perf_counter()
     p = case_params(spec, case)
     step = spec.compute["ctll_step_N"]
-    levels = list(p.analysis.ctll_levels_N) if step is None else \
-        sorted({float(x) for x in np.round(np.arange(0.0, max(p.analysis.ctll_levels_N) + 1e-9, step), 9)}
-               | {float(p.design.reference_ctll_N)})
+    levels = workspace.ctll_levels_from_step(p, step, "compute.ctll_step_N")
     db = design.design_database(p, levels, use_cache=False)
     obj = design.objective(p)
     res = design.exhaustive(db, obj, top_k=10)

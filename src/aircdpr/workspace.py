@@ -13,16 +13,20 @@ turn, averaged over the three directions.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
 
-from .params import Params
+from .params import ParameterError, Params
 from .statics import ForwardResult, TensionDistribution, cable_geometry, forward_statics, tension_distribution
 
 __all__ = ["workspace_grid", "in_workspace", "interception_offsets", "interception_centers",
            "interception_space", "PointResult", "evaluate_points", "cable_speeds", "drive_power",
-           "workspace_map", "interception_metrics", "reference_points"]
+           "workspace_map", "interception_metrics", "reference_points", "ctll_levels_from_step",
+           "MAX_CTLL_LEVELS"]
+
+MAX_CTLL_LEVELS = 301  # one map is ~0.12 s: 301 levels take ~40 s per design database
 
 
 def in_workspace(P: np.ndarray, params: Params, tol: float = 1e-9) -> np.ndarray:
@@ -84,12 +88,41 @@ def interception_centers(params: Params, grid: np.ndarray | None = None) -> np.n
     return C[np.lexsort((C[:, 0], C[:, 1], C[:, 2]))]
 
 
+def ctll_levels_from_step(params: Params, step: float | None, name: str = "--ctll-step") -> list[float]:
+    """The CTLL levels [N] of a design database from a level spacing ``step`` [N] (one rule for
+    the CLI and sweeps): 0, step, 2 step, ... up to the top level of ``analysis.ctll_levels_N``,
+    plus ``design.reference_ctll_N`` when it is not among them (the objective is normalised by
+    the reference design, which must be in the database). ``None``: the preset's levels.
+
+    A step that is not finite and > 0, does not divide the top level, or gives more than
+    MAX_CTLL_LEVELS levels is refused with a ParameterError naming ``name``.
+    """
+    params.require("analysis")
+    levels = [float(x) for x in params.analysis.ctll_levels_N]
+    if step is None:
+        return levels
+    if isinstance(step, bool) or not isinstance(step, (int, float)) or not math.isfinite(step) or step <= 0:
+        raise ParameterError(f"{name}: must be a finite number > 0, got {step!r}")
+    top = max(levels)
+    n = round(top / step)
+    if n + 1 > MAX_CTLL_LEVELS:
+        raise ParameterError(f"{name}: {float(step):g} N gives {n + 1} CTLL levels up to {top:g} N "
+                             f"(at most {MAX_CTLL_LEVELS}: about 0.12 s of maps each)")
+    if n < 1 or abs(n * step - top) > 1e-9 * max(top, 1.0):
+        raise ParameterError(f"{name}: {float(step):g} N does not divide the top CTLL level {top:g} N "
+                             f"(analysis.ctll_levels_N); the levels would be 0, step, ... up to {top:g} N")
+    new = {round(k * top / n, 9) for k in range(n + 1)}
+    if params.design is not None:
+        new.add(float(params.design.reference_ctll_N))
+    return sorted(new)
+
+
 def interception_space(center, params: Params) -> np.ndarray:
     """The grid points (n, 3) of the interception space centred at ``center`` [m]."""
     c = np.asarray(center, float)
     pts = c + interception_offsets(params)
     if not in_workspace(pts, params).all():
-        raise ValueError(f"center: interception space at {tuple(c)} leaves the workspace")
+        raise ValueError(f"center: interception space at {tuple(c.tolist())} leaves the workspace")
     return pts
 
 
