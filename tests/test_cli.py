@@ -1,12 +1,22 @@
+import errno
 import json
+import os
+import re
 import subprocess
 import sys
+import warnings
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
 import pytest
+import typer
+from typer.testing import CliRunner
 
-from aircdpr.cli import main
+from aircdpr import cli
+from aircdpr.cli import app, main
+from aircdpr.params import ParameterError, load_params
+from aircdpr.workspace import ctll_levels_from_step
 
 
 def run(capsys, *argv):
@@ -22,7 +32,17 @@ def test_profile_negative_vector_both_spellings(capsys, spelling):
     d = json.loads(out)
     assert set(d) >= {"l_m", "xyz_m", "tension_N", "t_A_N"}
     assert len(d["xyz_m"]) == 5 and d["xyz_m"][0] == [0.0, 0.0, 0.0]
-    assert d["t_A_N"] == pytest.approx(d["tension_N"][0])
+    # the tension at B is the end force given on the command line
+    assert d["tension_N"][-1] == pytest.approx(np.linalg.norm([288.675] * 3), rel=1e-12)
+
+
+def test_profile_without_airflow_anchor_carries_the_cable_weight(capsys, paper):
+    """No airflow: t_A = t_B + (rho_c A L0) g, the whole weight hangs on the anchor."""
+    code, out, err = run(capsys, "cable", "profile", "--L0", "20", "--tB", "300,0,400", "--wind", "0,0,0",
+                         "--points", "3")
+    assert code == 0, err
+    weight = paper.cable.density_kg_m3 * paper.cable.area_m2 * 20.0 * np.array(paper.gravity_mps2)
+    assert json.loads(out)["t_A_N"] == pytest.approx(np.linalg.norm(np.array([300.0, 0, 400]) + weight), rel=1e-9)
 
 
 def test_profile_then_solve_round_trip(capsys):
@@ -72,3 +92,284 @@ def test_reproduce_cable_writes_tables_and_figures(capsys, tmp_path):
                  "table2.csv", "model_comparison.csv"):
         assert (tmp_path / name).stat().st_size > 0
     assert not list(tmp_path.glob("*.tmp"))
+
+
+def _leaf_commands():
+    stack = [("", typer.main.get_command(app))]
+    while stack:
+        prefix, c = stack.pop()
+        subs = getattr(c, "commands", None)
+        if subs:
+            stack.extend((f"{prefix} {n}".strip(), sub) for n, sub in subs.items())
+        else:
+            yield prefix, c
+
+
+def _flat(text):
+    return " ".join(text.split())
+
+
+UNIT = re.compile(r"\[[^\]\s]{1,8}\]")  # [m], [N], [m/s], [N/m] ...
+
+
+def test_help_shows_every_unit():
+    runner = CliRunner()
+    root = runner.invoke(app, ["--help"])
+    assert root.exit_code == 0
+    units_seen = 0
+    for name, cmd in _leaf_commands():
+        # the short help in the command list is shown whole (not cut with "...")
+        assert _flat(cmd.get_short_help_str(limit=1000)) in _flat(root.output) or " " in name
+        r = runner.invoke(app, name.split() + ["--help"])
+        assert r.exit_code == 0, r.output
+        shown = _flat(r.output)
+        texts = [cmd.help or ""] + [p.help or "" for p in cmd.params if hasattr(p, "help")]
+        for text in texts:
+            for unit in UNIT.findall(text):
+                units_seen += 1
+                assert unit in shown, f"'aircdpr {name} --help' lost {unit}"
+    for name in ("cable", "reproduce"):
+        group = runner.invoke(app, [name, "--help"])
+        for sub, cmd in typer.main.get_command(app).commands[name].commands.items():
+            assert _flat(cmd.get_short_help_str(limit=1000)) in _flat(group.output)
+    assert units_seen >= 15  # the test looked at real units
+    assert "[m]" in root.output and "[N]" in _flat(runner.invoke(app, ["cable", "--help"]).output)
+
+
+@pytest.mark.parametrize("argv", [["cable", "profile", "--points", "3"],
+                                  ["cable", "solve", "--end", "1,2,3", "--L0", "3.8"],
+                                  ["map", "--point", "-3.4,0,4.3", "--ctll", "500"]])
+def test_printed_json_is_strict(capsys, argv):
+    code, out, err = run(capsys, *argv)
+    assert code in (0, 1), err
+    json.loads(out, parse_constant=lambda c: pytest.fail(f"non-JSON constant {c}"))
+
+
+def _strict(text):
+    return json.loads(text, parse_constant=lambda c: pytest.fail(f"non-JSON constant {c}"))
+
+
+def test_nan_is_printed_as_null(capsys, monkeypatch):
+    """A failed solve or a failed map point prints null, never the non-JSON NaN."""
+    import aircdpr.cable as cable
+    import aircdpr.workspace as ws
+    real_solve = cable.solve_cable
+
+    def failing_solve(*a, **k):
+        sol = real_solve(*a, **k)
+        return type(sol)(**{**sol.__dict__, "t_B_N": np.full(3, np.nan), "converged": np.False_,
+                            "reason": "forced failure"})
+    monkeypatch.setattr(cable, "solve_cable", failing_solve)
+    code, out, err = run(capsys, "cable", "solve", "--end", "1,2,3", "--L0", "3.8")
+    assert code == 1 and _strict(out)["t_B_N"] == [None, None, None]
+
+    real_eval = ws.evaluate_points
+
+    def failing_eval(*a, **k):
+        r = real_eval(*a, **k)
+        return type(r)(**{**r.__dict__, "error_m": np.full_like(r.error_m, np.nan),
+                          "power_W": np.full_like(r.power_W, np.inf), "valid": np.zeros_like(r.valid)})
+    monkeypatch.setattr(ws, "evaluate_points", failing_eval)
+    code, out, err = run(capsys, "map", "--point", "-3.4,0,4.3", "--ctll", "500")
+    assert code == 0, err
+    d = _strict(out)
+    assert d["error_m"] is None and d["power_W"] is None and d["converged"] is False
+
+
+def _one_error_line(err, needle):
+    lines = [ln for ln in err.splitlines() if ln.strip()]
+    assert len(lines) == 1, err
+    assert needle in lines[0] and "Traceback" not in err and "np.float64" not in err
+    return lines[0]
+
+
+def test_internal_error_exits_1_and_debug_shows_the_traceback(capsys, monkeypatch):
+    import aircdpr.cable as cable
+
+    def broken(*a, **k):
+        raise np.linalg.LinAlgError("Singular matrix")
+    monkeypatch.setattr(cable, "cable_profile", broken)
+    code, out, err = run(capsys, "cable", "profile", "--points", "3")
+    assert code == 1 and out == ""
+    line = _one_error_line(err, "internal error: LinAlgError: Singular matrix")
+    assert "--debug" in line
+    code, out, err = run(capsys, "--debug", "cable", "profile", "--points", "3")
+    assert code == 1 and "Traceback" in err and "LinAlgError" in err
+    monkeypatch.setenv("AIRCDPR_DEBUG", "1")
+    code, out, err = run(capsys, "cable", "profile", "--points", "3")
+    assert code == 1 and "Traceback" in err
+    # a plain ValueError from inside is ours too, not the user's
+    monkeypatch.delenv("AIRCDPR_DEBUG")
+    monkeypatch.setattr(cable, "cable_profile", lambda *a, **k: int("x"))
+    code, out, err = run(capsys, "cable", "profile", "--points", "3")
+    assert code == 1 and "internal error: ValueError" in err
+
+
+def test_same_handling_through_clirunner(monkeypatch):
+    runner = CliRunner()
+    r = runner.invoke(app, ["cable", "profile", "--points", "1"])
+    assert r.exit_code == 2 and _one_error_line(r.stderr, "--points")
+    import aircdpr.cable as cable
+    monkeypatch.setattr(cable, "cable_profile", lambda *a, **k: np.linalg.inv(np.zeros((2, 2))))
+    r = runner.invoke(app, ["cable", "profile", "--points", "3"])
+    assert r.exit_code == 1 and "internal error: LinAlgError" in r.stderr
+
+
+def test_warnings_are_one_line_each(capsys, monkeypatch):
+    import aircdpr.cable as cable
+    real = cable.cable_profile
+
+    def noisy(*a, **k):
+        np.float64(1.0) / np.float64(0.0)  # a RuntimeWarning from numpy
+        warnings.warn("something odd", UserWarning)
+        return real(*a, **k)
+    monkeypatch.setattr(cable, "cable_profile", noisy)
+    code, out, err = run(capsys, "cable", "profile", "--points", "3")
+    assert code == 0
+    lines = err.splitlines()
+    assert len(lines) == 2 and all(ln.startswith("aircdpr: warning: ") for ln in lines), err
+    assert "RuntimeWarning: divide by zero" in lines[0] and "UserWarning: something odd" in lines[1]
+
+
+@pytest.mark.parametrize("step, levels", [
+    (500, [0, 500, 1000, 1500]),
+    (250, [0, 250, 500, 750, 1000, 1250, 1500]),
+    (750, [0, 750, 1000, 1500]),          # the reference CTLL (1000 N) is added: the objective needs it
+    (1500, [0, 1000, 1500]),
+    (None, list(range(0, 1501, 100))),    # the preset's own levels
+])
+def test_ctll_levels_from_step(paper, step, levels):
+    assert ctll_levels_from_step(paper, step) == [float(x) for x in levels]
+
+
+@pytest.mark.parametrize("step, needle", [
+    (333, "does not divide the top CTLL level 1500 N"),
+    (0.01, "150001 CTLL levels"),
+    (0, "> 0"), (-100, "> 0"), (float("nan"), "> 0"), (float("inf"), "> 0"), (True, "> 0"), (2000, "1500"),
+])
+def test_ctll_step_refused_with_the_numbers(paper, capsys, step, needle):
+    with pytest.raises(ParameterError, match=re.escape(needle)) as exc:
+        ctll_levels_from_step(paper, step, "compute.ctll_step_N")
+    assert str(exc.value).startswith("compute.ctll_step_N: ")
+    if not isinstance(step, bool):
+        code, out, err = run(capsys, "optimize", "--ctll-step", str(step), "--out", "never-written")
+        assert code == 2 and not Path("never-written").exists()
+        _one_error_line(err, "--ctll-step")
+
+
+@pytest.mark.parametrize("argv, needle", [
+    (["mission", "--sweep-runs", "0"], "--sweep-runs"),
+    (["mission", "--runs", "100000000"], "--runs"),
+    (["mission", "--runs", "100", "--sweep-runs", "200000"], "--sweep-runs"),
+    (["mission", "--seed", "-1"], "--seed"),
+    (["mission", "--gust-rms", "-0.1"], "--gust-rms"),
+    (["mission", "--design", "1,2"], "--design"),
+    (["mission", "--design", "30,0,3"], "--design"),
+    (["optimize", "--seed", "-3"], "--seed"),
+    (["optimize", "--generations", "0"], "--generations"),
+    (["optimize", "--generations", "100000000"], "--generations"),
+    (["report", "--seed", "-3"], "--seed"),
+    (["cable", "profile", "--points", "2000000000"], "--points"),
+    (["map", "--ctll", "-1"], "--ctll"),
+    (["map", "--preset", "paper-cable-test"], "robot"),
+    (["report", "--preset", "paper-cable-test"], "design"),
+    (["reproduce", "cable", "--preset", "paper"], "cable_test"),
+    (["sweep", "--workers", "0", "x.toml"], "--workers"),
+])
+def test_options_refused_before_any_work(capsys, monkeypatch, tmp_path, argv, needle):
+    import aircdpr.design as design
+    import aircdpr.mission as mission
+    import aircdpr.workspace as ws
+
+    def no_work(*a, **k):
+        raise AssertionError("work started before the options were checked")
+    for mod, name in ((mission, "monte_carlo"), (design, "design_database"), (ws, "workspace_map"),
+                      (ws, "evaluate_points")):
+        monkeypatch.setattr(mod, name, no_work)
+    out = tmp_path / "out"
+    code, stdout, err = run(capsys, *argv, "--out", str(out))
+    assert code == 2 and stdout == "" and not out.exists()
+    _one_error_line(err, needle)
+
+
+def test_preset_help_lists_only_accepted_presets():
+    runner = CliRunner()
+    helps = {name: _flat(runner.invoke(app, name.split() + ["--help"]).output) for name, _ in _leaf_commands()}
+    for name in ("map", "optimize", "report", "mission"):
+        assert "Built-in parameter set (paper)." in helps[name]
+    for name in ("cable profile", "cable solve"):
+        assert "Built-in parameter set (paper, paper-cable-test)." in helps[name]
+    assert "Built-in parameter set (paper-cable-test)." in helps["reproduce cable"]
+    for name in ("init", "sweep"):
+        assert "--preset <str>" not in helps[name]
+
+
+def _out_cases(tmp_path):
+    f = tmp_path / "a-file"
+    f.write_text("x")
+    return [(f, "is a file"), (f / "sub", "inside the file")]
+
+
+@pytest.mark.parametrize("command", [["map"], ["mission", "--runs", "5"], ["optimize"], ["report"],
+                                     ["reproduce", "cable"], ["sweep", "SWEEP"]])
+def test_bad_out_refused_before_work(capsys, tmp_path, command):
+    sweep_file = tmp_path / "s.toml"
+    sweep_file.write_text('preset = "paper"\n[vary]\n"robot.pb_m" = [0.8]\n[compute]\nctll_step_N = 750.0\n')
+    command = [str(sweep_file) if c == "SWEEP" else c for c in command]
+    for out, needle in _out_cases(tmp_path):
+        code, stdout, err = run(capsys, *command, "--out", str(out))
+        assert code == 2, err
+        _one_error_line(err, needle)
+
+
+def test_unwritable_out(capsys, tmp_path, monkeypatch):
+    monkeypatch.setattr(cli.os, "access", lambda p, mode: False)
+    code, _, err = run(capsys, "map", "--out", str(tmp_path / "x"))
+    assert code == 2 and _one_error_line(err, "is not writable")
+
+
+@pytest.mark.skipif(os.geteuid() == 0, reason="root writes into read-only folders")
+def test_read_only_out(capsys, tmp_path):
+    ro = tmp_path / "ro"
+    ro.mkdir()
+    ro.chmod(0o555)
+    code, _, err = run(capsys, "init", str(ro / "c.toml"))
+    assert code == 2 and _one_error_line(err, "not writable")
+
+
+def test_config_and_init_paths(capsys, tmp_path):
+    code, _, err = run(capsys, "cable", "profile", "--config", str(tmp_path))
+    assert code == 2 and _one_error_line(err, "--config")
+    code, _, err = run(capsys, "init", str(tmp_path), "--force")
+    assert code == 2 and _one_error_line(err, "is a directory")
+    bad = tmp_path / "latin1.toml"
+    bad.write_bytes(b"name = \"caf\xe9\"\n")
+    code, _, err = run(capsys, "cable", "profile", "--config", str(bad))
+    assert code == 2 and _one_error_line(err, "latin1.toml")
+
+
+def _disk_full(*a, **k):
+    raise OSError(errno.ENOSPC, "No space left on device", "somefile")
+
+
+def test_disk_full_is_one_line_exit_1_without_partial_output(capsys, tmp_path, monkeypatch):
+    # init: the config is written whole or not at all
+    monkeypatch.setattr(Path, "write_text", _disk_full)
+    target = tmp_path / "new" / "c.toml"
+    code, out, err = run(capsys, "init", str(target))
+    assert code == 1 and _one_error_line(err, "No space left on device")
+    assert not target.exists() and not list(target.parent.glob("*"))
+    monkeypatch.undo()
+    # map: a file is written, then the disk fills; the run's own folder is removed again
+    import aircdpr.report as report
+
+    def write_then_fill(params, results, stage):
+        (stage / "map.csv").write_text("half")
+        _disk_full()
+    monkeypatch.setattr(report, "write_maps", write_then_fill)
+    out_dir = tmp_path / "maps" / "run1"
+    code, out, err = run(capsys, "map", "--ctll", "500", "--out", str(out_dir))
+    progress = re.compile(r"^\[maps\] \d+/\d+ \([\d.]+ s\)$")
+    assert code == 1 and _one_error_line("\n".join(ln for ln in err.splitlines() if not progress.match(ln)),
+                                         "No space left on device")
+    assert not (tmp_path / "maps").exists()
