@@ -165,6 +165,10 @@ def _params(preset: str | None, config: Path | None, overrides: list[str] | None
             raise UserError(f"--config: {config}: not UTF-8 text (byte {exc.start})") from None
         except OSError:
             pass  # missing or unreadable: load_params names the file
+    for text in overrides or ():
+        key = text.split("=", 1)[0].strip()
+        if "=" not in text or not key or "" in key.split("."):
+            raise UserError(f"--set: '{text}': expected section.key=value, e.g. robot.pb_m=0.9")
     params = load_params(preset or (None if config else default) or default, config, overrides or None)
     missing = [s for s in sections if getattr(params, s) is None]
     if missing:
