@@ -247,13 +247,13 @@ def test_ctll_levels_from_step(paper, step, levels):
     (0.01, "150001 CTLL levels"),
     (0, "> 0"), (-100, "> 0"), (float("nan"), "> 0"), (float("inf"), "> 0"), (True, "> 0"), (2000, "1500"),
 ])
-def test_ctll_step_refused_with_the_numbers(paper, capsys, step, needle):
+def test_ctll_step_refused_with_the_numbers(paper, capsys, tmp_path, step, needle):
     with pytest.raises(ParameterError, match=re.escape(needle)) as exc:
         ctll_levels_from_step(paper, step, "compute.ctll_step_N")
     assert str(exc.value).startswith("compute.ctll_step_N: ")
     if not isinstance(step, bool):
-        code, out, err = run(capsys, "optimize", "--ctll-step", str(step), "--out", "never-written")
-        assert code == 2 and not Path("never-written").exists()
+        code, out, err = run(capsys, "optimize", "--ctll-step", str(step), "--out", str(tmp_path / "never"))
+        assert code == 2 and not (tmp_path / "never").exists()
         _one_error_line(err, "--ctll-step")
 
 
@@ -373,3 +373,19 @@ def test_disk_full_is_one_line_exit_1_without_partial_output(capsys, tmp_path, m
     assert code == 1 and _one_error_line("\n".join(ln for ln in err.splitlines() if not progress.match(ln)),
                                          "No space left on device")
     assert not (tmp_path / "maps").exists()
+
+
+def test_numbers_in_errors_are_plain(capsys, tmp_path):
+    """A design the statics cannot hold is the user's --ctll, said with plain numbers."""
+    out = tmp_path / "m"
+    code, _, err = run(capsys, "mission", "--runs", "5", "--sweep-runs", "5", "--design", "initial",
+                       "--ctll", "1e12", "--out", str(out))
+    assert code == 2 and not out.exists()
+    line = _one_error_line(err, "--ctll")
+    assert "(4.6, 0.0, 3.1)" in line
+
+
+@pytest.mark.parametrize("text", ["=1", "robot", ".pb_m=1", "robot.=1"])
+def test_malformed_set_names_the_option(capsys, text):
+    code, _, err = run(capsys, "cable", "profile", "--set", text)
+    assert code == 2 and _one_error_line(err, "--set")

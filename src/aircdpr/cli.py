@@ -11,6 +11,7 @@ import errno
 import json
 import math
 import os
+import re
 import sys
 import time
 import tomllib
@@ -39,8 +40,12 @@ _USER_ERRNOS = {errno.EACCES, errno.EPERM, errno.EROFS, errno.ENOTDIR, errno.EIS
 _FULL_ERRNOS = {errno.ENOSPC, errno.EDQUOT}
 
 
-def _one_line(text: str) -> str:
-    return " ".join(str(text).split("\n")).strip()
+_NP_REPR = re.compile(r"np\.(?:float|int|uint|bool_?)\d*\(([^()]*)\)")
+
+
+def _one_line(text) -> str:
+    """One line, numbers as written (np.float64(0.5) -> 0.5)."""
+    return _NP_REPR.sub(r"\1", " ".join(str(text).split("\n")).strip())
 
 
 def _show_warning(message, category, filename, lineno, file=None, line=None):
@@ -603,10 +608,15 @@ def mission_cmd(
             optimum = (tuple(res.center_m), res.ctll_N)
         return optimum
 
-    if custom is None:
-        d = ms.design_from_params(params, design_opt, ctll, optimum=get_optimum() if design_opt == "optimal" else None)
-    else:
-        d = ms.design_from_params(params, custom, ctll)
+    try:
+        if custom is None:
+            d = ms.design_from_params(params, design_opt, ctll, optimum=get_optimum() if design_opt == "optimal" else None)
+        else:
+            d = ms.design_from_params(params, custom, ctll)
+    except ValueError as exc:
+        if custom is None and ctll is None:
+            raise  # the preset's own design: not the user's option
+        raise UserError(f"{'--design' if custom is not None else '--ctll'}: {exc}") from None
     with _progress(runs, "missions") as bar:
         res = ms.monte_carlo(d, scenario, runs, seed, progress=bar.update)
     one = ms.simulate_runs(d, scenario, res.seeds[:1], record=True)
