@@ -279,6 +279,7 @@ def test_ctll_step_refused_with_the_numbers(paper, capsys, tmp_path, step, needl
 def test_options_refused_before_any_work(capsys, monkeypatch, tmp_path, argv, needle):
     import aircdpr.design as design
     import aircdpr.mission as mission
+    import aircdpr.paper_report  # noqa: F401 - imported before the patch, so it binds the real kernels
     import aircdpr.workspace as ws
 
     def no_work(*a, **k):

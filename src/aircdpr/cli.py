@@ -540,7 +540,7 @@ def init_cmd(
     text = (resources.files("aircdpr") / "presets" / "paper.toml").read_text()
     header = ("# aircdpr design configuration, written by `aircdpr init`.\n"
               "# Every parameter of the paper's design with its unit (in the key) and the paper's value\n"
-              "# (Table 3 and the readings of NOTES.md). Edit any value, then:\n"
+              "# (Table 3 and the readings in docs/theory.md). Edit any value, then:\n"
               f"#   aircdpr report --config {file.name} --out results\n"
               "# Unknown keys and invalid values are refused with the key named, before any work.\n\n")
     text = text.replace('name = "paper"', 'name = "my-design"            # a label for reports')
