@@ -293,6 +293,10 @@ MAX_GENERATIONS = 10_000  # NSGA-II: ~0.03 s per generation
 _SEC_PER_RUN = 2.5e-3
 
 
+def _duration(seconds: float) -> str:
+    return f"{seconds / 3600:.1f} h" if seconds >= 3600 else f"{seconds / 60:.0f} min"
+
+
 def _ctll_levels(params: Params, step: float | None) -> list[float]:
     from .workspace import ctll_levels_from_step
     return ctll_levels_from_step(params, step, "--ctll-step")
@@ -574,8 +578,8 @@ def mission_cmd(
     from . import mission as ms
     from .report import _write_csv, figure_mission_run, figure_mission_success, write_json
     # every option before any work
-    _count(runs, "--runs", 1, MAX_RUNS, f" (~{MAX_RUNS * _SEC_PER_RUN / 60:.0f} min)")
-    _count(sweep_runs, "--sweep-runs", 1, MAX_RUNS)
+    _count(runs, "--runs", 1, MAX_RUNS, f" (~{_duration(runs * _SEC_PER_RUN)} at ~2.5 ms per run)")
+    _count(sweep_runs, "--sweep-runs", 1, MAX_RUNS, f" (x {2 * len(_GUSTS_M)} gust levels and designs)")
     _seed(seed, hi=2**63 - 1)
     if ctll is not None:
         _nonnegative(ctll, "--ctll")
@@ -584,8 +588,8 @@ def mission_cmd(
     gusts = sorted(set(_GUSTS_M) | ({gust_rms} if gust_rms is not None else set()))
     total = runs + 2 * len(gusts) * sweep_runs
     if total > MAX_RUNS:
-        raise UserError(f"--runs/--sweep-runs: {runs} + 2 x {len(gusts)} x {sweep_runs} = {total} runs "
-                        f"(~{total * _SEC_PER_RUN / 60:.0f} min) is more than {MAX_RUNS}")
+        raise UserError(f"--sweep-runs: {runs} + 2 x {len(gusts)} x {sweep_runs} = {total} runs "
+                        f"(~{_duration(total * _SEC_PER_RUN)}) is more than {MAX_RUNS} (with --runs)")
     custom = None
     if design_opt not in ("initial", "optimal"):
         custom = parse_vector(design_opt, "--design")

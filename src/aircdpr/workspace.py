@@ -107,7 +107,7 @@ def ctll_levels_from_step(params: Params, step: float | None, name: str = "--ctl
     n = round(top / step)
     if n + 1 > MAX_CTLL_LEVELS:
         raise ParameterError(f"{name}: {float(step):g} N gives {n + 1} CTLL levels up to {top:g} N "
-                             f"(at most {MAX_CTLL_LEVELS}: about 0.12 s of maps each)")
+                             f"(~{(n + 1) * 0.12 / 60:.0f} min of maps; at most {MAX_CTLL_LEVELS})")
     if n < 1 or abs(n * step - top) > 1e-9 * max(top, 1.0):
         raise ParameterError(f"{name}: {float(step):g} N does not divide the top CTLL level {top:g} N "
                              f"(analysis.ctll_levels_N); the levels would be 0, step, ... up to {top:g} N")
