@@ -376,8 +376,15 @@ def test_disk_full_is_one_line_exit_1_without_partial_output(capsys, tmp_path, m
     assert not (tmp_path / "maps").exists()
 
 
-def test_numbers_in_errors_are_plain(capsys, tmp_path):
+def test_numbers_in_errors_are_plain(capsys, tmp_path, monkeypatch):
     """A design the statics cannot hold is the user's --ctll, said with plain numbers."""
+    import aircdpr.mission as mission
+    raw = f"design: the static solution fails around {tuple(np.array([4.6, 0.0, 3.1]))}"
+    assert "np.float64" in raw  # numpy >= 2 prints scalars so
+
+    def fails(*a, **k):  # what recovery_design raises when the forward statics fail (CTLL 1e12 N)
+        raise ValueError(raw)
+    monkeypatch.setattr(mission, "recovery_design", fails)
     out = tmp_path / "m"
     code, _, err = run(capsys, "mission", "--runs", "5", "--sweep-runs", "5", "--design", "initial",
                        "--ctll", "1e12", "--out", str(out))
