@@ -1,6 +1,10 @@
 import json
 import os
 import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -8,7 +12,9 @@ import pytest
 import xarray as xr
 
 from aircdpr.cli import main
-from aircdpr.sweep import (EXAMPLE, SweepError, collect, isa_density, load_sweep, run_serial, run_sweep)
+from aircdpr.design import CacheWarning
+from aircdpr.sweep import (EXAMPLE, SchedulerError, SweepError, _case_path, collect, isa_density, load_sweep,
+                           run_serial, run_sweep)
 
 SMALL = '''preset = "paper"
 [vary]
@@ -19,12 +25,34 @@ SMALL = '''preset = "paper"
 [compute]
 ctll_step_N = 500.0
 '''
+# three CTLL levels (0, 1000 = the reference, 1500 N): about 0.5 s a case
+TINY = '''{base}
+[vary]
+"robot.pb_m" = {values}
+[compute]
+ctll_step_N = 1500.0
+'''
+
+
+def _local(n=2):
+    from distributed import Client, LocalCluster
+    cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1", dashboard_address=None)
+    return Client(cluster, set_as_default=False), cluster
 
 
 @pytest.fixture(scope="module")
 def client():
+    c, cluster = _local()
+    yield c
+    c.close()
+    cluster.close()
+
+
+@pytest.fixture(scope="module")
+def inproc():
+    """A one-thread cluster inside this process: starts in 0.05 s, for the fast tests."""
     from distributed import Client, LocalCluster
-    cluster = LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=":0")
+    cluster = LocalCluster(n_workers=1, threads_per_worker=1, processes=False, dashboard_address=None)
     c = Client(cluster, set_as_default=False)
     yield c
     c.close()
@@ -38,60 +66,22 @@ def small(tmp_path):
     return load_sweep(f)
 
 
+def _tiny(tmp_path, values, base='preset = "paper"', name="tiny.toml"):
+    f = tmp_path / name
+    f.write_text(TINY.format(base=base, values=values))
+    return load_sweep(f)
+
+
+def _strip(rec):
+    return {k: v for k, v in rec.items() if k not in ("seconds", "checksum")}
+
+
 def test_isa_density():
     assert isa_density(0.0) == pytest.approx(1.225, rel=1e-3)
     assert isa_density(3000.0) == pytest.approx(0.9096, rel=1e-3)  # Table 3's air density at 3 km
     assert isa_density(15000.0) == pytest.approx(0.19367, rel=1e-3)  # geopotential altitude
     with pytest.raises(ValueError, match="altitude_m"):
         isa_density(30000.0)
-
-
-def test_parallel_equals_serial_and_rerun_computes_nothing(small, tmp_path, client):
-    serial = run_serial(small)
-    out = tmp_path / "out"
-    stats = run_sweep(small, out, client=client)
-    assert stats == {**stats, "total": 4, "computed": 4, "skipped": 0, "failed": 0}
-    results, ds = collect(small, out)
-    strip = lambda r: {k: v for k, v in r.items() if k != "seconds"}  # noqa: E731
-    assert [strip(r) for r in results] == [strip(json.loads(json.dumps(r, default=float))) for r in serial]
-    assert ds["objective"].dims == ("air_speed_mps", "robot_pb_m") and ds["objective"].shape == (2, 2)
-    again = run_sweep(small, out, client=client)
-    assert again["computed"] == 0 and again["skipped"] == 4
-
-
-def test_killed_worker_still_gives_every_case(small, tmp_path):
-    from distributed import Client, LocalCluster
-    cluster = LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=":0")
-    c = Client(cluster, set_as_default=False)
-    killed = []
-    try:
-        def kill_one(i, res):
-            if not killed:
-                pids = c.run(os.getpid)
-                pid = sorted(pids.values())[0]
-                os.kill(pid, signal.SIGKILL)
-                killed.append(pid)
-        stats = run_sweep(small, tmp_path / "out", client=c, on_result=kill_one)
-    finally:
-        c.close()
-        cluster.close()
-    assert killed and stats["computed"] == 4 and stats["failed"] == 0
-    results, _ = collect(small, tmp_path / "out")
-    assert all(r["status"] == "ok" for r in results)
-    assert [r["objective"] for r in results] == pytest.approx([r["objective"] for r in run_serial(small)], rel=1e-12)
-
-
-def test_failing_case_is_recorded_and_the_sweep_goes_on(tmp_path, client):
-    f = tmp_path / "fail.toml"
-    f.write_text('preset = "paper"\n[vary]\n"design.reference_center_m" = [[4.6, 0.0, 3.1], [9.0, 0.0, 3.1]]\n'
-                 '[compute]\nctll_step_N = 750.0\n')
-    spec = load_sweep(f)
-    stats = run_sweep(spec, tmp_path / "o", client=client)
-    assert stats["computed"] == 2 and stats["failed"] == 1
-    results, ds = collect(spec, tmp_path / "o")
-    assert [r["status"] for r in results] == ["ok", "error"]
-    assert "reference" in results[1]["error"] or "center" in results[1]["error"]
-    assert np.isnan(ds["objective"].values[1]) and ds["status"].values[1] == "error"
 
 
 @pytest.mark.parametrize("text, needle", [
@@ -103,18 +93,247 @@ def test_failing_case_is_recorded_and_the_sweep_goes_on(tmp_path, client):
     ('preset = "paper"\n[vary]\n"robot.pb_m" = [0.8]\n[compute]\nmision = true\n', "compute.mision"),
     ('[vary\n', "malformed TOML"),
     ('preset = "paper"\n[vary]\n"altitude_m" = [50000.0]\n', "altitude_m"),
+    # issue 11 item 4: ranges without values, text / NaN / inf in ranges, run-time failures found up front
+    ('preset = "paper"\n[vary]\n"robot.pb_m" = {start = 0.9, stop = 0.7, step = 0.1}\n', "has no values"),
+    ('preset = "paper"\n[vary]\n"robot.pb_m" = {start = "a", stop = 0.9, num = 2}\n', "vary.robot.pb_m.start"),
+    ('preset = "paper"\n[vary]\n"robot.pb_m" = {start = 0.7, stop = nan, num = 2}\n', "vary.robot.pb_m.stop"),
+    ('preset = "paper"\n[vary]\n"robot.pb_m" = {start = 0.7, stop = inf, step = 0.1}\n', "vary.robot.pb_m.stop"),
+    ('preset = "paper"\n[vary]\n"robot.pb_m" = {start = 0.7, stop = 0.9, step = 1e-12}\n', "at most"),
+    ('preset = "paper"\n[vary]\n"robot.pb_m" = {start = 0.7, stop = 0.9, num = true}\n', "vary.robot.pb_m.num"),
+    ('preset = "paper"\n[vary]\n"robot.pb_m" = [0.8]\n[compute]\nmission = true\nmission_seed = -1\n',
+     "compute.mission_seed"),
+    ('preset = "paper"\n[vary]\n"design.weights" = [[0.4, 0.2, 0.4], [0.0, 0.0, 0.0]]\n', "design.weights"),
+    # issue 10 item 21: strict types in the sweep file's own keys
+    ('preset = "paper"\n[vary]\n"robot.pb_m" = [0.8]\n[compute]\nctll_step_N = true\n', "compute.ctll_step_N"),
+    ('preset = "paper"\n[vary]\n"robot.pb_m" = [0.8]\n[compute]\nmission = "no"\n', "compute.mission"),
+    ('preset = "paper"\n[vary]\n"robot.pb_m" = [0.8]\n[compute]\nmission_runs = 1.5\n', "compute.mission_runs"),
+    ('preset = "paper"\n[vary]\n"air.speed_mps" = [true]\n', "air.speed_mps"),
+    ('preset = 1\n[vary]\n"robot.pb_m" = [0.8]\n', "preset"),
+    ('preset = "paper"\n[vary]\n"robot.pb_m" = [0.8]\n[fixed]\n"robot.pb_m" = 0.9\n', "also in [fixed]"),
 ])
 def test_malformed_sweep_file_refused_before_work(tmp_path, capsys, text, needle):
     f = tmp_path / "bad.toml"
     f.write_text(text)
-    with pytest.raises(SweepError, match=None) as exc:
+    with pytest.raises(SweepError) as exc:
         load_sweep(f)
     assert needle in str(exc.value)
     out = tmp_path / "never"
     assert main(["sweep", str(f), "--out", str(out)]) == 2
-    assert needle in capsys.readouterr().err and not out.exists()
+    err = capsys.readouterr().err
+    assert needle in err and len(err.strip().splitlines()) == 1 and not out.exists()
 
 
+def test_range_values_include_stop():
+    from aircdpr.sweep import _values
+    assert _values("k", {"start": 0.7, "stop": 0.9, "step": 0.1}, "k") == pytest.approx([0.7, 0.8, 0.9], abs=1e-12)
+    assert _values("k", {"start": 1, "stop": 1, "num": 1}, "k") == [1.0]
+
+
+@pytest.mark.parametrize("address", ["tcp://127.0.0.1", "tcp://127.0.0.1:99999", "http//x:1", "a b:1", ":8786"])
+def test_malformed_scheduler_address_is_bad_input(tmp_path, capsys, address):
+    f = tmp_path / "s.toml"
+    f.write_text(SMALL)
+    t0 = time.perf_counter()
+    assert main(["sweep", str(f), "--out", str(tmp_path / "o"), "--scheduler", address]) == 2
+    err = capsys.readouterr().err
+    assert "--scheduler" in err and len(err.strip().splitlines()) == 1
+    assert time.perf_counter() - t0 < 5 and not (tmp_path / "o").exists()
+
+
+def test_unreachable_scheduler_fails_fast_in_one_line(tmp_path, capsys):
+    import socket
+    s = socket.socket()
+    s.bind(("127.0.0.1", 0))
+    port = s.getsockname()[1]
+    s.close()  # a free port: nothing listens there
+    f = tmp_path / "s.toml"
+    f.write_text(SMALL)
+    t0 = time.perf_counter()
+    assert main(["sweep", str(f), "--out", str(tmp_path / "o"), "--scheduler", f"tcp://127.0.0.1:{port}"]) == 1
+    err = capsys.readouterr().err
+    assert time.perf_counter() - t0 < 20
+    assert "no Dask scheduler reachable" in err and "Traceback" not in err and len(err.strip().splitlines()) == 1
+
+
+def test_identity_follows_the_resolved_parameters(tmp_path):
+    """Adding a value keeps every existing case's file and identity; editing the base config changes
+    the identity of exactly the cases it affects (here: all, and none when the edit is overridden)."""
+    a = _tiny(tmp_path, "[0.75, 0.8]")
+    b = _tiny(tmp_path, "[0.75, 0.8, 0.85]", name="more.toml")
+    assert b.identities[:2] == a.identities and b.cases[:2] == a.cases
+    assert [_case_path(tmp_path, c) for c in b.cases[:2]] == [_case_path(tmp_path, c) for c in a.cases]
+    cfg = tmp_path / "base.toml"
+    cfg.write_text('preset = "paper"\n[robot]\nspan_x_m = 4.0\n')
+    c1 = _tiny(tmp_path, "[0.75, 0.8]", base='config = "base.toml"', name="c.toml")
+    assert c1.identities == a.identities  # the same resolved parameters as the preset
+    cfg.write_text('preset = "paper"\n[robot]\nspan_x_m = 3.0\n')
+    c2 = _tiny(tmp_path, "[0.75, 0.8]", base='config = "base.toml"', name="c.toml")
+    assert set(c2.identities).isdisjoint(c1.identities)
+    f = tmp_path / "fixed.toml"
+    f.write_text(TINY.format(base='config = "base.toml"', values="[0.75, 0.8]") + '[fixed]\n"robot.span_x_m" = 4.0\n')
+    assert load_sweep(f).identities == a.identities  # the edit is overridden: nothing to recompute
+
+
+def _count(spec, out, client, **kw):
+    """run_sweep where a CacheWarning (a discarded file) would be an error."""
+    import warnings
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", CacheWarning)
+        return run_sweep(spec, out, client=client, **kw)
+
+
+def _geometry(params, compute):
+    """A case function of the parameters that is instant (the physics is in the slow tests)."""
+    return {"objective": params.robot.span_x_m * params.robot.pb_m}
+
+
+def test_reuse_only_matching_cases_fast(tmp_path, inproc):
+    """As the next test, with an instant case function: only new or changed cases are computed."""
+    out = tmp_path / "out"
+    a = _tiny(tmp_path, "[0.75]")
+    assert _count(a, out, inproc, evaluate=_geometry)["computed"] == 1
+    b = _tiny(tmp_path, "[0.75, 0.8, 0.85]", name="more.toml")
+    s = _count(b, out, inproc, evaluate=_geometry)
+    assert (s["computed"], s["skipped"]) == (2, 1)
+    cfg = tmp_path / "base.toml"
+    cfg.write_text('preset = "paper"\n[robot]\nspan_x_m = 3.0\n')
+    c = _tiny(tmp_path, "[0.75, 0.8, 0.85]", base='config = "base.toml"', name="c.toml")
+    s = _count(c, out, inproc, evaluate=_geometry)
+    assert (s["computed"], s["skipped"]) == (3, 0)
+    assert [r["result"]["objective"] for r in collect(c, out, evaluate=_geometry)[0]] == [3.0 * 0.75, 3.0 * 0.8, 3.0 * 0.85]
+
+
+@pytest.mark.slow
+def test_reuse_only_matching_cases(tmp_path, inproc):
+    """Adding a vary value computes only the new case; editing the base recomputes the affected
+    cases, and gives what a fresh run gives (issue 11 item 2)."""
+    out = tmp_path / "out"
+    a = _tiny(tmp_path, "[0.75]")
+    assert _count(a, out, inproc)["computed"] == 1
+    b = _tiny(tmp_path, "[0.75, 0.8]", name="more.toml")
+    s = _count(b, out, inproc)
+    assert (s["computed"], s["skipped"]) == (1, 1)
+    before = collect(b, out)[0]
+    cfg = tmp_path / "base.toml"
+    cfg.write_text('preset = "paper"\n[robot]\nspan_x_m = 3.0\n')
+    c = _tiny(tmp_path, "[0.75, 0.8]", base='config = "base.toml"', name="c.toml")
+    s = _count(c, out, inproc)
+    assert (s["computed"], s["skipped"]) == (2, 0)
+    results, ds = collect(c, out)
+    assert [r["result"] for r in results] == [r["result"] for r in run_serial(c)]  # what a fresh run gives
+    assert all(r["result"]["objective"] != q["result"]["objective"] for r, q in zip(results, before))
+    assert list(ds["case_identity"].values) == c.identities
+
+
+def _tamper(rec):
+    rec["result"]["objective"] += 0.1  # the checksum is left as it was
+    return rec
+
+
+CORRUPT = {
+    "empty list": lambda p: p.write_text("[]"),
+    "zero bytes": lambda p: p.write_bytes(b""),
+    "truncated": lambda p: p.write_text(p.read_text()[: len(p.read_text()) // 2]),
+    "tampered": lambda p: p.write_text(json.dumps(_tamper(json.loads(p.read_text())))),
+    "no result": lambda p: p.write_text(json.dumps({k: v for k, v in json.loads(p.read_text()).items() if k != "result"})),
+    "a directory": lambda p: (p.unlink(), p.mkdir()),
+}
+
+
+@pytest.mark.parametrize("variant", list(CORRUPT))
+def test_corrupt_case_file_is_recomputed_with_a_warning(tmp_path, inproc, variant):
+    out = tmp_path / "out"
+    spec = _tiny(tmp_path, "[0.8]")
+    run_sweep(spec, out, client=inproc, evaluate=_geometry)
+    good = collect(spec, out, evaluate=_geometry)[0][0]
+    assert good["result"]["objective"] == pytest.approx(4.0 * 0.8)  # span_x_m 4 m of the paper preset
+    path = _case_path(out, spec.cases[0])
+    CORRUPT[variant](path)
+    with pytest.warns(CacheWarning, match="discarded"):
+        stats = run_sweep(spec, out, client=inproc, evaluate=_geometry)
+    assert stats["computed"] == 1 and stats["skipped"] == 0
+    assert _strip(collect(spec, out, evaluate=_geometry)[0][0]) == _strip(good)
+
+
+def test_case_files_honour_the_umask(tmp_path, inproc):
+    old = os.umask(0o022)
+    try:
+        spec = _tiny(tmp_path, "[0.8]")
+        run_sweep(spec, tmp_path / "o", client=inproc, evaluate=_geometry)
+    finally:
+        os.umask(old)
+    assert _case_path(tmp_path / "o", spec.cases[0]).stat().st_mode & 0o777 == 0o644
+
+
+def _flaky(params, compute):
+    raise ValueError("this case is infeasible")
+
+
+def test_failed_case_recorded_and_retried_only_on_request(tmp_path, inproc):
+    spec = _tiny(tmp_path, "[0.8]")
+    s = run_sweep(spec, tmp_path / "o", client=inproc, evaluate=_flaky)
+    assert (s["computed"], s["failed"]) == (1, 1)
+    rec = collect(spec, tmp_path / "o", evaluate=_flaky)[0][0]
+    assert rec["status"] == "error" and "infeasible" in rec["error"]
+    assert run_sweep(spec, tmp_path / "o", client=inproc, evaluate=_flaky)["skipped"] == 1
+    assert run_sweep(spec, tmp_path / "o", client=inproc, evaluate=_flaky, retry_failed=True)["computed"] == 1
+    # a record of another case function never counts for this one
+    assert run_sweep(spec, tmp_path / "o", client=inproc)["computed"] == 1
+
+
+# ---------------------------------------------------------------- on real worker processes (slow)
+
+@pytest.mark.slow
+def test_parallel_equals_serial_and_rerun_computes_nothing(small, tmp_path, client):
+    serial = run_serial(small)
+    out = tmp_path / "out"
+    stats = run_sweep(small, out, client=client)
+    assert stats == {**stats, "total": 4, "computed": 4, "skipped": 0, "failed": 0, "unfinished": 0}
+    results, ds = collect(small, out)
+    assert [_strip(r) for r in results] == [_strip(r) for r in serial]
+    assert ds["objective"].dims == ("air_speed_mps", "robot_pb_m") and ds["objective"].shape == (2, 2)
+    again = run_sweep(small, out, client=client)
+    assert again["computed"] == 0 and again["skipped"] == 4
+
+
+@pytest.mark.slow
+def test_killed_worker_still_gives_every_case(small, tmp_path):
+    c, cluster = _local()
+    killed = []
+    try:
+        def kill_one(i, res):
+            if not killed:
+                pid = sorted(c.run(os.getpid).values())[0]
+                os.kill(pid, signal.SIGKILL)
+                killed.append(pid)
+        stats = run_sweep(small, tmp_path / "out", client=c, on_result=kill_one)
+    finally:
+        c.close()
+        cluster.close()
+    assert killed and stats["computed"] == 4 and stats["failed"] == 0
+    results, _ = collect(small, tmp_path / "out")
+    assert all(r["status"] == "ok" for r in results)
+    assert [r["result"] for r in results] == [r["result"] for r in run_serial(small)]
+
+
+@pytest.mark.slow
+def test_failing_case_is_recorded_and_the_sweep_goes_on(tmp_path, client):
+    f = tmp_path / "fail.toml"
+    f.write_text('preset = "paper"\n[vary]\n"design.reference_center_m" = [[4.6, 0.0, 3.1], [9.0, 0.0, 3.1]]\n'
+                 '[compute]\nctll_step_N = 750.0\n')
+    spec = load_sweep(f)
+    stats = run_sweep(spec, tmp_path / "o", client=client)
+    assert stats["computed"] == 2 and stats["failed"] == 1
+    results, ds = collect(spec, tmp_path / "o")
+    assert [r["status"] for r in results] == ["ok", "error"]
+    assert "reference" in results[1]["error"] or "center" in results[1]["error"]
+    assert np.isnan(ds["objective"].values[1]) and ds["status"].values[1] == "error"
+    again = run_sweep(spec, tmp_path / "o", client=client)
+    assert again["skipped"] == 2  # a case failure is a result: kept
+    assert run_sweep(spec, tmp_path / "o", client=client, retry_failed=True)["computed"] == 1
+
+
+@pytest.mark.slow
 def test_sweep_cli_example_and_outputs(tmp_path, capsys):
     assert main(["sweep", "--example"]) == 0
     printed = capsys.readouterr().out
@@ -123,15 +342,17 @@ def test_sweep_cli_example_and_outputs(tmp_path, capsys):
     f.write_text(SMALL.replace('"robot.pb_m" = {start = 0.75, stop = 0.85, num = 2}', '"robot.pb_m" = [0.8]'))
     out = tmp_path / "res"
     assert main(["sweep", str(f), "--out", str(out), "--workers", "1"]) == 0
-    df = pd.read_csv(out / "sweep.csv")
-    assert len(df) == 2 and (df.status == "ok").all() and {"air_speed_mps", "robot_pb_m", "ctll_N"} <= set(df.columns)
+    df = pd.read_csv(out / "sweep.csv", keep_default_na=False)
+    assert len(df) == 2 and (df.status == "ok").all() and (df.error == "").all()
+    assert {"air_speed_mps", "robot_pb_m", "ctll_N", "error"} <= set(df.columns)
     ds = xr.open_dataset(out / "sweep.nc", engine="h5netcdf")
     assert ds["P_W"].attrs["units"] == "W"
     ds.close()
     assert (out / "figure_sweep.png").stat().st_size > 10_000
-    assert not list((out / "cases").glob(".*tmp"))
+    assert not list((out / "cases").glob(".*tmp")) and not list(out.glob(".staging-*"))
 
 
+@pytest.mark.slow
 def test_existing_scheduler_by_address_and_mission_column(tmp_path, client):
     f = tmp_path / "m.toml"
     f.write_text('preset = "paper"\n[vary]\n"robot.pb_m" = [0.8]\n[compute]\nctll_step_N = 750.0\n'
@@ -140,6 +361,131 @@ def test_existing_scheduler_by_address_and_mission_column(tmp_path, client):
     stats = run_sweep(spec, tmp_path / "o", scheduler=client.scheduler.address)  # no other change
     assert stats["computed"] == 1 and stats["failed"] == 0
     results, ds = collect(spec, tmp_path / "o")
-    assert 0.0 <= results[0]["mission_success_rate"] <= 1.0
-    assert results[0]["mission_success_rate"] == run_serial(spec)[0]["mission_success_rate"]  # seeded
+    assert 0.0 <= results[0]["result"]["mission_success_rate"] <= 1.0
+    assert results[0]["result"]["mission_success_rate"] == run_serial(spec)[0]["result"]["mission_success_rate"]
     assert "mission_success_rate" in ds
+
+
+KILL_SWEEP = '''preset = "paper"
+[vary]
+"air.speed_mps" = [60.0, 70.0, 80.0]
+"robot.pb_m" = [0.75, 0.8]
+[compute]
+ctll_step_N = 1500.0
+'''
+
+
+def _sweep_cli(file, out, *extra, timeout=240):
+    return subprocess.run([sys.executable, "-m", "aircdpr", "sweep", str(file), "--out", str(out), *extra],
+                          capture_output=True, text=True, timeout=timeout)
+
+
+@pytest.fixture(scope="module")
+def reference_sweep(tmp_path_factory):
+    """KILL_SWEEP run once without interruption (its sweep.nc is the reference)."""
+    d = tmp_path_factory.mktemp("reference")
+    (d / "s.toml").write_text(KILL_SWEEP)
+    r = _sweep_cli(d / "s.toml", d / "out")
+    assert r.returncode == 0, r.stderr
+    return d / "out"
+
+
+def _same_outputs(a: Path, b: Path) -> None:
+    """sweep.csv byte for byte; sweep.nc identical in every value and attribute but the sweep
+    file's path (the two runs read copies of the file in different folders)."""
+    assert (a / "sweep.csv").read_text() == (b / "sweep.csv").read_text()
+    with xr.open_dataset(a / "sweep.nc", engine="h5netcdf") as x, xr.open_dataset(b / "sweep.nc", engine="h5netcdf") as y:
+        x.attrs.pop("sweep_file")
+        y.attrs.pop("sweep_file")
+        xr.testing.assert_identical(x.load(), y.load())
+
+
+def _wait_for_cases(out: Path, n: int, proc, limit_s: float = 120) -> None:
+    t0 = time.monotonic()
+    while len(list((out / "cases").glob("case-*.json"))) < n:
+        assert proc.poll() is None, "the sweep ended before it could be interrupted"
+        assert time.monotonic() - t0 < limit_s, "no case finished in time"
+        time.sleep(0.05)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("sig", [signal.SIGKILL, signal.SIGINT])
+def test_killed_main_process_resumes_identically(tmp_path, reference_sweep, sig):
+    (tmp_path / "s.toml").write_text(KILL_SWEEP)
+    out = tmp_path / "out"
+    proc = subprocess.Popen([sys.executable, "-m", "aircdpr", "sweep", str(tmp_path / "s.toml"), "--out", str(out)],
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
+    try:
+        _wait_for_cases(out, 2, proc)
+        os.killpg(proc.pid, sig)  # the main process and its local workers
+        proc.wait(timeout=60)
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+            proc.wait()
+    done = len(list((out / "cases").glob("case-*.json")))
+    assert 2 <= done < 6
+    r = _sweep_cli(tmp_path / "s.toml", out)
+    assert r.returncode == 0, r.stderr
+    assert f"computed {6 - done}, skipped {done}" in r.stdout
+    _same_outputs(out, reference_sweep)
+
+
+def _start_scheduler(tmp: Path, port: int = 0):
+    """A loopback scheduler and 2 single-thread workers as separate processes: (procs, address)."""
+    sf = tmp / f"scheduler-{time.monotonic_ns()}.json"
+    sched = subprocess.Popen([sys.executable, "-m", "distributed.cli.dask_scheduler", "--host", "127.0.0.1",
+                              "--port", str(port), "--no-dashboard", "--scheduler-file", str(sf)],
+                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    procs = [sched]
+    t0 = time.monotonic()
+    while not sf.exists():
+        assert time.monotonic() - t0 < 30 and sched.poll() is None, "scheduler did not start"
+        time.sleep(0.05)
+    time.sleep(0.2)
+    address = json.loads(sf.read_text())["address"]
+    procs.append(subprocess.Popen([sys.executable, "-m", "distributed.cli.dask_worker", address, "--nworkers", "2",
+                                   "--nthreads", "1", "--no-dashboard", "--host", "127.0.0.1"],
+                                  stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True))
+    return procs, address
+
+
+def _stop(procs):
+    for p in procs:
+        if p.poll() is None:
+            with_group = p.args[2].endswith("dask_worker")
+            (os.killpg(p.pid, signal.SIGKILL) if with_group else p.kill())
+            p.wait(timeout=30)
+
+
+@pytest.mark.slow
+def test_lost_scheduler_stops_cleanly_and_the_rerun_completes(tmp_path, reference_sweep):
+    (tmp_path / "s.toml").write_text(KILL_SWEEP)
+    out = tmp_path / "out"
+    procs, address = _start_scheduler(tmp_path)
+    try:
+        proc = subprocess.Popen([sys.executable, "-m", "aircdpr", "sweep", str(tmp_path / "s.toml"), "--out", str(out),
+                                 "--scheduler", address], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        try:
+            _wait_for_cases(out, 2, proc)
+            procs[0].kill()  # the scheduler
+            stdout, stderr = proc.communicate(timeout=90)
+        finally:
+            if proc.poll() is None:
+                proc.kill()
+                proc.wait()
+    finally:
+        _stop(procs)
+    assert proc.returncode == 1
+    assert "lost the Dask scheduler" in stderr and "rerun the same command" in stderr
+    assert "Traceback" not in stderr and len(stderr.strip().splitlines()) <= 3, stderr
+    done = len(list((out / "cases").glob("case-*.json")))
+    assert 2 <= done < 6
+    procs, address = _start_scheduler(tmp_path)
+    try:
+        r = _sweep_cli(tmp_path / "s.toml", out, "--scheduler", address)
+    finally:
+        _stop(procs)
+    assert r.returncode == 0, r.stderr
+    assert f"computed {6 - done}, skipped {done}" in r.stdout  # every case computed once in the end
+    _same_outputs(out, reference_sweep)

@@ -404,10 +404,13 @@ def sweep_cmd(
     scheduler: Annotated[Optional[str], typer.Option("--scheduler", help="tcp://HOST:PORT of a running Dask scheduler (or $DASK_SCHEDULER_ADDRESS).")] = None,
     workers: Annotated[int, typer.Option("--workers", help="Local worker processes when no scheduler is given.")] = 2,
     example: Annotated[bool, typer.Option("--example", help="Print a commented example sweep file and exit.")] = False,
+    retry_failed: Annotated[bool, typer.Option("--retry-failed", help="Also recompute cases recorded as failed (an infrastructure failure is always retried).")] = False,
 ) -> None:
     """Design sweeps on Dask: one case (a full design evaluation) per task, resumable."""
+    import warnings
+
     from . import sweep as sw
-    from .report import write_sweep
+    from .report import staged_output, write_sweep
     if example:
         typer.echo(sw.EXAMPLE, nl=False)
         return
@@ -415,6 +418,10 @@ def sweep_cmd(
         raise UserError("FILE: a sweep file is required (aircdpr sweep --example prints one)")
     if workers < 1:
         raise UserError(f"--workers: need at least 1, got {workers}")
+    if out.exists() and not out.is_dir():
+        raise UserError(f"--out: {out} exists and is not a folder")
+    if scheduler is not None:
+        sw.check_address(scheduler)
     spec = sw.load_sweep(file)
     typer.echo(f"{len(spec.cases)} cases over {', '.join(f'{k} ({len(v)})' for k, v in spec.axes.items())}")
     t0 = time.perf_counter()
@@ -424,16 +431,33 @@ def sweep_cmd(
         print(f"[sweep] {s['done']}/{s['total']} cases, {s['failed']} failed, "
               f"{time.perf_counter() - t0:.0f} s elapsed, ~{eta:.0f} s left", file=sys.stderr, flush=True)
 
-    stats = sw.run_sweep(spec, out, scheduler=scheduler, workers=workers, progress=progress)
-    results, ds = sw.collect(spec, out)
-    files = write_sweep(results, ds, spec, out)
+    with warnings.catch_warnings(record=True) as caught:  # discarded case files: one line each
+        warnings.simplefilter("always", sw.CacheWarning)
+        try:
+            stats = sw.run_sweep(spec, out, scheduler=scheduler, workers=workers, progress=progress,
+                                 retry_failed=retry_failed)
+        except sw.SchedulerError as exc:
+            print(f"aircdpr: error: {exc}", file=sys.stderr)
+            raise typer.Exit(1) from None
+        finally:
+            for w in caught:
+                if issubclass(w.category, sw.CacheWarning):
+                    print(f"aircdpr: warning: {w.message}", file=sys.stderr)
+        results, ds = sw.collect(spec, out)
+    with staged_output(out) as stage:
+        files = write_sweep(results, ds, spec, stage)
     typer.echo(f"computed {stats['computed']}, skipped {stats['skipped']} (already done), failed {stats['failed']} "
                f"in {stats['seconds']:.1f} s")
     for key, path in files.items():
-        typer.echo(f"{key:>10s}: {path}")
-    if any(r["status"] != "ok" for r in results):
-        bad = [r for r in results if r["status"] != "ok"]
-        typer.echo(f"{len(bad)} case(s) failed; their errors are in sweep.csv and cases/", err=True)
+        typer.echo(f"{key:>10s}: {out / path.name}")
+    if stats["unfinished"]:
+        typer.echo(f"{stats['unfinished']} case(s) not finished (lost worker or cancelled task); rerun the same "
+                   "command to compute only those", err=True)
+    bad = [r for r in results if r["status"] == "error"]
+    if bad:
+        typer.echo(f"{len(bad)} case(s) failed; their errors are in sweep.csv and cases/ "
+                   "(--retry-failed recomputes them)", err=True)
+    if bad or stats["unfinished"]:
         raise typer.Exit(1)
 
 

@@ -17,10 +17,10 @@ Methods: ``exhaustive`` (every centre x every CTLL: the exact optimum of the dis
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import json
 import os
-import tempfile
 import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -34,7 +34,7 @@ from .workspace import (evaluate_points, interception_centers, interception_metr
 
 __all__ = ["DesignDatabase", "design_database", "database_key", "Objective", "objective",
            "DesignResult", "optimize", "exhaustive", "genetic", "nsga2", "topsis", "pareto_mask",
-           "sensitivity", "default_cache_dir"]
+           "sensitivity", "default_cache_dir", "CacheWarning", "atomic_write"]
 
 MODEL_VERSION = "1"  # bump when the physics changes: invalidates every cached database
 
@@ -80,12 +80,98 @@ class DesignDatabase:
         return int(k[0]), int(hit[0])
 
 
+class CacheWarning(UserWarning):
+    """A cache file (design database, sweep case) was unreadable or failed verification and is
+    recomputed; or the result could not be cached."""
+
+
+def atomic_write(path: Path, write) -> None:
+    """Write a file atomically: ``write(f)`` into a temporary file beside ``path``, fsync, rename.
+
+    The temporary name is unique per process and call, so concurrent writers of the same path do
+    not collide (the last rename wins, with a complete file either way). The file is created with
+    the umask's permissions, like any other file (mkstemp's 0600 would hide a shared cache from the
+    other users of its group)."""
+    path = Path(path)
+    tmp = path.with_name(f".{path.name}.{os.getpid()}-{os.urandom(4).hex()}.tmp")
+    try:
+        with open(tmp, "xb") as f:
+            write(f)
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        with contextlib.suppress(OSError):
+            tmp.unlink()
+        raise
+    with contextlib.suppress(OSError):  # the rename itself survives a crash once the folder is synced
+        fd = os.open(path.parent, os.O_RDONLY)
+        try:
+            os.fsync(fd)
+        finally:
+            os.close(fd)
+
+
+_DB_FIELDS = ("centers", "ctll", "E", "P", "valid", "failed_points")
+
+
+def _arrays_checksum(key: str, arrays: dict) -> str:
+    """SHA-256 of the key and every array's dtype, shape and bytes, in a fixed order."""
+    h = hashlib.sha256(key.encode())
+    for name in _DB_FIELDS:
+        a = np.ascontiguousarray(arrays[name])
+        h.update(f"{name}|{a.dtype.str}|{a.shape}|".encode())
+        h.update(a.tobytes())
+    return h.hexdigest()
+
+
+def _load_database(path: Path, key: str, levels: np.ndarray) -> DesignDatabase | None:
+    """The cached database at ``path``, or None (with a CacheWarning) when it is unreadable, of
+    another key, of the wrong shapes or fails its checksum; a bad file is removed."""
+    if not os.path.lexists(path):
+        return None
+    try:
+        if not path.is_file():
+            raise ValueError("not a regular file")
+        with np.load(path, allow_pickle=False) as z:
+            missing = [n for n in (*_DB_FIELDS, "key", "checksum") if n not in z.files]
+            if missing:
+                raise ValueError(f"missing field(s) {', '.join(missing)}")
+            arrays = {n: z[n] for n in _DB_FIELDS}
+            stored_key, checksum = str(z["key"]), str(z["checksum"])
+        if stored_key != key:
+            raise ValueError("the key inside does not match its name")
+        c, lv = arrays["centers"], arrays["ctll"]
+        K = levels.size
+        M = c.shape[0] if c.ndim == 2 else -1
+        if (c.shape != (M, 3) or lv.shape != (K,) or arrays["E"].shape != (K, M) or arrays["P"].shape != (K, M)
+                or arrays["valid"].shape != (K, M) or arrays["valid"].dtype != bool or arrays["failed_points"].shape != ()):
+            raise ValueError("arrays of the wrong shapes")
+        if not np.array_equal(lv, levels):
+            raise ValueError("CTLL levels differ from the key's")
+        if _arrays_checksum(key, arrays) != checksum:
+            raise ValueError("checksum mismatch (the file was altered)")
+    except Exception as exc:  # noqa: BLE001 - any unreadable cache file is recomputed, never trusted
+        warnings.warn(f"design database cache {path}: discarded ({type(exc).__name__}: {exc}); recomputing",
+                      CacheWarning, stacklevel=3)
+        with contextlib.suppress(OSError):
+            if path.is_dir() and not path.is_symlink():
+                path.rmdir()  # only an empty folder; anything else is the user's to remove
+            else:
+                path.unlink()
+        return None
+    return DesignDatabase(arrays["centers"], arrays["ctll"], arrays["E"], arrays["P"], arrays["valid"], key, True,
+                          int(arrays["failed_points"]))
+
+
 def design_database(params: Params, ctll_levels=None, cache_dir: Path | str | None = None,
                     use_cache: bool = True, progress=None, maps=None) -> DesignDatabase:
     """Build (or load from the cache) the design database from the workspace maps.
 
     One map per CTLL level (all 1368 grid points at once); E and P of a centre are the means over
-    its 24 points. Cached as ``<cache_dir>/designdb-<key>.npz``, written atomically.
+    its 24 points. Cached as ``<cache_dir>/designdb-<key>.npz`` with a checksum of its arrays,
+    written atomically; a cache file that cannot be read or verified is discarded (CacheWarning)
+    and recomputed.
     """
     params.require("robot", "rod_fit", "workspace", "analysis")
     levels = np.asarray(params.analysis.ctll_levels_N if ctll_levels is None else ctll_levels, float)
@@ -95,13 +181,12 @@ def design_database(params: Params, ctll_levels=None, cache_dir: Path | str | No
     key = database_key(params, levels)
     cache = Path(cache_dir) if cache_dir is not None else default_cache_dir()
     path = cache / f"designdb-{key}.npz"
-    if use_cache and path.exists():
-        with np.load(path) as z:
-            if str(z["key"]) == key:
-                if progress is not None:
-                    progress(levels.size)
-                return DesignDatabase(z["centers"], z["ctll"], z["E"], z["P"], z["valid"], key, True,
-                                      int(z["failed_points"]))
+    if use_cache:
+        db = _load_database(path, key, levels)
+        if db is not None:
+            if progress is not None:
+                progress(levels.size)
+            return db
     grid = workspace_grid(params)
     centers = interception_centers(params, grid)
     E = np.empty((levels.size, centers.shape[0]))
@@ -119,15 +204,13 @@ def design_database(params: Params, ctll_levels=None, cache_dir: Path | str | No
             progress(1)
     db = DesignDatabase(centers, levels, E, P, V, key, False, failed)
     if use_cache:
+        arrays = {"centers": centers, "ctll": levels, "E": E, "P": P, "valid": V,
+                  "failed_points": np.asarray(failed, np.int64)}
         try:
             cache.mkdir(parents=True, exist_ok=True)
-            fd, tmp = tempfile.mkstemp(dir=cache, suffix=".npz.tmp")
-            os.close(fd)
-            with open(tmp, "wb") as f:
-                np.savez(f, centers=centers, ctll=levels, E=E, P=P, valid=V, key=key, failed_points=failed)
-            os.replace(tmp, path)
+            atomic_write(path, lambda f: np.savez(f, key=key, checksum=_arrays_checksum(key, arrays), **arrays))
         except OSError as exc:  # an unwritable cache costs time, never the result
-            warnings.warn(f"design database not cached in {cache}: {exc}", stacklevel=2)
+            warnings.warn(f"design database not cached in {cache}: {exc}", CacheWarning, stacklevel=2)
     return db
 
 
@@ -147,13 +230,19 @@ class Objective:
         return l1 * np.asarray(E) / self.E_ref + l2 * np.asarray(P) / self.P_ref + l3 * self.S_ref / np.asarray(S)
 
 
+def check_weights(weights) -> tuple[float, float, float]:
+    """The objective's weights as floats, or ValueError: three weights >= 0 with a positive sum."""
+    w = tuple(float(x) for x in weights)
+    if len(w) != 3 or min(w) < 0 or sum(w) <= 0:
+        raise ValueError(f"design.weights: need three weights >= 0 with a positive sum, got {list(w)}")
+    return w  # type: ignore[return-value]
+
+
 def objective(params: Params, weights=None, reference_center=None, reference_ctll=None) -> Objective:
     """The objective with E*, P* computed at the reference design with the same model."""
     params.require("design")
     d = params.design
-    w = tuple(float(x) for x in (d.weights if weights is None else weights))
-    if len(w) != 3 or min(w) < 0 or sum(w) <= 0:
-        raise ValueError(f"weights: need three weights >= 0 with a positive sum, got {w}")
+    w = check_weights(d.weights if weights is None else weights)
     c = tuple(float(x) for x in (d.reference_center_m if reference_center is None else reference_center))
     ctll = float(d.reference_ctll_N if reference_ctll is None else reference_ctll)
     r = evaluate_points(interception_space(c, params), ctll, params)

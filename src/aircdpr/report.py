@@ -20,40 +20,117 @@ import numpy as np  # noqa: E402
 
 from . import cable_study  # noqa: E402
 from .cable import cable_profile  # noqa: E402
+from .design import atomic_write  # noqa: E402
 from .params import Params  # noqa: E402
 
-__all__ = ["reproduce_cable", "figure_cable_configurations", "figure_model_comparison", "write_json"]
+__all__ = ["reproduce_cable", "figure_cable_configurations", "figure_model_comparison", "write_json",
+           "staged_output", "clean_staging"]
 
 plt.rcParams.update({"font.family": "serif", "font.size": 9, "axes.grid": True, "grid.alpha": 0.3,
                      "savefig.dpi": 150, "figure.dpi": 100})
 
 
+_STAGE = ".staging-"
+
+
+def _pid_alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:  # someone else's live process
+        return True
+    return True
+
+
+def _finish_swap(out: Path, stage: Path) -> None:
+    """Move every entry named in ``stage``'s manifest into ``out``, the old entry of that name first
+    into a backup folder; on a failure put everything back as it was. Idempotent, so a swap cut
+    short by a crash is completed by the next run (its staged set was complete: the manifest is
+    written only after the step succeeded)."""
+    names = json.loads((stage / ".manifest").read_text())
+    backup = stage / ".replaced"
+    backup.mkdir(exist_ok=True)
+    moved: list[str] = []
+    try:
+        for name in names:
+            new, target = stage / name, out / name
+            if not os.path.lexists(new):
+                continue  # moved in before a crash
+            if os.path.lexists(target):
+                os.replace(target, backup / name)
+            os.replace(new, target)
+            moved.append(name)
+    except OSError:
+        for name in names:  # all or nothing: the old set comes back
+            with contextlib.suppress(OSError):
+                if name in moved:
+                    os.replace(out / name, stage / name)
+                if os.path.lexists(backup / name) and not os.path.lexists(out / name):
+                    os.replace(backup / name, out / name)
+        raise
+    shutil.rmtree(stage, ignore_errors=True)
+
+
+def clean_staging(out: Path) -> None:
+    """Remove staging folders under ``out`` left by processes that died (their pid is in the
+    folder's name, the host in its ``.owner`` file); complete a swap a crash cut short."""
+    host = os.uname().nodename
+    for stage in Path(out).glob(f"{_STAGE}*"):
+        try:
+            owner = json.loads((stage / ".owner").read_text())
+            if owner.get("host") != host or _pid_alive(int(owner["pid"])):
+                continue
+        except (OSError, ValueError, KeyError, TypeError):
+            continue  # not ours to judge
+        if (stage / ".manifest").exists():
+            with contextlib.suppress(OSError, ValueError):
+                _finish_swap(Path(out), stage)
+        shutil.rmtree(stage, ignore_errors=True)
+
+
 @contextlib.contextmanager
 def staged_output(out: Path):
-    """Write a step's files into a hidden staging folder under ``out`` and move them into place
-    only when the whole step succeeded, so a failure never leaves a partial set looking complete."""
+    """Write a step's files into a hidden staging folder under ``out``; only when the whole step
+    succeeded, replace the entries of those names in ``out`` together (rename each old one aside,
+    then the new one in; on a failed rename the old set is put back). A failure never leaves a
+    partial or mixed set, nor an ``out`` folder it created; stale staging folders of dead
+    processes are cleaned first."""
     out = Path(out)
+    created = []
+    for d in [out, *out.parents]:
+        if d.exists():
+            break
+        created.append(d)
     out.mkdir(parents=True, exist_ok=True)
-    stage = Path(tempfile.mkdtemp(prefix=".staging-", dir=out))
+    clean_staging(out)
+    stage = Path(tempfile.mkdtemp(prefix=f"{_STAGE}{os.getpid()}-", dir=out))
+    os.chmod(stage, 0o777 & ~_umask())
+    (stage / ".owner").write_text(json.dumps({"pid": os.getpid(), "host": os.uname().nodename}))
     try:
         yield stage
+        names = sorted(f.name for f in stage.iterdir() if f.name not in (".owner", ".manifest", ".replaced"))
+        write_json(stage / ".manifest", names)
+        _finish_swap(out, stage)
     except BaseException:
-        shutil.rmtree(stage, ignore_errors=True)
+        if not any((stage / ".replaced").glob("*")):  # else old files are in it: the next run restores them
+            shutil.rmtree(stage, ignore_errors=True)
+        for d in created:  # folders this step made and left empty
+            with contextlib.suppress(OSError):
+                d.rmdir()
         raise
-    for f in sorted(stage.iterdir()):
-        target = out / f.name
-        if target.is_dir() and not target.is_symlink():
-            shutil.rmtree(target)  # a folder of an earlier run is replaced whole
-        os.replace(f, target)
-    stage.rmdir()
+
+
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
 
 
 def write_json(path: Path, obj) -> None:
-    """Write JSON atomically (a temporary file renamed into place)."""
-    path = Path(path)
-    tmp = path.with_suffix(path.suffix + ".tmp")
-    tmp.write_text(json.dumps(obj, indent=2, default=_jsonable))
-    tmp.replace(path)
+    """Write JSON atomically (a temporary file, fsynced, renamed into place)."""
+    text = json.dumps(obj, indent=2, default=_jsonable).encode()
+    atomic_write(Path(path), lambda f: f.write(text))
 
 
 def _jsonable(x):
@@ -509,14 +586,18 @@ def figure_mission_success(rows: list[dict], path: Path) -> None:
 # ---------------------------------------------------------------- sweeps
 
 def sweep_frame(results: list[dict], spec):
+    """One row per case: its swept values, status, the optimum's fields and the error (empty when ok)."""
     import pandas as pd
+    fields = ["ctll_N", "cx_m", "cy_m", "cz_m", "objective", "E_m", "P_W", "S_m"]
+    if spec.compute["mission"]:
+        fields.append("mission_success_rate")
     rows = []
     for r in results:
-        row = {k.replace(".", "_"): v for k, v in r["case"].items()}
-        for k in ("status", "ctll_N", "cx_m", "cy_m", "cz_m", "objective", "E_m", "P_W", "S_m",
-                  "mission_success_rate", "error"):
-            if k in r or k in ("status",):
-                row[k] = r.get(k)
+        row = {k.replace(".", "_"): (json.dumps(v) if isinstance(v, (list, dict)) else v) for k, v in r["case"].items()}
+        row["status"] = r["status"]
+        res = r.get("result") or {}
+        row.update({k: res.get(k, np.nan) for k in fields})
+        row["error"] = r.get("error") or ""
         rows.append(row)
     return pd.DataFrame(rows)
 

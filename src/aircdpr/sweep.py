@@ -13,34 +13,57 @@ Special swept keys, besides any dotted parameter key (``robot.pb_m``, ``robot.sp
   216.65 K above, to 20 km; rho = p/(287.05 T)). 3000 m gives 0.9093 kg/m^3 (Table 3: 0.9096);
 * ``cable.diameter_m``: also sets ``cable.area_m2 = pi D^2/4`` unless the area is set too.
 
-Nothing is lost: every finished case is written to ``DIR/cases/<id>.json`` atomically as it
-completes; a rerun computes only the missing cases; a case that raises is recorded with its error
-and the sweep goes on; a worker that dies has its tasks retried by Dask.
+Nothing is lost and nothing stale is reused:
+
+* every case's parameters are built and validated when the file is read, before any work;
+* a case's identity is the hash of its fully resolved parameters, what is computed and the model
+  version; its file ``DIR/cases/case-<label>.json`` (the label hashes only the swept values, so
+  adding a value to a vary list renames nothing) records the identity and a checksum, and is reused
+  only when both match; an unreadable or altered file is discarded with a warning;
+* a case whose evaluation raises (bad physics, an infeasible reference design) is recorded with
+  its error (``--retry-failed`` recomputes those); an infrastructure failure (a lost worker or
+  scheduler, a cancelled task) is not a result: nothing is written and the next run retries it;
+* each task carries only its own case, and at most ``window`` tasks are in flight, so the main
+  process stays flat however many cases there are.
 """
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import itertools
 import json
+import logging
 import math
 import os
+import re
 import time
 import traceback
+import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any, Callable, Optional, Union
 
 import numpy as np
+from pydantic import BaseModel, ConfigDict, StrictBool, StrictFloat, StrictInt, ValidationError
 
+from . import __version__
+from .design import MODEL_VERSION, CacheWarning, atomic_write, check_weights
 from .params import ParameterError, Params, load_params, read_toml
 
-__all__ = ["SweepSpec", "load_sweep", "isa_density", "case_params", "evaluate_case", "run_sweep",
-           "run_serial", "collect", "EXAMPLE", "SweepError"]
+__all__ = ["SweepSpec", "load_sweep", "isa_density", "case_params", "case_identity", "evaluate_case",
+           "run_sweep", "run_serial", "collect", "EXAMPLE", "SweepError", "SchedulerError", "MAX_CASES"]
+
+CASE_FORMAT = "aircdpr-sweep-case/2"
+MAX_CASES = 1_000_000  # a sweep file asking for more is a typo, not a plan
 
 
 class SweepError(ValueError):
-    """A malformed sweep file; the message names the key."""
+    """A malformed sweep file or option; the message names the key (exit status 2)."""
+
+
+class SchedulerError(RuntimeError):
+    """The Dask scheduler cannot be reached or was lost mid-run (exit status 1: not the input's fault)."""
 
 
 EXAMPLE = '''# aircdpr sweep file: `aircdpr sweep THIS.toml --out sweep-results`
@@ -48,7 +71,7 @@ EXAMPLE = '''# aircdpr sweep file: `aircdpr sweep THIS.toml --out sweep-results`
 
 preset = "paper"            # base parameters; or: config = "my-design.toml"
 
-[vary]                      # lists, or ranges {start, stop, num} (stop included)
+[vary]                      # lists, or ranges {start, stop, num} / {start, stop, step} (stop included)
 "air.speed_mps" = [60.0, 100.0]                    # carrier airspeed v [m/s] -> V_w = (-v, 0, 0)
 "robot.pb_m" = {start = 0.7, stop = 0.9, num = 2}  # |PB| [m]
 # "altitude_m" = [0.0, 3000.0, 6000.0]             # -> air density from the ISA model
@@ -66,14 +89,59 @@ mission_seed = 0
 '''
 
 _TOP_KEYS = {"preset", "config", "vary", "fixed", "compute"}
-_COMPUTE_DEFAULTS = {"ctll_step_N": None, "mission": False, "mission_runs": 200, "mission_seed": 0}
 SPECIAL = {"air.speed_mps", "altitude_m"}
+
+
+def _finite(v: float) -> float:
+    if not math.isfinite(v):
+        raise ValueError("must be a finite number")
+    return v
+
+
+class _Compute(BaseModel):
+    """[compute] with strict types: ``true`` is not a number, ``"no"`` is not a boolean."""
+
+    model_config = ConfigDict(extra="forbid", strict=True)
+    ctll_step_N: Optional[Union[StrictInt, StrictFloat]] = None
+    mission: StrictBool = False
+    mission_runs: StrictInt = 200
+    mission_seed: StrictInt = 0
+
+
+class _Range(BaseModel):
+    model_config = ConfigDict(extra="forbid", strict=True)
+    start: Union[StrictInt, StrictFloat]
+    stop: Union[StrictInt, StrictFloat]
+    num: Optional[StrictInt] = None
+    step: Optional[Union[StrictInt, StrictFloat]] = None
+
+
+def _strict(model, data: dict, where: str):
+    """Validate ``data`` with ``model``, or SweepError naming the first bad key and its value."""
+    try:
+        return model.model_validate(data)
+    except ValidationError as exc:
+        err = exc.errors()[0]
+        key = next((str(p) for p in err["loc"] if isinstance(p, str)), "")
+        if err["type"] == "extra_forbidden":
+            allowed = ", ".join(model.model_fields)
+            raise SweepError(f"{where}.{key}: unknown key (allowed: {allowed})") from None
+        if err["type"] == "missing":
+            raise SweepError(f"{where}.{key}: missing") from None
+        kind = {"bool_type": "true or false", "int_type": "a whole number"}.get(err["type"], "a number")
+        raise SweepError(f"{where}.{key}: must be {kind}, got {json.dumps(err.get('input'), default=str)}") from None
+
+
+def _number(x: Any) -> bool:
+    return isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x)
 
 
 def isa_density(altitude_m: float) -> float:
     """Air density [kg/m^3] of the International Standard Atmosphere, 0-20 km."""
+    if not _number(altitude_m):
+        raise ValueError(f"altitude_m: must be a finite number, got {json.dumps(altitude_m, default=str)}")
     h = float(altitude_m)
-    if not math.isfinite(h) or h < 0 or h > 20000:
+    if h < 0 or h > 20000:
         raise ValueError(f"altitude_m: the ISA model here covers 0-20000 m, got {altitude_m}")
     R, g0 = 287.05, 9.80665
     if h <= 11000:
@@ -87,7 +155,8 @@ def isa_density(altitude_m: float) -> float:
 
 @dataclass(frozen=True)
 class SweepSpec:
-    """A validated sweep: base, swept axes (ordered), fixed overrides, compute settings."""
+    """A validated sweep: base, swept axes (ordered), fixed overrides, compute settings, and per
+    case its swept values and identity (the hash of what it computes)."""
 
     source: str
     preset: str | None
@@ -96,32 +165,42 @@ class SweepSpec:
     fixed: dict[str, Any]
     compute: dict[str, Any]
     cases: list[dict] = field(default_factory=list)
+    identities: list[str] = field(default_factory=list)
 
     @property
     def shape(self) -> tuple[int, ...]:
         return tuple(len(v) for v in self.axes.values())
 
 
-def _values(key: str, spec) -> list:
+def _values(key: str, spec, where: str) -> list:
+    """The values of one swept axis: a list, or a range table (stop included)."""
     if isinstance(spec, list):
         if not spec:
-            raise SweepError(f"vary.{key}: empty list")
+            raise SweepError(f"{where}: empty list")
         return list(spec)
-    if isinstance(spec, dict):
-        extra = set(spec) - {"start", "stop", "num", "step"}
-        if extra or "start" not in spec or "stop" not in spec or ("num" in spec) == ("step" in spec):
-            raise SweepError(f"vary.{key}: a range is {{start, stop, num}} or {{start, stop, step}}")
-        a, b = float(spec["start"]), float(spec["stop"])
-        if "num" in spec:
-            n = spec["num"]
-            if not isinstance(n, int) or n < 1:
-                raise SweepError(f"vary.{key}.num: must be a whole number >= 1")
-            return [float(x) for x in np.linspace(a, b, n)]
-        step = float(spec["step"])
-        if step <= 0:
-            raise SweepError(f"vary.{key}.step: must be > 0")
-        return [float(x) for x in np.arange(a, b + step * 1e-9, step)]
-    raise SweepError(f"vary.{key}: expected a list or a range table, got {type(spec).__name__}")
+    if not isinstance(spec, dict):
+        raise SweepError(f"{where}: expected a list or a range table, got {json.dumps(spec, default=str)}")
+    r = _strict(_Range, spec, where)
+    if (r.num is None) == (r.step is None):
+        raise SweepError(f"{where}: a range is {{start, stop, num}} or {{start, stop, step}}")
+    for name in ("start", "stop", "step"):
+        v = getattr(r, name)
+        if v is not None and not math.isfinite(v):
+            raise SweepError(f"{where}.{name}: must be a finite number, got {v}")
+    a, b = float(r.start), float(r.stop)
+    if r.num is not None:
+        if not 1 <= r.num <= MAX_CASES:
+            raise SweepError(f"{where}.num: must be a whole number in 1..{MAX_CASES}, got {r.num}")
+        return [float(x) for x in np.linspace(a, b, r.num)]
+    step = float(r.step)
+    if step <= 0:
+        raise SweepError(f"{where}.step: must be > 0, got {r.step}")
+    count = math.floor((b - a) / step * (1 + 1e-12) + 1e-9) + 1
+    if count < 1:
+        raise SweepError(f"{where}: the range from {r.start} to {r.stop} in steps of {r.step} has no values")
+    if count > MAX_CASES:
+        raise SweepError(f"{where}: the range has {count} values (at most {MAX_CASES})")
+    return [float(a + k * step) for k in range(count)]
 
 
 def case_overrides(case: dict[str, Any], fixed: dict[str, Any]) -> dict[str, Any]:
@@ -129,13 +208,14 @@ def case_overrides(case: dict[str, Any], fixed: dict[str, Any]) -> dict[str, Any
     out = dict(fixed)
     for key, value in case.items():
         if key == "air.speed_mps":
-            v = float(value)
-            if not math.isfinite(v) or v < 0:
-                raise ValueError(f"air.speed_mps: must be >= 0, got {value}")
-            out["air.velocity_mps"] = [-v, 0.0, 0.0]
+            if not _number(value) or value < 0:
+                raise ValueError(f"air.speed_mps: must be a finite number >= 0, got {json.dumps(value, default=str)}")
+            out["air.velocity_mps"] = [-float(value), 0.0, 0.0]
         elif key == "altitude_m":
             out["air.density_kg_m3"] = isa_density(value)
         elif key == "cable.diameter_m":
+            if not _number(value) or value <= 0:
+                raise ValueError(f"cable.diameter_m: must be a finite number > 0, got {json.dumps(value, default=str)}")
             out[key] = value
             if "cable.area_m2" not in case and "cable.area_m2" not in fixed:
                 out["cable.area_m2"] = math.pi * float(value) ** 2 / 4
@@ -149,176 +229,351 @@ def case_params(spec: SweepSpec, case: dict[str, Any]) -> Params:
     return load_params(spec.preset or "paper", spec.config, case_overrides(case, spec.fixed))
 
 
+def ctll_levels(params: Params, compute: dict[str, Any]) -> list[float]:
+    """The CTLL levels of a case's design database: the preset's, or 0, step, ... up to its
+    highest level (the reference CTLL always included)."""
+    step = compute["ctll_step_N"]
+    if step is None:
+        return [float(x) for x in params.analysis.ctll_levels_N]
+    top = max(params.analysis.ctll_levels_N)
+    return sorted({float(x) for x in np.round(np.arange(0.0, top + 1e-9, step), 9)}
+                  | {float(params.design.reference_ctll_N)})
+
+
+def _resolved_compute(params: Params, compute: dict[str, Any]) -> dict[str, Any]:
+    """What a case computes, resolved: the levels themselves; mission settings only if it runs."""
+    out = {"ctll_levels_N": ctll_levels(params, compute), "mission": bool(compute["mission"])}
+    if compute["mission"]:
+        out.update(mission_runs=int(compute["mission_runs"]), mission_seed=int(compute["mission_seed"]))
+    return out
+
+
+def case_identity(params: Params, compute: dict[str, Any]) -> str:
+    """Identity of a case: SHA-256 of its fully resolved parameters, what it computes and the
+    package and model versions. Equal identity, equal result."""
+    blob = json.dumps({"params": params.model_dump(mode="json"), "compute": _resolved_compute(params, compute),
+                       "version": [__version__, MODEL_VERSION]}, sort_keys=True)
+    return hashlib.sha256(blob.encode()).hexdigest()
+
+
+def case_label(case: dict[str, Any]) -> str:
+    """File label of a case: a hash of its swept values only (stable when an axis gains values)."""
+    return hashlib.sha256(json.dumps(case, sort_keys=True).encode()).hexdigest()[:16]
+
+
 def load_sweep(path: str | Path) -> SweepSpec:
     """Read and validate a sweep file: every case's parameters are built and validated here, so a
-    malformed file is refused before any work starts."""
+    malformed file is refused (SweepError naming the key) before any work starts."""
     path = Path(path)
     tree = read_toml(path, SweepError)
     unknown = set(tree) - _TOP_KEYS
     if unknown:
         raise SweepError(f"{path}: unknown key(s) {', '.join(sorted(unknown))} (allowed: {', '.join(sorted(_TOP_KEYS))})")
+    for key in ("preset", "config"):
+        if key in tree and not isinstance(tree[key], str):
+            raise SweepError(f"{path}: {key}: must be a string, got {json.dumps(tree[key], default=str)}")
     vary = tree.get("vary", {})
     if not isinstance(vary, dict) or not vary:
         raise SweepError(f"{path}: [vary] must name at least one parameter")
-    compute = dict(_COMPUTE_DEFAULTS)
-    bad = set(tree.get("compute", {})) - set(_COMPUTE_DEFAULTS)
-    if bad:
-        raise SweepError(f"{path}: compute.{sorted(bad)[0]}: unknown key (allowed: {', '.join(_COMPUTE_DEFAULTS)})")
-    compute.update(tree.get("compute", {}))
-    if compute["ctll_step_N"] is not None and not (isinstance(compute["ctll_step_N"], (int, float)) and compute["ctll_step_N"] > 0):
-        raise SweepError(f"{path}: compute.ctll_step_N: must be a number > 0")
-    if not isinstance(compute["mission_runs"], int) or compute["mission_runs"] < 1:
-        raise SweepError(f"{path}: compute.mission_runs: must be a whole number >= 1")
+    compute_tree = tree.get("compute", {})
+    if not isinstance(compute_tree, dict):
+        raise SweepError(f"{path}: [compute] must be a table")
+    c = _strict(_Compute, compute_tree, f"{path}: compute")
+    if c.ctll_step_N is not None and (not math.isfinite(c.ctll_step_N) or c.ctll_step_N <= 0):
+        raise SweepError(f"{path}: compute.ctll_step_N: must be a finite number > 0, got {c.ctll_step_N}")
+    if not 1 <= c.mission_runs <= 10**7:
+        raise SweepError(f"{path}: compute.mission_runs: must be a whole number in 1..10000000, got {c.mission_runs}")
+    if c.mission_seed < 0:
+        raise SweepError(f"{path}: compute.mission_seed: must be a whole number >= 0, got {c.mission_seed}")
+    compute = c.model_dump()
     fixed = tree.get("fixed", {})
     if not isinstance(fixed, dict):
         raise SweepError(f"{path}: [fixed] must be a table of dotted keys")
+    both = sorted(set(fixed) & set(vary))
+    if both:
+        raise SweepError(f"{path}: vary.{both[0]}: also in [fixed]; give it in one place")
     config = tree.get("config")
     if config is not None:
         config = str((path.parent / config).resolve()) if not Path(config).is_absolute() else config
-    axes = {k: _values(k, v) for k, v in vary.items()}
+    axes = {k: _values(k, v, f"{path}: vary.{k}") for k, v in vary.items()}
+    n = math.prod(len(v) for v in axes.values())
+    if n > MAX_CASES:
+        raise SweepError(f"{path}: [vary] gives {n} cases (at most {MAX_CASES})")
     spec = SweepSpec(str(path), tree.get("preset"), config, axes, fixed, compute)
-    cases = [dict(zip(axes, combo)) for combo in itertools.product(*axes.values())]
-    for case in cases:
+    cases, identities = [], []
+    for combo in itertools.product(*axes.values()):
+        case = dict(zip(axes, combo))
         try:
-            case_params(spec, case).require("robot", "rod_fit", "workspace", "analysis", "design")
+            p = case_params(spec, case).require("robot", "rod_fit", "workspace", "analysis", "design")
+            if compute["mission"]:
+                p.require("mission")
+            check_weights(p.design.weights)
         except (ParameterError, ValueError) as exc:
-            raise SweepError(f"{path}: case {case}: {exc}") from None
-    return SweepSpec(spec.source, spec.preset, spec.config, axes, fixed, compute, cases)
+            raise SweepError(f"{path}: case {json.dumps(case)}: {exc}") from None
+        cases.append(case)
+        identities.append(case_identity(p, compute))
+    return SweepSpec(spec.source, spec.preset, spec.config, axes, fixed, compute, cases, identities)
 
 
-def case_id(spec: SweepSpec, case: dict[str, Any]) -> str:
-    """Stable id of a case: its values, the fixed overrides, the base and the compute settings."""
-    blob = json.dumps({"case": case, "fixed": spec.fixed, "preset": spec.preset, "config": spec.config,
-                       "compute": spec.compute}, sort_keys=True, default=str)
-    return hashlib.sha256(blob.encode()).hexdigest()[:16]
-
-
-def evaluate_case(spec: SweepSpec, case: dict[str, Any]) -> dict:
+def evaluate_case(params: Params, compute: dict[str, Any]) -> dict:
     """One full design evaluation: design database, exhaustive optimum, optional mission success.
 
     Pure: same input, same output, wherever it runs (no cache, seeded mission)."""
     from . import design
-    t0 = time.perf_counter()
-    p = case_params(spec, case)
-    step = spec.compute["ctll_step_N"]
-    levels = list(p.analysis.ctll_levels_N) if step is None else \
-        sorted({float(x) for x in np.round(np.arange(0.0, max(p.analysis.ctll_levels_N) + 1e-9, step), 9)}
-               | {float(p.design.reference_ctll_N)})
-    db = design.design_database(p, levels, use_cache=False)
-    obj = design.objective(p)
+    db = design.design_database(params, ctll_levels(params, compute), use_cache=False)
+    obj = design.objective(params)
     res = design.exhaustive(db, obj, top_k=10)
-    out = {"status": "ok", "case": case, "ctll_N": res.ctll_N, "cx_m": float(res.center_m[0]),
-           "cy_m": float(res.center_m[1]), "cz_m": float(res.center_m[2]), "objective": res.objective,
-           "E_m": res.E_m, "P_W": res.P_W, "S_m": res.S_m, "E_ref_m": obj.E_ref, "P_ref_W": obj.P_ref,
-           "failed_points": db.failed_points, "top10_spread_pct": res.info["top10_spread_pct"]}
-    if spec.compute["mission"]:
+    out = {"ctll_N": res.ctll_N, "cx_m": float(res.center_m[0]), "cy_m": float(res.center_m[1]),
+           "cz_m": float(res.center_m[2]), "objective": res.objective, "E_m": res.E_m, "P_W": res.P_W,
+           "S_m": res.S_m, "E_ref_m": obj.E_ref, "P_ref_W": obj.P_ref, "failed_points": db.failed_points,
+           "top10_spread_pct": res.info["top10_spread_pct"]}
+    if compute["mission"]:
         from . import mission
-        d = mission.recovery_design(p, res.center_m, res.ctll_N, "optimal")
-        mc = mission.monte_carlo(d, mission.scenario_from_params(p), int(spec.compute["mission_runs"]),
-                                 int(spec.compute["mission_seed"]))
+        d = mission.recovery_design(params, res.center_m, res.ctll_N, "optimal")
+        mc = mission.monte_carlo(d, mission.scenario_from_params(params), int(compute["mission_runs"]),
+                                 int(compute["mission_seed"]))
         out["mission_success_rate"] = mc.success_rate
-    out["seconds"] = time.perf_counter() - t0
     return out
 
 
-def _safe_case(spec: SweepSpec, case: dict[str, Any]) -> dict:
-    """evaluate_case that records an error instead of raising (a failed case must not stop a sweep)."""
+def _evaluator_name(evaluate: Callable) -> str:
+    return f"{evaluate.__module__}.{evaluate.__qualname__}"
+
+
+def _run_case(evaluate: Callable, params: Params, compute: dict, case: dict, identity: str) -> dict:
+    """A case's record (runs on a worker). A failure of the case itself is recorded; a
+    MemoryError or OSError is the machine's, not the case's: it propagates and is retried."""
+    t0 = time.perf_counter()
     try:
-        return evaluate_case(spec, case)
+        res, status, error = evaluate(params, compute), "ok", None
+        tb = None
+    except (MemoryError, OSError):
+        raise
     except Exception as exc:  # noqa: BLE001 - any failure of one case is data for the sweep
-        return {"status": "error", "case": case, "error": f"{type(exc).__name__}: {exc}",
-                "traceback": traceback.format_exc(limit=5)}
+        res, status, error, tb = None, "error", f"{type(exc).__name__}: {exc}", traceback.format_exc(limit=5)
+    rec = {"format": CASE_FORMAT, "identity": identity, "evaluator": _evaluator_name(evaluate), "case": case,
+           "status": status, "result": res, "error": error, "traceback": tb,
+           "seconds": time.perf_counter() - t0}
+    # a JSON round trip here, so the record the main process writes is the one it later reads
+    return json.loads(json.dumps(rec, default=float))
 
 
-def _write_atomic(path: Path, obj: dict) -> None:
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    tmp.write_text(json.dumps(obj, indent=1, default=float))
-    os.replace(tmp, path)
+def _checksum(rec: dict) -> str:
+    body = {k: v for k, v in rec.items() if k != "checksum"}
+    return hashlib.sha256(json.dumps(body, sort_keys=True).encode()).hexdigest()
 
 
-def _case_path(out: Path, spec: SweepSpec, i: int, case: dict) -> Path:
-    return out / "cases" / f"case-{i:05d}-{case_id(spec, case)}.json"
+def _write_case(path: Path, rec: dict) -> None:
+    rec = {**rec, "checksum": _checksum(rec)}
+    text = json.dumps(rec, indent=1, allow_nan=True).encode()
+    atomic_write(path, lambda f: f.write(text))
 
 
-def _done(path: Path) -> bool:
+def _read_case(path: Path, identity: str, evaluator: str, case: dict) -> dict | None:
+    """The record at ``path`` if it is intact and of this case's identity, else None. A file that
+    is unreadable or fails its checksum is removed with a CacheWarning; a file of another
+    identity (a changed base, another package version) is stale: kept until overwritten."""
+    if not os.path.lexists(path):
+        return None
     try:
-        json.loads(path.read_text())
-        return True
-    except (FileNotFoundError, json.JSONDecodeError):
-        return False
+        if not path.is_file():
+            raise ValueError("not a regular file")
+        rec = json.loads(path.read_text())
+        if not isinstance(rec, dict):
+            raise ValueError(f"a JSON {type(rec).__name__}, not a case record")
+        if rec.get("format") != CASE_FORMAT:
+            raise ValueError(f"format {rec.get('format')!r}, expected {CASE_FORMAT!r}")
+        if rec.get("checksum") != _checksum(rec):
+            raise ValueError("checksum mismatch (the file was altered or is incomplete)")
+        if rec.get("status") not in ("ok", "error") or (rec["status"] == "ok") != isinstance(rec.get("result"), dict):
+            raise ValueError("no status and result")
+    except Exception as exc:  # noqa: BLE001 - a bad file is recomputed, never trusted
+        warnings.warn(f"sweep case file {path}: discarded ({type(exc).__name__}: {exc}); recomputing",
+                      CacheWarning, stacklevel=3)
+        with contextlib.suppress(OSError):
+            if path.is_dir() and not path.is_symlink():
+                path.rmdir()
+            else:
+                path.unlink()
+        return None
+    if rec["identity"] != identity or rec.get("evaluator") != evaluator or rec.get("case") != case:
+        return None
+    return rec
 
 
-def run_serial(spec: SweepSpec) -> list[dict]:
-    """Every case in this process, in order (reference for tests; no files)."""
-    return [_safe_case(spec, c) for c in spec.cases]
+def _case_path(out: Path, case: dict) -> Path:
+    return out / "cases" / f"case-{case_label(case)}.json"
+
+
+def run_serial(spec: SweepSpec, evaluate: Callable = evaluate_case) -> list[dict]:
+    """Every case's record, in this process, in order (reference for tests; no files)."""
+    return [_run_case(evaluate, case_params(spec, c), spec.compute, c, ident)
+            for c, ident in zip(spec.cases, spec.identities)]
+
+
+_ADDRESS = re.compile(r"^(?:(tcp|tls|ws|wss|ucx)://)?(\[[0-9A-Fa-f:.]+\]|[A-Za-z0-9_.\-]+):(\d{1,5})/?$")
+
+
+def check_address(address: str, where: str = "--scheduler") -> str:
+    """``[tcp|tls|ws|wss|ucx://]HOST:PORT`` or SweepError naming the option."""
+    m = _ADDRESS.match(address.strip())
+    if not m or not 1 <= int(m.group(3)) <= 65535:
+        raise SweepError(f"{where}: expected tcp://HOST:PORT (port 1-65535), got '{address}'")
+    return address.strip() if m.group(1) else f"tcp://{address.strip()}"
+
+
+@contextlib.contextmanager
+def _quiet_dask():
+    """Distributed logs a connection loss as tracebacks from its reconnect loop; the sweep reports
+    it itself in one line, so these loggers are silenced for the run."""
+    names = ["asyncio", "tornado", "distributed"] + [n for n in logging.root.manager.loggerDict
+                                                     if n.startswith("distributed.")]
+    saved = {n: logging.getLogger(n).level for n in names}
+    for n in names:
+        logging.getLogger(n).setLevel(logging.CRITICAL + 1)
+    try:
+        yield
+    finally:
+        for n, lvl in saved.items():
+            logging.getLogger(n).setLevel(lvl)
+
+
+def _connect(address: str | None, workers: int, connect_timeout_s: float):
+    """(client, own cluster or None). Local clusters listen on 127.0.0.1 only, no dashboard."""
+    from distributed import Client, LocalCluster
+    if address:
+        m = _ADDRESS.match(address)
+        if m.group(1) == "tcp":  # a refused connection is known at once; Client would retry until its timeout
+            import socket
+            host = m.group(2).strip("[]")
+            try:
+                socket.create_connection((host, int(m.group(3))), timeout=connect_timeout_s).close()
+            except OSError as exc:
+                raise SchedulerError(f"--scheduler {address}: no Dask scheduler reachable ({exc.strerror or exc})") from None
+        try:
+            return Client(address, set_as_default=False, timeout=connect_timeout_s), None
+        except (OSError, TimeoutError) as exc:
+            raise SchedulerError(f"--scheduler {address}: no Dask scheduler reachable within {connect_timeout_s:g} s "
+                                 f"({type(exc).__name__})") from None
+    cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, host="127.0.0.1",
+                           dashboard_address=None)
+    return Client(cluster, set_as_default=False), cluster
 
 
 def run_sweep(spec: SweepSpec, out: Path, client=None, scheduler: str | None = None, workers: int = 2,
               progress: Callable[[dict], None] | None = None, on_result: Callable[[int, dict], None] | None = None,
-              retries: int = 3) -> dict:
-    """Run the missing cases of ``spec`` on Dask, writing each result as it completes.
+              retries: int = 3, retry_failed: bool = False, window: int | None = None,
+              evaluate: Callable = evaluate_case, connect_timeout_s: float = 10.0) -> dict:
+    """Run the cases of ``spec`` not yet done on Dask, writing each record as it completes.
 
     ``client``: an existing ``distributed.Client``; else ``scheduler`` (or $DASK_SCHEDULER_ADDRESS)
-    names a running scheduler; else a ``LocalCluster`` of ``workers`` single-threaded processes.
-    Returns counts {total, skipped, computed, failed, seconds}.
+    names a running scheduler; else a ``LocalCluster`` of ``workers`` single-threaded processes on
+    127.0.0.1. ``retry_failed`` also recomputes recorded case failures. ``window``: most tasks in
+    flight (default 4 per worker thread, at least 8). ``evaluate(params, compute) -> dict`` is the
+    case function (a test hook; its name is part of every record, so records never mix).
+
+    Returns counts {total, skipped, computed, failed, unfinished, seconds}; ``unfinished`` cases
+    met an infrastructure failure and are retried by the next run. Raises SchedulerError when the
+    scheduler cannot be reached, or is lost mid-run (``stats`` on the exception: what was kept).
     """
-    from distributed import Client, LocalCluster, as_completed
+    from distributed import as_completed
     out = Path(out)
     (out / "cases").mkdir(parents=True, exist_ok=True)
-    todo = [(i, c) for i, c in enumerate(spec.cases) if not _done(_case_path(out, spec, i, c))]
-    stats = {"total": len(spec.cases), "skipped": len(spec.cases) - len(todo), "computed": 0, "failed": 0}
+    name = _evaluator_name(evaluate)
+    todo = []
+    for i, (c, ident) in enumerate(zip(spec.cases, spec.identities)):
+        rec = _read_case(_case_path(out, c), ident, name, c)
+        if rec is None or (retry_failed and rec["status"] != "ok"):
+            todo.append(i)
+    stats = {"total": len(spec.cases), "skipped": len(spec.cases) - len(todo), "computed": 0, "failed": 0,
+             "unfinished": 0}
     t0 = time.perf_counter()
     if not todo:
         stats["seconds"] = 0.0
         return stats
-    own_cluster = None
-    own_client = client is None  # a client we open we also close (a leaked default client would
-    address = scheduler or os.environ.get("DASK_SCHEDULER_ADDRESS")  # capture later xarray writes)
+    address = None
     if client is None:
+        address = scheduler or os.environ.get("DASK_SCHEDULER_ADDRESS")
         if address:
-            client = Client(address, set_as_default=False)
-        else:
-            own_cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                                       dashboard_address=":0")
-            client = Client(own_cluster, set_as_default=False)
-    try:
-        futures = {client.submit(_safe_case, spec, c, key=f"case-{i}-{case_id(spec, c)}", retries=retries,
-                                 pure=False): (i, c) for i, c in todo}
-        done_times = []
-        for fut in as_completed(futures, loop=client.loop):
-            i, c = futures[fut]
-            try:
-                res = fut.result()
-            except Exception as exc:  # noqa: BLE001 - e.g. retries exhausted after worker deaths
-                res = {"status": "error", "case": c, "error": f"{type(exc).__name__}: {exc}"}
-            _write_atomic(_case_path(out, spec, i, c), res)
-            stats["computed"] += 1
-            stats["failed"] += res["status"] != "ok"
-            done_times.append(time.perf_counter() - t0)
-            if on_result is not None:
-                on_result(i, res)
-            if progress is not None:
-                n = stats["computed"]
-                rate = n / done_times[-1] if done_times[-1] > 0 else float("nan")
-                progress({"done": n + stats["skipped"], "total": stats["total"], "failed": stats["failed"],
-                          "eta_s": (len(todo) - n) / rate if rate > 0 else float("nan")})
-    finally:
+            address = check_address(address, "--scheduler" if scheduler else "$DASK_SCHEDULER_ADDRESS")
+    own_client = client is None  # a client we open we also close (a leaked default client would
+    own_cluster = None           # capture later xarray writes)
+    lost = None
+    with _quiet_dask():
         if own_client:
-            client.close()
-        if own_cluster is not None:
-            own_cluster.close()
+            client, own_cluster = _connect(address, workers, connect_timeout_s)
+        try:
+            threads = sum(client.nthreads().values()) or workers
+            width = window or max(8, 4 * threads)
+            pending = iter(todo)
+            in_flight: dict[str, int] = {}
+            ac = as_completed(loop=client.loop)
+
+            def submit_next() -> None:
+                i = next(pending, None)
+                if i is None:
+                    return
+                c = spec.cases[i]
+                fut = client.submit(_run_case, evaluate, case_params(spec, c), spec.compute, c, spec.identities[i],
+                                    key=f"case-{case_label(c)}-{spec.identities[i][:12]}", retries=retries, pure=False)
+                in_flight[fut.key] = i
+                ac.add(fut)
+
+            for _ in range(width):
+                submit_next()
+            for fut in ac:
+                i = in_flight.pop(fut.key)
+                try:
+                    rec = fut.result()
+                except Exception as exc:  # noqa: BLE001 - infrastructure: not a result, retried next run
+                    rec = None
+                    if client.status != "running" or "scheduler-connection-lost" in str(exc):
+                        lost = type(exc).__name__
+                        break
+                finally:
+                    fut.release()
+                if rec is not None:
+                    _write_case(_case_path(out, spec.cases[i]), rec)
+                    stats["computed"] += 1
+                    stats["failed"] += rec["status"] != "ok"
+                    if on_result is not None:
+                        on_result(i, rec)
+                else:
+                    stats["unfinished"] += 1
+                if progress is not None:
+                    n, dt = stats["computed"], time.perf_counter() - t0
+                    left = len(todo) - n - stats["unfinished"]
+                    progress({"done": n + stats["skipped"], "total": stats["total"], "failed": stats["failed"],
+                              "unfinished": stats["unfinished"], "eta_s": left * dt / n if n else float("nan")})
+                submit_next()
+        finally:
+            with contextlib.suppress(Exception):
+                client.close(timeout=5) if own_client else None
+            if own_cluster is not None:
+                with contextlib.suppress(Exception):
+                    own_cluster.close(timeout=10)
+    stats["unfinished"] = len(todo) - stats["computed"]
     stats["seconds"] = time.perf_counter() - t0
+    if lost is not None:
+        err = SchedulerError(f"lost the Dask scheduler mid-run ({lost}): {stats['computed']} case(s) finished "
+                             f"and kept in {out / 'cases'}, {stats['unfinished']} not; rerun the same command "
+                             "to compute only those")
+        err.stats = stats  # type: ignore[attr-defined]
+        raise err
     return stats
 
 
-def collect(spec: SweepSpec, out: Path):
-    """All case results of ``out`` as (list of dicts in case order, xarray Dataset over the axes)."""
+def collect(spec: SweepSpec, out: Path, evaluate: Callable = evaluate_case):
+    """All case results of ``out`` as (records in case order, xarray Dataset over the axes).
+
+    A case without an intact record of its identity is ``missing``."""
     import xarray as xr
     out = Path(out)
+    name = _evaluator_name(evaluate)
     results = []
-    for i, c in enumerate(spec.cases):
-        p = _case_path(out, spec, i, c)
-        results.append(json.loads(p.read_text()) if p.exists() else {"status": "missing", "case": c})
+    for c, ident in zip(spec.cases, spec.identities):
+        rec = _read_case(_case_path(out, c), ident, name, c)
+        results.append(rec if rec is not None else {"status": "missing", "case": c, "result": None, "error": None})
     shape = spec.shape
     names = ["ctll_N", "cx_m", "cy_m", "cz_m", "objective", "E_m", "P_W", "S_m"]
     if spec.compute["mission"]:
@@ -328,14 +583,17 @@ def collect(spec: SweepSpec, out: Path):
     dims = [k.replace(".", "_") for k in spec.axes]
     data = {}
     for n in names:
-        arr = np.array([r.get(n, np.nan) if r["status"] == "ok" else np.nan for r in results], float)
+        arr = np.array([r["result"].get(n, np.nan) if r["status"] == "ok" else np.nan for r in results], float)
         data[n] = (dims, arr.reshape(shape), {"units": units[n]})
     status = np.array([r["status"] for r in results]).reshape(shape)
     data["status"] = (dims, status.astype(str), {"long_name": "ok | error | missing"})
-    errors = np.array([r.get("error", "") for r in results]).reshape(shape)
+    errors = np.array([r.get("error") or "" for r in results]).reshape(shape)
     data["error"] = (dims, errors.astype(str))
+    data["case_identity"] = (dims, np.array(spec.identities).reshape(shape).astype(str),
+                             {"long_name": "SHA-256 of the resolved parameters, compute settings and versions"})
     coords = {d: (d, [json.dumps(x) if isinstance(x, (list, dict)) else x for x in v])  # vectors as labels
               for d, v in zip(dims, spec.axes.values())}
     ds = xr.Dataset(data, coords=coords, attrs={"sweep_file": spec.source, "fixed": json.dumps(spec.fixed),
-                                               "compute": json.dumps(spec.compute, default=str)})
+                                               "compute": json.dumps(spec.compute, default=str),
+                                               "aircdpr_version": __version__, "model_version": MODEL_VERSION})
     return results, ds
