@@ -36,7 +36,8 @@ ctll_step_N = 1500.0
 
 def _local(n=2):
     from distributed import Client, LocalCluster
-    cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1", dashboard_address=None)
+    cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1",
+                           dashboard_address="127.0.0.1:0", scheduler_kwargs={"dashboard": False})
     return Client(cluster, set_as_default=False), cluster
 
 
@@ -52,7 +53,8 @@ def client():
 def inproc():
     """A one-thread cluster inside this process: starts in 0.05 s, for the fast tests."""
     from distributed import Client, LocalCluster
-    cluster = LocalCluster(n_workers=1, threads_per_worker=1, processes=False, dashboard_address=None)
+    cluster = LocalCluster(n_workers=1, threads_per_worker=1, processes=False,
+                           dashboard_address="127.0.0.1:0", scheduler_kwargs={"dashboard": False})
     c = Client(cluster, set_as_default=False)
     yield c
     c.close()

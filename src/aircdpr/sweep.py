@@ -439,7 +439,8 @@ def _quiet_dask():
 
 
 def _connect(address: str | None, workers: int, connect_timeout_s: float):
-    """(client, own cluster or None). Local clusters listen on 127.0.0.1 only, no dashboard."""
+    """(client, own cluster or None). A local cluster listens on 127.0.0.1 only, without the dashboard
+    (the scheduler's bare HTTP routes take a free loopback port)."""
     from distributed import Client, LocalCluster
     if address:
         m = _ADDRESS.match(address)
@@ -456,7 +457,7 @@ def _connect(address: str | None, workers: int, connect_timeout_s: float):
             raise SchedulerError(f"--scheduler {address}: no Dask scheduler reachable within {connect_timeout_s:g} s "
                                  f"({type(exc).__name__})") from None
     cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, host="127.0.0.1",
-                           dashboard_address=None)
+                           dashboard_address="127.0.0.1:0", scheduler_kwargs={"dashboard": False})
     return Client(cluster, set_as_default=False), cluster
 
 
