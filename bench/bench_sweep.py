@@ -1,5 +1,6 @@
 """Sweep throughput on Dask: cases per minute with 1 and 2 local workers, and the per-task
-overhead (a trivial task through the same cluster).
+overhead (a trivial task through the same cluster). Memory and scaling to 10 000 cases:
+bench_sweep_memory.py.
 
 Run: python bench/bench_sweep.py [--json FILE]
 """
@@ -39,8 +40,9 @@ def main() -> None:
     serial = time.perf_counter() - t0
     res = {"cases": n, "serial_cases_per_min": 60 * n / serial}
     for w in (1, 2):
-        cluster = LocalCluster(n_workers=w, threads_per_worker=1, processes=True, dashboard_address=":0")
-        client = Client(cluster)
+        cluster = LocalCluster(n_workers=w, threads_per_worker=1, processes=True, host="127.0.0.1",
+                               dashboard_address="127.0.0.1:0", scheduler_kwargs={"dashboard": False})
+        client = Client(cluster, set_as_default=False)
         client.submit(_noop, 0).result()  # warm-up
         t0 = time.perf_counter()
         stats = run_sweep(spec, base / f"out{w}", client=client)

@@ -155,6 +155,28 @@ def test_unreachable_scheduler_fails_fast_in_one_line(tmp_path, capsys):
     err = capsys.readouterr().err
     assert time.perf_counter() - t0 < 20
     assert "no Dask scheduler reachable" in err and "Traceback" not in err and len(err.strip().splitlines()) == 1
+    assert not (tmp_path / "o").exists()
+
+
+@pytest.mark.slow
+def test_local_cluster_listens_on_loopback_only_without_dashboard():
+    from aircdpr.sweep import _connect
+    c, cluster = _connect(None, 1, 10.0)
+    try:
+        addresses = [cluster.scheduler.address, *c.scheduler_info()["workers"]]
+        assert all(a.startswith("tcp://127.0.0.1:") for a in addresses), addresses
+        import urllib.error
+        import urllib.request
+        port = cluster.scheduler.http_server.port
+        assert urllib.request.urlopen(f"http://127.0.0.1:{port}/health", timeout=5).read() == b"ok"
+        with pytest.raises(urllib.error.HTTPError) as exc:  # no dashboard page
+            urllib.request.urlopen(f"http://127.0.0.1:{port}/status", timeout=5)
+        assert exc.value.code == 404
+        hosts = {s.getsockname()[0] for s in cluster.scheduler.http_server._sockets.values()}
+        assert hosts == {"127.0.0.1"}
+    finally:
+        c.close()
+        cluster.close()
 
 
 def test_identity_follows_the_resolved_parameters(tmp_path):

@@ -439,6 +439,10 @@ def sweep_cmd(
         except sw.SchedulerError as exc:
             print(f"aircdpr: error: {exc}", file=sys.stderr)
             raise typer.Exit(1) from None
+        except KeyboardInterrupt:
+            print(f"aircdpr: interrupted; the finished cases are kept in {out / 'cases'}: rerun the same command "
+                  "to compute only the others", file=sys.stderr)
+            raise typer.Exit(130) from None
         finally:
             for w in caught:
                 if issubclass(w.category, sw.CacheWarning):

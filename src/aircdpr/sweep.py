@@ -479,7 +479,11 @@ def run_sweep(spec: SweepSpec, out: Path, client=None, scheduler: str | None = N
     """
     from distributed import as_completed
     out = Path(out)
-    (out / "cases").mkdir(parents=True, exist_ok=True)
+    address = None
+    if client is None:
+        address = scheduler or os.environ.get("DASK_SCHEDULER_ADDRESS")
+        if address:
+            address = check_address(address, "--scheduler" if scheduler else "$DASK_SCHEDULER_ADDRESS")
     name = _evaluator_name(evaluate)
     todo = []
     for i, (c, ident) in enumerate(zip(spec.cases, spec.identities)):
@@ -492,11 +496,6 @@ def run_sweep(spec: SweepSpec, out: Path, client=None, scheduler: str | None = N
     if not todo:
         stats["seconds"] = 0.0
         return stats
-    address = None
-    if client is None:
-        address = scheduler or os.environ.get("DASK_SCHEDULER_ADDRESS")
-        if address:
-            address = check_address(address, "--scheduler" if scheduler else "$DASK_SCHEDULER_ADDRESS")
     own_client = client is None  # a client we open we also close (a leaked default client would
     own_cluster = None           # capture later xarray writes)
     lost = None
@@ -504,6 +503,7 @@ def run_sweep(spec: SweepSpec, out: Path, client=None, scheduler: str | None = N
         if own_client:
             client, own_cluster = _connect(address, workers, connect_timeout_s)
         try:
+            (out / "cases").mkdir(parents=True, exist_ok=True)  # only once there is a scheduler
             threads = sum(client.nthreads().values()) or workers
             width = window or max(8, 4 * threads)
             pending = iter(todo)
