@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from aircdpr.design import CacheWarning, database_key, design_database
-from aircdpr.report import clean_staging, staged_output
+from aircdpr.report import _host_tag, clean_staging, staged_output
 
 LEVELS = [1000.0]  # one map: fast
 
@@ -189,26 +189,25 @@ def _dead_pid():
 def test_stale_staging_of_a_dead_process_is_cleaned(tmp_path):
     out = tmp_path / "out"
     out.mkdir()
-    host = os.uname().nodename
-    dead = out / ".staging-dead-x"
+    dead = out / f".staging-{_host_tag()}-{_dead_pid()}-x"
     dead.mkdir()
-    (dead / ".owner").write_text(json.dumps({"pid": _dead_pid(), "host": host}))
     (dead / "map.nc").write_text("half written")
-    alive = out / ".staging-alive-x"
-    alive.mkdir()
-    (alive / ".owner").write_text(json.dumps({"pid": os.getpid(), "host": host}))
+    alive = out / f".staging-{_host_tag()}-{os.getpid()}-x"
+    other_host = out / f".staging-00000000-{_dead_pid()}-x"
+    for d in (alive, other_host):
+        d.mkdir()
     clean_staging(out)
-    assert not dead.exists() and alive.exists()  # a live run's folder is left alone
+    assert not dead.exists() and alive.exists() and other_host.exists()  # not ours to judge: left alone
     shutil.rmtree(alive)
+    shutil.rmtree(other_host)
 
 
 def test_swap_cut_short_by_a_crash_is_completed(tmp_path):
     """A process killed between two renames of the swap: the next run completes the new set."""
     out = tmp_path / "out"
     out.mkdir()
-    stage = out / ".staging-crashed"
+    stage = out / f".staging-{_host_tag()}-{_dead_pid()}-x"
     (stage / ".replaced").mkdir(parents=True)
-    (stage / ".owner").write_text(json.dumps({"pid": _dead_pid(), "host": os.uname().nodename}))
     (stage / ".manifest").write_text(json.dumps(["map.csv", "map.nc"]))
     (out / "map.csv").write_text("new csv")  # already moved in
     (stage / ".replaced" / "map.csv").write_text("old csv")

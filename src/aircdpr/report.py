@@ -6,8 +6,10 @@ This is the top layer: it calls the analysis modules and owns all plotting and f
 from __future__ import annotations
 
 import contextlib
+import hashlib
 import json
 import os
+import re
 import shutil
 import tempfile
 from pathlib import Path
@@ -72,17 +74,17 @@ def _finish_swap(out: Path, stage: Path) -> None:
     shutil.rmtree(stage, ignore_errors=True)
 
 
+def _host_tag() -> str:
+    return hashlib.sha256(os.uname().nodename.encode()).hexdigest()[:8]
+
+
 def clean_staging(out: Path) -> None:
-    """Remove staging folders under ``out`` left by processes that died (their pid is in the
-    folder's name, the host in its ``.owner`` file); complete a swap a crash cut short."""
-    host = os.uname().nodename
+    """Remove staging folders under ``out`` left by processes that died (host and pid are in the
+    folder's name: ``.staging-<host hash>-<pid>-<random>``); complete a swap a crash cut short."""
     for stage in Path(out).glob(f"{_STAGE}*"):
-        try:
-            owner = json.loads((stage / ".owner").read_text())
-            if owner.get("host") != host or _pid_alive(int(owner["pid"])):
-                continue
-        except (OSError, ValueError, KeyError, TypeError):
-            continue  # not ours to judge
+        m = re.fullmatch(rf"{re.escape(_STAGE)}([0-9a-f]{{8}})-(\d+)-.+", stage.name)
+        if not m or m.group(1) != _host_tag() or _pid_alive(int(m.group(2))):
+            continue  # another machine's, or a live run's: not ours to judge
         if (stage / ".manifest").exists():
             with contextlib.suppress(OSError, ValueError):
                 _finish_swap(Path(out), stage)
@@ -104,12 +106,11 @@ def staged_output(out: Path):
         created.append(d)
     out.mkdir(parents=True, exist_ok=True)
     clean_staging(out)
-    stage = Path(tempfile.mkdtemp(prefix=f"{_STAGE}{os.getpid()}-", dir=out))
+    stage = Path(tempfile.mkdtemp(prefix=f"{_STAGE}{_host_tag()}-{os.getpid()}-", dir=out))
     os.chmod(stage, 0o777 & ~_umask())
-    (stage / ".owner").write_text(json.dumps({"pid": os.getpid(), "host": os.uname().nodename}))
     try:
         yield stage
-        names = sorted(f.name for f in stage.iterdir() if f.name not in (".owner", ".manifest", ".replaced"))
+        names = sorted(f.name for f in stage.iterdir() if f.name not in (".manifest", ".replaced"))
         write_json(stage / ".manifest", names)
         _finish_swap(out, stage)
     except BaseException:
