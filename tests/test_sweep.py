@@ -1,3 +1,4 @@
+import contextlib
 import json
 import os
 import signal
@@ -156,6 +157,29 @@ def test_unreachable_scheduler_fails_fast_in_one_line(tmp_path, capsys):
     assert time.perf_counter() - t0 < 20
     assert "no Dask scheduler reachable" in err and "Traceback" not in err and len(err.strip().splitlines()) == 1
     assert not (tmp_path / "o").exists()
+    with pytest.raises(SchedulerError, match="no Dask scheduler reachable"):
+        run_sweep(load_sweep(f), tmp_path / "o", scheduler=f"127.0.0.1:{port}")
+
+
+def test_at_most_window_tasks_in_flight(tmp_path, inproc):
+    """Submission is bounded (issue 11 item 3): the client never holds more than `window` tasks."""
+    spec = _tiny(tmp_path, "{start = 0.7, stop = 0.9, num = 40}")
+    held = []
+    stats = run_sweep(spec, tmp_path / "o", client=inproc, evaluate=_geometry, window=3,
+                      on_result=lambda i, rec: held.append(len(inproc.futures)))
+    assert stats["computed"] == 40 and len(held) == 40 and max(held) <= 3
+
+
+def test_sweep_csv_has_an_error_column(tmp_path, inproc):
+    """issue 10 item 11: the `error` column is always there, empty for a case that succeeded."""
+    from aircdpr.report import sweep_frame
+    spec = _tiny(tmp_path, "[0.75, 0.8]")
+    run_sweep(spec, tmp_path / "o", client=inproc, evaluate=_geometry)
+    df = sweep_frame(collect(spec, tmp_path / "o", evaluate=_geometry)[0], spec)
+    assert list(df.error) == ["", ""] and list(df.status) == ["ok", "ok"]
+    assert df.objective.tolist() == pytest.approx([4.0 * 0.75, 4.0 * 0.8]) and df.E_m.isna().all()
+    failed = sweep_frame(run_serial(spec, evaluate=_flaky), spec)
+    assert list(failed.status) == ["error", "error"] and failed.error.str.contains("infeasible").all()
 
 
 @pytest.mark.slow
@@ -433,20 +457,25 @@ def _wait_for_cases(out: Path, n: int, proc, limit_s: float = 120) -> None:
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("sig", [signal.SIGKILL, signal.SIGINT])
-def test_killed_main_process_resumes_identically(tmp_path, reference_sweep, sig):
+@pytest.mark.parametrize("sig, group", [(signal.SIGKILL, False), (signal.SIGTERM, False), (signal.SIGINT, True)])
+def test_killed_main_process_resumes_identically(tmp_path, reference_sweep, sig, group):
+    """SIGKILL / SIGTERM of the main process alone (its local workers go with it), or Ctrl-C (SIGINT
+    to the whole process group); the rerun computes only the missing cases, the outputs are the
+    uninterrupted run's."""
     (tmp_path / "s.toml").write_text(KILL_SWEEP)
     out = tmp_path / "out"
     proc = subprocess.Popen([sys.executable, "-m", "aircdpr", "sweep", str(tmp_path / "s.toml"), "--out", str(out)],
-                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
+                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True, start_new_session=True)
     try:
         _wait_for_cases(out, 2, proc)
-        os.killpg(proc.pid, sig)  # the main process and its local workers
-        proc.wait(timeout=60)
+        (os.killpg if group else os.kill)(proc.pid, sig)
+        _, stderr = proc.communicate(timeout=60)
     finally:
-        if proc.poll() is None:
-            os.killpg(proc.pid, signal.SIGKILL)
-            proc.wait()
+        with contextlib.suppress(ProcessLookupError):
+            os.killpg(proc.pid, signal.SIGKILL)  # anything left of the session
+        proc.wait()
+    if sig == signal.SIGINT:
+        assert proc.returncode == 130 and "rerun the same command" in stderr and "Traceback" not in stderr
     done = len(list((out / "cases").glob("case-*.json")))
     assert 2 <= done < 6
     r = _sweep_cli(tmp_path / "s.toml", out)

@@ -456,8 +456,18 @@ def _connect(address: str | None, workers: int, connect_timeout_s: float):
         except (OSError, TimeoutError) as exc:
             raise SchedulerError(f"--scheduler {address}: no Dask scheduler reachable within {connect_timeout_s:g} s "
                                  f"({type(exc).__name__})") from None
-    cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, host="127.0.0.1",
-                           dashboard_address="127.0.0.1:0", scheduler_kwargs={"dashboard": False})
+    import signal
+    import threading
+    # Ctrl-C reaches the whole process group: the workers ignore it (an ignored signal stays ignored
+    # in a child) and the main process closes them, instead of each printing a traceback
+    main = threading.current_thread() is threading.main_thread()
+    saved = signal.signal(signal.SIGINT, signal.SIG_IGN) if main else None
+    try:
+        cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, host="127.0.0.1",
+                               dashboard_address="127.0.0.1:0", scheduler_kwargs={"dashboard": False})
+    finally:
+        if main:
+            signal.signal(signal.SIGINT, saved)
     return Client(cluster, set_as_default=False), cluster
 
 
