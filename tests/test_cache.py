@@ -237,3 +237,17 @@ def test_killed_report_step_leaves_nothing_behind(tmp_path):
     with staged_output(out) as stage:
         (stage / "map.nc").write_text("done")
     assert [q.name for q in out.iterdir()] == ["map.nc"]
+
+
+def test_optimize_cli_recovers_from_an_empty_cache_file(tmp_path, paper, capsys):
+    """An empty cache file once aborted `optimize` (exit 130): now a warning and the same optimum."""
+    from aircdpr.cli import ctll_levels_from_step, main
+    args = ["optimize", "--ctll-step", "1500", "--no-sensitivity", "--cache-dir", str(tmp_path / "c")]
+    assert main(args + ["--out", str(tmp_path / "a")]) == 0
+    key = database_key(paper, ctll_levels_from_step(paper, 1500.0))
+    (tmp_path / "c" / f"designdb-{key}.npz").write_bytes(b"")
+    capsys.readouterr()
+    with pytest.warns(CacheWarning, match="discarded"):
+        assert main(args + ["--out", str(tmp_path / "b")]) == 0
+    a, b = (json.loads((tmp_path / d / "optimum.json").read_text()) for d in "ab")
+    assert (a["ctll_N"], a["center_m"], a["objective"]) == (b["ctll_N"], b["center_m"], b["objective"])
