@@ -112,6 +112,7 @@ def test_isa_density():
     ('preset = "paper"\n[vary]\n"robot.pb_m" = [0.8]\n[compute]\nmission_runs = 1.5\n', "compute.mission_runs"),
     ('preset = "paper"\n[vary]\n"air.speed_mps" = [true]\n', "air.speed_mps"),
     ('preset = 1\n[vary]\n"robot.pb_m" = [0.8]\n', "preset"),
+    ('preset = "paper"\n[vary]\n"robot.pb_m" = [0.8, 0.9, 0.8]\n', "appears twice"),
     ('preset = "paper"\n[vary]\n"robot.pb_m" = [0.8]\n[fixed]\n"robot.pb_m" = 0.9\n', "also in [fixed]"),
 ])
 def test_malformed_sweep_file_refused_before_work(tmp_path, capsys, text, needle):
@@ -128,7 +129,8 @@ def test_malformed_sweep_file_refused_before_work(tmp_path, capsys, text, needle
 
 def test_range_values_include_stop():
     from aircdpr.sweep import _values
-    assert _values("k", {"start": 0.7, "stop": 0.9, "step": 0.1}, "k") == pytest.approx([0.7, 0.8, 0.9], abs=1e-12)
+    assert _values("k", {"start": 0.7, "stop": 0.9, "step": 0.1}, "k") == [0.7, 0.8, 0.9]
+    assert _values("k", {"start": 0.7, "stop": 1.0, "step": 0.1}, "k")[:3] == [0.7, 0.8, 0.9]  # extended: same values
     assert _values("k", {"start": 1, "stop": 1, "num": 1}, "k") == [1.0]
 
 

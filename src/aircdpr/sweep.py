@@ -200,7 +200,8 @@ def _values(key: str, spec, where: str) -> list:
         raise SweepError(f"{where}: the range from {r.start} to {r.stop} in steps of {r.step} has no values")
     if count > MAX_CASES:
         raise SweepError(f"{where}: the range has {count} values (at most {MAX_CASES})")
-    return [float(a + k * step) for k in range(count)]
+    # 12 significant digits: 0.7 + 0.1 is 0.8 (not 0.7999999999999999) in labels, files and tables
+    return [float(f"{a + k * step:.12g}") for k in range(count)]
 
 
 def case_overrides(case: dict[str, Any], fixed: dict[str, Any]) -> dict[str, Any]:
@@ -296,6 +297,13 @@ def load_sweep(path: str | Path) -> SweepSpec:
     if config is not None:
         config = str((path.parent / config).resolve()) if not Path(config).is_absolute() else config
     axes = {k: _values(k, v, f"{path}: vary.{k}") for k, v in vary.items()}
+    for k, values in axes.items():
+        seen = set()
+        for v in values:
+            text = json.dumps(v, sort_keys=True, default=str)
+            if text in seen:  # two cases of one identity would share one file and one task
+                raise SweepError(f"{path}: vary.{k}: the value {text} appears twice")
+            seen.add(text)
     n = math.prod(len(v) for v in axes.values())
     if n > MAX_CASES:
         raise SweepError(f"{path}: [vary] gives {n} cases (at most {MAX_CASES})")
