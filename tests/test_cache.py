@@ -251,3 +251,17 @@ def test_optimize_cli_recovers_from_an_empty_cache_file(tmp_path, paper, capsys)
         assert main(args + ["--out", str(tmp_path / "b")]) == 0
     a, b = (json.loads((tmp_path / d / "optimum.json").read_text()) for d in "ab")
     assert (a["ctll_N"], a["center_m"], a["objective"]) == (b["ctll_N"], b["center_m"], b["objective"])
+
+
+def test_staged_json_honours_the_umask(tmp_path):
+    from aircdpr.report import write_json
+    old = os.umask(0o027)
+    try:
+        with staged_output(tmp_path / "o") as stage:
+            write_json(stage / "run.json", {"seed": 1})
+            (stage / "sub").mkdir()
+    finally:
+        os.umask(old)
+    assert (tmp_path / "o" / "run.json").stat().st_mode & 0o777 == 0o640
+    assert (tmp_path / "o" / "sub").stat().st_mode & 0o777 == 0o750
+    assert json.loads((tmp_path / "o" / "run.json").read_text()) == {"seed": 1}

@@ -107,7 +107,6 @@ def staged_output(out: Path):
     out.mkdir(parents=True, exist_ok=True)
     clean_staging(out)
     stage = Path(tempfile.mkdtemp(prefix=f"{_STAGE}{_host_tag()}-{os.getpid()}-", dir=out))
-    os.chmod(stage, 0o777 & ~_umask())
     try:
         yield stage
         names = sorted(f.name for f in stage.iterdir() if f.name not in (".manifest", ".replaced"))
@@ -120,12 +119,6 @@ def staged_output(out: Path):
             with contextlib.suppress(OSError):
                 d.rmdir()
         raise
-
-
-def _umask() -> int:
-    mask = os.umask(0)
-    os.umask(mask)
-    return mask
 
 
 def write_json(path: Path, obj) -> None:
