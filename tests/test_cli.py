@@ -224,7 +224,8 @@ def test_warnings_are_one_line_each(capsys, monkeypatch):
         warnings.warn("something odd", UserWarning)
         return real(*a, **k)
     monkeypatch.setattr(cable, "cable_profile", noisy)
-    code, out, err = run(capsys, "cable", "profile", "--points", "3")
+    # still air: no Eq. 7 warning of the command itself among the two
+    code, out, err = run(capsys, "cable", "profile", "--points", "3", "--wind=0,0,0")
     assert code == 0
     lines = err.splitlines()
     assert len(lines) == 2 and all(ln.startswith("aircdpr: warning: ") for ln in lines), err
@@ -260,7 +261,7 @@ def test_ctll_step_refused_with_the_numbers(paper, capsys, tmp_path, step, needl
 @pytest.mark.parametrize("argv, needle", [
     (["mission", "--sweep-runs", "0"], "--sweep-runs"),
     (["mission", "--runs", "100000000"], "--runs"),
-    (["mission", "--runs", "100", "--sweep-runs", "200000"], "--sweep-runs"),
+    (["mission", "--runs", "100", "--gust-study", "--sweep-runs", "200000"], "--sweep-runs"),
     (["mission", "--seed", "-1"], "--seed"),
     (["mission", "--gust-rms", "-0.1"], "--gust-rms"),
     (["mission", "--design", "1,2"], "--design"),

@@ -369,14 +369,16 @@ def test_killed_worker_still_gives_every_case(small, tmp_path):
 @pytest.mark.slow
 def test_failing_case_is_recorded_and_the_sweep_goes_on(tmp_path, client):
     f = tmp_path / "fail.toml"
-    f.write_text('preset = "paper"\n[vary]\n"design.reference_center_m" = [[4.6, 0.0, 3.1], [9.0, 0.0, 3.1]]\n'
+    # valid parameters (checked before any work), but with a 1500 N tension limit the reference
+    # design's tensions (CTLL 1000 N) are infeasible: a failure of the case itself, found at run time
+    f.write_text('preset = "paper"\n[vary]\n"robot.ctll_upper_N" = [1e6, 1500.0]\n'
                  '[compute]\nctll_step_N = 750.0\n')
     spec = load_sweep(f)
     stats = run_sweep(spec, tmp_path / "o", client=client)
     assert stats["computed"] == 2 and stats["failed"] == 1
     results, ds = collect(spec, tmp_path / "o")
     assert [r["status"] for r in results] == ["ok", "error"]
-    assert "reference" in results[1]["error"] or "center" in results[1]["error"]
+    assert "reference" in results[1]["error"] and "infeasible" in results[1]["error"]
     assert np.isnan(ds["objective"].values[1]) and ds["status"].values[1] == "error"
     again = run_sweep(spec, tmp_path / "o", client=client)
     assert again["skipped"] == 2  # a case failure is a result: kept
