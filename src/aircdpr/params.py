@@ -193,7 +193,7 @@ class CableParams(_Model):
 
     @model_validator(mode="after")
     def _area_fits(self) -> "CableParams":
-        circle = math.pi * self.diameter_m ** 2 / 4
+        circle = math.pi * self.diameter_m * self.diameter_m / 4  # ** would raise OverflowError at 1e200
         if self.area_m2 > circle * (1 + 1e-3):  # the paper's 7.854e-5 rounds pi D^2/4 up by 2e-6
             raise _cross("cable.area_m2", f"{_num(self.area_m2)} m^2 exceeds the full section pi D^2/4 = "
                          f"{circle:.4g} m^2 of cable.diameter_m = {_num(self.diameter_m)} m (set only the diameter "
@@ -651,7 +651,7 @@ def _derive_area(tree: dict[str, Any], touched: set[str], source: str, prov: dic
     if "cable.diameter_m" in touched and "cable.area_m2" not in touched:
         D = tree["cable"]["diameter_m"]
         if isinstance(D, (int, float)) and not isinstance(D, bool) and math.isfinite(D):
-            tree["cable"]["area_m2"] = math.pi * float(D) ** 2 / 4
+            tree["cable"]["area_m2"] = math.pi * float(D) * float(D) / 4  # inf, not OverflowError, for a huge D
             prov["cable.area_m2"] = source
 
 
