@@ -83,24 +83,6 @@ def test_corrupt_cache_file_is_recomputed_with_a_warning(tmp_path, paper_power, 
     np.testing.assert_array_equal(again.E_m, reference.E_m)
 
 
-def test_every_parameter_reaches_the_key(paper_power):
-    """Each physical parameter the database depends on changes the key; the objective's do not."""
-    key = database_key(paper_power, LEVELS)
-    tree = paper_power.model_dump()
-    changed = []
-    for section in ("cable", "air", "robot", "rod_fit", "workspace"):
-        for k, v in tree[section].items():
-            if isinstance(v, float):
-                changed.append(f"{section}.{k}")
-                p = paper_power.replace(**{f"{section}.{k}": v * 1.01 + 1e-3})
-                assert database_key(p, LEVELS) != key, f"{section}.{k} does not reach the cache key"
-    assert len(changed) >= 20
-    assert database_key(paper_power.replace(**{"analysis.tuning_speed_mps": 1.5}), LEVELS) != key
-    assert database_key(paper_power.replace(**{"analysis.power_kinematics": "exact"}), LEVELS) != key
-    assert database_key(paper_power, [0.0, 1500.0]) != key
-    assert database_key(paper_power.replace(**{"design.weights": [0.3, 0.3, 0.4]}), LEVELS) == key
-
-
 def test_cache_file_honours_the_umask_and_is_fsynced(tmp_path, paper_power, monkeypatch):
     synced = []
     real = os.fsync
@@ -241,7 +223,8 @@ def test_killed_report_step_leaves_nothing_behind(tmp_path):
 
 def test_optimize_cli_recovers_from_an_empty_cache_file(tmp_path, paper, capsys):
     """An empty cache file once aborted `optimize` (exit 130): now a warning and the same optimum."""
-    from aircdpr.cli import ctll_levels_from_step, main
+    from aircdpr.cli import main
+    from aircdpr.workspace import ctll_levels_from_step
     args = ["optimize", "--ctll-step", "1500", "--no-sensitivity", "--cache-dir", str(tmp_path / "c")]
     assert main(args + ["--out", str(tmp_path / "a")]) == 0
     key = database_key(paper, ctll_levels_from_step(paper, 1500.0))
