@@ -230,8 +230,9 @@ def test_optimize_cli_recovers_from_an_empty_cache_file(tmp_path, paper, capsys)
     key = database_key(paper, ctll_levels_from_step(paper, 1500.0))
     (tmp_path / "c" / f"designdb-{key}.npz").write_bytes(b"")
     capsys.readouterr()
-    with pytest.warns(CacheWarning, match="discarded"):
-        assert main(args + ["--out", str(tmp_path / "b")]) == 0
+    assert main(args + ["--out", str(tmp_path / "b")]) == 0
+    warned = [ln for ln in capsys.readouterr().err.splitlines() if "warning" in ln]
+    assert len(warned) == 1 and "CacheWarning" in warned[0] and "discarded" in warned[0]  # one line
     a, b = (json.loads((tmp_path / d / "optimum.json").read_text()) for d in "ab")
     assert (a["ctll_N"], a["center_m"], a["objective"]) == (b["ctll_N"], b["center_m"], b["objective"])
 

@@ -15,7 +15,7 @@ from typer.testing import CliRunner
 
 from aircdpr import cli
 from aircdpr.cli import app, main
-from aircdpr.params import ParameterError, load_params
+from aircdpr.params import ParameterError
 from aircdpr.workspace import ctll_levels_from_step
 
 
