@@ -53,6 +53,9 @@ __all__ = [
     "max_tension",
     "eq7_indicator",
     "EQ7_LIMIT",
+    "EXACT_ACCURACY",
+    "ExactCableEnds",
+    "exact_cable_ends",
 ]
 
 _CS_STEP = 1e-30  # complex-step size [N]: no subtractive error, so it can be tiny
@@ -291,19 +294,32 @@ def _closed_position(t_B, q, L0, l, EA):
     return elastic + integral, slack
 
 
-def cable_end(t_B: np.ndarray, L0: np.ndarray, env: CableEnv) -> np.ndarray:
+def cable_end(t_B: np.ndarray, L0: np.ndarray, env: CableEnv,
+              model: Literal["closed", "exact"] = "closed") -> np.ndarray:
     """End point B - A [m] of cables under end force t_B [N] (closed form, Eq. 10 at l = L0).
 
-    ``t_B`` (..., 3), ``L0`` (...) [m]. Complex-step safe.
+    ``t_B`` (..., 3), ``L0`` (...) [m]. Complex-step safe. ``model="exact"``: the batched exact
+    kernel (:func:`exact_cable_ends`, real input).
     """
+    if model == "exact":
+        return exact_cable_ends(t_B, L0, env, derivatives=False).end_m
+    if model != "closed":
+        raise ValueError(f"model: unknown cable model '{model}' (closed|exact)")
     L0 = np.asarray(L0)
     q = distributed_load(t_B, env)
     pos, _ = _closed_position(t_B, q, L0, L0, env.EA)
     return pos
 
 
-def cable_end_jacobian(t_B: np.ndarray, L0: np.ndarray, env: CableEnv):
-    """End point (..., 3) and its Jacobian d(B - A)/d t_B (..., 3, 3) [m/N], by complex step."""
+def cable_end_jacobian(t_B: np.ndarray, L0: np.ndarray, env: CableEnv,
+                       model: Literal["closed", "exact"] = "closed"):
+    """End point (..., 3) and its Jacobian d(B - A)/d t_B (..., 3, 3) [m/N], by complex step
+    (through Eq. 10, or through the exact kernel's integrator with ``model="exact"``)."""
+    if model == "exact":
+        r = exact_cable_ends(t_B, L0, env)
+        return r.end_m, r.d_end_d_tB
+    if model != "closed":
+        raise ValueError(f"model: unknown cable model '{model}' (closed|exact)")
     t_B = np.asarray(t_B, float)
     L0 = np.asarray(L0, float)
     eye = np.eye(3) * (1j * _CS_STEP)
@@ -404,12 +420,8 @@ def _exact_profile(t_B, L0, l, env: CableEnv, rtol: float) -> CableProfile:
 
     def rhs(_sigma, y):
         Y = y.reshape(n, 6)
-        T = Y[:, :3]
-        tm = np.sqrt((T * T).sum(1))
-        q = aero_load(T, env) + env.weight
-        dT = q * L[:, None]  # d/dsigma of T = -L q; integrated with sigma decreasing, sign below
-        dr = (T / env.EA + T / tm[:, None]) * L[:, None]
-        return np.concatenate([-dT, dr], axis=1).ravel()
+        q, dr = _exact_rhs(Y[:, :3].T, env)  # per unit length; d/dsigma of T = -L q (sigma decreasing)
+        return np.concatenate([-(q * L).T, (dr * L).T], axis=1).ravel()
 
     y0 = np.concatenate([tb, np.zeros((n, 3))], axis=1).ravel()
     sol = solve_ivp(rhs, (1.0, 0.0), y0, method="DOP853", rtol=rtol, atol=1e-12 * max(1.0, np.max(L)),
@@ -430,6 +442,251 @@ def _exact_profile(t_B, L0, l, env: CableEnv, rtol: float) -> CableProfile:
     return CableProfile(l, xyz.reshape(shape + (m, 3)), tension.reshape(shape + (m, 3)),
                         t_A.reshape(shape + (3,)), "exact", (tmag.min(1) <= 0).reshape(shape),
                         {"nfev": sol.nfev, "rtol": rtol, "max_tension_N": tmag.max(1).reshape(shape)})
+
+
+def _exact_rhs(T, env: CableEnv, with_dr: bool = True, out: np.ndarray | None = None):
+    """Right-hand side of the exact model per unit unstretched length, components first.
+
+    ``T`` (3, ...) tension vectors. Returns (q, dr), both (3, ...): the load q(T) = k_w(T/|T|) +
+    rho_c A g of Eqs. (4), (8) with the load on the local tangent (dT/du = q for u = L0 - l, Eq. 5)
+    and the stretched tangent dr/dl = T/EA + T/|T| (Eq. 6). The same algebra as :func:`aero_load`,
+    regrouped as q = c0 V_w + c1 T + weight with scalars c0 = kn |V_wn|, c1 = (V_w.T/|T|^2)
+    (kt |V_w.T|/|T| - kn |V_wn|), so a call is a few dozen whole-array operations. Complex-step
+    safe (first-order rules, as :func:`_sqrt`). ``out`` (3, ...) receives q if given.
+    """
+    Tx, Ty, Tz = T[0], T[1], T[2]
+    a2 = Tx * Tx + Ty * Ty + Tz * Tz
+    itm = _rsqrt(a2)  # 1/|T|
+    V, w = env.wind, env.weight
+    a3 = float(V @ V)
+    q = np.empty(T.shape, dtype=T.dtype) if out is None else out
+    if a3 == 0.0:
+        q[...] = w.reshape((3,) + (1,) * (T.ndim - 1))
+    else:
+        a1 = Tx * V[0] + Ty * V[1] + Tz * V[2]
+        ratio = a1 * (itm * itm)
+        inside = a3 - a1 * ratio  # |V_wn|^2
+        ok = np.real(inside) > 1e-300 * a3
+        c0 = env.kn * np.where(ok, _sqrt(np.where(ok, inside, 1.0)), 0.0)
+        abs_a1 = np.where(np.real(a1) < 0, -a1, a1)
+        c1 = ratio * (env.kt * abs_a1 * itm - c0)
+        for k in range(3):
+            q[k] = c0 * V[k] + c1 * T[k] + w[k]
+    if not with_dr:
+        return q, None
+    return q, (1.0 / env.EA + itm) * T
+
+
+def _rsqrt(z: np.ndarray) -> np.ndarray:
+    """1/sqrt, complex-step derivative to first order (see :func:`_sqrt`)."""
+    if not np.iscomplexobj(z):
+        return 1.0 / np.sqrt(z)
+    r = 1.0 / np.sqrt(z.real)
+    out = np.empty(z.shape, complex)
+    out.real = r
+    out.imag = (-0.5 * z.imag) * (r * r * r)
+    return out
+
+
+# ---- the batched exact kernel: fixed-step 8th-order Runge-Kutta over u = 1 - l/L0 --------------------
+# The Dormand-Prince 8(5,3) tableau (12 stages, order 8), the same scheme as solve_ivp's DOP853, used
+# here with fixed steps so that one call integrates every cable at once and the complex step goes
+# straight through it (step counts are decided on real parts, so the imaginary parts carry the exact
+# derivative of the discrete solution).
+from scipy.integrate._ivp.dop853_coefficients import A as _RK_A, B as _RK_B, N_STAGES as _RK_S  # noqa: E402
+
+_RK_A = np.ascontiguousarray(_RK_A[:_RK_S, :_RK_S])
+_RK_B = np.ascontiguousarray(_RK_B)
+_TURN_PER_STEP = 0.25  # [rad] largest tangent turn per step (calibrated: see EXACT_ACCURACY)
+_MAX_STEPS = 1024  # beyond: the cable is (nearly) slack; it gets _UNRESOLVED_STEPS and resolved = False
+_UNRESOLVED_STEPS = 64
+EXACT_ACCURACY = "end point 1e-9 m and t_A 1e-9 relative against solve_ivp at rtol 1e-12"
+
+
+def _rk_step(T0, hL, env: CableEnv):
+    """One Runge-Kutta step of length hL = h L0 [m] (broadcast over columns) from the tensions T0 (3, m).
+
+    Returns (T1, dr): the tension after the step and the increment of r_B - r (the position's
+    integral of T/EA + T/|T|). Only T feeds the stages; r is their quadrature."""
+    K = np.empty((_RK_S,) + T0.shape, dtype=np.result_type(T0, hL))
+    # the tableau is real: combine stages on a real view of K (a real BLAS product, ~5x faster
+    # than numpy's complex one with a real operand)
+    Kr = K.view(float).reshape(_RK_S, -1)
+    cplx = np.iscomplexobj(K)
+
+    def combine(coef, k):
+        c = coef @ Kr[:k]
+        return c.view(complex).reshape(T0.shape) if cplx else c.reshape(T0.shape)
+
+    dr = 0.0
+    for s in range(_RK_S):
+        Ts = T0 if s == 0 else T0 + hL * combine(_RK_A[s, :s], s)
+        _, d = _exact_rhs(Ts, env, with_dr=_RK_B[s] != 0.0, out=K[s])
+        if d is not None:
+            dr = dr + _RK_B[s] * d
+    return T0 + hL * combine(_RK_B, _RK_S), hL * dr, K[0]
+
+
+def _tangent_wind(T, env: CableEnv):
+    return T[0] * env.wind[0] + T[1] * env.wind[1] + T[2] * env.wind[2]
+
+
+def _kink_split(T0, T1, f0, hL, env: CableEnv):
+    """Where V_w . T changes sign within a step: the friction term kt |V_w.T| V_wt has a kink there
+    (its second derivative jumps), which costs an 8th-order step its order. Locate the crossing on
+    the step's cubic Hermite interpolant of V_w . T (a few Newton iterations; the kink is then
+    O(h^4) from the split, an error of O(h^12)) and redo the step as two."""
+    f1, _ = _exact_rhs(T1, env, with_dr=False)
+    a0, a1 = _tangent_wind(T0, env), _tangent_wind(T1, env)
+    d0, d1 = hL * _tangent_wind(f0, env), hL * _tangent_wind(f1, env)
+    th = a0 / (a0 - a1)
+    for _ in range(4):  # Hermite p(th) = h00 a0 + h10 d0 + h01 a1 + h11 d1
+        t2, t3 = th * th, th * th * th
+        p = (2 * t3 - 3 * t2 + 1) * a0 + (t3 - 2 * t2 + th) * d0 + (3 * t2 - 2 * t3) * a1 + (t3 - t2) * d1
+        dp = (6 * t2 - 6 * th) * (a0 - a1) + (3 * t2 - 4 * th + 1) * d0 + (3 * t2 - 2 * th) * d1
+        th = th - p / dp
+    th = np.where((np.real(th) > 0.0) & (np.real(th) < 1.0), th, a0 / (a0 - a1))
+    Tm, dr1, _ = _rk_step(T0, hL * th, env)
+    T2, dr2, _ = _rk_step(Tm, hL * (1.0 - th), env)
+    return T2, dr1 + dr2
+
+
+def _exact_integrate(tb, L, n_steps: int, env: CableEnv):
+    """Integrate cables (columns) from B to A in ``n_steps`` equal steps.
+
+    ``tb`` (3, m) end forces, ``L`` (m,) unstretched lengths (either may be complex). Returns
+    (t_A (3, m), end (3, m) = r_B - r_A, smallest and largest |T| at the step points (m,), real)."""
+    hL = L / n_steps
+    T = tb
+    r = np.zeros_like(T)
+    tmin = tmax = np.sqrt(np.real(_dot(tb.T, tb.T)))
+    kinks = env.kt > 0 and float(env.wind @ env.wind) > 0
+    for _ in range(n_steps):
+        T1, dr, f0 = _rk_step(T, hL, env)
+        if kinks:
+            a0, a1 = np.real(_tangent_wind(T, env)), np.real(_tangent_wind(T1, env))
+            cross = np.flatnonzero(a0 * a1 < 0.0)
+            if cross.size:
+                hc = hL[cross] if np.ndim(hL) else hL
+                T1[:, cross], dr[:, cross] = _kink_split(T[:, cross], T1[:, cross], f0[:, cross], hc, env)
+        T, r = T1, r + dr
+        tm = np.sqrt(np.real(_dot(T.T, T.T)))
+        tmin, tmax = np.minimum(tmin, tm), np.maximum(tmax, tm)
+    return T, r, tmin, tmax
+
+
+def _steps_needed(L, tmin, env: CableEnv):
+    """Step count from the curvature: the tangent turns at |q_n|/|T| <= q_max/|T| per metre, so
+    over the cable by at most q_max L0/|T|min; allow _TURN_PER_STEP per step (powers of two)."""
+    qmax = max(env.kn, env.kt) * float(env.wind @ env.wind) + float(np.linalg.norm(env.weight))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        turn = qmax * L / tmin
+        n = np.ceil(np.maximum(turn / _TURN_PER_STEP, 1.0))
+    fine = np.isfinite(n) & (n <= _MAX_STEPS)
+    return np.where(fine, 2 ** np.ceil(np.log2(np.where(fine, n, 1.0))), 2 * _MAX_STEPS).astype(int)
+
+
+@dataclass(frozen=True)
+class ExactCableEnds:
+    """Ends of cables on the exact model, batched over (...), with derivatives when asked.
+
+    end_m (..., 3) r_B - r_A [m]; t_A_N (..., 3) tension vector at the drive end A [N];
+    d_end_d_tB (..., 3, 3) [i, j] = d end_i / d t_B,j [m/N]; d_end_d_L0 (..., 3) [-];
+    d_tA_d_tB (..., 3, 3) [-]; d_tA_d_L0 (..., 3) [N/m] (the derivatives are None if not asked);
+    steps (...) Runge-Kutta steps used; max_tension_N (...) the largest |T| at the step points;
+    resolved (...) False where the tension (nearly) vanishes along the cable so the step count
+    needed exceeds the kernel's limit (the cable is slack: the numbers there are not accurate).
+    """
+
+    end_m: np.ndarray
+    t_A_N: np.ndarray
+    d_end_d_tB: np.ndarray | None
+    d_end_d_L0: np.ndarray | None
+    d_tA_d_tB: np.ndarray | None
+    d_tA_d_L0: np.ndarray | None
+    steps: np.ndarray
+    max_tension_N: np.ndarray
+    resolved: np.ndarray
+
+
+def exact_cable_ends(t_B: np.ndarray, L0: np.ndarray, env: CableEnv, derivatives: bool = True,
+                     steps: np.ndarray | int | None = None) -> ExactCableEnds:
+    """End point and drive-end force of cables on the exact model (Eqs. 5-6, the load on the local
+    tangent), all cables in one batched fixed-step integration: :data:`EXACT_ACCURACY`.
+
+    ``t_B`` (..., 3) [N], ``L0`` (...) [m]. With ``derivatives`` the Jacobians with respect to t_B
+    and L0 come from the complex step through the integrator (4 perturbed copies of every cable),
+    exact to round-off for the discrete scheme. ``steps`` forces the step count (tests only).
+    Cables are grouped by step count (a power of two chosen from the curvature, checked after the
+    integration against the smallest tension met and redone finer if that was optimistic).
+    """
+    t_B = np.asarray(t_B, float)
+    L0 = np.asarray(L0, float)
+    shape = np.broadcast_shapes(t_B.shape[:-1], L0.shape)
+    tb = np.broadcast_to(t_B, shape + (3,)).reshape(-1, 3)
+    L = np.broadcast_to(L0, shape).reshape(-1).copy()
+    m = L.size
+    env.check_finite()
+    if np.any(~np.isfinite(L)) or np.any(L <= 0):
+        raise ValueError("L0: unstretched length must be finite and > 0")
+    if np.any(~np.isfinite(tb)):
+        raise ValueError("t_B: end force must be finite")
+    if np.any(_dot(tb, tb) == 0):
+        raise ValueError("t_B: the exact model needs a non-zero end force (the tangent T/|T| is undefined at B)")
+    _check_scale(tb, L, env)
+    # first guess of the smallest tension: the closed form's T(u) = t_B + q u at its nearest approach
+    q = distributed_load(tb, env)
+    qq = _dot(q, q)
+    u = np.clip(-_dot(tb, q) / np.where(qq > 0, qq, 1.0), 0.0, L)
+    tmin_guess = np.linalg.norm(tb + q * u[:, None], axis=1)
+    n_steps = (_steps_needed(L, tmin_guess, env) if steps is None else
+               np.broadcast_to(np.asarray(steps, int), shape).reshape(-1).copy())
+    end = np.empty((m, 3))
+    tA = np.empty((m, 3))
+    jac = np.empty((m, 6, 4)) if derivatives else None  # rows: end, t_A; columns: t_B, L0
+    tmax = np.empty(m)
+    used = np.zeros(m, int)
+    todo = np.arange(m)
+    h = _CS_STEP
+    while todo.size:
+        redo = []
+        for n in np.unique(n_steps[todo]):
+            g = todo[n_steps[todo] == n]
+            nr = int(n) if n <= _MAX_STEPS else _UNRESOLVED_STEPS
+            if derivatives:  # columns (direction, cable): t_B + ih e_x, e_y, e_z
+                tbc = np.repeat(tb[g].T[:, None, :], 3, axis=1).astype(complex)
+                for j in range(3):
+                    tbc[j, j] += 1j * h
+                TA, R, tlo, thi = _exact_integrate(tbc.reshape(3, -1), np.tile(L[g], 3), nr, env)
+                TA, R = TA.reshape(3, 3, -1), R.reshape(3, 3, -1)
+                end[g], tA[g] = R[:, 0].real.T, TA[:, 0].real.T
+                jac[g, :3, :3] = np.moveaxis(R.imag, 2, 0) / h
+                jac[g, 3:, :3] = np.moveaxis(TA.imag, 2, 0) / h
+                # L0 only sets where the integration stops (u = L0): the derivatives are the
+                # integrands at A, dr/dl = T/EA + T/|T| and dT/du = q(T), evaluated at t_A
+                qA, drA = _exact_rhs(tA[g].T, env)
+                jac[g, :3, 3], jac[g, 3:, 3] = drA.T, qA.T
+                tlo, thi = tlo.reshape(3, -1)[0], thi.reshape(3, -1)[0]
+            else:
+                TA, R, tlo, thi = _exact_integrate(tb[g].T, L[g], nr, env)
+                end[g], tA[g] = R.T, TA.T
+            tmax[g], used[g] = thi, nr
+            if steps is None:  # the curvature estimate was from the closed form: check it
+                need = _steps_needed(L[g], tlo, env)
+                finer = (need > n) & (n <= _MAX_STEPS)
+                n_steps[g[finer]] = need[finer]
+                redo.append(g[finer & (need <= _MAX_STEPS)])  # beyond the limit: flagged, not redone
+        todo = np.concatenate(redo) if redo else np.empty(0, int)
+    resolved = n_steps <= _MAX_STEPS
+    if not (np.all(np.isfinite(end[resolved])) and np.all(np.isfinite(tA[resolved]))):
+        raise RuntimeError("exact cable kernel: non-finite result for finite, in-range input")
+    out = dict(end_m=end.reshape(shape + (3,)), t_A_N=tA.reshape(shape + (3,)), d_end_d_tB=None, d_end_d_L0=None,
+               d_tA_d_tB=None, d_tA_d_L0=None, steps=used.reshape(shape), max_tension_N=tmax.reshape(shape),
+               resolved=resolved.reshape(shape))
+    if derivatives:
+        out.update(d_end_d_tB=jac[:, :3, :3].reshape(shape + (3, 3)), d_end_d_L0=jac[:, :3, 3].reshape(shape + (3,)),
+                   d_tA_d_tB=jac[:, 3:, :3].reshape(shape + (3, 3)), d_tA_d_L0=jac[:, 3:, 3].reshape(shape + (3,)))
+    return ExactCableEnds(**out)
 
 
 @dataclass(frozen=True)
@@ -474,17 +731,22 @@ def _initial_end_force(chord: np.ndarray, L0: np.ndarray, env: CableEnv) -> np.n
 
 def solve_cable(anchor: np.ndarray, end: np.ndarray, L0: np.ndarray, env: CableEnv,
                 t_B0: np.ndarray | None = None, tol: float = 1e-11, max_iter: int = 50,
-                min_tension_N: float | None = None) -> CableSolution:
+                min_tension_N: float | None = None,
+                model: Literal["closed", "exact"] = "closed") -> CableSolution:
     """Inverse cable problem: the end force t_B that puts the end of a cable of unstretched length
-    L0 anchored at A on the point B (closed-form model).
+    L0 anchored at A on the point B (closed-form model, or ``model="exact"``).
 
     Batched damped Newton on ``end(t_B) - (B - A) = 0`` with the complex-step Jacobian; each cable
     has its own step length, convergence flag and reason. A root whose end tension is below
     ``min_tension_N`` (default 1e-9 EA) is rejected: Eq. (7) has no tangent there. So is a root
     whose largest tension exceeds ``env.breaking_strength_N``: the cable would break.
+    The exact model runs the same Newton on :func:`exact_cable_ends`, started from the closed-form
+    solution (unless ``t_B0`` is given); a cable that goes slack along the way is refused as such.
 
     ``anchor``, ``end`` (..., 3) [m]; ``L0`` (...) [m]; ``tol`` on |residual| relative to the chord.
     """
+    if model not in ("closed", "exact"):
+        raise ValueError(f"model: unknown cable model '{model}' (closed|exact)")
     anchor = np.asarray(anchor, float)
     end = np.asarray(end, float)
     L0 = np.asarray(L0, float)
@@ -501,11 +763,24 @@ def solve_cable(anchor: np.ndarray, end: np.ndarray, L0: np.ndarray, env: CableE
         raise ValueError(f"end, L0: coordinates and lengths must be finite and below {_SCALE_MAX:.0e} m")
     env.check_finite()
     tmin = 1e-9 * env.EA if min_tension_N is None else min_tension_N
-    t0 = _initial_end_force(chord, L, env) if t_B0 is None else \
-        np.broadcast_to(np.asarray(t_B0, float), shape + (3,)).reshape(-1, 3).copy()
+    if t_B0 is not None:
+        t0 = np.broadcast_to(np.asarray(t_B0, float), shape + (3,)).reshape(-1, 3).copy()
+    elif model == "exact":  # the closed-form root is within the Eq. 7 error of the exact one
+        t0 = solve_cable(np.zeros(3), chord, L, env, tol=tol, max_iter=max_iter, min_tension_N=min_tension_N).t_B_N
+        t0 = np.where(np.isfinite(t0) & (np.linalg.norm(t0, axis=1) > 0)[:, None], t0,
+                      _initial_end_force(chord, L, env))
+    else:
+        t0 = _initial_end_force(chord, L, env)
     scale = np.maximum(dist, 1.0)
+    slack_seen = np.zeros(L.size, bool)
 
     def evaluate(t, idx, jac):
+        if model == "exact":
+            r = exact_cable_ends(t, L[idx], env, derivatives=jac)
+            # a slack cable's end is not resolved: make the line search refuse the step
+            F = np.where(r.resolved[:, None], r.end_m - chord[idx], np.inf)
+            slack_seen[idx[~r.resolved]] = True
+            return F, r.d_end_d_tB
         if jac:
             f, J = cable_end_jacobian(t, L[idx], env)
             return f - chord[idx], J
@@ -522,14 +797,28 @@ def solve_cable(anchor: np.ndarray, end: np.ndarray, L0: np.ndarray, env: CableE
     tmag = np.linalg.norm(t, axis=1)
     vanishing = conv & (tmag < tmin)
     conv &= ~vanishing
-    reason[vanishing] = f"rejected root: end tension below {tmin:.3g} N (Eq. 7 undefined)"
-    q = distributed_load(t, env)
-    tA_vec = t + q * L[:, None]
-    t_A = np.linalg.norm(tA_vec, axis=1)
+    reason[vanishing] = (f"rejected root: end tension below {tmin:.3g} N (Eq. 7 undefined)" if model == "closed"
+                         else f"rejected root: end tension below {tmin:.3g} N (the tangent T/|T| is undefined)")
     nonfinite = ~np.isfinite(rn)
+    if model == "exact":
+        ok = np.linalg.norm(t, axis=1) > 0
+        tA_vec = np.full(t.shape, np.nan)
+        t_hi = np.full(L.size, np.nan)
+        if ok.any():
+            r = exact_cable_ends(t[ok], L[ok], env, derivatives=False)
+            tA_vec[ok] = r.t_A_N
+            t_hi[ok] = np.where(r.resolved, r.max_tension_N, np.nan)
+        slack = nonfinite & slack_seen
+        reason[slack & ~conv] = "the tension vanishes along the cable (slack) on the way to this end"
+        t_max = np.maximum(max_tension(t, tA_vec), t_hi)
+    else:
+        q = distributed_load(t, env)
+        tA_vec = t + q * L[:, None]
+        t_max = max_tension(t, tA_vec)
+    t_A = np.linalg.norm(tA_vec, axis=1)
     reason[nonfinite & (reason == "")] = "non-finite residual"
     conv &= ~nonfinite
-    broken, why = strength_failures(max_tension(t, tA_vec), env)
+    broken, why = strength_failures(t_max, env)
     broken &= conv
     reason[broken] = why[broken]
     conv &= ~broken

@@ -142,10 +142,13 @@ def cable_solve_cmd(
     end: Annotated[str, typer.Option("--end", help="End point B X,Y,Z [m].")] = ...,
     L0: Annotated[float, typer.Option("--L0", help="Unstretched length L0 [m].")] = ...,
     wind: Annotated[Optional[str], typer.Option("--wind", help="Airflow V_w VX,VY,VZ [m/s] (default: the preset's).")] = None,
+    model: Annotated[str, typer.Option("--model", help="closed (Eq. 10) or exact (Eqs. 5-6).")] = "closed",
     preset: PresetOpt = None, config: ConfigOpt = None, set_: SetOpt = None,
 ) -> None:
     """Inverse cable problem: the end force t_B that holds B, printed as JSON."""
     from .cable import cable_env, solve_cable
+    if model not in ("closed", "exact"):
+        raise UserError(f"--model: expected closed or exact, got '{model}'")
     params = _params(preset, config, set_)
     _positive(L0, "--L0")
     a, b = parse_vector(anchor, "--anchor"), parse_vector(end, "--end")
@@ -154,7 +157,7 @@ def cable_solve_cmd(
     env = cable_env(params, None if wind is None else parse_vector(wind, "--wind"))
     if max(np.abs(a).max(), np.abs(b).max(), L0) > 1e100:
         raise UserError("--anchor/--end/--L0: coordinates and lengths must be <= 1e+100 m")
-    sol = solve_cable(a, b, L0, env)
+    sol = solve_cable(a, b, L0, env, model=model)
     _emit({"t_B_N": sol.t_B_N, "t_A_N": float(sol.t_A_N), "converged": bool(sol.converged),
            "iterations": int(sol.iterations), "residual_m": float(sol.residual_m), "reason": str(sol.reason)})
     if not sol.converged:
