@@ -497,9 +497,10 @@ from scipy.integrate._ivp.dop853_coefficients import A as _RK_A, B as _RK_B, N_S
 
 _RK_A = np.ascontiguousarray(_RK_A[:_RK_S, :_RK_S])
 _RK_B = np.ascontiguousarray(_RK_B)
-_TURN_PER_STEP = 0.25  # [rad] largest tangent turn per step (calibrated: see EXACT_ACCURACY)
+_TURN_PER_STEP = 0.2  # [rad] largest tangent turn per step (tests/test_cable_exact.py: error <= 1e-10 L0)
 _MAX_STEPS = 1024  # beyond: the cable is (nearly) slack; it gets _UNRESOLVED_STEPS and resolved = False
 _UNRESOLVED_STEPS = 64
+_BLOCK = 2048  # cables per integration block: the stages of a block stay in cache (2x faster at 10^4)
 EXACT_ACCURACY = "end point 1e-9 m and t_A 1e-9 relative against solve_ivp at rtol 1e-12"
 
 
@@ -650,8 +651,11 @@ def exact_cable_ends(t_B: np.ndarray, L0: np.ndarray, env: CableEnv, derivatives
     h = _CS_STEP
     while todo.size:
         redo = []
-        for n in np.unique(n_steps[todo]):
-            g = todo[n_steps[todo] == n]
+        groups = []
+        for n in np.unique(n_steps[todo]):  # blocks small enough for the stages to stay in cache
+            gn = todo[n_steps[todo] == n]
+            groups += [(n, gn[k:k + _BLOCK]) for k in range(0, gn.size, _BLOCK)]
+        for n, g in groups:
             nr = int(n) if n <= _MAX_STEPS else _UNRESOLVED_STEPS
             if derivatives:  # columns (direction, cable): t_B + ih e_x, e_y, e_z
                 tbc = np.repeat(tb[g].T[:, None, :], 3, axis=1).astype(complex)
