@@ -17,7 +17,9 @@ Two models share one interface:
   (see :func:`_tangent_integral`): the printed form is 0/0 when ``b3 -> 0`` and loses digits when
   ``b3 L0^2 << b1``.
 * ``exact`` -- Eqs. (5)-(6) integrated with the aerodynamic load on the local tangent
-  ``T(l)/|T(l)|`` (no Eq. 7), with :func:`scipy.integrate.solve_ivp`.
+  ``T(l)/|T(l)|`` (no Eq. 7): profiles with :func:`scipy.integrate.solve_ivp`, ends (and their
+  Jacobians, for Newton) with :func:`exact_cable_ends`, a fixed-step 8th-order Runge-Kutta over
+  l/L0 that integrates every cable in one batch (end point within 1e-10 L0, tests/test_cable_exact.py).
 
 Derivatives for Newton use the complex step: every kernel here is written to be complex-analytic
 (no ``abs``, no ``conj``; branches decided on real parts), so ``f(x + i h)`` gives the exact
