@@ -139,7 +139,7 @@ def test_derivatives_against_central_differences():
     """All four derivatives against central differences of the kernel itself (same step counts, so
     the map differentiated is the one evaluated); h = 1e-3 N and 1e-5 m. Measured 5.7e-10 and 9e-9
     relative (the L0 derivative is the continuous one: it differs from the discrete map's by the
-    truncation error's derivative)."""
+    truncation error's derivative). 12 steps of this sample are split at a kink of the friction term."""
     env = cable_env(load_params("paper")).with_wind(np.array([-80.0, 15.0, -20.0]))
     rng = np.random.default_rng(5)
     t_B, L0, _ = random_cables(rng, 60)
@@ -186,6 +186,8 @@ def test_batched_shapes_and_public_wrappers():
         cable_end(t_B, L0, env, model="nope")
     with pytest.raises(ValueError, match="t_B"):
         exact_cable_ends(np.zeros(3), 1.0, env)
+    with pytest.raises(TypeError, match="real input"):  # an imaginary part is never dropped silently
+        cable_end(t_B + 1e-30j, L0, env, model="exact")
 
 
 def test_slack_cable_is_flagged_not_silent():

@@ -503,7 +503,10 @@ _TURN_PER_STEP = 0.2  # [rad] largest tangent turn per step (tests/test_cable_ex
 _MAX_STEPS = 1024  # beyond: the cable is (nearly) slack; it gets _UNRESOLVED_STEPS and resolved = False
 _UNRESOLVED_STEPS = 64
 _BLOCK = 2048  # cables per integration block: the stages of a block stay in cache (2x faster at 10^4)
-EXACT_ACCURACY = "end point 1e-9 m and t_A 1e-9 relative against solve_ivp at rtol 1e-12"
+# What tests/test_cable_exact.py proves (measured in brackets): against solve_ivp (DOP853, rtol 1e-12)
+# on random cables (|t_B| 50 N-10 kN, L0 1-10 m, airflow 0-120 m/s) end points to 5e-10 m (3.0e-10)
+# and t_A to 5e-10 relative (3.7e-10); refining the steps 8x moves them by < 1e-10 L0 (5.9e-11 L0).
+EXACT_ACCURACY = "end point within 1e-10 L0 and t_A within 1e-10 relative of the converged integral"
 
 
 def _rk_step(T0, hL, env: CableEnv):
@@ -580,13 +583,17 @@ def _exact_integrate(tb, L, n_steps: int, env: CableEnv):
 
 def _steps_needed(L, tmin, env: CableEnv):
     """Step count from the curvature: the tangent turns at |q_n|/|T| <= q_max/|T| per metre, so
-    over the cable by at most q_max L0/|T|min; allow _TURN_PER_STEP per step (powers of two)."""
+    over the cable by at most q_max L0/|T|min; allow _TURN_PER_STEP per step (rounded up to 2^k or 3 2^k).
+    q_max/|T| also bounds how fast the load changes with the tension's direction (the right-hand
+    side's Lipschitz constant), so h L0 q_max/|T|min <= 0.2 bounds the step on both counts."""
     qmax = max(env.kn, env.kt) * float(env.wind @ env.wind) + float(np.linalg.norm(env.weight))
     with np.errstate(divide="ignore", invalid="ignore"):
         turn = qmax * L / tmin
         n = np.ceil(np.maximum(turn / _TURN_PER_STEP, 1.0))
     fine = np.isfinite(n) & (n <= _MAX_STEPS)
-    return np.where(fine, 2 ** np.ceil(np.log2(np.where(fine, n, 1.0))), 2 * _MAX_STEPS).astype(int)
+    p2 = 2 ** np.ceil(np.log2(np.where(fine, n, 1.0)))
+    p2 = np.where(0.75 * p2 >= n, 0.75 * p2, p2)  # 1, 2, 3, 4, 6, 8, 12, ...: few groups, little excess
+    return np.where(fine, p2, 2 * _MAX_STEPS).astype(int)
 
 
 @dataclass(frozen=True)
@@ -620,9 +627,11 @@ def exact_cable_ends(t_B: np.ndarray, L0: np.ndarray, env: CableEnv, derivatives
     ``t_B`` (..., 3) [N], ``L0`` (...) [m]. With ``derivatives`` the Jacobians with respect to t_B
     and L0 come from the complex step through the integrator (4 perturbed copies of every cable),
     exact to round-off for the discrete scheme. ``steps`` forces the step count (tests only).
-    Cables are grouped by step count (a power of two chosen from the curvature, checked after the
+    Cables are grouped by step count (2^k or 3 2^k, chosen from the curvature, checked after the
     integration against the smallest tension met and redone finer if that was optimistic).
     """
+    if np.iscomplexobj(t_B) or np.iscomplexobj(L0):  # never drop an imaginary part silently
+        raise TypeError("exact_cable_ends: real input only (its derivatives come with derivatives=True)")
     t_B = np.asarray(t_B, float)
     L0 = np.asarray(L0, float)
     shape = np.broadcast_shapes(t_B.shape[:-1], L0.shape)
