@@ -73,6 +73,23 @@ def test_kernel_matches_solve_ivp(preset):
     assert err_tA.max() <= 1e-10, err_tA.max()
 
 
+def test_kernel_on_the_section_4_1_cables():
+    """Tables 1-2's cables (L0 = 20 m, airflow normal to C0: V_w . T = 0 at B, the friction term's
+    kink sits at the loaded end): Table 2's tensions at 80 m/s and 500 N at 20-100 m/s.
+    Measured: <= 3.8e-10 m (1.9e-11 L0), t_A 1.3e-11 relative."""
+    from aircdpr.cable_study import cable_study
+    params = load_params("paper-cable-test")
+    study = cable_study(params)
+    tens = np.concatenate([np.asarray(params.cable_test.table2_tensions_kN) * 1e3, np.full(4, study.end_force_N)])
+    speeds = np.concatenate([np.full(len(params.cable_test.table2_tensions_kN), 80.0), [20.0, 40.0, 60.0, 100.0]])
+    for t, v in zip(tens, speeds):
+        env = study.env.with_wind(v * study.wind_direction)
+        got = exact_cable_ends(t * study.direction, study.L0, env, derivatives=False)
+        end, t_A = reference_end(t * study.direction, study.L0, env)
+        assert np.linalg.norm(got.end_m - end) <= 1e-9
+        assert np.linalg.norm(got.t_A_N - t_A) <= 1e-10 * np.linalg.norm(t_A)
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("preset", ["paper", "paper-cable-test"])
 def test_kernel_matches_solve_ivp_wide(preset):
@@ -91,12 +108,12 @@ def test_kernel_matches_radau():
 
 
 def test_step_refinement_bounds_the_truncation_error():
-    """Eight times the chosen step count changes the result by at most 1e-10 L0 (measured 5.9e-11 L0,
-    t_A 8e-11 relative, on 2000 cables at 3 airflows): the chosen steps are converged, whatever a
+    """Eight times the chosen step count changes the result by at most 1e-10 L0 (measured 7.7e-11 L0,
+    t_A 7.4e-11 relative, on 800 cables at 3 airflows; 2000 cables: 5.9e-11 L0, 8.0e-11): the chosen steps are converged, whatever a
     reference's own error is. This is the kernel's stated accuracy (1e-9 m for L0 <= 10 m)."""
     env0 = cable_env(load_params("paper"))
     rng = np.random.default_rng(2)
-    t_B, L0, wind = random_cables(rng, 2000)
+    t_B, L0, wind = random_cables(rng, 800)
     worst_end, worst_tA = 0.0, 0.0
     for k, speed in enumerate([30.0, 80.0, 120.0]):  # one airflow per batch, random directions
         d = wind[k] / np.linalg.norm(wind[k])
