@@ -215,6 +215,11 @@ def test_slack_cable_is_flagged_not_silent():
     t_B = np.array([-env.weight * 2.0, [300.0, 0.0, 800.0]])
     r = exact_cable_ends(t_B, L0, env, derivatives=False)
     np.testing.assert_array_equal(r.resolved, [False, True])
+    # the wrappers Newton calls return NaN there (a line search refuses it), the number elsewhere
+    end = cable_end(t_B, L0, env, model="exact")
+    assert np.isnan(end[0]).all() and np.isfinite(end[1]).all()
+    _, J = cable_end_jacobian(t_B, L0, env, model="exact")
+    assert np.isnan(J[0]).all() and np.isfinite(J[1]).all()
 
 
 # ---- the inverse problem on the exact model (issue 13 item 3)

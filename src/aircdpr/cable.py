@@ -301,10 +301,13 @@ def cable_end(t_B: np.ndarray, L0: np.ndarray, env: CableEnv,
     """End point B - A [m] of cables under end force t_B [N] (closed form, Eq. 10 at l = L0).
 
     ``t_B`` (..., 3), ``L0`` (...) [m]. Complex-step safe. ``model="exact"``: the batched exact
-    kernel (:func:`exact_cable_ends`, real input).
+    kernel (:func:`exact_cable_ends`, real input); a cable it cannot resolve (the tension vanishes
+    along it: slack) comes back as NaN, so a Newton line search refuses the step (the flag itself
+    is ``exact_cable_ends(...).resolved``).
     """
     if model == "exact":
-        return exact_cable_ends(t_B, L0, env, derivatives=False).end_m
+        r = exact_cable_ends(t_B, L0, env, derivatives=False)
+        return np.where(r.resolved[..., None], r.end_m, np.nan)
     if model != "closed":
         raise ValueError(f"model: unknown cable model '{model}' (closed|exact)")
     L0 = np.asarray(L0)
@@ -316,10 +319,12 @@ def cable_end(t_B: np.ndarray, L0: np.ndarray, env: CableEnv,
 def cable_end_jacobian(t_B: np.ndarray, L0: np.ndarray, env: CableEnv,
                        model: Literal["closed", "exact"] = "closed"):
     """End point (..., 3) and its Jacobian d(B - A)/d t_B (..., 3, 3) [m/N], by complex step
-    (through Eq. 10, or through the exact kernel's integrator with ``model="exact"``)."""
+    (through Eq. 10, or through the exact kernel's integrator with ``model="exact"``; NaN where
+    it cannot resolve the cable, as :func:`cable_end`)."""
     if model == "exact":
         r = exact_cable_ends(t_B, L0, env)
-        return r.end_m, r.d_end_d_tB
+        ok = r.resolved[..., None]
+        return np.where(ok, r.end_m, np.nan), np.where(ok[..., None], r.d_end_d_tB, np.nan)
     if model != "closed":
         raise ValueError(f"model: unknown cable model '{model}' (closed|exact)")
     t_B = np.asarray(t_B, float)
