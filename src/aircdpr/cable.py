@@ -35,6 +35,7 @@ from typing import Literal
 
 import numpy as np
 from scipy.integrate import solve_ivp
+from scipy.integrate._ivp.dop853_coefficients import A as _RK_A, B as _RK_B, N_STAGES as _RK_S  # DOP853's tableau
 
 from .newton import damped_newton
 from .params import Params
@@ -500,8 +501,6 @@ def _rsqrt(z: np.ndarray) -> np.ndarray:
 # here with fixed steps so that one call integrates every cable at once and the complex step goes
 # straight through it (step counts are decided on real parts, so the imaginary parts carry the exact
 # derivative of the discrete solution).
-from scipy.integrate._ivp.dop853_coefficients import A as _RK_A, B as _RK_B, N_STAGES as _RK_S  # noqa: E402
-
 _RK_A = np.ascontiguousarray(_RK_A[:_RK_S, :_RK_S])
 _RK_B = np.ascontiguousarray(_RK_B)
 _TURN_PER_STEP = 0.2  # [rad] largest tangent turn per step (tests/test_cable_exact.py: error <= 1e-10 L0)
@@ -517,8 +516,8 @@ EXACT_ACCURACY = "end point within 1e-10 L0 and t_A within 1e-10 relative of the
 def _rk_step(T0, hL, env: CableEnv):
     """One Runge-Kutta step of length hL = h L0 [m] (broadcast over columns) from the tensions T0 (3, m).
 
-    Returns (T1, dr): the tension after the step and the increment of r_B - r (the position's
-    integral of T/EA + T/|T|). Only T feeds the stages; r is their quadrature."""
+    Returns (T1, dr, q0): the tension after the step, the increment of r_B - r (the position's
+    integral of T/EA + T/|T|) and the load at T0. Only T feeds the stages; r is their quadrature."""
     K = np.empty((_RK_S,) + T0.shape, dtype=np.result_type(T0, hL))
     # the tableau is real: combine stages on a real view of K (a real BLAS product, ~5x faster
     # than numpy's complex one with a real operand)
