@@ -383,10 +383,13 @@ def cable_solve_cmd(
     end: Annotated[str, typer.Option("--end", help="End point B X,Y,Z [m].")] = ...,
     L0: Annotated[float, typer.Option("--L0", help="Unstretched length L0 [m].")] = ...,
     wind: Annotated[Optional[str], typer.Option("--wind", help="Airflow V_w VX,VY,VZ [m/s] (default: the preset's).")] = None,
+    model: Annotated[str, typer.Option("--model", help="closed (Eq. 10) or exact (Eqs. 5-6).")] = "closed",
     preset: _preset_opt(_BASE) = None, config: ConfigOpt = None, set_: SetOpt = None,
 ) -> None:
     """Inverse cable problem: the end force t_B [N] that holds B, printed as JSON."""
     from .cable import cable_env, solve_cable
+    if model not in ("closed", "exact"):
+        raise UserError(f"--model: expected closed or exact, got '{model}'")
     _positive(L0, "--L0")
     a, b = parse_vector(anchor, "--anchor"), parse_vector(end, "--end")
     if np.allclose(a, b):
@@ -396,7 +399,7 @@ def cable_solve_cmd(
     w = None if wind is None else parse_vector(wind, "--wind")
     params = _params(preset, config, set_, _BASE)
     env = cable_env(params, w)
-    sol = solve_cable(a, b, L0, env)
+    sol = solve_cable(a, b, L0, env, model=model)
     _emit({"t_B_N": sol.t_B_N, "t_A_N": float(sol.t_A_N), "converged": bool(sol.converged),
            "iterations": int(sol.iterations), "residual_m": float(sol.residual_m), "reason": str(sol.reason)})
     if not sol.converged:
