@@ -16,6 +16,14 @@ SLOW = {
     "tests/test_mission.py::test_same_seed_same_output_and_batching_does_not_matter",
     "tests/test_sweep.py::test_killed_worker_still_gives_every_case",
     "tests/test_design.py::test_sensitivity_reports_how_the_optimum_moves",  # 9 databases
+    # the whole main job (`aircdpr report`, ~11 s) and the checks of its page and files
+    "tests/test_report.py::test_report_html_parses_and_numbers_come_from_files",
+    "tests/test_report.py::test_report_images_exist_and_are_embedded",
+    "tests/test_report.py::test_report_writes_every_step_file",
+    "tests/test_report.py::test_report_page_is_readable",
+    "tests/test_report.py::test_report_says_whether_the_optimum_is_firm",
+    "tests/test_report.py::test_table4_errors_are_flagged_as_a_fit",
+    "tests/test_report.py::test_report_text_follows_the_parameters",
 }
 
 

@@ -22,7 +22,7 @@ from typer.testing import CliRunner
 from aircdpr.cli import MAX_GENERATIONS, MAX_POINTS, MAX_RUNS, app
 from aircdpr.params import Params, available_presets, read_toml
 
-settings.register_profile("small", max_examples=80, deadline=None, database=None,
+settings.register_profile("small", max_examples=40, deadline=None, database=None,
                           suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow])
 settings.register_profile("ci", parent=settings.get_profile("small"), max_examples=600)
 PROFILE = settings.get_profile("ci" if os.environ.get("CI", "").lower() == "true" else "small")

@@ -476,14 +476,17 @@ def workload(params: "Params", n_levels: int | None = None) -> dict[str, Any]:
         raise ParameterError(f"parameter set '{params.name}' lacks section(s): robot, workspace")
     s = w.grid_step_m
     n, kmax = _lattice_extent(r, w)
-    nodes = float(2 * n + 1) ** 2 * max(kmax + 1, 0)
-    rows = float(2 * n + 1) * max(kmax + 1, 0)
-    if rows <= _EXACT_ROWS:
+    side = float(2 * n + 1)
+    nodes = side * side * max(kmax + 1, 0)  # float products: inf, not OverflowError, at absurd steps
+    rows = side * max(kmax + 1, 0)
+    if not math.isfinite(nodes):
+        points, exact = math.inf, False
+    elif rows <= _EXACT_ROWS:
         points, exact = float(_count_grid(r, w, s)), True
     else:  # points scale as the workspace volume over s^3
         coarse = s * math.sqrt(rows / _EXACT_ROWS)
         points, exact = _count_grid(r, w, coarse) * (coarse / s) ** 3, False
-    ipts = math.prod(m + 1 for m in _steps(w))
+    ipts = math.prod(float(m + 1) for m in _steps(w))  # float: an absurd step gives inf, not OverflowError
     if n_levels is None:
         n_levels = len(params.analysis.ctll_levels_N) if params.analysis is not None else 0
     return {"grid_step_m": s, "lattice_nodes": nodes, "lattice_bytes": 24.0 * nodes, "grid_points": points,
@@ -510,7 +513,7 @@ def _workload_problem(params: "Params", n_levels: int | None = None) -> tuple[st
                 "workspace.rope_angle_max_deg)", ("robot.rod_length_max_m", "robot.rod_length_min_m",
                                                    "workspace.rope_angle_max_deg", "workspace.grid_step_m"))
     if w["centre_search_bytes"] > MAX_ARRAY_BYTES:
-        return ("workspace.grid_step_m", f"{step} gives {pts} x {w['interception_points']} interception-space points: "
+        return ("workspace.grid_step_m", f"{step} gives {pts} x {w['interception_points']:g} interception-space points: "
                 f"the interception-centre search needs {_gib(w['centre_search_bytes'])} per array, limit "
                 f"{_gib(MAX_ARRAY_BYTES)}", (*size, "workspace.interception_size_m"))
     if w["point_evaluations"] > MAX_POINT_EVALUATIONS:
