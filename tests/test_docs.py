@@ -76,3 +76,15 @@ def test_readme_python_examples_run(tmp_path):
     (tmp_path / "my-sweep.toml").write_text(EXAMPLE)
     r = subprocess.run([sys.executable, str(script)], cwd=tmp_path, capture_output=True, text=True, timeout=600)
     assert r.returncode == 0 and r.stdout.strip().endswith("OK"), r.stderr[-2000:]
+
+
+def test_readme_has_two_setup_commands_and_ci_runs_the_test_one_verbatim():
+    """The README's two set-up commands make their own virtual environment (a PEP 668 system Python
+    refuses a bare pip install); .ci/run runs the second one, character for character."""
+    blocks = re.findall(r"```bash\n(.*?)```", README.read_text(), flags=re.S)
+    setup = [b.strip() for b in blocks[:2]]
+    assert all(b.count("\n") == 0 and b.startswith("python3 -m venv .venv && . .venv/bin/activate && ")
+               for b in setup), setup
+    assert setup[0].endswith("aircdpr report --out results") and setup[1].endswith("python -m pytest")
+    ci = (README.parent / ".ci" / "run").read_text().splitlines()
+    assert setup[1] in ci, ".ci/run does not run the README's test command verbatim"
