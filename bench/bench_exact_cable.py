@@ -73,7 +73,7 @@ def main() -> None:
     n_ivp_inv = 10
     t0 = solve_cable(A[:n_ivp_inv], B_ex[:n_ivp_inv], L0[:n_ivp_inv], env).t_B_N
     t_inv_ivp = best_of(lambda: ivp_inverse(B_ex[:n_ivp_inv], L0[:n_ivp_inv], t0, env), repeat=1)
-    ivp_conv = ivp_inverse(B_ex[:n_ivp_inv], L0[:n_ivp_inv], t0, env)[2]
+    ivp_conv = ivp_inverse(B_ex[:n_ivp_inv], L0[:n_ivp_inv], t0, env).converged
 
     # the cables of a closed-form map at CTLL 0 (the slackest level: the most steps)
     from aircdpr.workspace import evaluate_points, workspace_grid

@@ -14,9 +14,8 @@ import numpy as np
 from scipy.optimize import root
 
 from _util import best_of, emit, parse_args
-from aircdpr.cable import cable_env
 from aircdpr.params import load_params
-from aircdpr.statics import _residual, tension_distribution
+from aircdpr.statics import _residual, robot_model, tension_distribution
 from aircdpr.workspace import evaluate_points, workspace_grid, workspace_map
 
 
@@ -24,9 +23,8 @@ from aircdpr.workspace import evaluate_points, workspace_grid, workspace_map
 
 def scipy_loop(P, ctll, params):
     """Baseline: the same equations, one point at a time, with scipy.optimize.root (hybr, FD Jacobian)."""
-    inv = tension_distribution(P, ctll, params)
-    env = cable_env(params)
-    anchors, pb = params.robot.anchors(), params.robot.pb_m
+    robot = robot_model(params)
+    inv = tension_distribution(P, ctll, robot)
     ref = evaluate_points(P, ctll, params)  # same start as ours, for a like-for-like comparison
     errs = []
     for n in range(P.shape[0]):
@@ -34,7 +32,7 @@ def scipy_loop(P, ctll, params):
         u = P[n] / L
         x0 = np.concatenate([[np.arccos(u[0]), np.arctan2(u[2], u[1])],
                              (inv.tau_N[n][:, None] * 0 + ref.forward.t_B_N[n] * 0.9).ravel()])
-        f = lambda x: _residual(x[None], np.array([L]), inv.L0_m[n:n + 1], anchors, pb, env, params, False)[0][0]  # noqa: E731
+        f = lambda x: _residual(x[None], np.array([L]), inv.L0_m[n:n + 1], robot, False)[0][0]  # noqa: E731
         r = root(f, x0, method="hybr", options={"xtol": 1e-12})
         a, b = r.x[0], r.x[1]
         Pp = L * np.array([np.cos(a), np.sin(a) * np.cos(b), np.sin(a) * np.sin(b)])

@@ -492,11 +492,11 @@ def test_sweep_heat_map_is_readable(tmp_path):
 def test_theory_readings_state_what_the_code_computes(paper):
     """The evidence docs/theory.md gives for its readings is recomputed here and must appear as printed."""
     import numpy as np
-    from aircdpr.rod import rod_loads
+    from aircdpr.rod import rod_loads, rod_model
     from aircdpr.workspace import cable_speeds, drive_power, evaluate_points, interception_space
     theory = (Path(__file__).resolve().parents[1] / "docs" / "theory.md").read_text()
     theory = re.sub(r"\s+", " ", theory)
-    loads = rod_loads(np.array([[0.0, 0.0, 1.0], [0.0, 0.0, 2.0]]), paper)  # alpha = 90 deg
+    loads = rod_loads(np.array([[0.0, 0.0, 1.0], [0.0, 0.0, 2.0]]), rod_model(paper))  # alpha = 90 deg
     assert f"{loads.F_w[0, 0]:.1f} N per metre of rod" in theory
     assert loads.M_w[1, 1] / 4 == pytest.approx(loads.M_w[0, 1], rel=1e-9)  # grows as |OP|^2
     assert f"M_w,y = {loads.M_w[0, 1]:.1f} |OP|^2" in theory

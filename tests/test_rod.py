@@ -1,7 +1,7 @@
 import numpy as np
 import pytest
 
-from aircdpr.rod import dynamic_pressure_ratio, mu_factor, rod_frame, rod_loads
+from aircdpr.rod import RodModel, dynamic_pressure_ratio, mu_factor, rod_frame, rod_loads, rod_model
 
 
 def _xoz(alpha_deg, L):
@@ -28,9 +28,9 @@ CASES = [(60.0, 90.0, 4.0), (120.0, 60.0, 5.5), (84.0, 130.0, 3.5), (150.0, 45.0
 @pytest.mark.parametrize("alpha, beta, L", CASES)
 def test_loads_are_the_printed_appendix_a(paper, alpha, beta, L):
     F, M_printed, mu, u = _printed_appendix_a(alpha, beta, L)
-    got = rod_loads(L * u[None], paper)
+    got = rod_loads(L * u[None], rod_model(paper))
     np.testing.assert_allclose(got.F_w[0], F, rtol=1e-12, atol=1e-9)
-    printed = rod_loads(L * u[None], paper.replace(**{"rod_fit.mw_direction": "printed"}))
+    printed = rod_loads(L * u[None], rod_model(paper.replace(**{"rod_fit.mw_direction": "printed"})))
     np.testing.assert_allclose(printed.M_w[0], M_printed, rtol=1e-12, atol=1e-9)
     # the physical direction flips the z component only (they agree on y = 0, beta = 90)
     np.testing.assert_allclose(got.M_w[0], M_printed * [1, 1, -1], rtol=1e-12, atol=1e-9)
@@ -41,7 +41,7 @@ def test_drag_per_metre_at_right_angles(paper):
     """docs/theory.md (readings of the paper): at alpha = 90 deg the drag is about -159 N per metre of rod; M_w,y peaks (the rod
     across the flow, alpha = 84.99 deg) at about -81 |OP|^2 N m (hand-evaluated from A4/A5)."""
     for L in (3.5, 5.0):
-        loads = rod_loads(_xoz(np.array([90.0, 84.99]), L), paper)
+        loads = rod_loads(_xoz(np.array([90.0, 84.99]), L), rod_model(paper))
         assert loads.F_w[0, 0] / L == pytest.approx(-159.2, abs=0.1)
         assert loads.M_w[1, 1] / L ** 2 == pytest.approx(-81.4, abs=0.1)
         assert loads.M_w[1, 1] < loads.M_w[0, 1] < 0  # the peak is at 84.99 deg, not at 90
@@ -55,7 +55,7 @@ def test_centre_of_gravity_and_pressure_lie_on_the_rod(paper):
     alpha = np.linspace(20.0, 160.0, 29)
     A, LL = np.meshgrid(alpha, L)
     P = _xoz(A.ravel(), LL.ravel()[:, None])
-    loads = rod_loads(P, paper)
+    loads = rod_loads(P, rod_model(paper))
     u = P / LL.ravel()[:, None]
     g = np.array(paper.gravity_mps2) * paper.robot.rod_mass_kg
     lever_g = loads.M_mg[:, 1] / np.cross(u, g)[:, 1] / LL.ravel()
@@ -71,11 +71,11 @@ def test_mirror_in_y_mirrors_loads(paper, rng):
     """Reflection y -> -y: forces are vectors (F -> R F), moments pseudovectors (M -> -R M)."""
     R = np.diag([1.0, -1.0, 1.0])
     P = rng.normal(size=(30, 3)) + [0, 0, 4.5]
-    a, b = rod_loads(P, paper), rod_loads(P @ R, paper)
+    a, b = rod_loads(P, rod_model(paper)), rod_loads(P @ R, rod_model(paper))
     np.testing.assert_allclose(b.F_w, a.F_w @ R, rtol=1e-12, atol=1e-9)
     np.testing.assert_allclose(b.M_w, -a.M_w @ R, rtol=1e-12, atol=1e-9)
     np.testing.assert_allclose(b.M_mg, -a.M_mg @ R, rtol=1e-12, atol=1e-9)
-    assert mu_factor(np.array(5.0), paper) == pytest.approx(0.003751 * 25 - 0.04504 * 5 + 0.5711, rel=1e-14)
+    assert mu_factor(np.array(5.0), rod_model(paper)) == pytest.approx(0.003751 * 25 - 0.04504 * 5 + 0.5711, rel=1e-14)
 
 
 @pytest.mark.parametrize("L", [3.12, 3.5, 4.5, 5.5, 6.2, 6.22])
@@ -83,26 +83,26 @@ def test_moment_sum_vanishes_for_a_trailing_rod(paper, L):
     """Figure 14: M_w + M_mg crosses zero between 110 and 125 deg (rod trailing backwards), over the
     whole rod range (measured 110.3 deg at 3.12 m to 124.6 deg at 6.22 m)."""
     alpha = np.linspace(60, 170, 1101)
-    total = rod_loads(_xoz(alpha, L), paper).moment[:, 1]
+    total = rod_loads(_xoz(alpha, L), rod_model(paper)).moment[:, 1]
     zero = alpha[np.nonzero(np.diff(np.sign(total)))[0]]
     assert zero.size == 1 and 110 <= zero[0] <= 125
 
 
 def test_physical_mw_direction_is_normal_to_the_plane_of_x_and_rod(paper, rng):
     P = rng.normal(size=(50, 3)) + [0, 0, 5]
-    Mw = rod_loads(P, paper).M_w
+    Mw = rod_loads(P, rod_model(paper)).M_w
     u = P / np.linalg.norm(P, axis=1, keepdims=True)
     assert np.abs((Mw * u).sum(1)).max() < 1e-9 * np.abs(Mw).max()
     assert np.abs(Mw[:, 0]).max() == 0
-    printed = rod_loads(P, paper.replace(**{"rod_fit.mw_direction": "printed"})).M_w
+    printed = rod_loads(P, rod_model(paper.replace(**{"rod_fit.mw_direction": "printed"}))).M_w
     np.testing.assert_allclose(printed[:, 1], Mw[:, 1])
     np.testing.assert_allclose(printed[:, 2], -Mw[:, 2])  # they agree on y = 0 only
 
 
 def test_dynamic_pressure_scaling(paper):
     P = _xoz(np.array([70.0, 100.0]), 5.0)
-    base = rod_loads(P, paper)
-    fast = rod_loads(P, paper.replace(**{"air.velocity_mps": [-100.0, 0, 0], "air.density_kg_m3": 0.9096 * 2}))
+    base = rod_loads(P, rod_model(paper))
+    fast = rod_loads(P, rod_model(paper.replace(**{"air.velocity_mps": [-100.0, 0, 0], "air.density_kg_m3": 0.9096 * 2})))
     ratio = 2 * (100 / 80) ** 2
     np.testing.assert_allclose(fast.F_w, ratio * base.F_w, rtol=1e-12)
     np.testing.assert_allclose(fast.M_w, ratio * base.M_w, rtol=1e-12)
@@ -111,13 +111,27 @@ def test_dynamic_pressure_scaling(paper):
         dynamic_pressure_ratio(paper.replace(**{"air.velocity_mps": [-80.0, 5.0, 0]}))
 
 
+def test_rod_model_checks_the_flow_once_at_construction(paper):
+    """A cross flow outside the fits' domain is refused when the model is built, even from a
+    parameter set that skipped validation; rod_loads then only evaluates."""
+    skewed = paper.model_copy(update={"air": paper.air.model_copy(update={"velocity_mps": (-80.0, 5.0, 0.0)})})
+    with pytest.raises(ValueError, match="air.velocity_mps"):
+        rod_model(skewed)
+    rod = rod_model(paper)
+    assert isinstance(rod, RodModel) and rod.q_ratio == pytest.approx(1.0, rel=1e-12)  # the fits' own flow
+    with pytest.raises(AttributeError):
+        rod.q_ratio = 2.0  # frozen
+    with pytest.raises(ValueError):
+        rod.weight_N[2] = 0.0  # read-only
+
+
 def test_rod_loads_complex_step_matches_finite_differences(paper, rng):
     P = rng.normal(size=(20, 3)) * 0.8 + [0.5, 0, 4.5]
     d = rng.normal(size=3)
     h = 1e-30
-    cs = rod_loads(P + 1j * h * d, paper).moment.imag / h
+    cs = rod_loads(P + 1j * h * d, rod_model(paper)).moment.imag / h
     eps = 1e-6
-    fd = (rod_loads(P + eps * d, paper).moment - rod_loads(P - eps * d, paper).moment) / (2 * eps)
+    fd = (rod_loads(P + eps * d, rod_model(paper)).moment - rod_loads(P - eps * d, rod_model(paper)).moment) / (2 * eps)
     np.testing.assert_allclose(cs, fd, rtol=1e-5, atol=1e-5)
 
 

@@ -3,7 +3,7 @@ import pytest
 from scipy.optimize import minimize
 
 from aircdpr.rod import rod_frame, rod_loads
-from aircdpr.statics import _residual, cable_geometry, forward_statics, tension_distribution
+from aircdpr.statics import _residual, cable_geometry, forward_statics, robot_model, tension_distribution
 from aircdpr.cable import cable_env
 from aircdpr.workspace import evaluate_points, workspace_grid
 
@@ -13,22 +13,27 @@ def grid(paper):
     return workspace_grid(paper)
 
 
-def _normal_moment(P, tau, params, with_loads):
-    L, u, B, e, _ = cable_geometry(P, params)
+@pytest.fixture(scope="module")
+def robot(paper):
+    return robot_model(paper)
+
+
+def _normal_moment(P, tau, robot, with_loads):
+    L, u, B, e, _ = cable_geometry(P, robot)
     M = np.cross(B[:, None, :], -tau[..., None] * e).sum(1)
     if with_loads:
-        M = M + rod_loads(P, params).moment
+        M = M + rod_loads(P, robot.rod).moment
     _, _, _, ea, eb = rod_frame(u)
     return np.stack([(M * ea).sum(-1), (M * eb).sum(-1)], -1)
 
 
 @pytest.mark.parametrize("compensated", [False, True])
 @pytest.mark.parametrize("ctll", [0.0, 300.0, 1000.0])
-def test_inverse_tensions_satisfy_equations_and_bounds(paper, grid, ctll, compensated):
-    inv = tension_distribution(grid, ctll, paper, compensated=compensated)
+def test_inverse_tensions_satisfy_equations_and_bounds(robot, grid, ctll, compensated):
+    inv = tension_distribution(grid, ctll, robot, compensated=compensated)
     assert inv.feasible.all()
     assert (inv.tau_N >= ctll - 1e-9).all()
-    M = _normal_moment(grid, inv.tau_N, paper, compensated)
+    M = _normal_moment(grid, inv.tau_N, robot, compensated)
     assert np.abs(M).max() < 1e-7 * max(1.0, np.abs(inv.tau_N).max())
 
 
@@ -43,7 +48,7 @@ def test_forward_of_inverse_returns_p_for_ideal_cables(paper, grid, ctll, compen
     over = {"air.velocity_mps": [0.0, 0.0, 0.0], "cable.density_kg_m3": 0.0}
     if not compensated:
         over["robot.rod_mass_kg"] = 0.0
-    ideal = paper.replace(**over)
+    ideal = robot_model(paper.replace(**over))
     P = grid[::9]
     inv = tension_distribution(P, ctll, ideal, compensated=compensated)
     fwd = forward_statics(np.linalg.norm(P, axis=1), inv.L0_m, ideal, start_P=P)
@@ -52,13 +57,13 @@ def test_forward_of_inverse_returns_p_for_ideal_cables(paper, grid, ctll, compen
     np.testing.assert_allclose(fwd.t_A_N, inv.tau_N, rtol=1e-7, atol=1e-6)
 
 
-def test_inverse_is_the_minimum_norm_solution(paper, rng):
+def test_inverse_is_the_minimum_norm_solution(paper, robot, rng):
     """Against SLSQP on the same QP, an independent solver."""
     P = workspace_grid(paper)[rng.choice(1368, 12, replace=False)]
     for ctll, comp in [(500.0, False), (200.0, True)]:
-        inv = tension_distribution(P, ctll, paper, compensated=comp)
-        b = _normal_moment(P, np.zeros((P.shape[0], 4)), paper, comp)
-        W = np.stack([_normal_moment(P, np.eye(4)[i][None].repeat(P.shape[0], 0), paper, comp) - b
+        inv = tension_distribution(P, ctll, robot, compensated=comp)
+        b = _normal_moment(P, np.zeros((P.shape[0], 4)), robot, comp)
+        W = np.stack([_normal_moment(P, np.eye(4)[i][None].repeat(P.shape[0], 0), robot, comp) - b
                       for i in range(4)], -1)  # the moment is affine in tau: columns by unit tensions
         for n in range(P.shape[0]):
             cons = {"type": "eq", "fun": lambda t: (W[n] @ t + b[n]) / 1e3, "jac": lambda t: W[n] / 1e3}
@@ -69,24 +74,24 @@ def test_inverse_is_the_minimum_norm_solution(paper, rng):
             np.testing.assert_allclose(inv.tau_N[n], r.x, rtol=1e-5, atol=1e-3)
 
 
-def test_upper_limit_respected_or_flagged(paper, grid):
-    inv = tension_distribution(grid, 500.0, paper, compensated=True, upper=2000.0)
+def test_upper_limit_respected_or_flagged(robot, grid):
+    inv = tension_distribution(grid, 500.0, robot, compensated=True, upper=2000.0)
     assert (inv.tau_N[inv.feasible] <= 2000 + 1e-9).all()
-    tight = tension_distribution(grid, 500.0, paper, compensated=True, upper=500.5)
+    tight = tension_distribution(grid, 500.0, robot, compensated=True, upper=500.5)
     assert (~tight.feasible).any()
     assert all("infeasible" in r for r in tight.reason[~tight.feasible])
     with pytest.raises(ValueError, match="ctll"):
-        tension_distribution(grid, -1.0, paper)
+        tension_distribution(grid, -1.0, robot)
 
 
-def test_forward_jacobian_matches_finite_differences(paper, rng):
+def test_forward_jacobian_matches_finite_differences(paper, robot, rng):
     P = workspace_grid(paper)[rng.choice(1368, 6, replace=False)]
-    inv = tension_distribution(P, 300.0, paper)
-    fwd = forward_statics(np.linalg.norm(P, axis=1), inv.L0_m, paper, start_P=P)
+    inv = tension_distribution(P, 300.0, robot)
+    fwd = forward_statics(np.linalg.norm(P, axis=1), inv.L0_m, robot, start_P=P)
     x = np.concatenate([np.arccos(fwd.P_m[:, 0] / np.linalg.norm(P, axis=1))[:, None],
                         np.arctan2(fwd.P_m[:, 2], fwd.P_m[:, 1])[:, None], fwd.t_B_N.reshape(-1, 12)], 1)
     x = x + rng.normal(size=x.shape) * np.r_[0.01, 0.01, [20.0] * 12]  # off the root
-    args = (np.linalg.norm(P, axis=1), inv.L0_m, paper.robot.anchors(), paper.robot.pb_m, cable_env(paper), paper)
+    args = (np.linalg.norm(P, axis=1), inv.L0_m, robot)
     F, J = _residual(x, *args, jac=True)
     for k in range(14):
         h = 1e-6 if k < 2 else 1e-3
@@ -127,21 +132,21 @@ def test_compensated_inverse_removes_most_of_the_error(paper, grid):
     assert np.mean(comp.error_m) < 0.35 * np.mean(plain.error_m)  # measured: 0.25
 
 
-def test_retry_recovers_from_a_bad_start(paper, grid):
+def test_retry_recovers_from_a_bad_start(robot, grid):
     P = grid[::50]
-    inv = tension_distribution(P, 0.0, paper)
+    inv = tension_distribution(P, 0.0, robot)
     L = np.linalg.norm(P, axis=1)
     bad_start = np.full((P.shape[0], 4, 3), 1e-3)  # near the degenerate |t_B| -> 0 point
-    no = forward_statics(L, inv.L0_m, paper, start_P=P, start_tB=bad_start, retry=False)
-    yes = forward_statics(L, inv.L0_m, paper, start_P=P, start_tB=bad_start, retry=True)
-    ref = forward_statics(L, inv.L0_m, paper, start_P=P)
+    no = forward_statics(L, inv.L0_m, robot, start_P=P, start_tB=bad_start, retry=False)
+    yes = forward_statics(L, inv.L0_m, robot, start_P=P, start_tB=bad_start, retry=True)
+    ref = forward_statics(L, inv.L0_m, robot, start_P=P)
     assert (~no.converged).any() and (no.reason[~no.converged] != "").all()
     assert yes.converged.all() and (yes.retries[~no.converged] >= 1).all()
     np.testing.assert_allclose(yes.P_m, ref.P_m, atol=1e-8)
 
 
-def test_bad_forward_input_refused(paper):
+def test_bad_forward_input_refused(robot):
     with pytest.raises(ValueError, match="L0"):
-        forward_statics(np.array([4.0]), np.array([[1.0, 2.0, -1.0, 2.0]]), paper)
+        forward_statics(np.array([4.0]), np.array([[1.0, 2.0, -1.0, 2.0]]), robot)
     with pytest.raises(ValueError, match="rod_length"):
-        forward_statics(np.array([0.5]), np.ones((1, 4)), paper)
+        forward_statics(np.array([0.5]), np.ones((1, 4)), robot)

@@ -37,6 +37,7 @@ import numpy as np
 from scipy.integrate import solve_ivp
 from scipy.integrate._ivp.dop853_coefficients import A as _RK_A, B as _RK_B, N_STAGES as _RK_S  # DOP853's tableau
 
+from .csmath import arcsinh, dot, rsign, rsqrt, sqrt
 from .newton import damped_newton
 from .params import Params
 
@@ -51,12 +52,14 @@ __all__ = [
     "cable_end_jacobian",
     "cable_profile",
     "solve_cable",
+    "initial_end_force",
     "straight_elastic_end",
     "strength_failures",
     "max_tension",
     "eq7_indicator",
     "EQ7_LIMIT",
     "EXACT_ACCURACY",
+    "SCALE_MAX",
     "ExactCableEnds",
     "exact_cable_ends",
 ]
@@ -64,7 +67,7 @@ __all__ = [
 _CS_STEP = 1e-30  # complex-step size [N]: no subtractive error, so it can be tiny
 # Largest force [N] or length [m] the kernels accept: squares (|t_B|^2, b3 L0^2) must stay far from
 # the float overflow at 1.8e308. Physical inputs are ~20 orders below (see breaking_strength_N).
-_SCALE_MAX = 1e100
+SCALE_MAX = 1e100
 
 
 @dataclass(frozen=True)
@@ -155,8 +158,8 @@ def eq7_indicator(t_B: np.ndarray, L0: np.ndarray, env: CableEnv) -> np.ndarray:
         q = kw + env.weight
         t_A = t_B + q * L0[..., None]
         dk = np.linalg.norm(aero_load(t_A, env) - kw, axis=-1)
-        qq = _dot(q, q)
-        u = np.clip(-_dot(t_B, q) / np.where(qq > 0, qq, 1.0), 0.0, L0)  # nearest approach to zero
+        qq = dot(q, q)
+        u = np.clip(-dot(t_B, q) / np.where(qq > 0, qq, 1.0), 0.0, L0)  # nearest approach to zero
         tmin = np.linalg.norm(t_B + q * u[..., None], axis=-1)
         eta = dk * L0 / tmin
     return np.where(tmin > 0, np.where(dk == 0, 0.0, eta), np.where(dk == 0, 0.0, np.inf))
@@ -169,39 +172,11 @@ def _check_scale(t_B: np.ndarray, L0: np.ndarray, env: CableEnv) -> None:
         tb = np.abs(t_B).max() if t_B.size else 0.0
         qmax = (env.kn + env.kt) * float(env.wind @ env.wind) + float(np.abs(env.weight).max())
         ql = qmax * (np.max(L0) if L0.size else 0.0)
-    if not tb <= _SCALE_MAX:
-        raise ValueError(f"t_B: end force {tb:.3g} N is beyond what the cable model evaluates ({_SCALE_MAX:.0e} N)")
-    if not (np.max(L0, initial=0.0) <= _SCALE_MAX and ql <= _SCALE_MAX):
+    if not tb <= SCALE_MAX:
+        raise ValueError(f"t_B: end force {tb:.3g} N is beyond what the cable model evaluates ({SCALE_MAX:.0e} N)")
+    if not (np.max(L0, initial=0.0) <= SCALE_MAX and ql <= SCALE_MAX):
         raise ValueError(f"L0: {np.max(L0):.3g} m is beyond what the cable model evaluates "
-                         f"(L0 and the load |q| L0 must stay below {_SCALE_MAX:.0e})")
-
-
-def _dot(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    # explicit components: a reduction over a length-3 axis is several times slower in numpy
-    return a[..., 0] * b[..., 0] + a[..., 1] * b[..., 1] + a[..., 2] * b[..., 2]
-
-
-def _sqrt(z: np.ndarray) -> np.ndarray:
-    """sqrt, with the complex-step derivative carried to first order (numpy's complex sqrt is
-    ~10x slower than its real one and the imaginary parts here are ~1e-30: the first-order rule is
-    exact for them)."""
-    if not np.iscomplexobj(z):
-        return np.sqrt(z)
-    r = np.sqrt(z.real)
-    return r + 1j * (z.imag / (2.0 * r))
-
-
-def _arcsinh(z: np.ndarray) -> np.ndarray:
-    """arcsinh, complex-step derivative to first order (see :func:`_sqrt`)."""
-    if not np.iscomplexobj(z):
-        return np.arcsinh(z)
-    x = z.real
-    return np.arcsinh(x) + 1j * (z.imag / np.sqrt(1.0 + x * x))
-
-
-def _rsign(x: np.ndarray) -> np.ndarray:
-    """sign of the real part: ``x * _rsign(x)`` is a complex-step-safe |x|."""
-    return np.where(np.real(x) < 0, -1.0, 1.0)
+                         f"(L0 and the load |q| L0 must stay below {SCALE_MAX:.0e})")
 
 
 def aero_load(tangent: np.ndarray, env: CableEnv) -> np.ndarray:
@@ -211,8 +186,8 @@ def aero_load(tangent: np.ndarray, env: CableEnv) -> np.ndarray:
     flow is V_wt = (V_w . e_t) e_t (the paper's "x" is a dot product) and V_wn = V_w - V_wt.
     """
     V = env.wind
-    a1 = _dot(tangent, V)
-    a2 = _dot(tangent, tangent)
+    a1 = dot(tangent, V)
+    a2 = dot(tangent, tangent)
     a3 = float(V @ V)
     if a3 == 0.0:
         return np.zeros_like(tangent)
@@ -221,8 +196,8 @@ def aero_load(tangent: np.ndarray, env: CableEnv) -> np.ndarray:
     vn = V - vt
     inside = a3 * a2 - a1 * a1
     ok = np.real(inside) > 1e-300
-    vn_mag = np.where(ok, _sqrt(np.where(ok, inside, 1.0)) / _sqrt(a2), 0.0)
-    vt_mag = a1 * _rsign(a1) / _sqrt(a2)
+    vn_mag = np.where(ok, sqrt(np.where(ok, inside, 1.0)) / sqrt(a2), 0.0)
+    vt_mag = a1 * rsign(a1) / sqrt(a2)
     return env.kn * vn_mag[..., None] * vn + env.kt * vt_mag[..., None] * vt
 
 
@@ -235,10 +210,10 @@ def _asinhc(z: np.ndarray) -> np.ndarray:
     """asinh(z)/z, accurate for small z (series below 1e-3)."""
     small = np.abs(np.real(z)) < 1e-3
     if not small.any():
-        return _arcsinh(z) / z
+        return arcsinh(z) / z
     zs = np.where(small, 1.0, z)
     z2 = z * z
-    return np.where(small, 1.0 - z2 / 6.0 + 3.0 * z2 * z2 / 40.0, _arcsinh(zs) / zs)
+    return np.where(small, 1.0 - z2 / 6.0 + 3.0 * z2 * z2 / 40.0, arcsinh(zs) / zs)
 
 
 def _tangent_integral(t_B: np.ndarray, q: np.ndarray, u0: np.ndarray, u1: np.ndarray):
@@ -257,19 +232,19 @@ def _tangent_integral(t_B: np.ndarray, q: np.ndarray, u0: np.ndarray, u1: np.nda
     Returns (integral (..., 3), |T(u0)|, |T(u1)|, slack) where ``slack`` marks a tension zero
     inside the interval (the integral diverges; Eq. 7 has no direction there).
     """
-    qq = _dot(q, q)
+    qq = dot(q, q)
     has_q = np.real(qq) > 0.0
-    qn = _sqrt(np.where(has_q, qq, 1.0))
+    qn = sqrt(np.where(has_q, qq, 1.0))
     q_hat = np.where(has_q[..., None], q / qn[..., None], 0.0)
     qn = np.where(has_q, qn, 0.0)
-    t_par = _dot(t_B, q_hat)
+    t_par = dot(t_B, q_hat)
     t_perp = t_B - t_par[..., None] * q_hat
-    hh = _dot(t_perp, t_perp)
+    hh = dot(t_perp, t_perp)
     du = u1 - u0
     s0 = t_par + qn * u0
     s1 = t_par + qn * u1
-    T0 = _sqrt(hh + s0 * s0)
-    T1 = _sqrt(hh + s1 * s1)
+    T0 = sqrt(hh + s0 * s0)
+    T1 = sqrt(hh + s1 * s1)
     J = du * (s1 + s0) / (T1 + T0)
     same = np.real(s0) * np.real(s1) >= 0.0
     den = s1 * T0 + s0 * T1
@@ -281,9 +256,9 @@ def _tangent_integral(t_B: np.ndarray, q: np.ndarray, u0: np.ndarray, u1: np.nda
     if np.all(same):
         I0 = I_same
     else:  # the tension's q-component changes sign along the cable: no cancellation here
-        h = _sqrt(np.where(np.real(hh) > 0, hh, 1.0))
+        h = sqrt(np.where(np.real(hh) > 0, hh, 1.0))
         with np.errstate(divide="ignore", invalid="ignore"):
-            I_opp = (_arcsinh(s1 / h) - _arcsinh(s0 / h)) / np.where(has_q, qn, 1.0)
+            I_opp = (arcsinh(s1 / h) - arcsinh(s0 / h)) / np.where(has_q, qn, 1.0)
         I0 = np.where(same, I_same, I_opp)
     integral = t_perp * I0[..., None] + q_hat * J[..., None]
     return integral, T0, T1, slack
@@ -404,7 +379,7 @@ def cable_profile(t_B: np.ndarray, L0: np.ndarray, l: np.ndarray | int, env: Cab
                             {"q_N_m": q})
         tmax = max_tension(t_B, prof.t_A_N)
     elif model == "exact":
-        if np.any(_dot(t_B, t_B) == 0):
+        if np.any(dot(t_B, t_B) == 0):
             raise ValueError("t_B: the exact model needs a non-zero end force (the tangent T/|T| is undefined at B)")
         prof = _exact_profile(t_B, L0, l, env, rtol)
         tmax = np.maximum(max_tension(t_B, prof.t_A_N), prof.info.pop("max_tension_N"))
@@ -460,11 +435,11 @@ def _exact_rhs(T, env: CableEnv, with_dr: bool = True, out: np.ndarray | None = 
     and the stretched tangent dr/dl = T/EA + T/|T| (Eq. 6). The same algebra as :func:`aero_load`,
     regrouped as q = c0 V_w + c1 T + weight with scalars c0 = kn |V_wn|, c1 = (V_w.T/|T|^2)
     (kt |V_w.T|/|T| - kn |V_wn|), so a call is a few dozen whole-array operations. Complex-step
-    safe (first-order rules, as :func:`_sqrt`). ``out`` (3, ...) receives q if given.
+    safe (first-order rules, as :func:`aircdpr.csmath.sqrt`). ``out`` (3, ...) receives q if given.
     """
     Tx, Ty, Tz = T[0], T[1], T[2]
     a2 = Tx * Tx + Ty * Ty + Tz * Tz
-    itm = _rsqrt(a2)  # 1/|T|
+    itm = rsqrt(a2)  # 1/|T|
     V, w = env.wind, env.weight
     a3 = float(V @ V)
     q = np.empty(T.shape, dtype=T.dtype) if out is None else out
@@ -475,7 +450,7 @@ def _exact_rhs(T, env: CableEnv, with_dr: bool = True, out: np.ndarray | None = 
         ratio = a1 * (itm * itm)
         inside = a3 - a1 * ratio  # |V_wn|^2
         ok = np.real(inside) > 1e-300 * a3
-        c0 = env.kn * np.where(ok, _sqrt(np.where(ok, inside, 1.0)), 0.0)
+        c0 = env.kn * np.where(ok, sqrt(np.where(ok, inside, 1.0)), 0.0)
         abs_a1 = np.where(np.real(a1) < 0, -a1, a1)
         c1 = ratio * (env.kt * abs_a1 * itm - c0)
         for k in range(3):
@@ -483,17 +458,6 @@ def _exact_rhs(T, env: CableEnv, with_dr: bool = True, out: np.ndarray | None = 
     if not with_dr:
         return q, None
     return q, (1.0 / env.EA + itm) * T
-
-
-def _rsqrt(z: np.ndarray) -> np.ndarray:
-    """1/sqrt, complex-step derivative to first order (see :func:`_sqrt`)."""
-    if not np.iscomplexobj(z):
-        return 1.0 / np.sqrt(z)
-    r = 1.0 / np.sqrt(z.real)
-    out = np.empty(z.shape, complex)
-    out.real = r
-    out.imag = (-0.5 * z.imag) * (r * r * r)
-    return out
 
 
 # ---- the batched exact kernel: fixed-step 8th-order Runge-Kutta over u = 1 - l/L0 --------------------
@@ -569,7 +533,7 @@ def _exact_integrate(tb, L, n_steps: int, env: CableEnv):
     hL = L / n_steps
     T = tb
     r = np.zeros_like(T)
-    tmin = tmax = np.sqrt(np.real(_dot(tb.T, tb.T)))
+    tmin = tmax = np.sqrt(np.real(dot(tb.T, tb.T)))
     kinks = env.kt > 0 and float(env.wind @ env.wind) > 0
     for _ in range(n_steps):
         T1, dr, f0 = _rk_step(T, hL, env)
@@ -580,7 +544,7 @@ def _exact_integrate(tb, L, n_steps: int, env: CableEnv):
                 hc = hL[cross] if np.ndim(hL) else hL
                 T1[:, cross], dr[:, cross] = _kink_split(T[:, cross], T1[:, cross], f0[:, cross], hc, env)
         T, r = T1, r + dr
-        tm = np.sqrt(np.real(_dot(T.T, T.T)))
+        tm = np.sqrt(np.real(dot(T.T, T.T)))
         tmin, tmax = np.minimum(tmin, tm), np.maximum(tmax, tm)
     return T, r, tmin, tmax
 
@@ -647,13 +611,13 @@ def exact_cable_ends(t_B: np.ndarray, L0: np.ndarray, env: CableEnv, derivatives
         raise ValueError("L0: unstretched length must be finite and > 0")
     if np.any(~np.isfinite(tb)):
         raise ValueError("t_B: end force must be finite")
-    if np.any(_dot(tb, tb) == 0):
+    if np.any(dot(tb, tb) == 0):
         raise ValueError("t_B: the exact model needs a non-zero end force (the tangent T/|T| is undefined at B)")
     _check_scale(tb, L, env)
     # first guess of the smallest tension: the closed form's T(u) = t_B + q u at its nearest approach
     q = distributed_load(tb, env)
-    qq = _dot(q, q)
-    u = np.clip(-_dot(tb, q) / np.where(qq > 0, qq, 1.0), 0.0, L)
+    qq = dot(q, q)
+    u = np.clip(-dot(tb, q) / np.where(qq > 0, qq, 1.0), 0.0, L)
     tmin_guess = np.linalg.norm(tb + q * u[:, None], axis=1)
     n_steps = (_steps_needed(L, tmin_guess, env) if steps is None else
                np.broadcast_to(np.asarray(steps, int), shape).reshape(-1).copy())
@@ -724,7 +688,7 @@ class CableSolution:
     reason: np.ndarray
 
 
-def _initial_end_force(chord: np.ndarray, L0: np.ndarray, env: CableEnv) -> np.ndarray:
+def initial_end_force(chord: np.ndarray, L0: np.ndarray, env: CableEnv) -> np.ndarray:
     """A starting t_B from the taut-string (parabolic sag) approximation.
 
     The load q depends only on the tangent direction, so evaluate it on the chord e. Its normal part
@@ -736,7 +700,7 @@ def _initial_end_force(chord: np.ndarray, L0: np.ndarray, env: CableEnv) -> np.n
     d = np.linalg.norm(chord, axis=-1)
     e = chord / d[..., None]
     q = distributed_load(e, env)
-    qn2 = np.maximum(_dot(q, q) - _dot(q, e) ** 2, 0.0)
+    qn2 = np.maximum(dot(q, q) - dot(q, e) ** 2, 0.0)
     EA = env.EA
     c = qn2 * d ** 3 / 24.0
     H = np.maximum(EA * (d / L0 - 1.0), 0.0) + np.sqrt(c / np.maximum(np.abs(L0 - d), 1e-6 * L0))
@@ -778,8 +742,8 @@ def solve_cable(anchor: np.ndarray, end: np.ndarray, L0: np.ndarray, env: CableE
     dist = np.linalg.norm(chord, axis=1)
     if np.any(dist <= 0):
         raise ValueError("end: coincides with the anchor")
-    if np.any(~np.isfinite(chord)) or np.any(np.abs(chord) > _SCALE_MAX) or np.any(L > _SCALE_MAX):
-        raise ValueError(f"end, L0: coordinates and lengths must be finite and below {_SCALE_MAX:.0e} m")
+    if np.any(~np.isfinite(chord)) or np.any(np.abs(chord) > SCALE_MAX) or np.any(L > SCALE_MAX):
+        raise ValueError(f"end, L0: coordinates and lengths must be finite and below {SCALE_MAX:.0e} m")
     env.check_finite()
     tmin = 1e-9 * env.EA if min_tension_N is None else min_tension_N
     if t_B0 is not None:
@@ -787,9 +751,9 @@ def solve_cable(anchor: np.ndarray, end: np.ndarray, L0: np.ndarray, env: CableE
     elif model == "exact":  # the closed-form root is within the Eq. 7 error of the exact one
         t0 = solve_cable(np.zeros(3), chord, L, env, tol=tol, max_iter=max_iter, min_tension_N=min_tension_N).t_B_N
         t0 = np.where(np.isfinite(t0) & (np.linalg.norm(t0, axis=1) > 0)[:, None], t0,
-                      _initial_end_force(chord, L, env))
+                      initial_end_force(chord, L, env))
     else:
-        t0 = _initial_end_force(chord, L, env)
+        t0 = initial_end_force(chord, L, env)
     scale = np.maximum(dist, 1.0)
     slack_seen = np.zeros(L.size, bool)
 
@@ -808,10 +772,11 @@ def solve_cable(anchor: np.ndarray, end: np.ndarray, L0: np.ndarray, env: CableE
     def norm(F, idx):
         return np.linalg.norm(F, axis=1)
 
-    t, F, conv, it, reason = damped_newton(
+    sol = damped_newton(
         t0, evaluate, norm, lambda F, idx: norm(F, idx) <= tol * scale[idx], max_iter=max_iter,
         admissible=lambda t, idx: np.linalg.norm(t, axis=1) > 0,
         done_loose=lambda F, idx: norm(F, idx) <= 1e3 * tol * scale[idx])
+    t, F, conv, it, reason = sol.x, sol.residual, sol.converged.copy(), sol.iterations, sol.reason.copy()
     rn = np.linalg.norm(F, axis=1)
     tmag = np.linalg.norm(t, axis=1)
     vanishing = conv & (tmag < tmin)

@@ -332,18 +332,18 @@ def cable_profile_cmd(
     preset: _preset_opt(_BASE) = None, config: ConfigOpt = None, set_: SetOpt = None,
 ) -> None:
     """Print one cable's profile as JSON (positions [m] relative to the anchor A)."""
-    from .cable import _SCALE_MAX, EQ7_LIMIT, cable_env, cable_profile, distributed_load, eq7_indicator, max_tension
+    from .cable import SCALE_MAX, EQ7_LIMIT, cable_env, cable_profile, distributed_load, eq7_indicator, max_tension
     _positive(L0, "--L0")
-    if L0 > _SCALE_MAX:
-        raise UserError(f"--L0: must be <= {_SCALE_MAX:.0e} m, got {L0:g}")
+    if L0 > SCALE_MAX:
+        raise UserError(f"--L0: must be <= {SCALE_MAX:.0e} m, got {L0:g}")
     _count(points, "--points", 2, MAX_POINTS)
     if model not in ("closed", "exact"):
         raise UserError(f"--model: expected closed or exact, got '{model}'")
     t = parse_vector(tB, "--tB")
     if not np.any(t):
         raise UserError("--tB: the end force must not be zero")
-    if np.abs(t).max() > _SCALE_MAX:
-        raise UserError(f"--tB: components must be <= {_SCALE_MAX:.0e} N, got '{tB}'")
+    if np.abs(t).max() > SCALE_MAX:
+        raise UserError(f"--tB: components must be <= {SCALE_MAX:.0e} N, got '{tB}'")
     w = None if wind is None else parse_vector(wind, "--wind")
     params = _params(preset, config, set_, _BASE)
     env = cable_env(params, w)
@@ -415,6 +415,7 @@ def map_cmd(
     preset: _preset_opt(_ROBOT) = None, config: ConfigOpt = None, set_: SetOpt = None,
 ) -> None:
     """Error [m] and drive-power [W] maps over the workspace (Figures 12-15), or one point as JSON."""
+    from .statics import robot_model
     from .workspace import MAX_CTLL_LEVELS, evaluate_points, in_workspace, workspace_grid, workspace_map
     levels = list(ctll) if ctll else [0.0, 500.0, 1000.0, 1500.0]
     for c in levels:
@@ -426,8 +427,9 @@ def map_cmd(
         if not in_workspace(P, params):
             raise UserError(f"--point: {point} is outside the workspace (Section 3.3 constraints)")
         rows = []
+        robot = robot_model(params)
         for c in levels:
-            r = evaluate_points(P[None], c, params, compensated=compensated)
+            r = evaluate_points(P[None], c, params, compensated=compensated, robot=robot)
             rows.append({"point_m": P, "ctll_N": c, "compensated": compensated, "converged": bool(r.valid[0]),
                          "reason": str(r.reason[0]), "error_m": float(r.error_m[0]), "power_W": float(r.power_W[0]),
                          "P_true_m": r.forward.P_m[0], "tau_N": r.inverse.tau_N[0], "L0_m": r.inverse.L0_m[0],

@@ -29,6 +29,7 @@ import numpy as np
 
 from . import __version__
 from .params import Params
+from .statics import robot_model
 from .workspace import (evaluate_points, interception_centers, interception_metrics, interception_space,
                         workspace_grid)
 
@@ -194,10 +195,11 @@ def design_database(params: Params, ctll_levels=None, cache_dir: Path | str | No
     V = np.empty(E.shape, bool)
     failed = 0
     by_level = {} if maps is None else {float(r.ctll_N): r for r in maps}
+    robot = robot_model(params)
     for k, c in enumerate(levels):
         res = by_level.get(float(c))
         if res is None or res.P_m.shape != grid.shape or not np.allclose(res.P_m, grid):
-            res = evaluate_points(grid, float(c), params)
+            res = evaluate_points(grid, float(c), params, robot=robot)
         failed += int((~res.valid).sum())
         E[k], P[k], V[k] = interception_metrics(res, centers, params)
         if progress is not None:

@@ -7,14 +7,31 @@ convergence flag and reason, so one hard point never holds back or hides among t
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from typing import Callable
 
 import numpy as np
 
-__all__ = ["damped_newton"]
+__all__ = ["NewtonResult", "damped_newton"]
 
 Evaluate = Callable[[np.ndarray, np.ndarray, bool], tuple[np.ndarray, np.ndarray | None]]
 RowTest = Callable[[np.ndarray, np.ndarray], np.ndarray]
+
+
+@dataclass(frozen=True)
+class NewtonResult:
+    """The outcome of a batched Newton solve, per row i of n systems of k equations.
+
+    ``x`` (n, k) the last iterate; ``residual`` (n, k) F at ``x`` (callers take the norms their
+    equations need, e.g. closure in m and moment in N m separately); ``converged`` (n,);
+    ``iterations`` (n,); ``reason`` (n,) why a row failed, '' where converged.
+    """
+
+    x: np.ndarray
+    residual: np.ndarray
+    converged: np.ndarray
+    iterations: np.ndarray
+    reason: np.ndarray
 
 
 def _newton_step(J: np.ndarray, F: np.ndarray) -> np.ndarray:
@@ -27,14 +44,14 @@ def _newton_step(J: np.ndarray, F: np.ndarray) -> np.ndarray:
 
 def damped_newton(x: np.ndarray, evaluate: Evaluate, merit: RowTest, done: RowTest, *, max_iter: int,
                   admissible: RowTest | None = None, done_loose: RowTest | None = None,
-                  max_halvings: int = 30):
+                  max_halvings: int = 30) -> NewtonResult:
     """Solve F_i(x_i) = 0 for every row i of ``x`` (n, k).
 
     ``evaluate(x_rows, idx, jac)`` returns F (m, k) and, if ``jac``, J (m, k, k) for the rows
     ``idx``; ``merit(F, idx)`` a scalar per row for the backtracking line search (Armijo,
     halving); ``done(F, idx)`` the convergence test; ``admissible(x_rows, idx)`` rejects steps into
     a forbidden region; ``done_loose(F, idx)`` accepts a row whose line search stalls close enough
-    to a root. Returns (x, F, converged, iterations, reason) with reason '' where converged.
+    to a root. Returns a :class:`NewtonResult`.
     """
     x = np.array(x, float)
     n = x.shape[0]
@@ -88,4 +105,4 @@ def damped_newton(x: np.ndarray, evaluate: Evaluate, merit: RowTest, done: RowTe
     stalled = ~conv & ~failed
     reason[stalled] = f"no convergence in {max_iter} iterations"
     reason[conv] = ""
-    return x, F, conv, it, reason
+    return NewtonResult(x, F, conv, it, reason)

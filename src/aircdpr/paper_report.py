@@ -24,6 +24,7 @@ from . import __version__, design, paper_values
 from .params import Params, load_params
 from .report import (FIGURE_DPI, reference_sweep, reproduce_cable, write_json, write_maps, write_optimum,
                      _write_csv)
+from .statics import robot_model
 from .workspace import evaluate_points, interception_space, workspace_grid, workspace_map
 
 __all__ = ["run_report", "ReportSteps", "paper_differences", "firmness"]
@@ -132,11 +133,12 @@ def run_report(params: Params, out: Path, steps: ReportSteps | None = None, prog
     step("cable study (Tables 1-2, Figures 10-11)", lambda: reproduce_cable(cable_params, out))
 
     grid = workspace_grid(p)
+    robot = robot_model(p)
     maps = []
 
     def run_maps():
         for i, c in enumerate(levels):
-            maps.extend(workspace_map(p, [c], grid=grid))
+            maps.extend(workspace_map(p, [c], grid=grid, robot=robot))
             progress("maps", i + 1, len(levels))
         return maps
     t0 = time.perf_counter()
@@ -166,7 +168,7 @@ def run_report(params: Params, out: Path, steps: ReportSteps | None = None, prog
     for label, pv in paper_values.TABLE4.items():
         pts = interception_space(pv["center_m"], p)
         for kin in ("exact", "b_with_p"):
-            r = evaluate_points(pts, pv["ctll_N"], p, kinematics=kin)
+            r = evaluate_points(pts, pv["ctll_N"], p, kinematics=kin, robot=robot)
             designs.append({"design": label, "power_kinematics": kin, "ctll_N": pv["ctll_N"],
                             "cx_m": pv["center_m"][0], "cy_m": pv["center_m"][1], "cz_m": pv["center_m"][2],
                             "E_m": float(r.error_m.mean()), "P_W": float(r.power_W.mean()),

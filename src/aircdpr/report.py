@@ -447,8 +447,10 @@ def reference_sweep(params: Params, levels=None, compensated: bool = False, kine
     only the three points are evaluated at ``levels`` (default the preset's). Each point also
     gets its plateau CTLL (:func:`plateau_ctll`) at 3, 5, 7 % and :func:`levelling`'s verdict.
     """
+    from .statics import robot_model
     from .workspace import evaluate_points, reference_points
     refs = reference_points(params)
+    robot = robot_model(params)
     P = np.stack(list(refs.values()))
     if maps is not None:
         levels = np.array([r.ctll_N for r in maps], float)
@@ -461,10 +463,10 @@ def reference_sweep(params: Params, levels=None, compensated: bool = False, kine
                 idx = hit.argmax(1)
                 res.append((r, idx))
             else:
-                res.append((evaluate_points(P, r.ctll_N, params, compensated, kinematics), np.arange(len(P))))
+                res.append((evaluate_points(P, r.ctll_N, params, compensated, kinematics, robot), np.arange(len(P))))
     else:
         levels = np.asarray(params.analysis.ctll_levels_N if levels is None else levels, float)
-        res = [(evaluate_points(P, c, params, compensated, kinematics), np.arange(len(P))) for c in levels]
+        res = [(evaluate_points(P, c, params, compensated, kinematics, robot), np.arange(len(P))) for c in levels]
     kin = res[0][0].kinematics
     out = {}
     for j, name in enumerate(refs):
@@ -573,7 +575,8 @@ def figure14(params: Params, path: Path | None, lengths=(3.5, 4.5, 5.5, 6.2)):
     """M_w, M_mg and their sum (y components) vs the rod angle alpha in the xoz plane, drawn over
     1-179 deg with the angles the workspace never reaches greyed out: the fits of Appendix A are not
     physical there."""
-    from .rod import rod_loads
+    from .rod import rod_loads, rod_model
+    rod = rod_model(params)
     alpha = np.linspace(1, 179, 357)
     lo, hi = workspace_alpha_range_deg(params)
     fig, ax = plt.subplots(figsize=(6.4, 4.2), layout="constrained")
@@ -581,7 +584,7 @@ def figure14(params: Params, path: Path | None, lengths=(3.5, 4.5, 5.5, 6.2)):
     for L, c in zip(lengths, colors):
         a = np.radians(alpha)
         P = L * np.stack([np.cos(a), np.zeros_like(a), np.sin(a)], -1)
-        loads = rod_loads(P, params)
+        loads = rod_loads(P, rod)
         ax.plot(alpha, loads.M_w[:, 1], color=c, ls="--", lw=1)
         ax.plot(alpha, loads.M_mg[:, 1], color=c, ls=":", lw=1)
         ax.plot(alpha, loads.moment[:, 1], color=c, lw=1.6, label=f"|OP| = {L:g} m")

@@ -15,7 +15,9 @@ Two choices are ours and documented in docs/theory.md:
   density we scale F_w and M_w by the dynamic pressure rho v^2 / (rho_ref v_ref^2) (drag
   coefficients unchanged: the Reynolds-number effect over 60-100 m/s is neglected).
 
-Every function is vectorised over points and complex-step safe (see :mod:`aircdpr.cable`).
+Every function is vectorised over points and complex-step safe (see :mod:`aircdpr.csmath`). The
+kernels take a :class:`RodModel`, built once from the parameters by :func:`rod_model` (which also
+checks the flow direction), never the parameter tree.
 """
 
 from __future__ import annotations
@@ -24,18 +26,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .cable import _dot, _rsign, _sqrt
+from .csmath import arccos_deg, dot, rsign, sqrt
 from .params import Params
 
-__all__ = ["RodLoads", "rod_loads", "rod_frame", "mu_factor", "dynamic_pressure_ratio"]
-
-
-def _arccos_deg(x: np.ndarray) -> np.ndarray:
-    """arccos in degrees with the complex-step derivative to first order."""
-    if not np.iscomplexobj(x):
-        return np.degrees(np.arccos(np.clip(x, -1.0, 1.0)))
-    xr = np.clip(x.real, -1.0, 1.0)
-    return (np.arccos(xr) - 1j * x.imag / np.sqrt(1.0 - xr * xr)) * (180.0 / np.pi)
+__all__ = ["RodModel", "rod_model", "RodLoads", "rod_loads", "rod_frame", "mu_factor", "dynamic_pressure_ratio"]
 
 
 def rod_frame(u: np.ndarray):
@@ -44,27 +38,74 @@ def rod_frame(u: np.ndarray):
     e_alpha = du/dalpha and e_beta = (0, -sin b, cos b) = (du/dbeta)/sin a span the plane normal
     to u: the two moment directions the cables must balance (Eq. 11).
     """
-    rho = _sqrt(u[..., 1] ** 2 + u[..., 2] ** 2)
+    rho = sqrt(u[..., 1] ** 2 + u[..., 2] ** 2)
     cb, sb = u[..., 1] / rho, u[..., 2] / rho
-    alpha = _arccos_deg(u[..., 0])
+    alpha = arccos_deg(u[..., 0])
     e_alpha = np.stack([-rho, u[..., 0] * cb, u[..., 0] * sb], axis=-1)
     e_beta = np.stack([np.zeros_like(cb), -sb, cb], axis=-1)
     return alpha, cb, sb, e_alpha, e_beta
 
 
-def mu_factor(length: np.ndarray, params: Params) -> np.ndarray:
-    """mu(|OP|) of (A1): OP_mg = mu OP locates the rod's centre of gravity."""
-    c0, c1, c2 = params.rod_fit.mu_coefficients
-    return c0 * length ** 2 + c1 * length + c2
+@dataclass(frozen=True)
+class RodModel:
+    """What the rod kernels need, extracted once from :class:`Params` by :func:`rod_model`.
+
+    The Appendix A coefficients as in :class:`aircdpr.params.RodFitParams`; ``q_ratio`` the
+    dynamic-pressure ratio rho_a |V_w|^2 / (rho_ref v_ref^2) that scales F_w and M_w to the actual
+    flow; ``mw_sign_z`` the z sign of the M_w direction (0, sin b, sign_z cos b): -1 ``physical``,
+    +1 ``printed``; ``weight_N`` (3,) the rod's weight m g [N].
+    """
+
+    mu_coefficients: tuple[float, float, float]
+    fx_amp_N_m: float
+    fx_rate_per_deg: float
+    fx_centre_deg: float
+    fx_phase_rad: float
+    fx_offset_N_m: float
+    fyz_amp_N_m: float
+    fyz_rate_per_deg: float
+    fyz_phase_rad: float
+    fyz_offset_N: float
+    mw_amp_N_per_m: float
+    mw_rate_per_deg: float
+    mw_centre_deg: float
+    mw_phase_rad: float
+    mw_offset_N_per_m: float
+    q_ratio: float
+    mw_sign_z: float
+    weight_N: np.ndarray
 
 
 def dynamic_pressure_ratio(params: Params) -> float:
-    """rho_a |V_w|^2 / (rho_ref v_ref^2): scales the Appendix A fits to the actual flow."""
+    """rho_a |V_w|^2 / (rho_ref v_ref^2): scales the Appendix A fits to the actual flow.
+
+    Raises ValueError unless the airflow is along -x (the fits' domain)."""
     fit = params.rod_fit
     v = np.asarray(params.air.velocity_mps, float)
     if abs(v[1]) > 1e-12 * max(1.0, abs(v[0])) or abs(v[2]) > 1e-12 * max(1.0, abs(v[0])) or v[0] > 0:
         raise ValueError("air.velocity_mps: the Appendix A rod fits hold for airflow along -x only")
     return params.air.density_kg_m3 * float(v @ v) / (fit.reference_air_density_kg_m3 * fit.reference_speed_mps ** 2)
+
+
+def rod_model(params: Params) -> RodModel:
+    """Build the :class:`RodModel` of ``params`` (needs the ``robot`` and ``rod_fit`` sections); the
+    flow direction is checked here, once (:func:`dynamic_pressure_ratio`)."""
+    params.require("robot", "rod_fit")
+    fit = params.rod_fit
+    weight = params.robot.rod_mass_kg * np.asarray(params.gravity_mps2, float)
+    weight.setflags(write=False)
+    return RodModel(
+        tuple(float(c) for c in fit.mu_coefficients), fit.fx_amp_N_m, fit.fx_rate_per_deg, fit.fx_centre_deg,
+        fit.fx_phase_rad, fit.fx_offset_N_m, fit.fyz_amp_N_m, fit.fyz_rate_per_deg, fit.fyz_phase_rad,
+        fit.fyz_offset_N, fit.mw_amp_N_per_m, fit.mw_rate_per_deg, fit.mw_centre_deg, fit.mw_phase_rad,
+        fit.mw_offset_N_per_m, dynamic_pressure_ratio(params), -1.0 if fit.mw_direction == "physical" else 1.0,
+        weight)
+
+
+def mu_factor(length: np.ndarray, rod: RodModel) -> np.ndarray:
+    """mu(|OP|) of (A1): OP_mg = mu OP locates the rod's centre of gravity."""
+    c0, c1, c2 = rod.mu_coefficients
+    return c0 * length ** 2 + c1 * length + c2
 
 
 @dataclass(frozen=True)
@@ -81,24 +122,20 @@ class RodLoads:
         return self.M_w + self.M_mg
 
 
-def rod_loads(OP: np.ndarray, params: Params) -> RodLoads:
+def rod_loads(OP: np.ndarray, rod: RodModel) -> RodLoads:
     """Aerodynamic force and moment and gravity moment on rods ending at P = OP (..., 3) [m]."""
-    params.require("robot", "rod_fit")
-    fit = params.rod_fit
-    L = _sqrt(_dot(OP, OP))
+    L = sqrt(dot(OP, OP))
     u = OP / L[..., None]
     alpha, cb, sb, _, _ = rod_frame(u)
-    qr = dynamic_pressure_ratio(params)
-    dx = alpha - fit.fx_centre_deg
-    fx = (fit.fx_amp_N_m * np.cos(fit.fx_rate_per_deg * dx * _rsign(dx) + fit.fx_phase_rad)
-          + fit.fx_offset_N_m) * L
-    fyz = fit.fyz_amp_N_m * np.sin(fit.fyz_rate_per_deg * alpha + fit.fyz_phase_rad) * L + fit.fyz_offset_N
+    qr = rod.q_ratio
+    dx = alpha - rod.fx_centre_deg
+    fx = (rod.fx_amp_N_m * np.cos(rod.fx_rate_per_deg * dx * rsign(dx) + rod.fx_phase_rad)
+          + rod.fx_offset_N_m) * L
+    fyz = rod.fyz_amp_N_m * np.sin(rod.fyz_rate_per_deg * alpha + rod.fyz_phase_rad) * L + rod.fyz_offset_N
     F_w = qr * np.stack([fx, fyz * cb, fyz * sb], axis=-1)
-    dm = alpha - fit.mw_centre_deg
-    mw = (fit.mw_amp_N_per_m * np.cos(fit.mw_rate_per_deg * dm * _rsign(dm) + fit.mw_phase_rad)
-          + fit.mw_offset_N_per_m) * L ** 2
-    sign_z = -1.0 if fit.mw_direction == "physical" else 1.0
-    M_w = qr * mw[..., None] * np.stack([np.zeros_like(cb), sb, sign_z * cb], axis=-1)
-    weight = params.robot.rod_mass_kg * np.asarray(params.gravity_mps2, float)
-    M_mg = mu_factor(L, params)[..., None] * np.cross(OP, weight)
+    dm = alpha - rod.mw_centre_deg
+    mw = (rod.mw_amp_N_per_m * np.cos(rod.mw_rate_per_deg * dm * rsign(dm) + rod.mw_phase_rad)
+          + rod.mw_offset_N_per_m) * L ** 2
+    M_w = qr * mw[..., None] * np.stack([np.zeros_like(cb), sb, rod.mw_sign_z * cb], axis=-1)
+    M_mg = mu_factor(L, rod)[..., None] * np.cross(OP, rod.weight_N)
     return RodLoads(F_w, M_w, M_mg)

@@ -14,6 +14,9 @@ along e_alpha and e_beta (:func:`aircdpr.rod.rod_frame`), constrain the cable fo
 * :func:`forward_statics` -- the forward step: rod length and L0_i fixed, find the true rod
   direction and the four end forces t_Bi from the 12 cable-closure equations (closed-form cable
   model with mass and aerodynamics) and the two moment equations, batched Newton.
+
+The kernels take a :class:`RobotModel` (anchors, |PB|, limits, the cable and rod models), built
+once per analysis by :func:`robot_model`, never the parameter tree.
 """
 
 from __future__ import annotations
@@ -23,14 +26,47 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .cable import (CableEnv, _initial_end_force, cable_end, cable_end_jacobian, cable_env,
-                    distributed_load, max_tension, strength_failures)
-from .newton import damped_newton
+from .cable import (CableEnv, cable_end, cable_end_jacobian, cable_env, distributed_load, initial_end_force,
+                    max_tension, strength_failures)
+from .newton import NewtonResult, damped_newton
 from .params import Params
-from .rod import rod_frame, rod_loads
+from .rod import RodModel, rod_frame, rod_loads, rod_model
 
-__all__ = ["TensionDistribution", "ForwardResult", "tension_distribution", "forward_statics",
-           "direction", "cable_geometry"]
+__all__ = ["RobotModel", "robot_model", "TensionDistribution", "ForwardResult", "tension_distribution",
+           "forward_statics", "direction", "cable_geometry"]
+
+
+@dataclass(frozen=True)
+class RobotModel:
+    """What the statics kernels need, extracted once from :class:`Params` by :func:`robot_model`.
+
+    ``anchors_m`` (4, 3) the A_i; ``pb_m`` |PB|; ``rod_length_min_m``/``rod_length_max_m`` |OP|min/max;
+    ``ctll_upper_N`` the optional tension upper limit (None: none); ``cable`` the cable model
+    (EA, loads, breaking strength); ``rod`` the Appendix A rod model.
+    """
+
+    anchors_m: np.ndarray
+    pb_m: float
+    rod_length_min_m: float
+    rod_length_max_m: float
+    ctll_upper_N: float | None
+    cable: CableEnv
+    rod: RodModel
+
+    @property
+    def breaking_strength_N(self) -> float:
+        return self.cable.breaking_strength_N
+
+
+def robot_model(params: Params) -> RobotModel:
+    """Build the :class:`RobotModel` of ``params`` (needs the ``robot`` and ``rod_fit`` sections);
+    every check on the parameters happens here, once."""
+    params.require("robot", "rod_fit")
+    r = params.robot
+    anchors = r.anchors()
+    anchors.setflags(write=False)
+    return RobotModel(anchors, r.pb_m, r.rod_length_min_m, r.rod_length_max_m, r.ctll_upper_N,
+                      cable_env(params), rod_model(params))
 
 
 def direction(alpha: np.ndarray, beta: np.ndarray) -> np.ndarray:
@@ -43,14 +79,14 @@ def _angles(u: np.ndarray):
     return np.arccos(np.clip(u[..., 0], -1, 1)), np.arctan2(u[..., 2], u[..., 1])
 
 
-def cable_geometry(P: np.ndarray, params: Params):
+def cable_geometry(P: np.ndarray, robot: RobotModel):
     """Rod length |OP| (N,), u (N,3), B (N,3) and straight-cable unit vectors e_i (N,4,3) and
     lengths |A_i B| (N,4) for end-effector points P (N,3) [m]."""
     P = np.asarray(P, float)
     L = np.linalg.norm(P, axis=-1)
     u = P / L[..., None]
-    B = (L - params.robot.pb_m)[..., None] * u
-    d = B[..., None, :] - params.robot.anchors()
+    B = (L - robot.pb_m)[..., None] * u
+    d = B[..., None, :] - robot.anchors_m
     chord = np.linalg.norm(d, axis=-1)
     return L, u, B, d / chord[..., None], chord
 
@@ -122,7 +158,7 @@ def _min_norm_bounded(W: np.ndarray, b: np.ndarray, lo: float, hi: float | None,
     return best, np.isfinite(best_norm)
 
 
-def tension_distribution(P: np.ndarray, ctll: float, params: Params, compensated: bool = False,
+def tension_distribution(P: np.ndarray, ctll: float, robot: RobotModel, compensated: bool = False,
                          upper: float | None = None) -> TensionDistribution:
     """Inverse step: cable tensions and commanded lengths that hold the rod end at P.
 
@@ -131,26 +167,25 @@ def tension_distribution(P: np.ndarray, ctll: float, params: Params, compensated
     P : (N, 3) target end-effector points [m] (body frame, z down).
     ctll : cable tension lower limit [N], >= 0.
     compensated : include the rod's own loads M_w + M_mg (the paper does not).
-    upper : optional tension upper limit [N] (default ``params.robot.ctll_upper_N``).
+    upper : optional tension upper limit [N] (default ``robot.ctll_upper_N``).
     """
-    params.require("robot", "rod_fit")
     if not np.isfinite(ctll) or ctll < 0:
         raise ValueError(f"ctll: must be a finite number >= 0, got {ctll}")
-    hi = params.robot.ctll_upper_N if upper is None else upper
+    hi = robot.ctll_upper_N if upper is None else upper
     if hi is not None and hi < ctll:
         raise ValueError(f"upper: tension upper limit {hi} N is below the CTLL {ctll} N")
     P = np.atleast_2d(np.asarray(P, float))
-    L, u, B, e, chord = cable_geometry(P, params)
+    L, u, B, e, chord = cable_geometry(P, robot)
     W, ea, eb = _moment_matrix(B, e, u)
     if compensated:
-        M = rod_loads(P, params).moment
+        M = rod_loads(P, robot.rod).moment
         b = -_normal_components(M, ea, eb)
     else:
         b = np.zeros((P.shape[0], 2))
     tau, feasible = _min_norm_bounded(W, b, float(ctll), hi)
     reason = np.where(feasible, "", f"infeasible: no tensions in [{ctll:g}, {hi if hi else 'inf'}] N "
                                      "balance the moment normal to the rod")
-    L0 = chord / (1.0 + tau / params.cable.EA)
+    L0 = chord / (1.0 + tau / robot.cable.EA)
     return TensionDistribution(P, tau, L0, feasible, reason.astype(object), float(ctll), compensated)
 
 
@@ -174,25 +209,26 @@ class ForwardResult:
     retries: np.ndarray
 
 
-def _residual(x, L, L0, anchors, pb, env: CableEnv, params: Params, jac: bool):
-    """Residual (N,14) [closure (m) x12, normal moment / lever (N) x2] and its Jacobian."""
+def _residual(x, L, L0, robot: RobotModel, jac: bool):
+    """Residual (N,14) [closure (m) x12, normal moment / lever (N) x2] and its Jacobian, for the
+    unknowns x = (alpha, beta, t_B1..4) at rod lengths L (N,) and cable lengths L0 (N,4)."""
     n = x.shape[0]
     alpha, beta = x[:, 0], x[:, 1]
     tB = x[:, 2:].reshape(n, 4, 3)
     u = direction(alpha, beta)
-    lever = (L - pb)
+    lever = (L - robot.pb_m)
     Bp = lever[:, None] * u
     if jac:
-        end, Jc = cable_end_jacobian(tB, L0, env)
+        end, Jc = cable_end_jacobian(tB, L0, robot.cable)
     else:
-        end = cable_end(tB, L0, env)
-    closure = anchors + end - Bp[:, None, :]
+        end = cable_end(tB, L0, robot.cable)
+    closure = robot.anchors_m + end - Bp[:, None, :]
     tsum = tB.sum(1)
 
     def moments(a, b):
         uu = direction(a, b)
         _, _, _, ea, eb = rod_frame(uu)
-        M = np.cross(lever[:, None] * uu, -tsum) + rod_loads(L[:, None] * uu, params).moment
+        M = np.cross(lever[:, None] * uu, -tsum) + rod_loads(L[:, None] * uu, robot.rod).moment
         return _normal_components(M, ea, eb) / lever[:, None]
 
     mom = moments(alpha, beta)
@@ -216,35 +252,51 @@ def _residual(x, L, L0, anchors, pb, env: CableEnv, params: Params, jac: bool):
     return F, J
 
 
-def _newton(x, L, L0, anchors, pb, env, params, w, tol_m, tol_N, max_iter, t_floor):
-    """Damped batched Newton on the 14 equations; returns x, converged, iterations, closure
-    residual (m), moment residual (N m), reason. ``w`` weights the moment rows in the merit
-    function (m per N)."""
-    lever = L - pb
+@dataclass(frozen=True)
+class _Tolerances:
+    """Newton settings of one forward solve: ``w`` weights the moment rows in the merit function
+    (m per N); ``t_floor`` [N] the end tension below which a root is spurious."""
+
+    w: float
+    tol_m: float
+    tol_Nm: float
+    max_iter: int
+    t_floor: float
+
+
+def _newton(x, L, L0, robot: RobotModel, tol: _Tolerances) -> NewtonResult:
+    """Damped batched Newton on the 14 equations of :func:`_residual`."""
+    lever = L - robot.pb_m
+    w = tol.w
 
     def evaluate(xr, idx, jac):
-        return _residual(xr, L[idx], L0[idx], anchors, pb, env, params, jac)
+        return _residual(xr, L[idx], L0[idx], robot, jac)
 
     def merit(F, idx):
         return np.sqrt((F[:, :12] ** 2).sum(-1) + ((w * F[:, 12:]) ** 2).sum(-1))
 
     def done(F, idx):
-        return (np.abs(F[:, :12]).max(-1) <= tol_m) & (np.abs(F[:, 12:]).max(-1) * lever[idx] <= tol_N)
+        return (np.abs(F[:, :12]).max(-1) <= tol.tol_m) & (np.abs(F[:, 12:]).max(-1) * lever[idx] <= tol.tol_Nm)
 
     def tensions_positive(xr, idx):
         return np.linalg.norm(xr[:, 2:].reshape(-1, 4, 3), axis=-1).min(-1) > 0
 
-    x, F, conv, it, reason = damped_newton(x, evaluate, merit, done, max_iter=max_iter,
-                                           admissible=tensions_positive, max_halvings=25)
+    r = damped_newton(x, evaluate, merit, done, max_iter=tol.max_iter, admissible=tensions_positive,
+                      max_halvings=25)
     # a root where an end tension vanishes is spurious: Eq. (7) has no tangent there
-    tmin = np.linalg.norm(x[:, 2:].reshape(-1, 4, 3), axis=-1).min(-1)
-    spurious = conv & (tmin < t_floor)
-    conv &= ~spurious
+    tmin = np.linalg.norm(r.x[:, 2:].reshape(-1, 4, 3), axis=-1).min(-1)
+    spurious = r.converged & (tmin < tol.t_floor)
+    reason = r.reason.copy()
     reason[spurious] = "rejected spurious root: an end tension |t_B| vanishes (Eq. 7 undefined)"
-    return x, conv, it, np.abs(F[:, :12]).max(-1), np.abs(F[:, 12:]).max(-1) * lever, reason
+    return NewtonResult(r.x, r.residual, r.converged & ~spurious, r.iterations, reason)
 
 
-def forward_statics(rod_length: np.ndarray, L0: np.ndarray, params: Params,
+def _residual_norms(F: np.ndarray, lever: np.ndarray):
+    """Largest closure error (m) and largest normal-moment error (N m) per point."""
+    return np.abs(F[:, :12]).max(-1), np.abs(F[:, 12:]).max(-1) * lever
+
+
+def forward_statics(rod_length: np.ndarray, L0: np.ndarray, robot: RobotModel,
                     start_P: np.ndarray | None = None, start_tB: np.ndarray | None = None,
                     tol_m: float = 1e-10, tol_Nm: float = 1e-8, max_iter: int = 40,
                     retry: bool = True) -> ForwardResult:
@@ -259,7 +311,6 @@ def forward_statics(rod_length: np.ndarray, L0: np.ndarray, params: Params,
     retry : on failure or a spurious root, retry from a larger starting tension, then by
         continuation in L0 from taut cables.
     """
-    params.require("robot", "rod_fit")
     L = np.atleast_1d(np.asarray(rod_length, float))
     L0 = np.atleast_2d(np.asarray(L0, float))
     n = L.size
@@ -267,30 +318,31 @@ def forward_statics(rod_length: np.ndarray, L0: np.ndarray, params: Params,
         raise ValueError(f"L0: expected shape ({n}, 4), got {L0.shape}")
     if np.any(~np.isfinite(L0)) or np.any(L0 <= 0):
         raise ValueError("L0: commanded cable lengths must be finite and > 0")
-    if np.any(~np.isfinite(L)) or np.any(L <= params.robot.pb_m):
+    pb = robot.pb_m
+    if np.any(~np.isfinite(L)) or np.any(L <= pb):
         raise ValueError("rod_length: must be finite and longer than |PB|")
-    env = cable_env(params)
-    anchors = params.robot.anchors()
-    pb = params.robot.pb_m
+    env = robot.cable
+    anchors = robot.anchors_m
+    lever = L - pb
     u0 = np.tile([0.0, 0.0, 1.0], (n, 1)) if start_P is None else \
         np.asarray(start_P, float) / np.linalg.norm(start_P, axis=-1, keepdims=True)
     a0, b0 = _angles(u0)
-    B0 = (L - pb)[:, None] * u0
+    B0 = lever[:, None] * u0
     if start_tB is None:
-        start_tB = _initial_end_force(B0[:, None, :] - anchors, L0, env)
-    w = np.mean(L0) / env.EA
-    t_floor = 1e-9 * env.EA
+        start_tB = initial_end_force(B0[:, None, :] - anchors, L0, env)
+    tol = _Tolerances(np.mean(L0) / env.EA, tol_m, tol_Nm, max_iter, 1e-9 * env.EA)
     x0 = np.concatenate([a0[:, None], b0[:, None], np.asarray(start_tB, float).reshape(n, 12)], 1)
-    x, conv, it, rm, rN, reason = _newton(x0.copy(), L, L0, anchors, pb, env, params, w, tol_m, tol_Nm,
-                                          max_iter, t_floor)
+    r = _newton(x0.copy(), L, L0, robot, tol)
+    x, conv, it, reason = r.x.copy(), r.converged.copy(), r.iterations.copy(), r.reason.copy()
+    rm, rN = _residual_norms(r.residual, lever)
     retries = np.zeros(n, int)
     if retry and not conv.all():
         # 1) a larger starting tension: the taut-string start for cables 0.5 % shorter
         bad = np.nonzero(~conv)[0]
-        tB1 = _initial_end_force(B0[bad, None, :] - anchors, L0[bad] * 0.995, env)
+        tB1 = initial_end_force(B0[bad, None, :] - anchors, L0[bad] * 0.995, env)
         x1 = np.concatenate([a0[bad, None], b0[bad, None], tB1.reshape(-1, 12)], 1)
-        r = _newton(x1, L[bad], L0[bad], anchors, pb, env, params, w, tol_m, tol_Nm, max_iter, t_floor)
-        _merge(bad, r, x, conv, it, rm, rN, reason)
+        r = _newton(x1, L[bad], L0[bad], robot, tol)
+        _merge(bad, r, lever[bad], x, conv, it, rm, rN, reason)
         retries[bad] = 1
     if retry and not conv.all():
         # 2) continuation in L0: from cables shortened until taut to the commanded lengths
@@ -298,19 +350,20 @@ def forward_statics(rod_length: np.ndarray, L0: np.ndarray, params: Params,
         chord = np.linalg.norm(B0[bad, None, :] - anchors, axis=-1)
         L_taut = np.minimum(L0[bad], chord / 1.01)
         xb = np.concatenate([a0[bad, None], b0[bad, None],
-                             _initial_end_force(B0[bad, None, :] - anchors, L_taut, env).reshape(-1, 12)], 1)
+                             initial_end_force(B0[bad, None, :] - anchors, L_taut, env).reshape(-1, 12)], 1)
         ok = np.ones(bad.size, bool)
         steps = 8
         total_it = np.zeros(bad.size, int)
         for k in range(1, steps + 1):
             Lk = L_taut + (L0[bad] - L_taut) * (k / steps)
-            r = _newton(xb.copy(), L[bad], Lk, anchors, pb, env, params, w, tol_m, tol_Nm, max_iter, t_floor)
-            ok &= r[1]
-            total_it += r[2]
-            xb = np.where(r[1][:, None], r[0], xb)
-        final = (r[0], ok & r[1], total_it, r[3], r[4], np.where(ok & r[1], "", np.where(
-            r[5] == "", "continuation in L0 failed", r[5])))
-        _merge(bad, final, x, conv, it, rm, rN, reason, keep_reason_if_failed=True)
+            r = _newton(xb.copy(), L[bad], Lk, robot, tol)
+            ok &= r.converged
+            total_it += r.iterations
+            xb = np.where(r.converged[:, None], r.x, xb)
+        done = ok & r.converged
+        final = NewtonResult(r.x, r.residual, done, total_it, np.where(done, "", np.where(
+            r.reason == "", "continuation in L0 failed", r.reason)))
+        _merge(bad, final, lever[bad], x, conv, it, rm, rN, reason, keep_reason_if_failed=True)
         retries[bad] = 2
     alpha, beta = x[:, 0], x[:, 1]
     P = L[:, None] * direction(alpha, beta)
@@ -327,14 +380,15 @@ def forward_statics(rod_length: np.ndarray, L0: np.ndarray, params: Params,
     return ForwardResult(P, tB, t_A, conv, it, rm, rN, reason.astype(object), retries)
 
 
-def _merge(idx, r, x, conv, it, rm, rN, reason, keep_reason_if_failed=False):
-    xs, cs, its, rms, rNs, rs = r
-    it[idx] += its
-    take = cs
+def _merge(idx, r: NewtonResult, lever, x, conv, it, rm, rN, reason, keep_reason_if_failed=False):
+    """Write the retry ``r`` at points ``idx`` (lever arms ``lever``) into the running arrays."""
+    rms, rNs = _residual_norms(r.residual, lever)
+    it[idx] += r.iterations
+    take = r.converged
     sel = idx[take]
-    x[sel], conv[sel], rm[sel], rN[sel], reason[sel] = xs[take], True, rms[take], rNs[take], ""
+    x[sel], conv[sel], rm[sel], rN[sel], reason[sel] = r.x[take], True, rms[take], rNs[take], ""
     if keep_reason_if_failed:
         nf = idx[~take]
-        reason[nf] = rs[~take]
+        reason[nf] = r.reason[~take]
         rm[nf], rN[nf] = rms[~take], rNs[~take]
-        x[nf] = xs[~take]
+        x[nf] = r.x[~take]

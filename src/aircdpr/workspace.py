@@ -19,7 +19,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from .params import ParameterError, Params, interception_offsets_m, workspace_mask
-from .statics import ForwardResult, TensionDistribution, cable_geometry, forward_statics, tension_distribution
+from .statics import (ForwardResult, RobotModel, TensionDistribution, cable_geometry, forward_statics, robot_model,
+                      tension_distribution)
 
 __all__ = ["workspace_grid", "in_workspace", "interception_offsets", "interception_centers",
            "interception_space", "PointResult", "evaluate_points", "cable_speeds", "drive_power",
@@ -120,22 +121,24 @@ def reference_points(params: Params) -> dict[str, np.ndarray]:
     return {k: np.array(v) for k, v in params.workspace.reference_points_m.items()}
 
 
-def cable_speeds(P: np.ndarray, params: Params, kinematics: str | None = None) -> np.ndarray:
+def cable_speeds(P: np.ndarray, params: Params, kinematics: str | None = None,
+                 robot: RobotModel | None = None) -> np.ndarray:
     """Cable speeds v_i^j = d|A_i B|/dt [m/s] (N, 3 directions, 4 cables) as P moves at v_P
     along x, y and z in turn.
 
     ``exact``: B = (|P| - |PB|) P/|P| moves with dB/dP = u u^T + (|P| - |PB|)/|P| (I - u u^T);
     ``b_with_p``: B is taken to move like P (v_i = e_i . v_P), the reading that reproduces the
-    paper's published powers.
+    paper's published powers. ``robot``: the model of ``params`` if already built.
     """
     kin = kinematics or params.analysis.power_kinematics
-    L, u, B, e, _ = cable_geometry(P, params)
+    robot = robot_model(params) if robot is None else robot
+    L, u, B, e, _ = cable_geometry(P, robot)
     vP = params.analysis.tuning_speed_mps * np.eye(3)
     if kin == "b_with_p":
         vB = np.broadcast_to(vP, (P.shape[0], 3, 3))
     elif kin == "exact":
         uu = u[:, :, None] * u[:, None, :]
-        JB = uu + ((L - params.robot.pb_m) / L)[:, None, None] * (np.eye(3) - uu)
+        JB = uu + ((L - robot.pb_m) / L)[:, None, None] * (np.eye(3) - uu)
         vB = np.einsum("nab,jb->nja", JB, vP)
     else:
         raise ValueError(f"kinematics: unknown '{kin}' (exact|b_with_p)")
@@ -166,19 +169,24 @@ class PointResult:
 
 
 def evaluate_points(P: np.ndarray, ctll: float, params: Params, compensated: bool = False,
-                    kinematics: str | None = None) -> PointResult:
-    """Inverse step, forward step, end-effector error and drive power at points P (N, 3)."""
+                    kinematics: str | None = None, robot: RobotModel | None = None) -> PointResult:
+    """Inverse step, forward step, end-effector error and drive power at points P (N, 3).
+
+    ``robot``: the :func:`~aircdpr.statics.robot_model` of ``params``, when the caller evaluates
+    several batches of one design (built here otherwise).
+    """
     params.require("robot", "rod_fit", "analysis")
+    robot = robot_model(params) if robot is None else robot
     P = np.atleast_2d(np.asarray(P, float))
     if P.shape[-1] != 3 or not np.isfinite(P).all():
         raise ValueError("P: expected finite points of shape (N, 3)")
-    inv = tension_distribution(P, ctll, params, compensated=compensated)
+    inv = tension_distribution(P, ctll, robot, compensated=compensated)
     L = np.linalg.norm(P, axis=-1)
-    L0 = np.where(inv.feasible[:, None], inv.L0_m, cable_geometry(P, params)[4])
-    fwd = forward_statics(L, L0, params, start_P=P)
+    L0 = np.where(inv.feasible[:, None], inv.L0_m, cable_geometry(P, robot)[4])
+    fwd = forward_statics(L, L0, robot, start_P=P)
     err = np.linalg.norm(fwd.P_m - P, axis=-1)
     kin = kinematics or params.analysis.power_kinematics
-    power = drive_power(fwd.t_A_N, cable_speeds(P, params, kin))
+    power = drive_power(fwd.t_A_N, cable_speeds(P, params, kin, robot))
     valid = inv.feasible & fwd.converged
     reason = np.where(~inv.feasible, inv.reason, fwd.reason).astype(object)
     return PointResult(P, float(ctll), inv, fwd, np.where(valid, err, np.nan),
@@ -186,12 +194,15 @@ def evaluate_points(P: np.ndarray, ctll: float, params: Params, compensated: boo
 
 
 def workspace_map(params: Params, ctll_levels, compensated: bool = False, grid: np.ndarray | None = None,
-                  kinematics: str | None = None, progress=None) -> list[PointResult]:
-    """Error and power at every workspace grid point for each CTLL level [N]."""
+                  kinematics: str | None = None, progress=None, robot: RobotModel | None = None) -> list[PointResult]:
+    """Error and power at every workspace grid point for each CTLL level [N] (``robot``: the
+    model of ``params`` if already built)."""
     grid = workspace_grid(params) if grid is None else grid
+    robot = robot_model(params) if robot is None else robot
     out = []
     for c in ctll_levels:
-        out.append(evaluate_points(grid, float(c), params, compensated=compensated, kinematics=kinematics))
+        out.append(evaluate_points(grid, float(c), params, compensated=compensated, kinematics=kinematics,
+                                   robot=robot))
         if progress is not None:
             progress(1)
     return out
