@@ -111,7 +111,8 @@ def test_no_module_imports_another_modules_underscore_name():
         for t, line, names in _ours(path, root):
             if not (root / f"{t}.py").exists() or t == path.stem:
                 continue
-            found |= {(path.stem, t, n) for n in names if n.startswith("_") and not (n.startswith("__") and n.endswith("__"))}
+            found |= {(path.stem, t, n) for n in names
+                      if n.startswith("_") and not (n.startswith("__") and n.endswith("__"))}
     assert not found - PENDING, f"private names imported across modules: {sorted(found - PENDING)}"
     assert not PENDING - found, f"no longer imported, remove from PENDING: {sorted(PENDING - found)}"
 

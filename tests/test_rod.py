@@ -102,7 +102,8 @@ def test_physical_mw_direction_is_normal_to_the_plane_of_x_and_rod(paper, rng):
 def test_dynamic_pressure_scaling(paper):
     P = _xoz(np.array([70.0, 100.0]), 5.0)
     base = rod_loads(P, rod_model(paper))
-    fast = rod_loads(P, rod_model(paper.replace(**{"air.velocity_mps": [-100.0, 0, 0], "air.density_kg_m3": 0.9096 * 2})))
+    fast = rod_loads(P, rod_model(paper.replace(**{"air.velocity_mps": [-100.0, 0, 0],
+                                                    "air.density_kg_m3": 0.9096 * 2})))
     ratio = 2 * (100 / 80) ** 2
     np.testing.assert_allclose(fast.F_w, ratio * base.F_w, rtol=1e-12)
     np.testing.assert_allclose(fast.M_w, ratio * base.M_w, rtol=1e-12)
