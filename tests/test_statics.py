@@ -145,6 +145,16 @@ def test_retry_recovers_from_a_bad_start(robot, grid):
     np.testing.assert_allclose(yes.P_m, ref.P_m, atol=1e-8)
 
 
+def test_kernels_refuse_the_parameter_tree(paper, grid):
+    """The kernels take the model, built once; handing them Params is a programming error."""
+    with pytest.raises(TypeError, match="RobotModel"):
+        tension_distribution(grid[:2], 0.0, paper)
+    with pytest.raises(TypeError, match="RobotModel"):
+        forward_statics(np.array([4.0]), np.ones((1, 4)), paper)
+    with pytest.raises(TypeError, match="RodModel"):
+        rod_loads(grid[:2], paper)
+
+
 def test_bad_forward_input_refused(robot):
     with pytest.raises(ValueError, match="L0"):
         forward_statics(np.array([4.0]), np.array([[1.0, 2.0, -1.0, 2.0]]), robot)

@@ -124,6 +124,8 @@ class RodLoads:
 
 def rod_loads(OP: np.ndarray, rod: RodModel) -> RodLoads:
     """Aerodynamic force and moment and gravity moment on rods ending at P = OP (..., 3) [m]."""
+    if not isinstance(rod, RodModel):  # e.g. the Params of the former signature
+        raise TypeError(f"rod: expected a RodModel (rod_model(params)), got {type(rod).__name__}")
     L = sqrt(dot(OP, OP))
     u = OP / L[..., None]
     alpha, cb, sb, _, _ = rod_frame(u)

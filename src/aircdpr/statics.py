@@ -79,6 +79,11 @@ def _angles(u: np.ndarray):
     return np.arccos(np.clip(u[..., 0], -1, 1)), np.arctan2(u[..., 2], u[..., 1])
 
 
+def _check_model(robot) -> None:
+    if not isinstance(robot, RobotModel):  # e.g. the Params of the former signature
+        raise TypeError(f"robot: expected a RobotModel (robot_model(params)), got {type(robot).__name__}")
+
+
 def cable_geometry(P: np.ndarray, robot: RobotModel):
     """Rod length |OP| (N,), u (N,3), B (N,3) and straight-cable unit vectors e_i (N,4,3) and
     lengths |A_i B| (N,4) for end-effector points P (N,3) [m]."""
@@ -169,6 +174,7 @@ def tension_distribution(P: np.ndarray, ctll: float, robot: RobotModel, compensa
     compensated : include the rod's own loads M_w + M_mg (the paper does not).
     upper : optional tension upper limit [N] (default ``robot.ctll_upper_N``).
     """
+    _check_model(robot)
     if not np.isfinite(ctll) or ctll < 0:
         raise ValueError(f"ctll: must be a finite number >= 0, got {ctll}")
     hi = robot.ctll_upper_N if upper is None else upper
@@ -311,6 +317,7 @@ def forward_statics(rod_length: np.ndarray, L0: np.ndarray, robot: RobotModel,
     retry : on failure or a spurious root, retry from a larger starting tension, then by
         continuation in L0 from taut cables.
     """
+    _check_model(robot)
     L = np.atleast_1d(np.asarray(rod_length, float))
     L0 = np.atleast_2d(np.asarray(L0, float))
     n = L.size
