@@ -5,8 +5,9 @@ import pandas as pd
 import pytest
 
 from aircdpr.cli import main
-from aircdpr.design import (database_key, design_database, exhaustive, genetic, nsga2, objective,
-                            pareto_mask, topsis)
+from aircdpr.decision import pareto_mask, topsis
+from aircdpr.design import database_key, design_database, objective
+from aircdpr.optimizers import exhaustive, genetic, nsga2
 from aircdpr.params import load_params
 
 
@@ -42,7 +43,7 @@ def test_exhaustive_optimum_is_table4(db, obj):
     # the objective is the paper's Eq. 14 with the safety term S*/S, recomputed by hand
     assert r.objective == pytest.approx(0.4 * r.E_m / obj.E_ref + 0.2 * r.P_W / obj.P_ref + 0.4 * 3.1 / 4.3, rel=1e-12)
     # ranking is sorted and its first row is the optimum
-    objs = [row["objective"] for row in r.ranking]
+    objs = [d.objective for d in r.ranking]
     assert objs == sorted(objs) and len(objs) == 20 and objs[0] == r.objective
 
 
@@ -70,15 +71,15 @@ def test_ga_reaches_the_exhaustive_optimum(db, obj):
 
 def test_nsga2_front_is_non_dominated_over_every_candidate(db, obj):
     r = nsga2(db, obj, seed=1, generations=60)
-    F = np.array([[q["E_m"], q["P_W"], -q["S_m"]] for q in r.pareto])
+    F = np.array([[q.E_m, q.P_W, -q.S_m] for q in r.pareto])
     v = np.nonzero(db.valid)
     allF = np.stack([db.E_m[v], db.P_W[v], -db.centers_m[v[1], 2]], 1)
     for f in F:
         assert not (np.all(allF <= f, 1) & np.any(allF < f, 1)).any()
     assert pareto_mask(F).all()
     # the TOPSIS choice is one of the front and has the largest closeness
-    cl = np.array([q["topsis_closeness"] for q in r.pareto])
-    assert r.pareto[int(np.argmax(cl))]["E_m"] == r.E_m
+    cl = np.array(r.topsis_closeness)
+    assert r.pareto[int(np.argmax(cl))] == r.best
 
 
 def test_topsis_hand_example():
@@ -209,7 +210,7 @@ def test_optimize_cli_outputs(tmp_path, cache, capsys):
 
 
 def test_sensitivity_reports_how_the_optimum_moves(paper_power, cache):
-    from aircdpr.design import sensitivity
+    from aircdpr.optimizers import sensitivity
     rows = sensitivity(paper_power, cache_dir=cache)
     assert [r["case"] for r in rows][0] == "baseline" and len(rows) == 9
     base = rows[0]

@@ -6,11 +6,12 @@ from pathlib import Path
 import aircdpr
 
 LAYERS = [
-    {"params", "newton", "paper_values"},
+    {"params", "newton", "paper_values", "decision"},
     {"cable", "rod"},
     {"statics"},
     {"cable_study", "workspace"},
     {"design", "mission"},
+    {"optimizers"},
     {"sweep"},
     {"report"},
     {"paper_report"},

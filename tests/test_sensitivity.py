@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from aircdpr import design
+from aircdpr import design, optimizers
 
 
 def test_sensitivity_builds_only_the_pb_databases(paper, monkeypatch):
@@ -20,22 +20,22 @@ def test_sensitivity_builds_only_the_pb_databases(paper, monkeypatch):
         return dbs[p.robot.pb_m]
 
     monkeypatch.setattr(design, "design_database", counting)
-    rows = design.sensitivity(paper, levels, use_cache=False)
+    rows = optimizers.sensitivity(paper, levels, use_cache=False)
     assert sorted(built) == pytest.approx([0.72, 0.8, 0.88])
     assert [r["case"] for r in rows] == ["baseline", "pb_m -10%", "pb_m +10%", "lambda1 -10%", "lambda1 +10%",
                                          "lambda2 -10%", "lambda2 +10%", "lambda3 -10%", "lambda3 +10%"]
     # handing in the run's database leaves only the |PB| cases to build
     built.clear()
     db = dbs[paper.robot.pb_m]
-    assert design.sensitivity(paper, levels, use_cache=False, database=db) == rows
+    assert optimizers.sensitivity(paper, levels, use_cache=False, database=db) == rows
     assert sorted(built) == pytest.approx([0.72, 0.88])
     # each row is what a separate computation of its case gives (its own objective, E*, P*)
     for r in rows:
         p = paper.replace(**{"robot.pb_m": r["pb_m"]})
-        ex = design.exhaustive(dbs[r["pb_m"]], design.objective(p, weights=r["weights"]), top_k=10)
+        ex = optimizers.exhaustive(dbs[r["pb_m"]], design.objective(p, weights=r["weights"]), top_k=10)
         assert (r["ctll_N"], r["center_m"]) == (ex.ctll_N, ex.center_m.tolist())
         assert r["objective"] == pytest.approx(ex.objective, rel=1e-12)
     w = np.asarray(paper.design.weights)
     assert rows[3]["weights"] == pytest.approx([0.9 * w[0], w[1], w[2]])
     with pytest.raises(ValueError, match="database"):
-        design.sensitivity(paper, [500.0], use_cache=False, database=db)
+        optimizers.sensitivity(paper, [500.0], use_cache=False, database=db)

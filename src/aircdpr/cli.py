@@ -467,7 +467,7 @@ def optimize_cmd(
     preset: _preset_opt(_DESIGN) = None, config: ConfigOpt = None, set_: SetOpt = None,
 ) -> None:
     """Design optimisation of Section 5: Table 4, Figure 16, the exact optimum, a Pareto front."""
-    from . import design
+    from .optimizers import minimize, optimize, sensitivity as sensitivity_rows
     from .report import write_optimum
     if method not in ("exhaustive", "ga", "nsga2"):
         raise UserError(f"--method: expected exhaustive, ga or nsga2, got '{method}'")
@@ -481,15 +481,18 @@ def optimize_cmd(
         _writable_dir(cache_dir, "--cache-dir")
     kw = {} if generations is None or method == "exhaustive" else {"generations": generations}
     with _progress(len(levels), "design database") as bar:
-        db = design.design_database(params, levels, cache_dir=cache_dir, use_cache=not no_cache, progress=bar.update)
-    obj = design.objective(params)
-    ex = design.exhaustive(db, obj)
-    res = ex if method == "exhaustive" else getattr(design, "genetic" if method == "ga" else "nsga2")(db, obj, seed=seed, **kw)
+        run = optimize(params, "exhaustive", ctll_levels=levels, cache_dir=cache_dir, use_cache=not no_cache,
+                       progress=bar.update)
+    db, obj, ex = run.database, run.objective, run.result
+    res = ex if method == "exhaustive" else minimize(db, obj, method, seed=seed, **kw)
+    if not res.success:
+        print(f"aircdpr: {method}: {res.reason}", file=sys.stderr)
+        raise typer.Exit(1)
     rows = None
     if sensitivity:
         with _progress(9, "sensitivity") as bar:
-            rows = design.sensitivity(params, levels, cache_dir=cache_dir, use_cache=not no_cache, progress=bar.update,
-                                      database=db)
+            rows = sensitivity_rows(params, levels, cache_dir=cache_dir, use_cache=not no_cache, progress=bar.update,
+                                    database=db)
     with _output(out) as stage:
         files = write_optimum(res, db, obj, stage, rows, ex)
     typer.echo(f"{method}: CTLL {res.ctll_N:g} N, centre {tuple(np.round(res.center_m, 3).tolist())}, OBJ {res.objective:.4f}, "
@@ -607,8 +610,8 @@ def mission_cmd(
 ) -> None:
     """Monte Carlo of the recovery mission: tracking, interception and capture (Section 2)."""
     import pandas as pd
-    from . import design as design_mod
     from . import mission as ms
+    from .optimizers import optimize
     from .report import _write_csv, figure_mission_run, figure_mission_success, write_json
     # every option before any work
     _count(runs, "--runs", 1, MAX_RUNS, f" (~{_duration(runs * _SEC_PER_RUN)} at ~2.5 ms per run)")
@@ -642,8 +645,11 @@ def mission_cmd(
     def get_optimum():
         nonlocal optimum
         if optimum is None:
-            res, _, _ = design_mod.optimize(params, "exhaustive")
-            optimum = (tuple(res.center_m), res.ctll_N)
+            res = optimize(params, "exhaustive").result
+            if not res.success:
+                print(f"aircdpr: --design optimal: {res.reason}", file=sys.stderr)
+                raise typer.Exit(1)
+            optimum = (res.best.center_m, res.best.ctll_N)
         return optimum
 
     try:

@@ -10,9 +10,9 @@ E, P: mean error and power over the interception space; E*, P*, S* those of the 
 what S*/S gives with its numbers (0.4 (0.021/0.124) + 0.2 (146.5/389) + 0.4 (3.1/4.3) = 0.432), and
 a larger safety distance must lower the objective: we use S*/S.
 
-Methods: ``exhaustive`` (every centre x every CTLL: the exact optimum of the discrete problem),
-``ga`` (the paper's genetic algorithm, with pymoo) and ``nsga2`` (pymoo: the Pareto front of
-(E, P, -S), then a TOPSIS choice with the same weights).
+This module is the problem: the design database (E, P and validity of every design, cached), the
+objective and the ``Design`` record. The optimisers that search it are in ``optimizers`` (one
+``minimize``), the choice on a Pareto front in ``decision``.
 """
 
 from __future__ import annotations
@@ -22,7 +22,7 @@ import hashlib
 import json
 import os
 import warnings
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -32,9 +32,8 @@ from .params import Params
 from .workspace import (evaluate_points, interception_centers, interception_metrics, interception_space,
                         workspace_grid)
 
-__all__ = ["DesignDatabase", "design_database", "database_key", "Objective", "objective",
-           "DesignResult", "optimize", "exhaustive", "genetic", "nsga2", "topsis", "pareto_mask",
-           "sensitivity", "default_cache_dir", "CacheWarning", "atomic_write"]
+__all__ = ["Design", "DesignDatabase", "design_database", "database_key", "Objective", "objective",
+           "objective_table", "check_weights", "default_cache_dir", "CacheWarning", "atomic_write"]
 
 MODEL_VERSION = "1"  # bump when the physics changes: invalidates every cached database
 
@@ -54,6 +53,28 @@ def database_key(params: Params, ctll_levels) -> str:
     relevant["ctll_levels_N"] = [float(c) for c in ctll_levels]
     relevant["version"] = [__version__, MODEL_VERSION]
     return hashlib.sha256(json.dumps(relevant, sort_keys=True).encode()).hexdigest()[:20]
+
+
+@dataclass(frozen=True)
+class Design:
+    """One design and its scores: the record every optimiser, the sweep and the report share.
+
+    Field order is the order of optimum.json; ``to_dict()`` gives the table columns."""
+
+    ctll_N: float
+    center_m: tuple[float, float, float]  # interception-space centre C
+    objective: float  # OBJ (Eq. 14); +inf when its interception space has a failed point
+    E_m: float  # mean error over the interception space
+    P_W: float  # mean power over the interception space
+    S_m: float  # safety distance c_z
+
+    def to_dict(self, split_center: bool = True) -> dict:
+        """``ctll_N, cx_m, cy_m, cz_m, objective, E_m, P_W, S_m`` (a table row); with
+        ``split_center=False`` the centre stays one ``center_m`` list (the JSON form)."""
+        c = {"cx_m": self.center_m[0], "cy_m": self.center_m[1], "cz_m": self.center_m[2]} if split_center \
+            else {"center_m": list(self.center_m)}
+        return {"ctll_N": self.ctll_N, **c, "objective": self.objective, "E_m": self.E_m, "P_W": self.P_W,
+                "S_m": self.S_m}
 
 
 @dataclass(frozen=True)
@@ -78,6 +99,12 @@ class DesignDatabase:
         if k.size == 0:
             raise ValueError(f"ctll: {ctll} N is not a level of the database ({self.ctll_N.tolist()})")
         return int(k[0]), int(hit[0])
+
+    def design(self, k: int, m: int, objective_value: float) -> Design:
+        """The design at CTLL index k and centre index m, with its OBJ (from ``objective_table``)."""
+        c = self.centers_m[m]
+        return Design(float(self.ctll_N[k]), (float(c[0]), float(c[1]), float(c[2])), float(objective_value),
+                      float(self.E_m[k, m]), float(self.P_W[k, m]), float(c[2]))
 
 
 class CacheWarning(UserWarning):
@@ -251,307 +278,9 @@ def objective(params: Params, weights=None, reference_center=None, reference_ctl
     return Objective(w, float(r.error_m.mean()), float(r.power_W.mean()), c[2], c, ctll)
 
 
-@dataclass
-class DesignResult:
-    """An optimisation result: the chosen design and what led to it."""
-
-    method: str
-    seed: int | None
-    ctll_N: float
-    center_m: np.ndarray
-    objective: float
-    E_m: float
-    P_W: float
-    S_m: float
-    history: list[dict] = field(default_factory=list)
-    ranking: list[dict] = field(default_factory=list)
-    pareto: list[dict] = field(default_factory=list)
-    info: dict = field(default_factory=dict)
-
-
-def _table(db: DesignDatabase, obj: Objective) -> np.ndarray:
-    """OBJ (K, M) with +inf for designs whose interception space has a failed point."""
-    S = db.centers_m[None, :, 2]
+def objective_table(database: DesignDatabase, objective: Objective) -> np.ndarray:
+    """OBJ (K, M) of every design of the database, +inf where its interception space has a failed point."""
+    S = database.centers_m[None, :, 2]
     with np.errstate(invalid="ignore"):
-        out = obj(db.E_m, db.P_W, S)
-    return np.where(db.valid, out, np.inf)
-
-
-def _result(method, seed, db, obj, k, m, table, **extra) -> DesignResult:
-    return DesignResult(method, seed, float(db.ctll_N[k]), db.centers_m[m].copy(), float(table[k, m]),
-                        float(db.E_m[k, m]), float(db.P_W[k, m]), float(db.centers_m[m, 2]), **extra)
-
-
-def exhaustive(db: DesignDatabase, obj: Objective, top_k: int = 20) -> DesignResult:
-    """Every centre x every CTLL level: the exact optimum and the top-k ranking."""
-    table = _table(db, obj)
-    order = np.argsort(table, axis=None, kind="stable")[:top_k]
-    ranking = []
-    for rank, flat in enumerate(order, 1):
-        k, m = np.unravel_index(flat, table.shape)
-        if not np.isfinite(table[k, m]):
-            break
-        c = db.centers_m[m]
-        ranking.append({"rank": rank, "ctll_N": float(db.ctll_N[k]), "cx_m": c[0], "cy_m": c[1], "cz_m": c[2],
-                        "objective": float(table[k, m]), "E_m": float(db.E_m[k, m]), "P_W": float(db.P_W[k, m]),
-                        "S_m": float(c[2])})
-    k, m = np.unravel_index(order[0], table.shape)
-    top = np.array([r["objective"] for r in ranking[:10]])
-    info = {"evaluated": int(np.isfinite(table).sum()), "top10_spread": float(top.max() - top.min()),
-            "top10_spread_pct": float(100 * (top.max() - top.min()) / top.min())}
-    return _result("exhaustive", None, db, obj, k, m, table, ranking=ranking, info=info)
-
-
-class _Lattice:
-    """The discrete design space as integer coordinates (ix, iy, iz, ictll), for the evolutionary
-    methods: neighbouring integers are neighbouring designs, so crossover and mutation mean
-    something (an index into the list of centres would not)."""
-
-    def __init__(self, db: DesignDatabase, step: float):
-        c = db.centers_m
-        self.origin = c.min(0)
-        self.step = step
-        idx = np.round((c - self.origin) / step).astype(int)
-        self.shape = tuple(idx.max(0) + 1) + (db.ctll_N.size,)
-        self.lookup = np.full(self.shape[:3], -1)
-        self.lookup[idx[:, 0], idx[:, 1], idx[:, 2]] = np.arange(c.shape[0])
-
-    def decode(self, X: np.ndarray):
-        X = np.clip(np.round(X).astype(int), 0, np.array(self.shape) - 1)
-        m = self.lookup[X[:, 0], X[:, 1], X[:, 2]]
-        return X[:, 3], m
-
-
-def _pymoo_problem(lat: _Lattice, evaluate, n_obj: int):
-    from pymoo.core.problem import Problem
-
-    class DesignProblem(Problem):
-        def __init__(self):
-            super().__init__(n_var=4, n_obj=n_obj, n_ieq_constr=1, xl=np.zeros(4),
-                             xu=np.array(lat.shape, float) - 1, vtype=int)
-
-        def _evaluate(self, X, out, *args, **kwargs):
-            k, m = lat.decode(X)
-            ok = m >= 0
-            F = np.full((X.shape[0], n_obj), 1e9)
-            F[ok] = evaluate(k[ok], m[ok])
-            bad = ~np.isfinite(F).all(1)
-            F[bad] = 1e9
-            out["F"] = F
-            out["G"] = np.where(ok & ~bad, -1.0, 1.0)[:, None]  # infeasible: no valid interception space
-
-    return DesignProblem()
-
-
-def _elite_survival(n_elites: int):
-    """Next generation = the n_elites best parents + the offspring (MATLAB's EliteCount), instead of
-    pymoo's default best-of-parents-and-offspring, which is a far stronger elitism."""
-    from pymoo.core.survival import Survival
-
-    class EliteSurvival(Survival):
-        def __init__(self):
-            super().__init__(filter_infeasible=False)
-
-        def _do(self, problem, pop, n_survive=None, algorithm=None, **kwargs):
-            F, cv = pop.get("F", "cv")
-            order = np.lexsort([F[:, 0], np.ravel(cv)])
-            parents = None if algorithm is None else algorithm.pop
-            if parents is None or len(pop) <= len(parents):
-                return pop[order[:n_survive]]
-            n_par = len(parents)
-            par_order = [i for i in order if i < n_par]
-            off_order = [i for i in order if i >= n_par]
-            keep = par_order[:n_elites] + off_order[: n_survive - n_elites]
-            keep += [i for i in par_order[n_elites:]][: n_survive - len(keep)]  # too few unique offspring
-            return pop[np.array(keep)]
-
-    return EliteSurvival()
-
-
-def genetic(db: DesignDatabase, obj: Objective, seed: int = 0, pop_size: int = 50, elites: int = 5,
-            crossover_fraction: float = 0.8, generations: int = 30, step: float | None = None) -> DesignResult:
-    """The paper's genetic algorithm on the discrete design space (pymoo GA).
-
-    Settings as the paper: population 50, random initial population, 5 elites, crossover
-    fraction 0.8. Where pymoo differs from MATLAB's ``ga``: the 45 children of a generation are
-    all made by crossover with probability 0.8 (else copies of the parents) and then mutated
-    (polynomial mutation, rounded to integers), rather than 36 crossover-only plus 9 mutation-only
-    children; tournament selection of size 2 instead of stochastic uniform; duplicates eliminated.
-    """
-    from pymoo.algorithms.soo.nonconvex.ga import GA
-    from pymoo.operators.crossover.sbx import SBX
-    from pymoo.operators.mutation.pm import PM
-    from pymoo.operators.repair.rounding import RoundingRepair
-    from pymoo.operators.sampling.rnd import IntegerRandomSampling
-    from pymoo.optimize import minimize
-
-    table = _table(db, obj)
-    lat = _Lattice(db, step or _step(db))
-    problem = _pymoo_problem(lat, lambda k, m: table[k, m][:, None], 1)
-    algo = GA(pop_size=pop_size, n_offsprings=pop_size - elites, sampling=IntegerRandomSampling(),
-              crossover=SBX(prob=crossover_fraction, eta=3.0, vtype=float, repair=RoundingRepair()),
-              mutation=PM(eta=3.0, vtype=float, repair=RoundingRepair()),
-              survival=_elite_survival(elites), eliminate_duplicates=True)
-    history: list[dict] = []
-
-    def record(algorithm):
-        F, cv = algorithm.pop.get("F", "cv")
-        best = np.lexsort([F[:, 0], np.ravel(cv)])[0]
-        k, m = lat.decode(algorithm.pop.get("X")[best:best + 1])
-        c = db.centers_m[m[0]] if m[0] >= 0 else np.full(3, np.nan)
-        feas = np.ravel(cv) <= 0
-        history.append({"generation": int(algorithm.n_gen), "best_objective": float(F[best, 0]),
-                        "mean_objective": float(F[feas, 0].mean()) if feas.any() else float("nan"),
-                        "ctll_N": float(db.ctll_N[k[0]]), "cx_m": float(c[0]), "cy_m": float(c[1]),
-                        "cz_m": float(c[2]), "evaluations": int(algorithm.evaluator.n_eval)})
-
-    res = minimize(problem, algo, ("n_gen", generations), seed=int(seed), callback=record, verbose=False)
-    k, m = lat.decode(np.atleast_2d(res.X))
-    best = _result("ga", int(seed), db, obj, int(k[0]), int(m[0]), table, history=history)
-    opt = np.unravel_index(np.argmin(table), table.shape)
-    hit = [h["generation"] for h in history if np.isclose(h["best_objective"], table[opt])]
-    best.info = {"settings": {"pop_size": pop_size, "elites": elites, "crossover_fraction": crossover_fraction,
-                              "generations": generations},
-                 "evaluations": int(res.algorithm.evaluator.n_eval),
-                 "reached_exhaustive_optimum_at_generation": hit[0] if hit else None}
-    return best
-
-
-def _step(db: DesignDatabase) -> float:
-    d = np.diff(np.unique(np.round(db.centers_m[:, 0], 9)))
-    return float(d.min())
-
-
-def pareto_mask(F: np.ndarray) -> np.ndarray:
-    """True for rows of F (n, k) (all minimised) that no other row dominates."""
-    from pymoo.util.nds.non_dominated_sorting import NonDominatedSorting
-    front = NonDominatedSorting().do(F, only_non_dominated_front=True)
-    mask = np.zeros(F.shape[0], bool)
-    mask[front] = True
-    return mask
-
-
-def topsis(F: np.ndarray, weights, benefit) -> tuple[int, np.ndarray]:
-    """TOPSIS (Hwang and Yoon): index of the alternative closest to the ideal, and all closeness
-    coefficients. F (n, k) criteria values, weights (k,), benefit (k,) True where larger is better.
-
-    Vector normalisation r_ij = f_ij / ||f_j||, weighted v = w r; ideal = best per criterion,
-    anti-ideal = worst; closeness = d- / (d+ + d-). Ours because pymoo has no TOPSIS.
-    """
-    F = np.asarray(F, float)
-    w = np.asarray(weights, float)
-    benefit = np.asarray(benefit, bool)
-    if F.ndim != 2 or F.shape[1] != w.size or benefit.size != w.size:
-        raise ValueError("topsis: F must be (n, k) with k weights and k benefit flags")
-    norm = np.linalg.norm(F, axis=0)
-    V = w * F / np.where(norm > 0, norm, 1.0)
-    ideal = np.where(benefit, V.max(0), V.min(0))
-    anti = np.where(benefit, V.min(0), V.max(0))
-    d_plus = np.linalg.norm(V - ideal, axis=1)
-    d_minus = np.linalg.norm(V - anti, axis=1)
-    closeness = d_minus / np.where(d_plus + d_minus > 0, d_plus + d_minus, 1.0)
-    return int(np.argmax(closeness)), closeness
-
-
-def nsga2(db: DesignDatabase, obj: Objective, seed: int = 0, pop_size: int = 250,
-          generations: int = 100) -> DesignResult:
-    """Pareto front of (E, P, -S) by NSGA-II (pymoo), and the TOPSIS choice on it with the
-    objective's weights. The exact front of the whole discrete space is in ``info``."""
-    from pymoo.algorithms.moo.nsga2 import NSGA2
-    from pymoo.operators.crossover.sbx import SBX
-    from pymoo.operators.mutation.pm import PM
-    from pymoo.operators.repair.rounding import RoundingRepair
-    from pymoo.operators.sampling.rnd import IntegerRandomSampling
-    from pymoo.optimize import minimize
-
-    table = _table(db, obj)
-    lat = _Lattice(db, _step(db))
-    S = db.centers_m[:, 2]
-
-    def evaluate(k, m):
-        return np.stack([db.E_m[k, m], db.P_W[k, m], -S[m]], -1)
-
-    problem = _pymoo_problem(lat, evaluate, 3)
-    algo = NSGA2(pop_size=pop_size, sampling=IntegerRandomSampling(),
-                 crossover=SBX(prob=0.9, eta=3.0, vtype=float, repair=RoundingRepair()),
-                 mutation=PM(eta=3.0, vtype=float, repair=RoundingRepair()), eliminate_duplicates=True)
-    res = minimize(problem, algo, ("n_gen", generations), seed=int(seed), verbose=False)
-    X = np.atleast_2d(res.X)
-    k, m = lat.decode(X)
-    keep = (m >= 0)
-    k, m = k[keep], m[keep]
-    uniq = np.unique(np.stack([k, m], 1), axis=0)
-    k, m = uniq[:, 0], uniq[:, 1]
-    F = evaluate(k, m)
-    crit = np.stack([F[:, 0], F[:, 1], -F[:, 2]], 1)
-    choice, closeness = topsis(crit, obj.weights, [False, False, True])
-    pareto = [{"ctll_N": float(db.ctll_N[a]), "cx_m": db.centers_m[b, 0], "cy_m": db.centers_m[b, 1],
-               "cz_m": db.centers_m[b, 2], "E_m": float(db.E_m[a, b]), "P_W": float(db.P_W[a, b]),
-               "S_m": float(S[b]), "objective": float(table[a, b]), "topsis_closeness": float(cl)}
-              for a, b, cl in zip(k, m, closeness)]
-    # the exact front over every valid design, for comparison
-    valid = np.nonzero(db.valid)
-    allF = np.stack([db.E_m[valid], db.P_W[valid], -S[valid[1]]], 1)
-    exact_front = pareto_mask(allF)
-    out = _result("nsga2", int(seed), db, obj, int(k[choice]), int(m[choice]), table, pareto=pareto)
-    out.info = {"front_size": len(pareto), "exact_front_size": int(exact_front.sum()),
-                "evaluations": int(res.algorithm.evaluator.n_eval), "generations": generations,
-                "pop_size": pop_size, "topsis_weights": list(obj.weights)}
-    return out
-
-
-def optimize(params: Params, method: str = "exhaustive", seed: int = 0, ctll_levels=None,
-             cache_dir=None, use_cache: bool = True, progress=None, **kwargs):
-    """One entry point: build or load the database, the objective, then run ``method``.
-
-    Returns (DesignResult, DesignDatabase, Objective).
-    """
-    methods = {"exhaustive": exhaustive, "ga": genetic, "nsga2": nsga2}
-    if method not in methods:
-        raise ValueError(f"method: unknown '{method}' (exhaustive|ga|nsga2)")
-    db = design_database(params, ctll_levels, cache_dir=cache_dir, use_cache=use_cache, progress=progress)
-    obj = objective(params)
-    fn = methods[method]
-    res = fn(db, obj, **kwargs) if method == "exhaustive" else fn(db, obj, seed=seed, **kwargs)
-    return res, db, obj
-
-
-def sensitivity(params: Params, ctll_levels=None, cache_dir=None, use_cache: bool = True,
-                rel: float = 0.10, progress=None, database: DesignDatabase | None = None) -> list[dict]:
-    """How the exhaustive optimum moves when |PB| or each weight changes by +-rel.
-
-    The baseline and the six weight cases share one design database (the weights do not change
-    E or P) and one reference design E*, P*; only the two |PB| cases need databases of their own.
-    ``database``: the base database if the caller has it already (it must be for ``params`` and
-    ``ctll_levels``). ``progress(1)`` after each of the 9 cases.
-    """
-    import dataclasses
-    levels = np.unique(np.asarray(params.analysis.ctll_levels_N if ctll_levels is None else ctll_levels, float))
-    if database is not None and (database.key != database_key(params, levels)):
-        raise ValueError("database: not the design database of these parameters and CTLL levels")
-    base_db = database if database is not None else \
-        design_database(params, levels, cache_dir=cache_dir, use_cache=use_cache)
-    base_obj = objective(params)
-    base_w = np.asarray(base_obj.weights, float)
-    rows = []
-
-    def row(label, p, db, obj):
-        r = exhaustive(db, obj, top_k=10)
-        rows.append({"case": label, "pb_m": p.robot.pb_m, "weights": list(obj.weights),
-                     "ctll_N": r.ctll_N, "center_m": r.center_m.tolist(), "objective": r.objective,
-                     "E_m": r.E_m, "P_W": r.P_W, "top10_spread_pct": r.info["top10_spread_pct"]})
-        if progress is not None:
-            progress(1)
-
-    row("baseline", params, base_db, base_obj)
-    for sgn in (-1, 1):
-        p = params.replace(**{"robot.pb_m": params.robot.pb_m * (1 + sgn * rel)})
-        row(f"pb_m {'+' if sgn > 0 else '-'}{rel:.0%}", p,
-            design_database(p, levels, cache_dir=cache_dir, use_cache=use_cache), objective(p))
-    for i, name in enumerate(("lambda1", "lambda2", "lambda3")):
-        for sgn in (-1, 1):
-            w = base_w.copy()
-            w[i] *= 1 + sgn * rel
-            row(f"{name} {'+' if sgn > 0 else '-'}{rel:.0%}", params, base_db,
-                dataclasses.replace(base_obj, weights=tuple(float(x) for x in w)))
-    return rows
+        out = objective(database.E_m, database.P_W, S)
+    return np.where(database.valid, out, np.inf)

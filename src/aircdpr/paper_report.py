@@ -20,7 +20,8 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from . import __version__, design, paper_values
+from . import __version__, paper_values
+from .optimizers import minimize, optimize, sensitivity
 from .params import Params, load_params
 from .report import (FIGURE_DPI, reference_sweep, reproduce_cable, write_json, write_maps, write_optimum,
                      _write_csv)
@@ -146,17 +147,18 @@ def run_report(params: Params, out: Path, steps: ReportSteps | None = None, prog
     # also reference_points.csv (plateau at 3/5/7 %, levelled_off, plateau_note)
     step("map files and Figures 12-15", lambda: write_maps(p, maps, out, sweep=sweep))
 
-    db = step("design database", lambda: design.design_database(p, levels, cache_dir=steps.cache_dir,
-                                                                  use_cache=steps.use_cache, maps=maps))
-    obj = design.objective(p)
-    ex = design.exhaustive(db, obj)
-    rows = step("sensitivity", lambda: design.sensitivity(p, levels, cache_dir=steps.cache_dir,
-                                                          use_cache=steps.use_cache, database=db)) if steps.sensitivity else None
+    run = step("design database", lambda: optimize(p, "exhaustive", ctll_levels=levels, cache_dir=steps.cache_dir,
+                                                    use_cache=steps.use_cache, maps=maps))
+    db, obj, ex = run.database, run.objective, run.result
+    rows = step("sensitivity", lambda: sensitivity(p, levels, cache_dir=steps.cache_dir,
+                                                   use_cache=steps.use_cache, database=db)) if steps.sensitivity else None
     for name, res in (("exhaustive", ex),
-                      ("ga", step("genetic algorithm", lambda: design.genetic(
-                          db, obj, seed=steps.ga_seed, generations=steps.ga_generations))),
-                      ("nsga2", step("NSGA-II + TOPSIS", lambda: design.nsga2(
-                          db, obj, seed=steps.nsga2_seed, generations=steps.nsga2_generations)))):
+                      ("ga", step("genetic algorithm", lambda: minimize(
+                          db, obj, "ga", seed=steps.ga_seed, generations=steps.ga_generations))),
+                      ("nsga2", step("NSGA-II + TOPSIS", lambda: minimize(
+                          db, obj, "nsga2", seed=steps.nsga2_seed, generations=steps.nsga2_generations)))):
+        if not res.success:
+            raise ValueError(f"{name}: {res.reason}")
         sub = out / name
         sub.mkdir(exist_ok=True)
         write_optimum(res, db, obj, sub, rows if name == "exhaustive" else None, ex)

@@ -648,16 +648,15 @@ def write_maps(params: Params, results, out: Path, sweep: dict | None = None) ->
 # ---------------------------------------------------------------- optimisation (Section 5)
 
 def design_summary(res, obj, db) -> dict:
-    """The keys of optimum.json for a result."""
-    from .design import _table
-    table = _table(db, obj)
+    """The keys of optimum.json for a result (a successful DesignResult)."""
+    from .design import Design, objective_table
     k, m = db.index_of(obj.reference_center, obj.reference_ctll) if np.isclose(db.ctll_N, obj.reference_ctll).any() \
         else (None, None)
-    initial = {"ctll_N": obj.reference_ctll, "center_m": list(obj.reference_center), "objective": 1.0 if k is None
-               else float(table[k, m]), "E_m": obj.E_ref, "P_W": obj.P_ref, "S_m": obj.S_ref}
+    initial = Design(obj.reference_ctll, obj.reference_center,
+                     1.0 if k is None else float(objective_table(db, obj)[k, m]), obj.E_ref, obj.P_ref, obj.S_ref)
     return {
-        "method": res.method, "seed": res.seed, "ctll_N": res.ctll_N, "center_m": res.center_m.tolist(),
-        "objective": res.objective, "E_m": res.E_m, "P_W": res.P_W, "S_m": res.S_m, "initial": initial,
+        "method": res.method, "seed": res.seed, **res.best.to_dict(split_center=False),
+        "initial": initial.to_dict(split_center=False),
         "improvement_pct": {"E": 100 * (1 - res.E_m / obj.E_ref), "P": 100 * (1 - res.P_W / obj.P_ref)},
         "safety_gain_m": res.S_m - obj.S_ref, "weights": list(obj.weights),
         "ctll_levels_N": db.ctll_N.tolist(), "database_key": db.key, "database_from_cache": db.from_cache,
@@ -709,19 +708,20 @@ def figure16(history: list[dict], path: Path | None, optimum: float | None = Non
     return _finish(fig, path)
 
 
-def figure_pareto(pareto: list[dict], chosen: dict, path: Path, exhaustive_opt: dict | None = None) -> None:
-    E = np.array([p["E_m"] for p in pareto])
-    P = np.array([p["P_W"] for p in pareto])
-    S = np.array([p["S_m"] for p in pareto])
+def figure_pareto(pareto, chosen, path: Path, exhaustive_opt=None) -> None:
+    """The front (``Design`` records), the chosen design and the weighted-sum optimum (``Design``s)."""
+    E = np.array([p.E_m for p in pareto])
+    P = np.array([p.P_W for p in pareto])
+    S = np.array([p.S_m for p in pareto])
     fig, axes = plt.subplots(1, 2, figsize=(10, 3.8))
     for ax, (x, y, xl, yl) in zip(axes, ((E, P, "E (m)", "P (W)"), (E, S, "E (m)", "S (m)"))):
         sc = ax.scatter(x, y, c=S if yl != "S (m)" else P, cmap="viridis", s=14)
-        cx = chosen["E_m"]
-        cy = chosen["P_W"] if yl == "P (W)" else chosen["S_m"]
+        cx = chosen.E_m
+        cy = chosen.P_W if yl == "P (W)" else chosen.S_m
         ax.scatter([cx], [cy], marker="*", s=180, c="r", label="TOPSIS choice", zorder=3)
         if exhaustive_opt is not None:
-            ox = exhaustive_opt["E_m"]
-            oy = exhaustive_opt["P_W"] if yl == "P (W)" else exhaustive_opt["S_m"]
+            ox = exhaustive_opt.E_m
+            oy = exhaustive_opt.P_W if yl == "P (W)" else exhaustive_opt.S_m
             ax.scatter([ox], [oy], marker="x", s=80, c="k", label="weighted-sum optimum", zorder=3)
         ax.set_xlabel(xl)
         ax.set_ylabel(yl)
@@ -734,27 +734,24 @@ def figure_pareto(pareto: list[dict], chosen: dict, path: Path, exhaustive_opt: 
 
 
 def write_optimum(res, db, obj, out: Path, sensitivity_rows=None, exhaustive_res=None) -> dict[str, Path]:
-    """optimum.json, table4.csv and the method's own files."""
-    import pandas as pd
+    """optimum.json, table4.csv and the method's own files (its table: ``res.to_frame()``)."""
     out = Path(out)
     summary = design_summary(res, obj, db)
     if sensitivity_rows is not None:
         summary["sensitivity"] = sensitivity_rows
     files = {}
     if res.method == "ga":
-        summary["history"] = res.history
+        summary["history"] = list(res.history)
         opt = exhaustive_res.objective if exhaustive_res is not None else None
         figure16(res.history, out / "figure16.png", opt)
-        _write_csv(pd.DataFrame(res.history), out / "ga_history.csv")
+        _write_csv(res.to_frame("history"), out / "ga_history.csv")
         files.update(figure16=out / "figure16.png", ga_history=out / "ga_history.csv")
     if res.method == "nsga2":
-        _write_csv(pd.DataFrame(res.pareto), out / "pareto.csv")
-        ex = None if exhaustive_res is None else {"E_m": exhaustive_res.E_m, "P_W": exhaustive_res.P_W,
-                                                  "S_m": exhaustive_res.S_m}
-        figure_pareto(res.pareto, {"E_m": res.E_m, "P_W": res.P_W, "S_m": res.S_m}, out / "pareto.png", ex)
+        _write_csv(res.to_frame("pareto"), out / "pareto.csv")
+        figure_pareto(res.pareto, res.best, out / "pareto.png", None if exhaustive_res is None else exhaustive_res.best)
         files.update(pareto=out / "pareto.csv", pareto_png=out / "pareto.png")
     if res.method == "exhaustive":
-        _write_csv(pd.DataFrame(res.ranking), out / "ranking.csv")
+        _write_csv(res.to_frame("ranking"), out / "ranking.csv")
         files["ranking"] = out / "ranking.csv"
     _write_csv(table4_frame(summary), out / "table4.csv")
     write_json(out / "optimum.json", summary)

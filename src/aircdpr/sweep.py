@@ -323,13 +323,12 @@ def evaluate_case(params: Params, compute: dict[str, Any]) -> dict:
     """One full design evaluation: design database, exhaustive optimum, optional mission success.
 
     Pure: same input, same output, wherever it runs (no cache, seeded mission)."""
-    from . import design
-    db = design.design_database(params, ctll_levels(params, compute), use_cache=False)
-    obj = design.objective(params)
-    res = design.exhaustive(db, obj, top_k=10)
-    out = {"ctll_N": res.ctll_N, "cx_m": float(res.center_m[0]), "cy_m": float(res.center_m[1]),
-           "cz_m": float(res.center_m[2]), "objective": res.objective, "E_m": res.E_m, "P_W": res.P_W,
-           "S_m": res.S_m, "E_ref_m": obj.E_ref, "P_ref_W": obj.P_ref, "failed_points": db.failed_points,
+    from .optimizers import optimize
+    run = optimize(params, "exhaustive", ctll_levels=ctll_levels(params, compute), use_cache=False, top_k=10)
+    res, obj = run.result, run.objective
+    if not res.success:
+        raise ValueError(res.reason)  # the case's error
+    out = {**res.best.to_dict(), "E_ref_m": obj.E_ref, "P_ref_W": obj.P_ref, "failed_points": run.database.failed_points,
            "top10_spread_pct": res.info["top10_spread_pct"]}
     if compute["mission"]:
         from . import mission
