@@ -10,7 +10,8 @@ import tempfile
 import time
 
 from _util import emit, parse_args
-from aircdpr.design import design_database, exhaustive, genetic, nsga2, objective
+from aircdpr.design import design_database, objective
+from aircdpr.optimizers import minimize
 from aircdpr.params import load_params
 
 
@@ -31,9 +32,7 @@ def main() -> None:
             db = design_database(p, cache_dir=cache)
             t_db = time.perf_counter() - t0
             obj, t_obj = timed(lambda: objective(p))
-            fn = {"exhaustive": lambda: exhaustive(db, obj), "ga": lambda: genetic(db, obj, seed=0),
-                  "nsga2": lambda: nsga2(db, obj, seed=0)}[method]
-            r, t_m = timed(fn)
+            r, t_m = timed(lambda: minimize(db, obj, method, seed=0))
             res[f"{method}_{state}_s"] = t_db + t_obj + t_m
             res[f"{method}_{state}_database_s"] = t_db
             res[f"{method}_{state}_search_s"] = t_m

@@ -15,7 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
-from aircdpr import design, paper_values
+from aircdpr import decision, design, optimizers, paper_values
 from aircdpr.params import load_params
 
 README = Path(__file__).resolve().parents[1] / "README.md"
@@ -37,19 +37,19 @@ def rows(full: bool = True, cache_dir=None) -> list[tuple[str, str, str, str]]:
         p = load_params("paper").replace(**{"analysis.power_kinematics": kin})
         db = design.design_database(p, cache_dir=cache_dir)
         obj = design.objective(p)
-        ex = design.exhaustive(db, obj)
+        ex = optimizers.exhaustive(db, obj)
         r = ex.ranking
-        gap = 100 * (r[1]["objective"] - r[0]["objective"]) / r[0]["objective"]
-        top = [x["objective"] for x in r[:10]]
+        gap = 100 * (r[1].objective - r[0].objective) / r[0].objective
+        top = [x.objective for x in r[:10]]
         valid = np.nonzero(db.valid)
-        front = design.pareto_mask(np.stack([db.E_m[valid], db.P_W[valid], -db.centers_m[valid[1], 2]], 1))
+        front = decision.pareto_mask(np.stack([db.E_m[valid], db.P_W[valid], -db.centers_m[valid[1], 2]], 1))
         c = {
             "E*, P* at the initial design (4.6, 0, 3.1), 1000 N": f"{obj.E_ref:.4f} m, {obj.P_ref:.1f} W",
             f"exhaustive optimum ({ex.info['evaluated']} designs)": _design(ex.ctll_N, ex.center_m),
             "OBJ at the optimum": f"{ex.objective:.4f}",
             "E / P improvement, safety gain": f"{100 * (1 - ex.E_m / obj.E_ref):.1f} % / "
                                              f"{100 * (1 - ex.P_W / obj.P_ref):.1f} %, {ex.S_m - obj.S_ref:+.1f} m",
-            "rank 2 (how much worse)": f"{_design(r[1]['ctll_N'], (r[1]['cx_m'], r[1]['cy_m'], r[1]['cz_m']))} "
+            "rank 2 (how much worse)": f"{_design(r[1].ctll_N, r[1].center_m)} "
                                        f"({gap:.3f} %)",
             "top-10 spread of OBJ": f"{ex.info['top10_spread_pct']:.2f} % ({min(top):.4f}-{max(top):.4f})",
             "exact Pareto front of (E, P, -S)": f"{int(front.sum())} designs",
@@ -57,16 +57,16 @@ def rows(full: bool = True, cache_dir=None) -> list[tuple[str, str, str, str]]:
         if full:
             gens = []
             for s in GA_SEEDS:
-                g = design.genetic(db, obj, seed=s).info.get("reached_exhaustive_optimum_at_generation")
+                g = optimizers.genetic(db, obj, seed=s).info.get("reached_exhaustive_optimum_at_generation")
                 if g is not None:
                     gens.append(g)
             c["GA (pop 50, 5 elites, crossover 0.8), 10 seeds"] = (
                 f"{len(gens)} of {len(GA_SEEDS)} reach the optimum" + (
                     f", at generations {min(gens)}-{max(gens)} (median {np.median(gens):g})" if gens else ""))
-            nz = design.nsga2(db, obj, seed=0)
+            nz = optimizers.nsga2(db, obj, seed=0)
             c["NSGA-II (pop 250, 100 generations, seed 0) + TOPSIS"] = (
                 f"front of {nz.info['front_size']} designs; TOPSIS picks {_design(nz.ctll_N, nz.center_m)}")
-            sens = design.sensitivity(p, cache_dir=cache_dir)
+            sens = optimizers.sensitivity(p, cache_dir=cache_dir)
             moved = [x["case"] for x in sens[1:]
                      if (x["ctll_N"], x["center_m"]) != (sens[0]["ctll_N"], sens[0]["center_m"])]
             c["+-10 % cases of \\|PB\\| and the weights that move the optimum"] = (

@@ -217,3 +217,65 @@ def test_sensitivity_reports_how_the_optimum_moves(paper_power, cache):
     assert base["ctll_N"] == 500.0 and base["top10_spread_pct"] < 2.0
     assert all(r["ctll_N"] in (400.0, 500.0, 600.0) for r in rows)
     assert all(np.isclose(r["center_m"][0], -3.4) for r in rows)
+
+
+def test_minimize_is_the_one_entry_point(db, obj):
+    from aircdpr.optimizers import METHODS, minimize
+    ex = minimize(db, obj, "exhaustive")
+    assert ex.success and ex.reason == "" and ex.seed is None and ex == exhaustive(db, obj)
+    ga = minimize(db, obj, "ga", seed=3, generations=5)
+    assert ga.seed == 3 and ga.history == genetic(db, obj, seed=3, generations=5).history
+    assert set(METHODS) == {"exhaustive", "ga", "nsga2"}
+    with pytest.raises(ValueError, match="method: unknown 'annealing'"):
+        minimize(db, obj, "annealing")
+    with pytest.raises(ValueError, match="ga: unknown option.*generation\\b"):  # a typo is refused, not ignored
+        minimize(db, obj, "ga", generation=5)
+    with pytest.raises(ValueError, match="exhaustive: unknown option.*pop_size"):
+        minimize(db, obj, "exhaustive", pop_size=5)
+
+
+def test_no_valid_design_is_a_failure_not_a_number(db, obj):
+    import dataclasses
+    from aircdpr.optimizers import minimize
+    dead = dataclasses.replace(db, valid=np.zeros_like(db.valid))
+    for method, kw in (("exhaustive", {}), ("ga", {"generations": 2}), ("nsga2", {"generations": 2})):
+        r = minimize(dead, obj, method, **kw)
+        assert not r.success and r.best is None and "no valid design" in r.reason, method
+        with pytest.raises(ValueError, match=method):
+            r.ctll_N
+        assert len(r.to_frame()) == 0 and len(r.to_frame().columns) > 0  # a header, no rows
+
+
+def test_design_record_and_result_tables(db, obj, tmp_path):
+    import dataclasses
+    r = exhaustive(db, obj)
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        r.method = "x"  # type: ignore[misc]
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        r.best.ctll_N = 0.0  # type: ignore[misc]
+    b = r.best
+    assert list(b.to_dict()) == ["ctll_N", "cx_m", "cy_m", "cz_m", "objective", "E_m", "P_W", "S_m"]
+    assert b.to_dict(split_center=False)["center_m"] == [-3.4, 0.0, 4.3] and b.S_m == b.center_m[2]
+    k, m = db.index_of(b.center_m, b.ctll_N)
+    assert (b.E_m, b.P_W) == (db.E_m[k, m], db.P_W[k, m])
+    df = r.to_frame()
+    assert list(df.columns) == ["rank", *b.to_dict()] and df["rank"].tolist() == list(range(1, 21))
+    np.testing.assert_array_equal(df["objective"], [d.objective for d in r.ranking])
+    nz = nsga2(db, obj, seed=0, generations=10)
+    front = nz.to_frame()
+    assert list(front.columns) == ["ctll_N", "cx_m", "cy_m", "cz_m", "E_m", "P_W", "S_m", "objective",
+                                   "topsis_closeness"]
+    assert len(front) == len(nz.pareto) == nz.info["front_size"]
+    with pytest.raises(ValueError, match="table"):
+        r.to_frame("front")
+
+
+def test_pareto_mask_agrees_with_pymoo():
+    """Against pymoo's non-dominated sorting (an independent implementation), with ties."""
+    from pymoo.util.nds.non_dominated_sorting import NonDominatedSorting
+    rng = np.random.default_rng(5)
+    for n, k in ((1, 3), (40, 2), (700, 3)):  # 700: more than one chunk
+        F = rng.integers(0, 6, (n, k)).astype(float)  # coarse values: many equal rows
+        want = np.zeros(n, bool)
+        want[NonDominatedSorting().do(F, only_non_dominated_front=True)] = True
+        np.testing.assert_array_equal(pareto_mask(F), want)
