@@ -274,7 +274,7 @@ def test_pareto_mask_agrees_with_pymoo():
     """Against pymoo's non-dominated sorting (an independent implementation), with ties."""
     from pymoo.util.nds.non_dominated_sorting import NonDominatedSorting
     rng = np.random.default_rng(5)
-    for n, k in ((1, 3), (40, 2), (700, 3)):  # 700: more than one chunk
+    for n, k in ((1, 3), (40, 2), (700, 3), (500, 1)):
         F = rng.integers(0, 6, (n, k)).astype(float)  # coarse values: many equal rows
         want = np.zeros(n, bool)
         want[NonDominatedSorting().do(F, only_non_dominated_front=True)] = True
