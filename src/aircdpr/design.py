@@ -23,6 +23,7 @@ import json
 import os
 import warnings
 from dataclasses import dataclass
+from typing import ClassVar
 from pathlib import Path
 
 import numpy as np
@@ -59,7 +60,11 @@ def database_key(params: Params, ctll_levels) -> str:
 class Design:
     """One design and its scores: the record every optimiser, the sweep and the report share.
 
-    Field order is the order of optimum.json; ``to_dict()`` gives the table columns."""
+    Field order is the order of optimum.json; ``to_dict()`` gives the table columns ``COLUMNS``."""
+
+    COLUMNS: ClassVar[tuple[str, ...]] = ("ctll_N", "cx_m", "cy_m", "cz_m", "objective", "E_m", "P_W", "S_m")
+    UNITS: ClassVar[dict[str, str]] = {"ctll_N": "N", "cx_m": "m", "cy_m": "m", "cz_m": "m", "objective": "1",
+                                       "E_m": "m", "P_W": "W", "S_m": "m"}
 
     ctll_N: float
     center_m: tuple[float, float, float]  # interception-space centre C

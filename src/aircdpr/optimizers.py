@@ -74,7 +74,7 @@ class DesignResult:
             next((t for t in ("ranking", "history", "pareto") if getattr(self, t)), "ranking")
         if table == "ranking":
             return pd.DataFrame([{"rank": i, **d.to_dict()} for i, d in enumerate(self.ranking, 1)],
-                                columns=["rank", *Design(0, (0, 0, 0), 0, 0, 0, 0).to_dict()])
+                                columns=["rank", *Design.COLUMNS])
         if table == "history":
             return pd.DataFrame(list(self.history), columns=_HISTORY_COLUMNS)
         if table == "pareto":

@@ -835,7 +835,8 @@ def figure_mission_success(rows: list[dict], path: Path) -> None:
 def sweep_frame(results: list[dict], spec):
     """One row per case: its swept values, status, the optimum's fields and the error (empty when ok)."""
     import pandas as pd
-    fields = ["ctll_N", "cx_m", "cy_m", "cz_m", "objective", "E_m", "P_W", "S_m"]
+    from .design import Design
+    fields = list(Design.COLUMNS)
     if spec.compute["mission"]:
         fields.append("mission_success_rate")
     rows = []

@@ -48,7 +48,7 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, StrictBool, StrictFloat, StrictInt, ValidationError
 
 from . import __version__
-from .design import MODEL_VERSION, CacheWarning, atomic_write, check_weights
+from .design import MODEL_VERSION, CacheWarning, Design, atomic_write, check_weights
 from .params import ParameterError, Params, load_params, read_toml
 
 __all__ = ["SweepSpec", "load_sweep", "isa_density", "case_params", "case_identity", "evaluate_case",
@@ -589,11 +589,10 @@ def collect(spec: SweepSpec, out: Path, evaluate: Callable = evaluate_case):
         rec = _read_case(_case_path(out, c), ident, name, c)
         results.append(rec if rec is not None else {"status": "missing", "case": c, "result": None, "error": None})
     shape = spec.shape
-    names = ["ctll_N", "cx_m", "cy_m", "cz_m", "objective", "E_m", "P_W", "S_m"]
+    names = list(Design.COLUMNS)  # the optimum's record, as evaluate_case stores it
     if spec.compute["mission"]:
         names.append("mission_success_rate")
-    units = {"ctll_N": "N", "cx_m": "m", "cy_m": "m", "cz_m": "m", "objective": "1", "E_m": "m", "P_W": "W",
-             "S_m": "m", "mission_success_rate": "1"}
+    units = {**Design.UNITS, "mission_success_rate": "1"}
     dims = [k.replace(".", "_") for k in spec.axes]
     data = {}
     for n in names:
