@@ -41,3 +41,15 @@ def test_no_module_imports_a_higher_layer():
                     if not (root / f"{t}.py").exists():
                         continue  # a name from the package's __init__ (e.g. __version__)
                     assert _layer(t) <= _layer(me), f"{me} (layer {_layer(me)}) imports {t} (layer {_layer(t)})"
+
+
+def test_no_module_imports_a_private_name_of_the_optimisation_modules():
+    """design, optimizers and decision offer what others need publicly (report once took design._table).
+    (The other modules follow when their own private imports are gone: issue 12.)"""
+    root = Path(aircdpr.__file__).parent
+    for path in root.glob("*.py"):
+        for node in ast.walk(ast.parse(path.read_text())):
+            if isinstance(node, ast.ImportFrom) and node.level == 1 and node.module in ("design", "optimizers",
+                                                                                         "decision"):
+                private = [a.name for a in node.names if a.name.startswith("_")]
+                assert not private, f"{path.stem} imports {private} from {node.module}"
