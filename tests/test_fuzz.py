@@ -40,6 +40,7 @@ def tripwire(monkeypatch):
     import aircdpr.cable as cable
     import aircdpr.design as design
     import aircdpr.mission as mission
+    import aircdpr.optimizers as optimizers
     import aircdpr.paper_report as paper_report
     import aircdpr.report as report
     import aircdpr.sweep as sweep
@@ -48,7 +49,7 @@ def tripwire(monkeypatch):
     def stop(*a, **k):
         raise WorkStarted("work started on bad input")
     for mod, name in [(cable, "cable_profile"), (cable, "solve_cable"), (workspace, "evaluate_points"),
-                      (workspace, "workspace_map"), (design, "design_database"), (design, "optimize"),
+                      (workspace, "workspace_map"), (design, "design_database"), (optimizers, "optimize"),
                       (mission, "monte_carlo"), (report, "reproduce_cable"), (paper_report, "run_report"),
                       (sweep, "run_sweep")]:
         monkeypatch.setattr(mod, name, stop)
