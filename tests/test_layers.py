@@ -5,7 +5,7 @@ from pathlib import Path
 
 import aircdpr
 
-GROUND = {"params", "newton", "csmath", "paper_values"}
+GROUND = {"params", "newton", "csmath", "paper_values", "decision"}
 KERNELS = {"cable", "rod", "statics"}
 
 LAYERS = [
@@ -14,6 +14,7 @@ LAYERS = [
     {"statics"},
     {"cable_study", "workspace"},
     {"design", "mission"},
+    {"optimizers"},
     {"sweep"},
     {"report"},
     {"paper_report"},
@@ -99,7 +100,7 @@ def test_ground_imports_nothing_of_ours_but_ground():
 # Private imports that other parts of issue 12 remove (the output wing moves report's CSV writer,
 # the design split its table helper). Listed, not hidden: the test fails on any import not listed
 # here and on a listed one that is gone, so the list can only shrink.
-PENDING = {("cli", "report", "_write_csv"), ("paper_report", "report", "_write_csv"), ("report", "design", "_table")}
+PENDING = {("cli", "report", "_write_csv"), ("paper_report", "report", "_write_csv")}
 
 
 def test_no_module_imports_another_modules_underscore_name():

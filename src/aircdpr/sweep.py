@@ -48,7 +48,7 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, StrictBool, StrictFloat, StrictInt, ValidationError
 
 from . import __version__
-from .design import MODEL_VERSION, CacheWarning, atomic_write, check_weights
+from .design import MODEL_VERSION, CacheWarning, Design, atomic_write, check_weights
 from .params import ParameterError, Params, load_params, read_toml
 
 __all__ = ["SweepSpec", "load_sweep", "isa_density", "case_params", "case_identity", "evaluate_case",
@@ -323,13 +323,12 @@ def evaluate_case(params: Params, compute: dict[str, Any]) -> dict:
     """One full design evaluation: design database, exhaustive optimum, optional mission success.
 
     Pure: same input, same output, wherever it runs (no cache, seeded mission)."""
-    from . import design
-    db = design.design_database(params, ctll_levels(params, compute), use_cache=False)
-    obj = design.objective(params)
-    res = design.exhaustive(db, obj, top_k=10)
-    out = {"ctll_N": res.ctll_N, "cx_m": float(res.center_m[0]), "cy_m": float(res.center_m[1]),
-           "cz_m": float(res.center_m[2]), "objective": res.objective, "E_m": res.E_m, "P_W": res.P_W,
-           "S_m": res.S_m, "E_ref_m": obj.E_ref, "P_ref_W": obj.P_ref, "failed_points": db.failed_points,
+    from .optimizers import optimize
+    run = optimize(params, "exhaustive", ctll_levels=ctll_levels(params, compute), use_cache=False, top_k=10)
+    res, obj = run.result, run.objective
+    if not res.success:
+        raise ValueError(res.reason)  # the case's error
+    out = {**res.best.to_dict(), "E_ref_m": obj.E_ref, "P_ref_W": obj.P_ref, "failed_points": run.database.failed_points,
            "top10_spread_pct": res.info["top10_spread_pct"]}
     if compute["mission"]:
         from . import mission
@@ -590,11 +589,10 @@ def collect(spec: SweepSpec, out: Path, evaluate: Callable = evaluate_case):
         rec = _read_case(_case_path(out, c), ident, name, c)
         results.append(rec if rec is not None else {"status": "missing", "case": c, "result": None, "error": None})
     shape = spec.shape
-    names = ["ctll_N", "cx_m", "cy_m", "cz_m", "objective", "E_m", "P_W", "S_m"]
+    names = list(Design.COLUMNS)  # the optimum's record, as evaluate_case stores it
     if spec.compute["mission"]:
         names.append("mission_success_rate")
-    units = {"ctll_N": "N", "cx_m": "m", "cy_m": "m", "cz_m": "m", "objective": "1", "E_m": "m", "P_W": "W",
-             "S_m": "m", "mission_success_rate": "1"}
+    units = {**Design.UNITS, "mission_success_rate": "1"}
     dims = [k.replace(".", "_") for k in spec.axes]
     data = {}
     for n in names:
