@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from aircdpr.design import CacheWarning, database_key, design_database
-from aircdpr.report import _host_tag, clean_staging, staged_output
+from aircdpr.files import clean_staging, host_tag, staged_output
 
 LEVELS = [1000.0]  # one map: fast
 
@@ -171,10 +171,10 @@ def _dead_pid():
 def test_stale_staging_of_a_dead_process_is_cleaned(tmp_path):
     out = tmp_path / "out"
     out.mkdir()
-    dead = out / f".staging-{_host_tag()}-{_dead_pid()}-x"
+    dead = out / f".staging-{host_tag()}-{_dead_pid()}-x"
     dead.mkdir()
     (dead / "map.nc").write_text("half written")
-    alive = out / f".staging-{_host_tag()}-{os.getpid()}-x"
+    alive = out / f".staging-{host_tag()}-{os.getpid()}-x"
     other_host = out / f".staging-00000000-{_dead_pid()}-x"
     for d in (alive, other_host):
         d.mkdir()
@@ -188,7 +188,7 @@ def test_swap_cut_short_by_a_crash_is_completed(tmp_path):
     """A process killed between two renames of the swap: the next run completes the new set."""
     out = tmp_path / "out"
     out.mkdir()
-    stage = out / f".staging-{_host_tag()}-{_dead_pid()}-x"
+    stage = out / f".staging-{host_tag()}-{_dead_pid()}-x"
     (stage / ".replaced").mkdir(parents=True)
     (stage / ".manifest").write_text(json.dumps(["map.csv", "map.nc"]))
     (out / "map.csv").write_text("new csv")  # already moved in
@@ -203,7 +203,7 @@ def test_swap_cut_short_by_a_crash_is_completed(tmp_path):
 def test_killed_report_step_leaves_nothing_behind(tmp_path):
     """SIGKILL a command mid-run: its staging folder is removed by the next run into that folder."""
     out = tmp_path / "maps"
-    code = ("import time, sys; from aircdpr.report import staged_output\n"
+    code = ("import time, sys; from aircdpr.files import staged_output\n"
             f"with staged_output({str(out)!r}) as s:\n"
             "    (s / 'map.nc').write_text('x'); print('ready', flush=True); time.sleep(60)\n")
     p = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, text=True)
@@ -238,7 +238,7 @@ def test_optimize_cli_recovers_from_an_empty_cache_file(tmp_path, paper, capsys)
 
 
 def test_staged_json_honours_the_umask(tmp_path):
-    from aircdpr.report import write_json
+    from aircdpr.files import write_json
     old = os.umask(0o027)
     try:
         with staged_output(tmp_path / "o") as stage:

@@ -280,7 +280,7 @@ def test_ctll_step_refused_with_the_numbers(paper, capsys, tmp_path, step, needl
 def test_options_refused_before_any_work(capsys, monkeypatch, tmp_path, argv, needle):
     import aircdpr.design as design
     import aircdpr.mission as mission
-    import aircdpr.paper_report  # noqa: F401 - imported before the patch, so it binds the real kernels
+    import aircdpr.paper  # noqa: F401 - imported before the patch, so it binds the real kernels
     import aircdpr.workspace as ws
 
     def no_work(*a, **k):
@@ -356,19 +356,19 @@ def _disk_full(*a, **k):
 
 def test_disk_full_is_one_line_exit_1_without_partial_output(capsys, tmp_path, monkeypatch):
     # init: the config is written whole or not at all
-    monkeypatch.setattr(Path, "write_text", _disk_full)
+    monkeypatch.setattr(os, "fsync", _disk_full)  # the atomic writer's fsync finds the disk full
     target = tmp_path / "new" / "c.toml"
     code, out, err = run(capsys, "init", str(target))
     assert code == 1 and _one_error_line(err, "No space left on device")
     assert not target.exists() and not list(target.parent.glob("*"))
     monkeypatch.undo()
     # map: a file is written, then the disk fills; the run's own folder is removed again
-    import aircdpr.report as report
+    import aircdpr.output.maps as maps_out
 
-    def write_then_fill(params, results, stage):
+    def write_then_fill(params, results, stage, sweep, rod_curves):
         (stage / "map.csv").write_text("half")
         _disk_full()
-    monkeypatch.setattr(report, "write_maps", write_then_fill)
+    monkeypatch.setattr(maps_out, "write_maps", write_then_fill)
     out_dir = tmp_path / "maps" / "run1"
     code, out, err = run(capsys, "map", "--ctll", "500", "--out", str(out_dir))
     progress = re.compile(r"^\[maps\] \d+/\d+ \([\d.]+ s\)$")

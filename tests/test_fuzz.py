@@ -41,8 +41,7 @@ def tripwire(monkeypatch):
     import aircdpr.design as design
     import aircdpr.mission as mission
     import aircdpr.optimizers as optimizers
-    import aircdpr.paper_report as paper_report
-    import aircdpr.report as report
+    import aircdpr.paper as paper
     import aircdpr.sweep as sweep
     import aircdpr.workspace as workspace
 
@@ -50,7 +49,7 @@ def tripwire(monkeypatch):
         raise WorkStarted("work started on bad input")
     for mod, name in [(cable, "cable_profile"), (cable, "solve_cable"), (workspace, "evaluate_points"),
                       (workspace, "workspace_map"), (design, "design_database"), (optimizers, "optimize"),
-                      (mission, "monte_carlo"), (report, "reproduce_cable"), (paper_report, "run_report"),
+                      (mission, "monte_carlo"), (paper, "reproduce_cable"), (paper, "run_report"),
                       (sweep, "run_sweep")]:
         monkeypatch.setattr(mod, name, stop)
 

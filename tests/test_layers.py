@@ -1,42 +1,54 @@
 """The package is layered: a module never imports one of a higher layer (README, 'What is here')."""
 
 import ast
+import subprocess
+import sys
 from pathlib import Path
 
 import aircdpr
 
-GROUND = {"params", "newton", "csmath", "paper_values", "decision"}
+GROUND = {"params", "newton", "csmath", "paper_values", "decision", "files"}
 KERNELS = {"cable", "rod", "statics"}
+ANALYSES = {"cable_study", "workspace", "reference", "design", "optimizers", "mission", "sweep"}
+MAIN_JOB = {"paper"}  # runs the analyses and hands their results to the output wing
 
 LAYERS = [
     GROUND,
     {"cable", "rod"},
     {"statics"},
-    {"cable_study", "workspace"},
+    {"cable_study", "workspace", "reference"},
     {"design", "mission"},
     {"optimizers"},
     {"sweep"},
-    {"report"},
-    {"paper_report"},
+    {"output"},  # the output wing, the package aircdpr.output
+    MAIN_JOB,
     {"cli", "__main__"},
 ]
 
 
+def _name(path, root):
+    """Dotted module name below aircdpr: 'cable', 'output.maps'."""
+    return ".".join(path.relative_to(root).with_suffix("").parts)
+
+
 def _ours(path, root):
     """(module name, line) of every module of the package that ``path`` imports, with the names
-    it takes from it (empty for ``from . import x`` / ``import aircdpr.x``)."""
+    it takes from it (empty for ``from . import x`` / ``import aircdpr.x``). Names are dotted
+    below aircdpr ('output.maps'); relative imports are resolved from ``path``'s package."""
+    package = list(path.parent.relative_to(root).parts) if path.is_relative_to(root) else []
     tree = ast.parse(path.read_text())
     for node in ast.walk(tree):
-        if isinstance(node, ast.ImportFrom) and node.level == 1:
+        if isinstance(node, ast.ImportFrom) and node.level >= 1:
+            base = package[: len(package) - (node.level - 1)] if node.level > 1 else package
             if node.module:
-                yield node.module.split(".")[0], node.lineno, [a.name for a in node.names]
+                yield ".".join(base + [node.module]), node.lineno, [a.name for a in node.names]
             else:
                 for a in node.names:
-                    yield a.name, node.lineno, []
+                    yield ".".join(base + [a.name]), node.lineno, []
         elif isinstance(node, ast.ImportFrom) and node.module and node.module.split(".")[0] == "aircdpr":
             parts = node.module.split(".")
             if len(parts) > 1:
-                yield parts[1], node.lineno, [a.name for a in node.names]
+                yield ".".join(parts[1:]), node.lineno, [a.name for a in node.names]
             else:
                 for a in node.names:
                     yield a.name, node.lineno, []
@@ -44,36 +56,35 @@ def _ours(path, root):
             for a in node.names:
                 parts = a.name.split(".")
                 if parts[0] == "aircdpr" and len(parts) > 1:
-                    yield parts[1], node.lineno, []
+                    yield ".".join(parts[1:]), node.lineno, []
+
+
+def _exists(root, name):
+    """Is ``name`` a module or package of ours (not a name from a package's __init__)?"""
+    p = root.joinpath(*name.split("."))
+    return p.with_suffix(".py").exists() or (p / "__init__.py").exists()
 
 
 def _modules():
     root = Path(aircdpr.__file__).parent
-    return root, [p for p in sorted(root.glob("*.py")) if p.name != "__init__.py"]
+    return root, [p for p in sorted(root.rglob("*.py")) if p.name != "__init__.py"]
 
 
 def _layer(name):
+    top = name.split(".")[0]
     for i, group in enumerate(LAYERS):
-        if name in group:
+        if top in group:
             return i
     raise AssertionError(f"module {name} is in no layer")
 
 
 def test_no_module_imports_a_higher_layer():
-    root = Path(aircdpr.__file__).parent
-    for path in root.glob("*.py"):
-        if path.name == "__init__.py":
-            continue
-        me = path.stem
-        tree = ast.parse(path.read_text())
-        for node in ast.walk(tree):
-            if isinstance(node, ast.ImportFrom) and node.level == 1:
-                targets = [node.module] if node.module else [a.name for a in node.names]
-                for t in targets:
-                    t = t.split(".")[0]
-                    if not (root / f"{t}.py").exists():
-                        continue  # a name from the package's __init__ (e.g. __version__)
-                    assert _layer(t) <= _layer(me), f"{me} (layer {_layer(me)}) imports {t} (layer {_layer(t)})"
+    root, modules = _modules()
+    for path in modules:
+        me = _name(path, root)
+        for t, line, _ in _ours(path, root):
+            if _exists(root, t):
+                assert _layer(t) <= _layer(me), f"{me}:{line} (layer {_layer(me)}) imports {t} (layer {_layer(t)})"
 
 
 def test_kernels_import_only_ground():
@@ -81,26 +92,20 @@ def test_kernels_import_only_ground():
     the ground (params, newton, csmath, paper_values) and on each other, never on an analysis."""
     root, modules = _modules()
     for path in modules:
-        if path.stem not in KERNELS:
+        if _name(path, root) not in KERNELS:
             continue
         for t, line, _ in _ours(path, root):
-            if (root / f"{t}.py").exists():
+            if _exists(root, t):
                 assert t in GROUND | KERNELS, f"{path.name}:{line}: kernel {path.stem} imports {t}"
 
 
 def test_ground_imports_nothing_of_ours_but_ground():
     root, modules = _modules()
     for path in modules:
-        if path.stem in GROUND:
+        if _name(path, root) in GROUND:
             for t, line, _ in _ours(path, root):
-                if (root / f"{t}.py").exists():
+                if _exists(root, t):
                     assert t in GROUND, f"{path.name}:{line}: ground module {path.stem} imports {t}"
-
-
-# Private imports that other parts of issue 12 remove (the output wing moves report's CSV writer,
-# the design split its table helper). Listed, not hidden: the test fails on any import not listed
-# here and on a listed one that is gone, so the list can only shrink.
-PENDING = {("cli", "report", "_write_csv"), ("paper_report", "report", "_write_csv")}
 
 
 def test_no_module_imports_another_modules_underscore_name():
@@ -110,12 +115,11 @@ def test_no_module_imports_another_modules_underscore_name():
     found = set()
     for path in modules:
         for t, line, names in _ours(path, root):
-            if not (root / f"{t}.py").exists() or t == path.stem:
+            if not _exists(root, t) or t == _name(path, root):
                 continue
-            found |= {(path.stem, t, n) for n in names
+            found |= {(_name(path, root), t, n) for n in names
                       if n.startswith("_") and not (n.startswith("__") and n.endswith("__"))}
-    assert not found - PENDING, f"private names imported across modules: {sorted(found - PENDING)}"
-    assert not PENDING - found, f"no longer imported, remove from PENDING: {sorted(PENDING - found)}"
+    assert not found, f"private names imported across modules: {sorted(found)}"
 
 
 def test_the_import_scanner_sees_private_imports(tmp_path):
@@ -125,3 +129,64 @@ def test_the_import_scanner_sees_private_imports(tmp_path):
                  "def g():\n    from .report import _write_csv as w\n    import aircdpr.rod\n")
     got = sorted((t, names) for t, _, names in _ours(f, tmp_path))
     assert got == [("cable", ["_dot", "solve_cable"]), ("design", ["_table"]), ("report", ["_write_csv"]), ("rod", [])]
+    # inside a subpackage: '.' is the subpackage, '..' the package
+    (tmp_path / "output").mkdir()
+    g = tmp_path / "output" / "maps.py"
+    g.write_text("from .figures import _x\nfrom ..files import write_csv\nfrom . import html\n")
+    got = sorted((t, names) for t, _, names in _ours(g, tmp_path))
+    assert got == [("files", ["write_csv"]), ("output.figures", ["_x"]), ("output.html", [])]
+    assert _layer("output.figures") == _layer("output")
+
+
+def _imports_matplotlib(path):
+    for node in ast.walk(ast.parse(path.read_text())):
+        if isinstance(node, ast.Import) and any(a.name.split(".")[0] == "matplotlib" for a in node.names):
+            return node.lineno
+        if isinstance(node, ast.ImportFrom) and node.level == 0 and (node.module or "").split(".")[0] == "matplotlib":
+            return node.lineno
+    return None
+
+
+def test_analyses_never_import_matplotlib_or_the_output_wing():
+    """An analysis returns results; drawing and files are the output wing's (and the ground's files)."""
+    root, modules = _modules()
+    seen = set()
+    for path in modules:
+        me = _name(path, root)
+        if me not in ANALYSES | KERNELS | GROUND:
+            continue
+        seen.add(me)
+        assert _imports_matplotlib(path) is None, f"{path.name}:{_imports_matplotlib(path)}: {me} imports matplotlib"
+        for t, line, _ in _ours(path, root):
+            assert t.split(".")[0] != "output", f"{path.name}:{line}: analysis {me} imports the output wing ({t})"
+    assert ANALYSES <= seen
+
+
+def test_the_output_wing_never_imports_a_kernel():
+    """The output wing is handed results; it evaluates no cable, rod or statics itself."""
+    root, modules = _modules()
+    wing = [p for p in modules if _name(p, root).startswith("output.")]
+    assert {_name(p, root) for p in wing} >= {f"output.{m}" for m in ("cable", "maps", "design", "mission", "sweep", "html")}
+    for path in wing:
+        for t, line, _ in _ours(path, root):
+            assert t not in KERNELS, f"output/{path.name}:{line}: the output wing imports the kernel {t}"
+
+
+def test_importing_a_non_output_module_leaves_matplotlib_out():
+    """Importing any module but the output wing and the main job (paper, which hands results to the
+    wing) imports no matplotlib; and the wing itself selects no backend (pyplot stays out)."""
+    root, modules = _modules()
+    plain = [_name(p, root) for p in modules
+             if not _name(p, root).startswith("output.") and _name(p, root) not in MAIN_JOB | {"__main__"}]
+    assert "cli" in plain and "workspace" in plain
+    code = ("import sys, importlib\n"
+            f"for m in {plain!r}:\n"
+            "    importlib.import_module('aircdpr.' + m)\n"
+            "    if 'matplotlib' in sys.modules:\n"
+            "        sys.exit('importing aircdpr.' + m + ' imported matplotlib')\n"
+            "import aircdpr.paper\n"
+            "assert 'matplotlib' in sys.modules\n"  # not vacuous: the wing does use it
+            "if 'matplotlib.pyplot' in sys.modules:\n"
+            "    sys.exit('the output wing imported matplotlib.pyplot (selects a backend)')\n")
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stderr or r.stdout

@@ -210,7 +210,7 @@ def test_wilson_interval_small_samples_exhaustively():
 def test_success_figure_draws_all_or_nothing_levels(tmp_path, n):
     """0 and n successes (gust levels where everything or nothing is captured) must draw: the
     error bars are never negative (`mission --runs 200 --seed 8` crashed on them)."""
-    from aircdpr.report import figure_mission_success
+    from aircdpr.output.mission import figure_mission_success
     rows = [{"design": "initial", "gust_rms_m": g, "runs": n, "success_rate": k / n,
              "ci95": list(wilson_interval(k, n))} for g, k in ((0.0, n), (0.2, n // 2), (0.4, 0))]
     figure_mission_success(rows, tmp_path / "s.png")

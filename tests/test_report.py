@@ -14,7 +14,7 @@ import pytest
 
 from aircdpr import paper_values
 from aircdpr.cli import main
-from aircdpr.paper_report import paper_differences, render_html
+from aircdpr.output.html import paper_differences, render_html
 from aircdpr.params import load_params
 
 _VOID = ("img", "meta", "br", "input")
@@ -348,7 +348,7 @@ def test_map_figure_with_two_levels_keeps_labels_clear(two_maps, field):
     """Figures 12/15 with two CTLL levels: each panel's z label lies clear of the other panel and of
     the colour bar, and no two tick labels of an axis overlap."""
     import matplotlib.pyplot as plt
-    from aircdpr.report import figure_map
+    from aircdpr.output.maps import figure_map
     fig = figure_map(two_maps, field, None, "x", "title")
     try:
         panels = [ax for ax in fig.axes if ax.name == "3d"]
@@ -373,7 +373,7 @@ def test_figure16_legend_leaves_the_lines_visible():
     """(b)'s legend sits outside the data: no plotted vertex of panel (b) falls inside it."""
     import matplotlib.pyplot as plt
     import numpy as np
-    from aircdpr.report import figure16
+    from aircdpr.output.design import figure16
     rng = np.random.default_rng(1)
     hist = [{"generation": g, "best_objective": 0.45 - 0.001 * g, "mean_objective": 0.5 - 0.001 * g,
              "cx_m": float(rng.uniform(-4, 4)), "cy_m": float(rng.uniform(-1, 1)), "cz_m": float(rng.uniform(2.5, 5)),
@@ -399,12 +399,13 @@ def test_figure14_marks_the_workspace_alpha_range():
     import math
     import matplotlib.pyplot as plt
     from matplotlib.patches import Rectangle
-    from aircdpr.report import figure14, workspace_alpha_range_deg
+    from aircdpr.output.maps import figure14
+    from aircdpr.workspace import rod_load_curves, workspace_alpha_range_deg
     p = load_params("paper")
     lo, hi = workspace_alpha_range_deg(p)
     expect = math.degrees(math.atan2(2.5, 5.6))
     assert lo == pytest.approx(expect, abs=1e-9) and hi == pytest.approx(180 - expect, abs=1e-9)
-    fig = figure14(p, None)
+    fig = figure14(rod_load_curves(p), None)
     try:
         ax = fig.axes[0]
         spans = sorted((round(float(b.x0), 6), round(float(b.x1), 6))
@@ -422,12 +423,12 @@ def test_cable_figure_colours_distinct_and_anchor_label_clear(cable_test):
     import numpy as np
     from mpl_toolkits.mplot3d import proj3d
     from aircdpr import cable_study
-    from aircdpr.report import figure_cable_configurations
+    from aircdpr.output.cable import figure_cable_configurations
     study = cable_study.cable_study(cable_test)
     ct = cable_test.cable_test
     rows = [("C0", study.end_force_N, None)] + [(f"C{j + 1}", study.end_force_N, v)
                                                  for j, v in enumerate(ct.table1_speeds_mps)]
-    fig = figure_cable_configurations(study, rows, None, "t")
+    fig = figure_cable_configurations(cable_study.configuration_curves(study, rows), None, "t")
     try:
         ax = fig.axes[0]
         lines = ax.get_lines()
@@ -465,7 +466,7 @@ def test_sweep_heat_map_is_readable(tmp_path):
     import matplotlib.pyplot as plt
     import numpy as np
     import xarray as xr
-    from aircdpr.report import figure_sweep, sweep_axis_label
+    from aircdpr.output.sweep import figure_sweep, sweep_axis_label
     v = xr.DataArray(np.array([[0.36, 0.365], [0.50, 0.506]]), dims=("air_speed_mps", "robot_pb_m"),
                      coords={"air_speed_mps": [60.0, 100.0], "robot_pb_m": [0.7, 0.9]})
     ds = xr.Dataset({f: v * s for f, s in (("objective", 1), ("ctll_N", 1000), ("cx_m", -5), ("cz_m", 9),

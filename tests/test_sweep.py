@@ -174,7 +174,7 @@ def test_at_most_window_tasks_in_flight(tmp_path, inproc):
 
 def test_sweep_csv_has_an_error_column(tmp_path, inproc):
     """issue 10 item 11: the `error` column is always there, empty for a case that succeeded."""
-    from aircdpr.report import sweep_frame
+    from aircdpr.output.sweep import sweep_frame
     spec = _tiny(tmp_path, "[0.75, 0.8]")
     run_sweep(spec, tmp_path / "o", client=inproc, evaluate=_geometry)
     df = sweep_frame(collect(spec, tmp_path / "o", evaluate=_geometry)[0], spec)

@@ -6,7 +6,7 @@ import pytest
 import xarray as xr
 
 from aircdpr.cli import main
-from aircdpr.report import reference_sweep
+from aircdpr.reference import reference_sweep
 from aircdpr.workspace import (cable_speeds, evaluate_points, in_workspace, interception_centers,
                                interception_metrics, interception_space, workspace_grid, workspace_map)
 
@@ -71,7 +71,7 @@ def test_error_plateaus_at_reference_points(paper):
 def test_plateau_rule_on_exponential_decay(tau_N, levelled):
     """e(c) = a + b exp(-c / tau): the band condition e - e(top) <= f (e(0) - e(top)) holds from
     c* = -tau ln(f (1 - E) + E), E = exp(-top / tau): the plateau is the first level >= c*."""
-    from aircdpr.report import levelling, plateau_ctll
+    from aircdpr.reference import levelling, plateau_ctll
     c = np.arange(0.0, 1501.0, 50.0)
     e = 0.07 + 0.08 * np.exp(-c / tau_N)
     E = np.exp(-c[-1] / tau_N)
@@ -131,7 +131,8 @@ def test_forward_failures_are_flagged_through_the_map_files(paper, grid, tmp_pat
     import dataclasses
 
     from aircdpr import workspace
-    from aircdpr.report import write_maps
+    from aircdpr.output.maps import write_maps
+    from aircdpr.workspace import rod_load_curves
     real = workspace.forward_statics
 
     def failing(L, L0, params, start_P=None, **kw):
@@ -142,7 +143,7 @@ def test_forward_failures_are_flagged_through_the_map_files(paper, grid, tmp_pat
 
     monkeypatch.setattr(workspace, "forward_statics", failing)
     results = workspace_map(paper, [500.0], grid=grid)
-    write_maps(paper, results, tmp_path)
+    write_maps(paper, results, tmp_path, reference_sweep(paper, maps=results), rod_load_curves(paper))
     df, bad = _check_failures_in_map_csv(tmp_path, "forced failure")
     np.testing.assert_array_equal(bad.to_numpy(), df.x_m.to_numpy() > 3.0)
 

@@ -16,7 +16,8 @@ import pandas as pd
 from .cable import CableEnv, cable_env, cable_profile, eq7_indicator
 from .params import Params
 
-__all__ = ["CableStudy", "cable_study", "table1", "table2", "model_comparison"]
+__all__ = ["CableStudy", "cable_study", "table1", "table2", "model_comparison", "configuration_curves",
+           "CableReproduction", "reproduce"]
 
 
 @dataclasses.dataclass(frozen=True)
@@ -127,3 +128,44 @@ def model_comparison(params: Params, speeds_mps=None, tensions_N=None) -> pd.Dat
     eta = eta.ravel()
     return pd.DataFrame({"tension_N": T.ravel(), "v_mps": V.ravel(), "max_difference_m": diff,
                          "max_deflection_m": defl, "relative_difference_pct": rel, "eq7_indicator": eta})
+
+
+def configuration_curves(study: CableStudy, rows, model: str = "closed", n: int = 101) -> list[tuple[str, bool, np.ndarray]]:
+    """Full profiles for rows of (label, tension N, speed m/s; None: the straight elastic cable C0,
+    no weight and no airflow): (label, straight, xyz (n, 3) m) each, as Figures 10 and 11 draw them."""
+    out = []
+    for label, tension, speed in rows:
+        if speed is None:
+            env = study.straight_env
+        else:
+            env = study.env.with_wind(speed * study.wind_direction)
+        out.append((label, speed is None, cable_profile(tension * study.direction, study.L0, n, env, model=model).xyz_m))
+    return out
+
+
+@dataclasses.dataclass(frozen=True)
+class CableReproduction:
+    """Everything of Section 4.1: Tables 1 and 2 from both cable models, the closed-vs-exact
+    comparison and the curves of Figures 10 (airflow speeds) and 11 (end tensions)."""
+
+    tables: dict  # file stem ('table1', 'table1_exact', ...) -> DataFrame
+    comparison: pd.DataFrame
+    figure10: list
+    figure11: list
+    table2_speed_mps: float
+
+
+def reproduce(params: Params) -> CableReproduction:
+    """Compute the whole cable study (:class:`CableReproduction`)."""
+    tables = {f"{name}{suffix}": fn(params, model=model)
+              for name, fn in (("table1", table1), ("table2", table2))
+              for model, suffix in (("closed", ""), ("exact", "_exact"))}
+    cmp = model_comparison(params)
+    study = cable_study(params)
+    ct = params.cable_test
+    rows10 = [("C0", study.end_force_N, None)] + [
+        (f"C{j + 1} (v={v:g} m/s)", study.end_force_N, v) for j, v in enumerate(ct.table1_speeds_mps)]
+    rows11 = [("C0", study.end_force_N, None)] + [
+        (f"C5{k} ({t:g} kN)", t * 1000.0, ct.table2_speed_mps) for k, t in enumerate(ct.table2_tensions_kN)]
+    return CableReproduction(tables, cmp, configuration_curves(study, rows10), configuration_curves(study, rows11),
+                             float(ct.table2_speed_mps))

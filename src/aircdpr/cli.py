@@ -26,6 +26,7 @@ import numpy as np
 import typer
 from typer.core import TyperGroup
 
+from .files import write_text
 from .params import ParameterError, Params, available_presets, load_params
 from .sweep import SweepError
 
@@ -248,7 +249,7 @@ def _writable_dir(path: Path, name: str) -> None:
 @contextmanager
 def _output(out: Path):
     """staged_output, plus: a folder this run created is removed again when the run fails."""
-    from .report import staged_output
+    from .files import staged_output
     out = Path(out)
     created = []
     p = out
@@ -313,7 +314,7 @@ def reproduce_cable_cmd(
     preset: _preset_opt(_CABLE_TEST) = None, config: ConfigOpt = None, set_: SetOpt = None,
 ) -> None:
     """Tables 1 and 2 (closed-form and exact models), Figures 10 and 11, and the model comparison."""
-    from .report import reproduce_cable
+    from .paper import reproduce_cable
     params = _params(preset, config, set_, _CABLE_TEST, default="paper-cable-test")
     _writable_dir(out, "--out")
     with _output(out) as stage:
@@ -440,12 +441,14 @@ def map_cmd(
         _emit(rows[0] if len(rows) == 1 else rows)
         return
     _writable_dir(out, "--out")
-    from .report import write_maps
+    from .output.maps import write_maps
+    from .reference import reference_sweep
+    from .workspace import rod_load_curves
     grid = workspace_grid(params)
     with _output(out) as stage:
         with _progress(len(levels), "maps") as bar:
             results = workspace_map(params, levels, compensated=compensated, grid=grid, progress=bar.update)
-        files = write_maps(params, results, stage)
+        files = write_maps(params, results, stage, reference_sweep(params, maps=results), rod_load_curves(params))
     bad = sum(int((~r.valid).sum()) for r in results)
     typer.echo(f"{grid.shape[0]} points x {len(levels)} CTLL levels, {bad} failed points")
     for key, path in files.items():
@@ -470,7 +473,7 @@ def optimize_cmd(
 ) -> None:
     """Design optimisation of Section 5: Table 4, Figure 16, the exact optimum, a Pareto front."""
     from .optimizers import minimize, optimize, sensitivity as sensitivity_rows
-    from .report import write_optimum
+    from .output.design import write_optimum
     if method not in ("exhaustive", "ga", "nsga2"):
         raise UserError(f"--method: expected exhaustive, ga or nsga2, got '{method}'")
     _seed(seed)
@@ -542,7 +545,7 @@ def report_cmd(
     preset: _preset_opt(_DESIGN) = None, config: ConfigOpt = None, set_: SetOpt = None,
 ) -> None:
     """The whole paper into one report: DIR/report.html plus every CSV, PNG and NetCDF file."""
-    from .paper_report import ReportSteps, run_report
+    from .paper import ReportSteps, run_report
     _seed(seed)
     params = _params(preset, config, set_, _DESIGN)
     levels = _ctll_levels(params, ctll_step)
@@ -589,12 +592,7 @@ def init_cmd(
               "# Unknown keys and invalid values are refused with the key named, before any work.\n\n")
     text = text.replace('name = "paper"', 'name = "my-design"            # a label for reports')
     file.parent.mkdir(parents=True, exist_ok=True)
-    tmp = file.with_name(f".{file.name}.tmp")
-    try:
-        tmp.write_text(header + text)  # whole or nothing: a full disk leaves no half-written config
-        tmp.replace(file)
-    finally:
-        tmp.unlink(missing_ok=True)
+    write_text(file, header + text)  # whole or nothing: a full disk leaves no half-written config
     typer.echo(f"wrote {file}")
 
 
@@ -611,10 +609,9 @@ def mission_cmd(
     preset: _preset_opt(_MISSION) = None, config: ConfigOpt = None, set_: SetOpt = None,
 ) -> None:
     """Monte Carlo of the recovery mission: tracking, interception and capture (Section 2)."""
-    import pandas as pd
     from . import mission as ms
     from .optimizers import optimize
-    from .report import _write_csv, figure_mission_run, figure_mission_success, write_json
+    from .output.mission import mission_summary, write_mission
     # every option before any work
     _count(runs, "--runs", 1, MAX_RUNS, f" (~{_duration(runs * _SEC_PER_RUN)} at ~2.5 ms per run)")
     _count(sweep_runs, "--sweep-runs", 1, MAX_RUNS, f" (x {3 * len(ms.DEFAULT_GUSTS_M)} gust levels and designs)")
@@ -666,15 +663,7 @@ def mission_cmd(
     with _progress(runs, "missions") as bar:
         res = ms.monte_carlo(d, scenario, runs, seed, progress=bar.update)
     one = ms.simulate_runs(d, scenario, res.seeds[:1], record=True)
-    counts = res.counts()
-    k = counts["captured"]
-    summary = {"runs": runs, "seed": seed, "success_rate": res.success_rate, "ci95": list(ms.wilson_interval(k, runs)),
-               "outcomes": counts,
-               "design": {"label": d.label, "center_m": d.center_m.tolist(), "ctll_N": d.ctll_N,
-                          "interception_size_m": d.size_m.tolist(), "max_static_error_m": d.max_static_error_m},
-               "scenario": scenario.p.model_dump(mode="json"),
-               "seeding": "per-run seeds = SeedSequence(seed).spawn(runs)[i].generate_state(1, uint64)[0]; "
-                          "each run draws from numpy.random.default_rng(its seed)"}
+    gust_rows = None
     if gust_study:
         # the Table 4 designs and the flown one (not built twice), on common random numbers
         designs = {label: d if d.label == label else
@@ -682,17 +671,11 @@ def mission_cmd(
                    for label in ("initial", "optimal")}
         designs.setdefault(d.label, d)
         with _progress(len(gusts) * len(designs), "success vs gust") as bar:
-            summary["success_vs_gust"] = ms.success_vs_gust(designs, scenario, sweep_runs, seed, gusts,
-                                                            progress=bar.update)
+            gust_rows = ms.success_vs_gust(designs, scenario, sweep_runs, seed, gusts, progress=bar.update)
+    summary = mission_summary(res, d, scenario, runs, seed, gust_rows)
+    counts = summary["outcomes"]
     with _output(out) as stage:
-        write_json(stage / "mission.json", summary)
-        _write_csv(pd.DataFrame({"run": np.arange(runs), "seed": res.seeds.astype(np.uint64), "outcome": res.outcome,
-                                 "miss_lateral_m": res.miss_lateral_m, "miss_vertical_m": res.miss_vertical_m,
-                                 "capture_time_s": res.capture_time_s, "detections": res.detections}),
-                   stage / "mission_runs.csv", float_format="%.9g")
-        figure_mission_run(one, d, stage / "figure_mission_run.png")
-        if gust_study:
-            figure_mission_success(summary["success_vs_gust"], stage / "figure_mission_success.png")
+        write_mission(summary, res, one, d, stage)
     lo, hi = summary["ci95"]
     typer.echo(f"{d.label} design at {tuple(d.center_m.tolist())}, CTLL {d.ctll_N:g} N: success {res.success_rate:.3f} "
                f"(95 % CI {lo:.3f}-{hi:.3f}) over {runs} runs; {counts}")
@@ -716,7 +699,8 @@ def sweep_cmd(
     import warnings
 
     from . import sweep as sw
-    from .report import staged_output, write_sweep
+    from .files import staged_output
+    from .output.sweep import write_sweep
     if example:
         typer.echo(sw.EXAMPLE, nl=False)
         return

@@ -29,13 +29,14 @@ from pathlib import Path
 import numpy as np
 
 from . import __version__
+from .files import atomic_write
 from .params import Params
 from .statics import robot_model
 from .workspace import (evaluate_points, interception_centers, interception_metrics, interception_space,
                         workspace_grid)
 
 __all__ = ["Design", "DesignDatabase", "design_database", "database_key", "Objective", "objective",
-           "objective_table", "check_weights", "default_cache_dir", "CacheWarning", "atomic_write"]
+           "objective_table", "check_weights", "default_cache_dir", "CacheWarning"]
 
 MODEL_VERSION = "1"  # bump when the physics changes: invalidates every cached database
 
@@ -116,33 +117,6 @@ class DesignDatabase:
 class CacheWarning(UserWarning):
     """A cache file (design database, sweep case) was unreadable or failed verification and is
     recomputed; or the result could not be cached."""
-
-
-def atomic_write(path: Path, write) -> None:
-    """Write a file atomically: ``write(f)`` into a temporary file beside ``path``, fsync, rename.
-
-    The temporary name is unique per process and call, so concurrent writers of the same path do
-    not collide (the last rename wins, with a complete file either way). The file is created with
-    the umask's permissions, like any other file (mkstemp's 0600 would hide a shared cache from the
-    other users of its group)."""
-    path = Path(path)
-    tmp = path.with_name(f".{path.name}.{os.getpid()}-{os.urandom(4).hex()}.tmp")
-    try:
-        with open(tmp, "xb") as f:
-            write(f)
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        with contextlib.suppress(OSError):
-            tmp.unlink()
-        raise
-    with contextlib.suppress(OSError):  # the rename itself survives a crash once the folder is synced
-        fd = os.open(path.parent, os.O_RDONLY)
-        try:
-            os.fsync(fd)
-        finally:
-            os.close(fd)
 
 
 _DB_FIELDS = ("centers", "ctll", "E", "P", "valid", "failed_points")

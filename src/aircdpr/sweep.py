@@ -48,7 +48,8 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, StrictBool, StrictFloat, StrictInt, ValidationError
 
 from . import __version__
-from .design import MODEL_VERSION, CacheWarning, Design, atomic_write, check_weights
+from .design import MODEL_VERSION, CacheWarning, Design, check_weights
+from .files import atomic_write
 from .params import ParameterError, Params, load_params, read_toml
 
 __all__ = ["SweepSpec", "load_sweep", "isa_density", "case_params", "case_identity", "evaluate_case",

@@ -22,7 +22,7 @@ from .params import ParameterError, Params, interception_offsets_m, workspace_ma
 from .statics import (ForwardResult, RobotModel, TensionDistribution, cable_geometry, forward_statics, robot_model,
                       tension_distribution)
 
-__all__ = ["workspace_grid", "in_workspace", "interception_offsets", "interception_centers",
+__all__ = ["workspace_alpha_range_deg", "RodLoadCurves", "rod_load_curves", "workspace_grid", "in_workspace", "interception_offsets", "interception_centers",
            "interception_space", "PointResult", "evaluate_points", "cable_speeds", "drive_power",
            "workspace_map", "interception_metrics", "reference_points", "ctll_levels_from_step",
            "MAX_CTLL_LEVELS"]
@@ -225,3 +225,36 @@ def interception_metrics(result: PointResult, centers: np.ndarray, params: Param
     E = np.where(ok, result.error_m[ids].mean(-1), np.nan)  # failed points are NaN: so is their mean
     Pw = np.where(ok, result.power_W[ids].mean(-1), np.nan)
     return E, Pw, ok
+
+
+def workspace_alpha_range_deg(params: Params) -> tuple[float, float]:
+    """The range of the rod angle alpha (between OP and +x) over the workspace grid [deg]."""
+    P = workspace_grid(params)
+    a = np.degrees(np.arccos(np.clip(P[:, 0] / np.linalg.norm(P, axis=-1), -1, 1)))
+    return float(a.min()), float(a.max())
+
+
+@dataclass(frozen=True)
+class RodLoadCurves:
+    """Figure 14's data: the rod loads' y components [N m] vs the rod angle alpha in the xoz plane,
+    one row per rod length, and the alpha range the workspace grid spans."""
+
+    alpha_deg: np.ndarray      # (K,)
+    lengths_m: tuple           # (L,)
+    M_w: np.ndarray            # (L, K)
+    M_mg: np.ndarray           # (L, K)
+    moment: np.ndarray         # (L, K): M_w + M_mg
+    workspace_alpha_deg: tuple  # (min, max) over the workspace grid
+
+
+def rod_load_curves(params: Params, lengths=(3.5, 4.5, 5.5, 6.2)) -> RodLoadCurves:
+    """M_w, M_mg and their sum over alpha = 1-179 deg for each |OP| of ``lengths`` (Figure 14). The
+    fits of Appendix A are not physical outside the workspace's alpha range, returned alongside."""
+    from .rod import rod_loads, rod_model
+    rod = rod_model(params)
+    alpha = np.linspace(1, 179, 357)
+    a = np.radians(alpha)
+    rows = [rod_loads(L * np.stack([np.cos(a), np.zeros_like(a), np.sin(a)], -1), rod) for L in lengths]
+    return RodLoadCurves(alpha, tuple(lengths), np.stack([r.M_w[:, 1] for r in rows]),
+                         np.stack([r.M_mg[:, 1] for r in rows]), np.stack([r.moment[:, 1] for r in rows]),
+                         workspace_alpha_range_deg(params))

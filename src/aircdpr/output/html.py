@@ -1,9 +1,6 @@
-"""The main job: reproduce the whole paper into one self-contained HTML report.
-
-:func:`run_report` runs the cable study, the maps, the reference-point sweep and the three
-optimisers, writes every CSV / PNG / NetCDF file under the output folder and then renders
-``report.html`` *from those files* (every number in an "ours" cell carries a ``data-source``
-attribute naming the file and the entry it was read from, so a test can check it).
+"""The report page: ``report.html`` rendered from the files of a run (every number in an "ours"
+cell carries a ``data-source`` attribute naming the file and the entry it was read from), and the
+two comparisons the page states: which parameters differ from the paper's, how firm the optimum is.
 """
 
 from __future__ import annotations
@@ -11,29 +8,18 @@ from __future__ import annotations
 import base64
 import html
 import json
-import platform
-import time
-from dataclasses import dataclass, field
-from importlib import metadata
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 
-from . import __version__, paper_values
-from .optimizers import minimize, optimize, sensitivity
-from .params import Params, load_params
-from .report import (FIGURE_DPI, reference_sweep, reproduce_cable, write_json, write_maps, write_optimum,
-                     _write_csv)
-from .statics import robot_model
-from .workspace import evaluate_points, interception_space, workspace_grid, workspace_map
+from .. import paper_values
+from ..params import Params, load_params
+from .figures import FIGURE_DPI
 
-__all__ = ["run_report", "ReportSteps", "paper_differences", "firmness"]
+__all__ = ["render_html", "paper_differences", "firmness"]
 
-# E at a Table 4 design "matches" the paper when it rounds to the paper's printed digits
-_E_DIGITS = 3
 _E_SECTIONS = {"cable", "air", "gravity_mps2", "robot", "rod_fit", "workspace", "analysis"}  # what E depends on
-_PB_SCAN_M = np.round(np.arange(0.70, 0.90 + 1e-9, 0.005), 3)
 
 
 def paper_differences(params: Params) -> list[tuple[str, object, object]]:
@@ -67,141 +53,6 @@ def firmness(ranking: pd.DataFrame, sensitivity: list[dict] | None, spread_pct: 
             "spread_pct": spread_pct, "firm": bool(n_cases) and not moved and gap_pct > 1.0}
 
 
-def _pb_fit(params: Params, path: Path) -> pd.DataFrame:
-    """E at both Table 4 designs for |PB| on a 5 mm scan (the run's other parameters): where |PB|
-    reproduces the paper's E to its printed digits. Written to pb_fit.csv."""
-    rows = []
-    for pb in _PB_SCAN_M:
-        q = params.replace(**{"robot.pb_m": float(pb)})
-        row = {"pb_m": float(pb)}
-        ok = True
-        for label, pv in paper_values.TABLE4.items():
-            r = evaluate_points(interception_space(pv["center_m"], q), pv["ctll_N"], q)
-            e = float(r.error_m.mean()) if r.valid.all() else float("nan")
-            row[f"E_{label}_m"] = e
-            ok &= bool(np.isfinite(e) and round(e, _E_DIGITS) == round(pv["E_m"], _E_DIGITS))
-        row["matches_paper"] = ok
-        rows.append(row)
-    df = pd.DataFrame(rows)
-    _write_csv(df, path)
-    return df
-
-
-@dataclass
-class ReportSteps:
-    """What the report runs; reduced settings make a quick run (tests, CI)."""
-
-    ctll_levels_N: list[float] | None = None
-    ga_seed: int = 0
-    nsga2_seed: int = 0
-    ga_generations: int = 30
-    nsga2_generations: int = 100
-    sensitivity: bool = True
-    cache_dir: Path | None = None
-    use_cache: bool = True
-    timings: dict = field(default_factory=dict)
-
-
-def _progress_noop(*_a, **_k):
-    return None
-
-
-def run_report(params: Params, out: Path, steps: ReportSteps | None = None, progress=None,
-               source: str = "preset 'paper'") -> Path:
-    """Run every step and write ``out/report.html`` plus all files. Returns the HTML path.
-
-    ``progress(step_name, done, total)`` is called as steps advance.
-    """
-    steps = steps or ReportSteps()
-    progress = progress or _progress_noop
-    params.require("robot", "rod_fit", "workspace", "analysis", "design")
-    out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
-    t_start = time.perf_counter()
-    levels = [float(c) for c in (steps.ctll_levels_N or params.analysis.ctll_levels_N)]
-    p = params.replace(**{"analysis.ctll_levels_N": levels})
-    timings = steps.timings
-
-    def step(name, fn):
-        t0 = time.perf_counter()
-        progress(name, 0, 1)
-        r = fn()
-        timings[name] = time.perf_counter() - t0
-        progress(name, 1, 1)
-        return r
-
-    cable_params = params if params.cable_test is not None else load_params("paper-cable-test")
-    step("cable study (Tables 1-2, Figures 10-11)", lambda: reproduce_cable(cable_params, out))
-
-    grid = workspace_grid(p)
-    robot = robot_model(p)
-    maps = []
-
-    def run_maps():
-        for i, c in enumerate(levels):
-            maps.extend(workspace_map(p, [c], grid=grid, robot=robot))
-            progress("maps", i + 1, len(levels))
-        return maps
-    t0 = time.perf_counter()
-    run_maps()
-    timings["maps (Figures 12, 15)"] = time.perf_counter() - t0
-    sweep = step("reference points (Figure 13)", lambda: reference_sweep(p, maps=maps))
-    # also reference_points.csv (plateau at 3/5/7 %, levelled_off, plateau_note)
-    step("map files and Figures 12-15", lambda: write_maps(p, maps, out, sweep=sweep))
-
-    run = step("design database", lambda: optimize(p, "exhaustive", ctll_levels=levels, cache_dir=steps.cache_dir,
-                                                    use_cache=steps.use_cache, maps=maps))
-    db, obj, ex = run.database, run.objective, run.result
-    rows = step("sensitivity", lambda: sensitivity(p, levels, cache_dir=steps.cache_dir,
-                                                   use_cache=steps.use_cache, database=db)) if steps.sensitivity else None
-    for name, res in (("exhaustive", ex),
-                      ("ga", step("genetic algorithm", lambda: minimize(
-                          db, obj, "ga", seed=steps.ga_seed, generations=steps.ga_generations))),
-                      ("nsga2", step("NSGA-II + TOPSIS", lambda: minimize(
-                          db, obj, "nsga2", seed=steps.nsga2_seed, generations=steps.nsga2_generations)))):
-        if not res.success:
-            raise ValueError(f"{name}: {res.reason}")
-        sub = out / name
-        sub.mkdir(exist_ok=True)
-        write_optimum(res, db, obj, sub, rows if name == "exhaustive" else None, ex)
-
-    # E and P of both Table 4 designs under both power definitions
-    designs = []
-    for label, pv in paper_values.TABLE4.items():
-        pts = interception_space(pv["center_m"], p)
-        for kin in ("exact", "b_with_p"):
-            r = evaluate_points(pts, pv["ctll_N"], p, kinematics=kin, robot=robot)
-            designs.append({"design": label, "power_kinematics": kin, "ctll_N": pv["ctll_N"],
-                            "cx_m": pv["center_m"][0], "cy_m": pv["center_m"][1], "cz_m": pv["center_m"][2],
-                            "E_m": float(r.error_m.mean()), "P_W": float(r.power_W.mean()),
-                            "all_converged": bool(r.valid.all())})
-    _write_csv(pd.DataFrame(designs), out / "table4_designs.csv")
-    step("|PB| fit to Table 4's E", lambda: _pb_fit(p, out / "pb_fit.csv"))
-    timings["total"] = time.perf_counter() - t_start
-    meta = {"aircdpr": __version__, "source": source, "preset_name": params.name, "timings_s": timings,
-            "seeds": {"ga": steps.ga_seed, "nsga2": steps.nsga2_seed}, "ctll_levels_N": levels,
-            "versions": _versions(), "generated": time.strftime("%Y-%m-%d %H:%M:%S %Z"),
-            "database_from_cache": db.from_cache, "failed_points": int(sum((~m.valid).sum() for m in maps)),
-            "cable_study_parameters": "the run's own [cable_test] section" if params.cable_test is not None
-            else "preset 'paper-cable-test' (the Section 4.1 cable; the design's parameters have no [cable_test])"}
-    write_json(out / "run.json", meta)
-    progress("HTML", 0, 1)
-    path = render_html(out, p)
-    progress("HTML", 1, 1)
-    return path
-
-
-def _versions() -> dict:
-    out = {"python": platform.python_version(), "machine": platform.machine()}
-    for pkg in ("numpy", "scipy", "pandas", "matplotlib", "pymoo", "xarray", "pydantic"):
-        try:
-            out[pkg] = metadata.version(pkg)
-        except metadata.PackageNotFoundError:
-            out[pkg] = "not installed"
-    return out
-
-
-# ---------------------------------------------------------------- HTML
 
 _CSS = (
     "body{font-family:Georgia,serif;max-width:1200px;margin:2em auto;padding:0 1em;color:#222}"

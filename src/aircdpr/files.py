@@ -1,0 +1,188 @@
+"""The one set of file writers: every file aircdpr writes goes through :func:`atomic_write`
+(text, JSON, CSV, NetCDF, npz), and a step's files through :func:`staged_output`.
+
+A ground module (it imports nothing of ours), so that the design cache (design.py) and the sweep's
+case files use the same writer as the output wing.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import hashlib
+import json
+import os
+import re
+import shutil
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+__all__ = ["atomic_write", "write_text", "write_json", "jsonable", "write_csv", "save_netcdf", "save_npz",
+           "staged_output", "clean_staging", "host_tag"]
+
+
+def atomic_write(path: Path, write) -> None:
+    """Write a file atomically: ``write(f)`` into a temporary file beside ``path``, fsync, rename.
+
+    The temporary name is unique per process and call, so concurrent writers of the same path do
+    not collide (the last rename wins, with a complete file either way). The file is created with
+    the umask's permissions, like any other file (mkstemp's 0600 would hide a shared cache from the
+    other users of its group)."""
+    path = Path(path)
+    tmp = path.with_name(f".{path.name}.{os.getpid()}-{os.urandom(4).hex()}.tmp")
+    try:
+        with open(tmp, "xb") as f:
+            write(f)
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        with contextlib.suppress(OSError):
+            tmp.unlink()
+        raise
+    with contextlib.suppress(OSError):  # the rename itself survives a crash once the folder is synced
+        fd = os.open(path.parent, os.O_RDONLY)
+        try:
+            os.fsync(fd)
+        finally:
+            os.close(fd)
+
+
+
+def write_text(path: Path, text: str) -> None:
+    """Write a text file atomically."""
+    data = text.encode()
+    atomic_write(Path(path), lambda f: f.write(data))
+
+
+def write_json(path: Path, obj) -> None:
+    """Write JSON atomically (a temporary file, fsynced, renamed into place)."""
+    text = json.dumps(obj, indent=2, default=jsonable).encode()
+    atomic_write(Path(path), lambda f: f.write(text))
+
+
+def jsonable(x):
+    """``default=`` for json.dumps: numpy arrays and scalars as Python values."""
+    if isinstance(x, np.ndarray):
+        return x.tolist()
+    if isinstance(x, (np.floating, np.integer, np.bool_)):
+        return x.item()
+    raise TypeError(f"not JSON serialisable: {type(x)}")
+
+
+def write_csv(df, path: Path, float_format: str = "%.6g") -> None:
+    """A DataFrame as CSV without its index, atomically."""
+    text = df.to_csv(index=False, float_format=float_format).encode()
+    atomic_write(Path(path), lambda f: f.write(text))
+
+
+def save_netcdf(ds, path: Path) -> None:
+    """An xarray Dataset as NetCDF-4 (h5netcdf), atomically (HDF5 writes by name: a unique
+    temporary name beside ``path``, renamed into place)."""
+    path = Path(path)
+    tmp = path.with_name(f".{path.name}.{os.getpid()}-{os.urandom(4).hex()}.tmp")
+    try:
+        ds.to_netcdf(tmp, engine="h5netcdf")
+        os.replace(tmp, path)
+    except BaseException:
+        with contextlib.suppress(OSError):
+            tmp.unlink()
+        raise
+
+
+def save_npz(path: Path, **arrays) -> None:
+    """Arrays as an uncompressed .npz, atomically."""
+    atomic_write(Path(path), lambda f: np.savez(f, **arrays))
+
+
+_STAGE = ".staging-"
+
+def _pid_alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:  # someone else's live process
+        return True
+    return True
+
+
+def _finish_swap(out: Path, stage: Path) -> None:
+    """Move every entry named in ``stage``'s manifest into ``out``, the old entry of that name first
+    into a backup folder; on a failure put everything back as it was. Idempotent, so a swap cut
+    short by a crash is completed by the next run (its staged set was complete: the manifest is
+    written only after the step succeeded)."""
+    names = json.loads((stage / ".manifest").read_text())
+    backup = stage / ".replaced"
+    backup.mkdir(exist_ok=True)
+    moved: list[str] = []
+    try:
+        for name in names:
+            new, target = stage / name, out / name
+            if not os.path.lexists(new):
+                continue  # moved in before a crash
+            if os.path.lexists(target):
+                os.replace(target, backup / name)
+            os.replace(new, target)
+            moved.append(name)
+    except OSError:
+        for name in names:  # all or nothing: the old set comes back
+            with contextlib.suppress(OSError):
+                if name in moved:
+                    os.replace(out / name, stage / name)
+                if os.path.lexists(backup / name) and not os.path.lexists(out / name):
+                    os.replace(backup / name, out / name)
+        raise
+    shutil.rmtree(stage, ignore_errors=True)
+
+
+
+
+def host_tag() -> str:
+    """A short hash of this machine's name (staging folders carry it)."""
+    return hashlib.sha256(os.uname().nodename.encode()).hexdigest()[:8]
+
+
+def clean_staging(out: Path) -> None:
+    """Remove staging folders under ``out`` left by processes that died (host and pid are in the
+    folder's name: ``.staging-<host hash>-<pid>-<random>``); complete a swap a crash cut short."""
+    for stage in Path(out).glob(f"{_STAGE}*"):
+        m = re.fullmatch(rf"{re.escape(_STAGE)}([0-9a-f]{{8}})-(\d+)-.+", stage.name)
+        if not m or m.group(1) != host_tag() or _pid_alive(int(m.group(2))):
+            continue  # another machine's, or a live run's: not ours to judge
+        if (stage / ".manifest").exists():
+            with contextlib.suppress(OSError, ValueError):
+                _finish_swap(Path(out), stage)
+        shutil.rmtree(stage, ignore_errors=True)
+
+
+@contextlib.contextmanager
+def staged_output(out: Path):
+    """Write a step's files into a hidden staging folder under ``out``; only when the whole step
+    succeeded, replace the entries of those names in ``out`` together (rename each old one aside,
+    then the new one in; on a failed rename the old set is put back). A failure never leaves a
+    partial or mixed set, nor an ``out`` folder it created; stale staging folders of dead
+    processes are cleaned first."""
+    out = Path(out)
+    created = []
+    for d in [out, *out.parents]:
+        if d.exists():
+            break
+        created.append(d)
+    out.mkdir(parents=True, exist_ok=True)
+    clean_staging(out)
+    stage = Path(tempfile.mkdtemp(prefix=f"{_STAGE}{host_tag()}-{os.getpid()}-", dir=out))
+    try:
+        yield stage
+        names = sorted(f.name for f in stage.iterdir() if f.name not in (".manifest", ".replaced"))
+        write_json(stage / ".manifest", names)
+        _finish_swap(out, stage)
+    except BaseException:
+        if not any((stage / ".replaced").glob("*")):  # else old files are in it: the next run restores them
+            shutil.rmtree(stage, ignore_errors=True)
+        for d in created:  # folders this step made and left empty
+            with contextlib.suppress(OSError):
+                d.rmdir()
+        raise
+

@@ -1,0 +1,127 @@
+"""Output of the design optimisation (Section 5): optimum.json, table4.csv, Figure 16, the Pareto
+front and the methods' tables."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from ..files import write_csv, write_json
+from .figures import finish, styled, subplots
+
+__all__ = ["design_summary", "table4_frame", "figure16", "figure_pareto", "write_optimum"]
+
+
+
+def design_summary(res, obj, db) -> dict:
+    """The keys of optimum.json for a result (a successful DesignResult)."""
+    from ..design import Design, objective_table
+    k, m = db.index_of(obj.reference_center, obj.reference_ctll) if np.isclose(db.ctll_N, obj.reference_ctll).any() \
+        else (None, None)
+    initial = Design(obj.reference_ctll, obj.reference_center,
+                     1.0 if k is None else float(objective_table(db, obj)[k, m]), obj.E_ref, obj.P_ref, obj.S_ref)
+    return {
+        "method": res.method, "seed": res.seed, **res.best.to_dict(split_center=False),
+        "initial": initial.to_dict(split_center=False),
+        "improvement_pct": {"E": 100 * (1 - res.E_m / obj.E_ref), "P": 100 * (1 - res.P_W / obj.P_ref)},
+        "safety_gain_m": res.S_m - obj.S_ref, "weights": list(obj.weights),
+        "ctll_levels_N": db.ctll_N.tolist(), "database_key": db.key, "database_from_cache": db.from_cache,
+        "info": res.info,
+    }
+
+
+def table4_frame(summary: dict):
+    import pandas as pd
+    from ..paper_values import TABLE4
+    rows = []
+    for name, ours in (("initial", summary["initial"]), ("optimal", summary)):
+        pv = TABLE4[name]
+        rows.append({"design": name, "ctll_N": ours["ctll_N"], "cx_m": ours["center_m"][0], "cy_m": ours["center_m"][1],
+                     "cz_m": ours["center_m"][2], "E_m": ours["E_m"], "P_W": ours["P_W"], "S_m": ours["S_m"],
+                     "objective": ours["objective"], "paper_ctll_N": pv["ctll_N"], "paper_cx_m": pv["center_m"][0],
+                     "paper_cy_m": pv["center_m"][1], "paper_cz_m": pv["center_m"][2], "paper_E_m": pv["E_m"],
+                     "paper_P_W": pv["P_W"], "paper_S_m": pv["S_m"], "paper_objective": pv["objective"]})
+    return pd.DataFrame(rows)
+
+
+@styled
+def figure16(history: list[dict], path: Path | None, optimum: float | None = None):
+    """GA convergence: (a) fitness per generation, (b) design variables per generation."""
+    g = np.array([h["generation"] for h in history])
+    fig, (a, b) = subplots(1, 2, figsize=(10, 4.0), layout="constrained")
+    a.plot(g, [h["best_objective"] for h in history], "k-o", ms=3, label="best")
+    a.plot(g, [h["mean_objective"] for h in history], "b--", lw=1, label="mean (feasible)")
+    if optimum is not None:
+        a.axhline(optimum, color="r", ls=":", lw=1, label=f"exhaustive optimum {optimum:.4f}")
+    a.set_xlabel("generation")
+    a.set_ylabel("fitness OBJ")
+    a.set_title("(a) fitness function")
+    a.legend(fontsize=7)
+    b.plot(g, [h["cx_m"] for h in history], "-o", ms=3, label="c_x (m)")
+    b.plot(g, [h["cy_m"] for h in history], "-s", ms=3, label="c_y (m)")
+    b.plot(g, [h["cz_m"] for h in history], "-^", ms=3, label="c_z (m)")
+    b.set_xlabel("generation")
+    b.set_ylabel("centre (m)")
+    b2 = b.twinx()
+    b2.plot(g, [h["ctll_N"] for h in history], "k--", lw=1.2, label="CTLL (N)")
+    b2.set_ylabel("CTLL (N)")
+    b2.grid(False)
+    h1, l1 = b.get_legend_handles_labels()
+    h2, l2 = b2.get_legend_handles_labels()
+    # above the panel, outside the data: the lines fill the whole axes
+    b.legend(h1 + h2, l1 + l2, fontsize=7, loc="lower center", bbox_to_anchor=(0.5, 1.0), ncol=4, frameon=False)
+    b.set_title("(b) design variables", pad=18)
+    fig.suptitle("Figure 16: convergence of the genetic algorithm")
+    return finish(fig, path)
+
+
+@styled
+def figure_pareto(pareto, chosen, path: Path, exhaustive_opt=None) -> None:
+    """The front (``Design`` records), the chosen design and the weighted-sum optimum (``Design``s)."""
+    E = np.array([p.E_m for p in pareto])
+    P = np.array([p.P_W for p in pareto])
+    S = np.array([p.S_m for p in pareto])
+    fig, axes = subplots(1, 2, figsize=(10, 3.8))
+    for ax, (x, y, xl, yl) in zip(axes, ((E, P, "E (m)", "P (W)"), (E, S, "E (m)", "S (m)"))):
+        sc = ax.scatter(x, y, c=S if yl != "S (m)" else P, cmap="viridis", s=14)
+        cx = chosen.E_m
+        cy = chosen.P_W if yl == "P (W)" else chosen.S_m
+        ax.scatter([cx], [cy], marker="*", s=180, c="r", label="TOPSIS choice", zorder=3)
+        if exhaustive_opt is not None:
+            ox = exhaustive_opt.E_m
+            oy = exhaustive_opt.P_W if yl == "P (W)" else exhaustive_opt.S_m
+            ax.scatter([ox], [oy], marker="x", s=80, c="k", label="weighted-sum optimum", zorder=3)
+        ax.set_xlabel(xl)
+        ax.set_ylabel(yl)
+        fig.colorbar(sc, ax=ax, label="S (m)" if yl != "S (m)" else "P (W)")
+        ax.legend(fontsize=7)
+    fig.suptitle(f"Pareto front of (E, P, -S) by NSGA-II: {len(pareto)} designs")
+    fig.tight_layout()
+    fig.savefig(path)
+
+
+def write_optimum(res, db, obj, out: Path, sensitivity_rows=None, exhaustive_res=None) -> dict[str, Path]:
+    """optimum.json, table4.csv and the method's own files (its table: ``res.to_frame()``)."""
+    out = Path(out)
+    summary = design_summary(res, obj, db)
+    if sensitivity_rows is not None:
+        summary["sensitivity"] = sensitivity_rows
+    files = {}
+    if res.method == "ga":
+        summary["history"] = list(res.history)
+        opt = exhaustive_res.objective if exhaustive_res is not None else None
+        figure16(res.history, out / "figure16.png", opt)
+        write_csv(res.to_frame("history"), out / "ga_history.csv")
+        files.update(figure16=out / "figure16.png", ga_history=out / "ga_history.csv")
+    if res.method == "nsga2":
+        write_csv(res.to_frame("pareto"), out / "pareto.csv")
+        figure_pareto(res.pareto, res.best, out / "pareto.png", None if exhaustive_res is None else exhaustive_res.best)
+        files.update(pareto=out / "pareto.csv", pareto_png=out / "pareto.png")
+    if res.method == "exhaustive":
+        write_csv(res.to_frame("ranking"), out / "ranking.csv")
+        files["ranking"] = out / "ranking.csv"
+    write_csv(table4_frame(summary), out / "table4.csv")
+    write_json(out / "optimum.json", summary)
+    files.update(optimum=out / "optimum.json", table4=out / "table4.csv")
+    return files

@@ -1,0 +1,297 @@
+"""Output of the workspace maps (Section 4.2): map.csv / map.json / map.nc, reference_points.csv and
+Figures 12-15. Handed computed maps, the reference sweep and the rod-load curves."""
+
+from __future__ import annotations
+
+import hashlib
+import json
+from pathlib import Path
+
+import numpy as np
+from matplotlib import colormaps
+
+from ..files import save_netcdf, write_csv, write_json
+from ..params import Params
+from ..reference import PLATEAU_FRACTION, PLATEAU_FRACTIONS, PLATEAU_RULE
+from .figures import finish, new_figure, styled, subplots
+
+__all__ = ["map_frame", "CABLE_MODEL", "params_sha256", "map_provenance", "map_dataset", "figure_map",
+           "reference_frame", "figure13", "figure14", "write_maps"]
+
+
+
+def map_frame(results, params: Params):
+    """One row per grid point and CTLL: the columns of ``map.csv``."""
+    import pandas as pd
+    rows = []
+    for r in results:
+        d = {"x_m": r.P_m[:, 0], "y_m": r.P_m[:, 1], "z_m": r.P_m[:, 2],
+             "ctll_N": np.full(r.P_m.shape[0], r.ctll_N), "error_m": r.error_m, "power_W": r.power_W}
+        for i in range(4):
+            d[f"tA{i + 1}_N"] = np.where(r.valid, r.forward.t_A_N[:, i], np.nan)
+        d["converged"] = r.valid
+        d["reason"] = r.reason
+        rows.append(pd.DataFrame(d))
+    return pd.concat(rows, ignore_index=True)
+
+
+CABLE_MODEL = "closed form, Eq. (10): elastic cable with mass and airflow (forward step)"
+
+
+def params_sha256(params: Params) -> str:
+    """SHA-256 of the whole parameter tree (JSON, sorted keys): which parameters a file came from."""
+    text = json.dumps(params.model_dump(mode="json"), sort_keys=True)
+    return hashlib.sha256(text.encode()).hexdigest()
+
+
+def map_provenance(results, params: Params) -> dict:
+    """How a set of maps was computed: inverse mode, power kinematics, cable model, levels and
+    the parameters' hash (``map.json``, the attributes of ``map.nc``, the figures' subtitles)."""
+    from .. import __version__
+    modes = {bool(r.inverse.compensated) for r in results}
+    kins = {r.kinematics for r in results}
+    if len(modes) != 1 or len(kins) != 1:
+        raise ValueError("results: maps of one file must share the inverse mode and the power kinematics")
+    compensated, kin = modes.pop(), kins.pop()
+    return {
+        "inverse_mode": "compensated" if compensated else "uncompensated",
+        "inverse_step": ("straight cables, minimum 2-norm tensions >= CTLL balancing the rod loads M_w + M_mg "
+                         "(a load-aware controller)") if compensated else
+                        ("straight cables, minimum 2-norm tensions >= CTLL, rod loads M_w, M_mg left out "
+                         "(the paper's procedure)"),
+        "compensated": compensated,
+        "power_kinematics": kin,
+        "cable_model": CABLE_MODEL,
+        "ctll_levels_N": [float(r.ctll_N) for r in results],
+        "points": int(results[0].P_m.shape[0]),
+        "failed_points": int(sum(int((~r.valid).sum()) for r in results)),
+        "preset": params.name,
+        "params_sha256": params_sha256(params),
+        "aircdpr_version": __version__,
+        "frame": "aircraft body axes, x forward, z down",
+    }
+
+
+def _mode_line(prov: dict) -> str:
+    return (f"inverse step {prov['inverse_mode']}, power kinematics {prov['power_kinematics']}, "
+            f"params {prov['params_sha256'][:12]}")
+
+
+def map_dataset(results, params: Params):
+    """The maps as an xarray Dataset (dims ctll, point), units and provenance in the attributes."""
+    import xarray as xr
+    P = results[0].P_m
+    prov = map_provenance(results, params)
+    attrs = {"title": "aircdpr error and power maps", "pb_m": params.robot.pb_m,
+             **{k: (int(v) if isinstance(v, bool) else v) for k, v in prov.items()}}  # NetCDF has no bool
+    ds = xr.Dataset(
+        {
+            "error": (("ctll", "point"), np.stack([r.error_m for r in results]), {"units": "m", "long_name": "end-effector position error |P' - P|"}),
+            "power": (("ctll", "point"), np.stack([r.power_W for r in results]), {"units": "W", "long_name": "cable-drive power, Eq. (13)"}),
+            "t_A": (("ctll", "point", "cable"), np.stack([np.where(r.valid[:, None], r.forward.t_A_N, np.nan) for r in results]), {"units": "N", "long_name": "drive-end cable tension"}),
+            "tau": (("ctll", "point", "cable"), np.stack([r.inverse.tau_N for r in results]), {"units": "N", "long_name": "inverse-step (straight-cable) tension"}),
+            "converged": (("ctll", "point"), np.stack([r.valid for r in results]).astype(np.int8), {"long_name": "1 if inverse feasible and forward converged"}),
+            "iterations": (("ctll", "point"), np.stack([r.forward.iterations for r in results]), {"long_name": "forward Newton iterations"}),
+            "reason": (("ctll", "point"), np.stack([r.reason.astype(str) for r in results]), {"long_name": "why a point failed ('' if it did not)"}),
+        },
+        coords={"ctll": ("ctll", [r.ctll_N for r in results], {"units": "N", "long_name": "cable tension lower limit"}),
+                "x": ("point", P[:, 0], {"units": "m"}), "y": ("point", P[:, 1], {"units": "m"}),
+                "z": ("point", P[:, 2], {"units": "m"}), "cable": ("cable", [1, 2, 3, 4])},
+        attrs=attrs,
+    )
+    return ds
+
+
+def _pick_levels(results, wanted=(0.0, 500.0, 1000.0, 1500.0)):
+    by = {r.ctll_N: r for r in results}
+    chosen = [by[c] for c in wanted if c in by]
+    if len(chosen) < min(4, len(results)):
+        chosen = results[:4]
+    return chosen
+
+
+@styled
+def figure_map(results, field: str, path: Path | None, label: str, title: str, n_sections: int = 4):
+    """Figures 12 / 15: a field on uniformly spaced z-sections, one 3-D panel per CTLL."""
+    from matplotlib.ticker import MaxNLocator
+    chosen = _pick_levels(results)
+    P = chosen[0].P_m
+    zs = np.unique(P[:, 2])
+    sections = zs[np.linspace(0, zs.size - 1, min(n_sections, zs.size)).round().astype(int)]
+    on = np.isin(P[:, 2], sections)
+    vals = np.stack([getattr(r, field) for r in chosen])[:, on]
+    vmin, vmax = np.nanmin(vals), np.nanmax(vals)
+    ncol = 2 if len(chosen) > 1 else 1
+    nrow = int(np.ceil(len(chosen) / ncol))
+    fig = new_figure(figsize=(4.6 * ncol + 1.0, 4.0 * nrow + 0.5))
+    # panels on a grid with a column of its own for the colour bar: nothing overlaps the z labels
+    gs = fig.add_gridspec(nrow, ncol + 1, width_ratios=[1] * ncol + [0.06], left=0.02, right=0.92,
+                          bottom=0.04, top=1 - 0.55 / fig.get_figheight(), wspace=0.12, hspace=0.12)
+    for k, r in enumerate(chosen):
+        ax = fig.add_subplot(gs[k // ncol, k % ncol], projection="3d")
+        sc = ax.scatter(P[on, 0], P[on, 1], P[on, 2], c=getattr(r, field)[on], cmap="jet", vmin=vmin,
+                        vmax=vmax, s=6, depthshade=False)
+        ax.invert_zaxis()
+        ax.set_box_aspect(None, zoom=0.82)  # leave room inside the panel for the axis labels
+        ax.xaxis.set_major_locator(MaxNLocator(5))
+        ax.yaxis.set_major_locator(MaxNLocator(3))
+        ax.zaxis.set_major_locator(MaxNLocator(4))
+        ax.set_xlabel("x (m)")
+        ax.set_ylabel("y (m)")
+        ax.set_zlabel("z (m)")
+        ax.set_title(f"({'abcdefgh'[k]}) CTLL = {r.ctll_N:g} N", pad=0)
+    cax = fig.add_subplot(gs[:, ncol])
+    fig.colorbar(sc, cax=cax, label=label)
+    fig.suptitle(title)
+    return finish(fig, path)
+
+
+
+def reference_frame(sweep: dict):
+    """The rows of ``reference_points.csv``: one per reference point and CTLL level, with the plateau
+    CTLL at each band of :data:`PLATEAU_FRACTIONS`, whether the curve levelled off and why not."""
+    import pandas as pd
+    rows = []
+    for name, d in sweep.items():
+        for j, c in enumerate(d["ctll_N"]):
+            row = {"point": name, "ctll_N": c, "error_m": d["error_m"][j],
+                   **{f"tA{i + 1}_N": d["t_A_N"][j, i] for i in range(4)},
+                   "converged": bool(d["converged"][j]), "plateau_ctll_N": d["plateau_ctll_N"]}
+            row.update({f"plateau_{100 * f:g}pct_ctll_N": v for f, v in d["plateau_by_fraction"].items()})
+            row.update({f"tau{i + 1}_N": d["tau_N"][j, i] for i in range(4)})
+            row.update({"reason": d["reason"][j], "levelled_off": bool(d["levelled_off"]),
+                        "plateau_note": d["plateau_note"],
+                        "plateau_rule": PLATEAU_RULE.format(pct=100 * PLATEAU_FRACTION),
+                        "inverse_mode": "compensated" if d["compensated"] else "uncompensated",
+                        "power_kinematics": d["kinematics"]})
+            rows.append(row)
+    return pd.DataFrame(rows)
+
+
+@styled
+def figure13(sweep: dict, path: Path, anchors=None, subtitle: str = "") -> None:
+    """Figure 13: error (left axis) and the realised drive-end tensions t1, t4 (right axis) vs CTLL.
+
+    t1, t4 are |t_A| of the forward solution, the tensions the cables really carry; the CTLL bounds
+    the inverse step's straight-cable tensions, so a realised tension may lie below it (t4 at C3).
+    """
+    names = list(sweep)
+    fig, axes = subplots(1, len(names), figsize=(4.4 * len(names), 5.2), squeeze=False)
+    for k, (ax, name) in enumerate(zip(axes[0], names)):
+        d = sweep[name]
+        c = d["ctll_N"]
+        ax.plot(c, d["error_m"], "k-o", ms=3.5, label="error |P' - P|")
+        ax.set_xlabel("CTLL (N)", fontsize=10)
+        ax.set_ylabel("error (m)", fontsize=10)
+        ax2 = ax.twinx()
+        ax2.plot(c, d["t_A_N"][:, 0], "b--s", ms=3.5, label="t1 (cable 1)")
+        ax2.plot(c, d["t_A_N"][:, 3], "r--^", ms=3.5, label="t4 (cable 4)")
+        ax2.plot(c, c, color="0.5", lw=1, ls="-.", label="tension = CTLL")
+        ax2.set_ylabel("drive-end tension |t_A| (N)", fontsize=10)
+        ax2.grid(False)
+        x, y, z = d["point_m"]
+        pl = d["plateau_ctll_N"]
+        if np.isfinite(pl):
+            ax.axvline(pl, color="0.4", ls=":", lw=1.2)
+            others = ", ".join(f"{100 * f:g} %: {v:g} N" for f, v in d["plateau_by_fraction"].items()
+                               if f != PLATEAU_FRACTION)
+            note = f"plateau {pl:g} N ({others})"
+        else:
+            note = "no plateau"
+        if not d["levelled_off"]:
+            note += "\nNOT levelled off: " + d["plateau_note"].split(":")[0]
+        elif d["plateau_note"]:
+            note += "\n" + d["plateau_note"].replace(" of the total drop", "")
+        ax.set_title(f"({'abcdefgh'[k]}) {name} ({x:g}, {y:g}, {z:g}) m\n{note}", fontsize=9)
+        ax.tick_params(labelsize=9)
+        ax2.tick_params(labelsize=9)
+        if k == 0:
+            h1, l1 = ax.get_legend_handles_labels()
+            h2, l2 = ax2.get_legend_handles_labels()
+    which = ""
+    if anchors is not None:
+        a = np.asarray(anchors)
+        which = (f"cable 1 from A1 ({a[0, 0]:g}, {a[0, 1]:g}, 0) m (front, +y), cable 4 from A4 "
+                 f"({a[3, 0]:g}, {a[3, 1]:g}, 0) m (rear, +y); t2, t3 are their -y mirrors. ")
+    fig.suptitle("Figure 13: error and realised drive-end tensions t1, t4 (forward solution) vs CTLL", fontsize=11)
+    foot = (which + "The CTLL bounds the inverse step's straight-cable tensions; the realised tensions may be lower."
+            f"\n{PLATEAU_RULE.format(pct=100 * PLATEAU_FRACTION)} (dotted line)."
+            + (f"\n{subtitle}" if subtitle else ""))
+    nlines = foot.count("\n") + 1
+    fig.legend(h1 + h2, l1 + l2, fontsize=9, loc="lower center", ncol=4, bbox_to_anchor=(0.5, 0.025 * nlines + 0.02),
+               frameon=False)
+    fig.text(0.5, 0.01, foot, ha="center", va="bottom", fontsize=8)
+    fig.tight_layout(rect=(0, 0.035 * nlines + 0.08, 1, 0.96))
+    fig.savefig(path, metadata={"Description": foot})
+
+
+@styled
+def figure14(curves, path: Path | None):
+    """M_w, M_mg and their sum (y components) vs the rod angle alpha in the xoz plane, drawn over
+    1-179 deg with the angles the workspace never reaches greyed out: the fits of Appendix A are not
+    physical there. ``curves``: :func:`aircdpr.workspace.rod_load_curves`."""
+    alpha = curves.alpha_deg
+    lo, hi = curves.workspace_alpha_deg
+    fig, ax = subplots(figsize=(6.4, 4.2), layout="constrained")
+    colors = colormaps["viridis"](np.linspace(0, 0.9, len(curves.lengths_m)))
+    for k, (L, c) in enumerate(zip(curves.lengths_m, colors)):
+        ax.plot(alpha, curves.M_w[k], color=c, ls="--", lw=1)
+        ax.plot(alpha, curves.M_mg[k], color=c, ls=":", lw=1)
+        ax.plot(alpha, curves.moment[k], color=c, lw=1.6, label=f"|OP| = {L:g} m")
+    ax.axhline(0, color="k", lw=0.6)
+    for a0, a1 in ((alpha[0], lo), (hi, alpha[-1])):
+        ax.axvspan(a0, a1, color="0.75", alpha=0.5, zorder=3, lw=0)
+    ax.text(0.5 * (alpha[0] + lo), 0.02, "outside the\nworkspace", transform=ax.get_xaxis_transform(),
+            ha="center", va="bottom", fontsize=7, zorder=4)
+    ax.text(0.5 * (hi + alpha[-1]), 0.02, "outside the\nworkspace", transform=ax.get_xaxis_transform(),
+            ha="center", va="bottom", fontsize=7, zorder=4)
+    ax.set_xlabel(f"alpha (deg); the workspace grid spans {lo:.0f}-{hi:.0f} deg")
+    ax.set_ylabel("moment y-component (N m)")
+    ax.set_title("Figure 14: M_w (dashed), M_mg (dotted) and their sum (solid)")
+    ax.legend(fontsize=7, loc="upper left")
+    return finish(fig, path)
+
+
+def write_maps(params: Params, results, out: Path, sweep: dict, rod_curves) -> dict[str, Path]:
+    """map.csv, map.json, map.nc, reference_points.csv and Figures 12-15 for computed maps.
+
+    ``sweep`` (Figure 13, reference_points.csv) is :func:`aircdpr.reference.reference_sweep` with
+    ``maps=results``: it must match the maps' levels, inverse mode and power kinematics.
+    ``rod_curves`` (Figure 14) is :func:`aircdpr.workspace.rod_load_curves`. map.json records how
+    every file was computed (:func:`map_provenance`) and the whole parameter tree.
+    """
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    prov = map_provenance(results, params)
+    d = next(iter(sweep.values()))
+    if (not np.array_equal(np.asarray(d["ctll_N"], float), np.array(prov["ctll_levels_N"]))
+            or bool(d["compensated"]) != prov["compensated"] or d["kinematics"] != prov["power_kinematics"]):
+        raise ValueError("sweep: the reference-point sweep was computed for other CTLL levels, inverse "
+                         "mode or power kinematics than the maps")
+    names = {"map_csv": "map.csv", "map_json": "map.json", "map_nc": "map.nc",
+             "reference_points": "reference_points.csv", "figure12": "figure12.png",
+             "figure13": "figure13.png", "figure14": "figure14.png", "figure15": "figure15.png"}
+    write_csv(map_frame(results, params), out / "map.csv", float_format="%.9g")
+    save_netcdf(map_dataset(results, params), out / "map.nc")
+    write_csv(reference_frame(sweep), out / "reference_points.csv", float_format="%.9g")
+    mode = _mode_line(prov)
+    figure_map(results, "error_m", out / "figure12.png", "error (m)",
+               f"Figure 12: position error distribution under different CTLL\n({mode})")
+    figure_map(results, "power_W", out / "figure15.png", "power (W)",
+               f"Figure 15: power consumption distribution under different CTLL\n({mode})")
+    figure13(sweep, out / "figure13.png", params.robot.anchors(), subtitle=mode)
+    figure14(rod_curves, out / "figure14.png")
+    columns = {"x_m": "m", "y_m": "m", "z_m": "m", "ctll_N": "N", "error_m": "m", "power_W": "W",
+               **{f"tA{i}_N": "N" for i in range(1, 5)}, "converged": "bool", "reason": "text"}
+    write_json(out / "map.json", {
+        **prov,
+        "files": {v: ("figure 14 depends on the rod fit only" if v == "figure14.png" else "computed as above")
+                  for v in names.values() if v != "map.json"},
+        "map_csv_columns": columns,
+        "plateau_rule": PLATEAU_RULE.format(pct=100 * PLATEAU_FRACTION),
+        "plateau_fractions": list(PLATEAU_FRACTIONS),
+        "parameters": params.model_dump(mode="json"),
+    })
+    return {k: out / f for k, f in names.items()}
+
+

@@ -1,0 +1,103 @@
+"""Output of a design sweep: sweep.nc, sweep.csv and the sweep figure."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+
+from ..files import save_netcdf, write_csv
+from .figures import finish, styled, subplots
+
+__all__ = ["sweep_frame", "sweep_axis_label", "figure_sweep", "write_sweep"]
+
+
+
+def sweep_frame(results: list[dict], spec):
+    """One row per case: its swept values, status, the optimum's fields and the error (empty when ok)."""
+    import pandas as pd
+    from ..design import Design
+    fields = list(Design.COLUMNS)
+    if spec.compute["mission"]:
+        fields.append("mission_success_rate")
+    rows = []
+    for r in results:
+        row = {k.replace(".", "_"): (json.dumps(v) if isinstance(v, (list, dict)) else v) for k, v in r["case"].items()}
+        row["status"] = r["status"]
+        res = r.get("result") or {}
+        row.update({k: res.get(k, np.nan) for k in fields})
+        row["error"] = r.get("error") or ""
+        rows.append(row)
+    return pd.DataFrame(rows)
+
+
+_SWEEP_NAMES = {"robot_pb_m": "|PB|", "air_speed_mps": "airspeed v", "altitude_m": "altitude",
+                "cable_diameter_m": "cable diameter D", "robot_span_x_m": "d1", "robot_span_y_m": "d2"}
+_UNITS = (("_N_per_m", "N/m"), ("_kg_m3", "kg/m^3"), ("_mps2", "m/s^2"), ("_mps", "m/s"), ("_Pa", "Pa"),
+          ("_deg", "deg"), ("_Hz", "Hz"), ("_m2", "m^2"), ("_kN", "kN"), ("_N", "N"), ("_W", "W"), ("_s", "s"),
+          ("_m", "m"))
+
+
+def sweep_axis_label(dim: str) -> str:
+    """A readable label with its unit for a swept key as the sweep dataset spells it
+    ('robot_pb_m' -> '|PB| (m)', 'air_density_kg_m3' -> 'air density (kg/m^3)')."""
+    unit = next((u for suf, u in _UNITS if dim.endswith(suf)), None)
+    stem = dim[: -len(next(suf for suf, u in _UNITS if u == unit))] if unit else dim
+    name = _SWEEP_NAMES.get(dim, stem.replace("_", " "))
+    return f"{name} ({unit})" if unit else name
+
+
+def _text_colour(rgba) -> str:
+    """Black on light cells, white on dark ones (WCAG relative luminance)."""
+    c = np.asarray(rgba[:3], float)
+    c = np.where(c <= 0.03928, c / 12.92, ((c + 0.055) / 1.055) ** 2.4)
+    return "k" if 0.2126 * c[0] + 0.7152 * c[1] + 0.0722 * c[2] > 0.179 else "w"
+
+
+@styled
+def figure_sweep(ds, path: Path | None):
+    """The optimum against the swept parameters: lines for one axis, heat maps for two (further
+    axes fixed at their first value)."""
+    dims = list(ds["objective"].dims)
+    sel = {d: ds[d].values[0] for d in dims[2:]}
+
+    def lab(a):
+        return f"{a:g}" if isinstance(a, (int, float, np.integer, np.floating)) else str(a)
+    sub = ds.sel(sel) if sel else ds
+    fields = [("objective", "OBJ"), ("ctll_N", "optimal CTLL (N)"), ("cx_m", "optimal c_x (m)"),
+              ("cz_m", "optimal c_z (m)"), ("E_m", "E (m)"), ("P_W", "P (W)")]
+    fig, axes = subplots(2, 3, figsize=(11, 6.4), layout="constrained")
+    for ax, (f, label) in zip(axes.ravel(), fields):
+        v = sub[f].values
+        if len(dims) == 1:
+            ax.plot(range(v.size), v, "k-o", ms=4)
+            ax.set_xticks(range(v.size), [lab(a) for a in sub[dims[0]].values])
+            ax.set_xlabel(sweep_axis_label(dims[0]))
+            ax.set_ylabel(label)
+        else:
+            x, y = sub[dims[1]].values, sub[dims[0]].values
+            im = ax.imshow(v, origin="lower", aspect="auto", cmap="viridis")
+            ax.set_xticks(range(len(x)), [lab(a) for a in x])
+            ax.set_yticks(range(len(y)), [lab(a) for a in y])
+            ax.set_xlabel(sweep_axis_label(dims[1]))
+            ax.set_ylabel(sweep_axis_label(dims[0]))
+            for i in range(v.shape[0]):
+                for j in range(v.shape[1]):
+                    ax.text(j, i, f"{v[i, j]:.3g}", ha="center", va="center", fontsize=8,
+                            color=_text_colour(im.cmap(im.norm(v[i, j]))))
+            fig.colorbar(im, ax=ax)
+            ax.grid(False)
+        ax.set_title(label)
+    title = "Optimum across the sweep" + (
+        f" ({', '.join(f'{sweep_axis_label(k)} = {lab(v)}' for k, v in sel.items())})" if sel else "")
+    fig.suptitle(title)
+    return finish(fig, path)
+
+
+def write_sweep(results, ds, spec, out: Path) -> dict[str, Path]:
+    out = Path(out)
+    save_netcdf(ds, out / "sweep.nc")
+    write_csv(sweep_frame(results, spec), out / "sweep.csv", float_format="%.9g")
+    figure_sweep(ds, out / "figure_sweep.png")
+    return {"sweep_nc": out / "sweep.nc", "sweep_csv": out / "sweep.csv", "figure": out / "figure_sweep.png"}

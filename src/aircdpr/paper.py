@@ -1,0 +1,181 @@
+"""The main job: reproduce the whole paper into one self-contained HTML report.
+
+:func:`run_report` runs the analyses (the cable study, the maps, the reference-point sweep, the
+three optimisers, the Table 4 designs and the |PB| scan) and hands each result to the output wing
+(:mod:`aircdpr.output`), which writes every CSV / PNG / NetCDF file under the output folder; then
+:func:`aircdpr.output.html.render_html` renders ``report.html`` *from those files*.
+"""
+
+from __future__ import annotations
+
+import platform
+import time
+from dataclasses import dataclass, field
+from importlib import metadata
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from . import __version__, paper_values
+from .cable_study import reproduce
+from .files import write_csv, write_json
+from .optimizers import minimize, optimize, sensitivity
+from .output.cable import write_cable
+from .output.design import write_optimum
+from .output.html import render_html
+from .output.maps import write_maps
+from .params import Params, load_params
+from .reference import reference_sweep
+from .statics import robot_model
+from .workspace import evaluate_points, interception_space, rod_load_curves, workspace_grid, workspace_map
+
+__all__ = ["run_report", "ReportSteps", "reproduce_cable", "table4_designs", "pb_fit"]
+
+# E at a Table 4 design "matches" the paper when it rounds to the paper's printed digits
+_E_DIGITS = 3
+_PB_SCAN_M = np.round(np.arange(0.70, 0.90 + 1e-9, 0.005), 3)
+
+
+def reproduce_cable(params: Params, out: Path) -> dict[str, Path]:
+    """The cable study (:func:`aircdpr.cable_study.reproduce`) and its files (Tables 1-2, Figures 10-11)."""
+    return write_cable(reproduce(params), out)
+
+
+def pb_fit(params: Params) -> pd.DataFrame:
+    """E at both Table 4 designs for |PB| on a 5 mm scan (the run's other parameters): where |PB|
+    reproduces the paper's E to its printed digits (pb_fit.csv)."""
+    rows = []
+    for pb in _PB_SCAN_M:
+        q = params.replace(**{"robot.pb_m": float(pb)})
+        row = {"pb_m": float(pb)}
+        ok = True
+        for label, pv in paper_values.TABLE4.items():
+            r = evaluate_points(interception_space(pv["center_m"], q), pv["ctll_N"], q)
+            e = float(r.error_m.mean()) if r.valid.all() else float("nan")
+            row[f"E_{label}_m"] = e
+            ok &= bool(np.isfinite(e) and round(e, _E_DIGITS) == round(pv["E_m"], _E_DIGITS))
+        row["matches_paper"] = ok
+        rows.append(row)
+    return pd.DataFrame(rows)
+
+
+def table4_designs(params: Params, robot=None) -> pd.DataFrame:
+    """E and P of both Table 4 designs under both power definitions (table4_designs.csv)."""
+    robot = robot or robot_model(params)
+    designs = []
+    for label, pv in paper_values.TABLE4.items():
+        pts = interception_space(pv["center_m"], params)
+        for kin in ("exact", "b_with_p"):
+            r = evaluate_points(pts, pv["ctll_N"], params, kinematics=kin, robot=robot)
+            designs.append({"design": label, "power_kinematics": kin, "ctll_N": pv["ctll_N"],
+                            "cx_m": pv["center_m"][0], "cy_m": pv["center_m"][1], "cz_m": pv["center_m"][2],
+                            "E_m": float(r.error_m.mean()), "P_W": float(r.power_W.mean()),
+                            "all_converged": bool(r.valid.all())})
+    return pd.DataFrame(designs)
+
+
+@dataclass
+class ReportSteps:
+    """What the report runs; reduced settings make a quick run (tests, CI)."""
+
+    ctll_levels_N: list[float] | None = None
+    ga_seed: int = 0
+    nsga2_seed: int = 0
+    ga_generations: int = 30
+    nsga2_generations: int = 100
+    sensitivity: bool = True
+    cache_dir: Path | None = None
+    use_cache: bool = True
+    timings: dict = field(default_factory=dict)
+
+
+def _progress_noop(*_a, **_k):
+    return None
+
+
+def run_report(params: Params, out: Path, steps: ReportSteps | None = None, progress=None,
+               source: str = "preset 'paper'") -> Path:
+    """Run every step and write ``out/report.html`` plus all files. Returns the HTML path.
+
+    ``progress(step_name, done, total)`` is called as steps advance.
+    """
+    steps = steps or ReportSteps()
+    progress = progress or _progress_noop
+    params.require("robot", "rod_fit", "workspace", "analysis", "design")
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    t_start = time.perf_counter()
+    levels = [float(c) for c in (steps.ctll_levels_N or params.analysis.ctll_levels_N)]
+    p = params.replace(**{"analysis.ctll_levels_N": levels})
+    timings = steps.timings
+
+    def step(name, fn):
+        t0 = time.perf_counter()
+        progress(name, 0, 1)
+        r = fn()
+        timings[name] = time.perf_counter() - t0
+        progress(name, 1, 1)
+        return r
+
+    cable_params = params if params.cable_test is not None else load_params("paper-cable-test")
+    step("cable study (Tables 1-2, Figures 10-11)", lambda: reproduce_cable(cable_params, out))
+
+    grid = workspace_grid(p)
+    robot = robot_model(p)
+    maps = []
+
+    def run_maps():
+        for i, c in enumerate(levels):
+            maps.extend(workspace_map(p, [c], grid=grid, robot=robot))
+            progress("maps", i + 1, len(levels))
+        return maps
+    t0 = time.perf_counter()
+    run_maps()
+    timings["maps (Figures 12, 15)"] = time.perf_counter() - t0
+    sweep = step("reference points (Figure 13)", lambda: reference_sweep(p, maps=maps))
+    # also reference_points.csv (plateau at 3/5/7 %, levelled_off, plateau_note)
+    step("map files and Figures 12-15", lambda: write_maps(p, maps, out, sweep, rod_load_curves(p)))
+
+    run = step("design database", lambda: optimize(p, "exhaustive", ctll_levels=levels, cache_dir=steps.cache_dir,
+                                                    use_cache=steps.use_cache, maps=maps))
+    db, obj, ex = run.database, run.objective, run.result
+    rows = step("sensitivity", lambda: sensitivity(p, levels, cache_dir=steps.cache_dir,
+                                                   use_cache=steps.use_cache, database=db)) if steps.sensitivity else None
+    for name, res in (("exhaustive", ex),
+                      ("ga", step("genetic algorithm", lambda: minimize(
+                          db, obj, "ga", seed=steps.ga_seed, generations=steps.ga_generations))),
+                      ("nsga2", step("NSGA-II + TOPSIS", lambda: minimize(
+                          db, obj, "nsga2", seed=steps.nsga2_seed, generations=steps.nsga2_generations)))):
+        if not res.success:
+            raise ValueError(f"{name}: {res.reason}")
+        sub = out / name
+        sub.mkdir(exist_ok=True)
+        write_optimum(res, db, obj, sub, rows if name == "exhaustive" else None, ex)
+
+    write_csv(table4_designs(p, robot), out / "table4_designs.csv")
+    step("|PB| fit to Table 4's E", lambda: write_csv(pb_fit(p), out / "pb_fit.csv"))
+    timings["total"] = time.perf_counter() - t_start
+    meta = {"aircdpr": __version__, "source": source, "preset_name": params.name, "timings_s": timings,
+            "seeds": {"ga": steps.ga_seed, "nsga2": steps.nsga2_seed}, "ctll_levels_N": levels,
+            "versions": _versions(), "generated": time.strftime("%Y-%m-%d %H:%M:%S %Z"),
+            "database_from_cache": db.from_cache, "failed_points": int(sum((~m.valid).sum() for m in maps)),
+            "cable_study_parameters": "the run's own [cable_test] section" if params.cable_test is not None
+            else "preset 'paper-cable-test' (the Section 4.1 cable; the design's parameters have no [cable_test])"}
+    write_json(out / "run.json", meta)
+    progress("HTML", 0, 1)
+    path = render_html(out, p)
+    progress("HTML", 1, 1)
+    return path
+
+
+def _versions() -> dict:
+    out = {"python": platform.python_version(), "machine": platform.machine()}
+    for pkg in ("numpy", "scipy", "pandas", "matplotlib", "pymoo", "xarray", "pydantic"):
+        try:
+            out[pkg] = metadata.version(pkg)
+        except metadata.PackageNotFoundError:
+            out[pkg] = "not installed"
+    return out
+
+
