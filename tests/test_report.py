@@ -517,3 +517,24 @@ def test_theory_readings_state_what_the_code_computes(paper):
         e.append([evaluate_points(pts, d["ctll_N"], q).error_m.mean() for pts, d in ((pts_i, init), (pts_o, opt))])
     assert f"({', '.join(f'{x[0]:.4f}' for x in e)} m at |PB| = 0.79, 0.80, 0.83 m)" in theory
     assert f"({', '.join(f'{x[1]:.4f}' for x in e)} m)" in theory
+
+
+def test_figures_apply_their_style_in_a_context_and_leave_the_callers_alone(tmp_path):
+    """The style is applied around each figure (serif, 150 dpi PNG), and the caller's rcParams
+    are unchanged afterwards: importing or drawing does not restyle a notebook."""
+    import matplotlib
+    from PIL import Image
+
+    from aircdpr.output.maps import figure14
+    from aircdpr.workspace import rod_load_curves
+    before = dict(matplotlib.rcParams)
+    with matplotlib.rc_context({"font.family": "monospace", "savefig.dpi": 72, "axes.grid": False}):
+        mine = dict(matplotlib.rcParams)
+        fig = figure14(rod_load_curves(load_params("paper")), None)
+        figure14(rod_load_curves(load_params("paper")), tmp_path / "f14.png")
+        assert dict(matplotlib.rcParams) == mine
+    assert dict(matplotlib.rcParams) == before
+    ax = fig.axes[0]
+    assert ax.title.get_fontfamily() == ["serif"] and ax.xaxis.get_gridlines()[0].get_visible()
+    # 6.4 x 4.2 in at the style's 150 dpi, not the caller's 72
+    assert Image.open(tmp_path / "f14.png").size == (960, 630)
