@@ -17,7 +17,6 @@ import time
 import tomllib
 import traceback
 import warnings
-from contextlib import contextmanager
 from importlib import resources
 from pathlib import Path
 from typing import Annotated, Optional
@@ -26,7 +25,7 @@ import numpy as np
 import typer
 from typer.core import TyperGroup
 
-from .files import write_text
+from .files import staged_output, write_text
 from .params import ParameterError, Params, available_presets, load_params
 from .sweep import SweepError
 
@@ -246,28 +245,6 @@ def _writable_dir(path: Path, name: str) -> None:
         raise UserError(f"{name}: {probe} is not writable")
 
 
-@contextmanager
-def _output(out: Path):
-    """staged_output, plus: a folder this run created is removed again when the run fails."""
-    from .files import staged_output
-    out = Path(out)
-    created = []
-    p = out
-    while not p.exists() and p.parent != p:
-        created.append(p)
-        p = p.parent
-    try:
-        with staged_output(out) as stage:
-            yield stage
-    except BaseException:
-        for d in created:  # innermost first; only empty folders
-            try:
-                d.rmdir()
-            except OSError:
-                break
-        raise
-
-
 def _finite_json(obj):
     """numpy -> Python, non-finite floats -> None (JSON has no NaN)."""
     if isinstance(obj, dict):
@@ -317,7 +294,7 @@ def reproduce_cable_cmd(
     from .paper import reproduce_cable
     params = _params(preset, config, set_, _CABLE_TEST, default="paper-cable-test")
     _writable_dir(out, "--out")
-    with _output(out) as stage:
+    with staged_output(out) as stage:
         files = reproduce_cable(params, stage)
     for key, path in files.items():
         typer.echo(f"{key:>24s}: {out / path.name}")
@@ -427,17 +404,8 @@ def map_cmd(
     if P is not None:
         if not in_workspace(P, params):
             raise UserError(f"--point: {point} is outside the workspace (Section 3.3 constraints)")
-        rows = []
         robot = robot_model(params)
-        for c in levels:
-            r = evaluate_points(P[None], c, params, compensated=compensated, robot=robot)
-            rows.append({"point_m": P, "ctll_N": c, "compensated": compensated, "converged": bool(r.valid[0]),
-                         "reason": str(r.reason[0]), "error_m": float(r.error_m[0]), "power_W": float(r.power_W[0]),
-                         "P_true_m": r.forward.P_m[0], "tau_N": r.inverse.tau_N[0], "L0_m": r.inverse.L0_m[0],
-                         "t_B_N": r.forward.t_B_N[0], "t_A_N": r.forward.t_A_N[0],
-                         "iterations": int(r.forward.iterations[0]), "residual_m": float(r.forward.residual_m[0]),
-                         "residual_Nm": float(r.forward.residual_Nm[0]),
-                         "power_kinematics": params.analysis.power_kinematics})
+        rows = [evaluate_points(P[None], c, params, compensated=compensated, robot=robot).record(0) for c in levels]
         _emit(rows[0] if len(rows) == 1 else rows)
         return
     _writable_dir(out, "--out")
@@ -445,7 +413,7 @@ def map_cmd(
     from .reference import reference_sweep
     from .workspace import rod_load_curves
     grid = workspace_grid(params)
-    with _output(out) as stage:
+    with staged_output(out) as stage:
         with _progress(len(levels), "maps") as bar:
             results = workspace_map(params, levels, compensated=compensated, grid=grid, progress=bar.update)
         files = write_maps(params, results, stage, reference_sweep(params, maps=results), rod_load_curves(params))
@@ -498,7 +466,7 @@ def optimize_cmd(
         with _progress(9, "sensitivity") as bar:
             rows = sensitivity_rows(params, levels, cache_dir=cache_dir, use_cache=not no_cache, progress=bar.update,
                                     database=db)
-    with _output(out) as stage:
+    with staged_output(out) as stage:
         files = write_optimum(res, db, obj, stage, rows, ex)
     typer.echo(f"{method}: CTLL {res.ctll_N:g} N, centre {tuple(np.round(res.center_m, 3).tolist())}, OBJ {res.objective:.4f}, "
                f"E {res.E_m:.4f} m, P {res.P_W:.1f} W, S {res.S_m:g} m")
@@ -568,7 +536,7 @@ def report_cmd(
         if done >= total:
             bar.__exit__(None, None, None)
 
-    with _output(out) as stage:
+    with staged_output(out) as stage:
         run_report(params, stage, steps, progress=progress, source=source)
     typer.echo(f"report: {out / 'report.html'} ({steps.timings['total']:.1f} s)")
 
@@ -674,7 +642,7 @@ def mission_cmd(
             gust_rows = ms.success_vs_gust(designs, scenario, sweep_runs, seed, gusts, progress=bar.update)
     summary = mission_summary(res, d, scenario, runs, seed, gust_rows)
     counts = summary["outcomes"]
-    with _output(out) as stage:
+    with staged_output(out) as stage:
         write_mission(summary, res, one, d, stage)
     lo, hi = summary["ci95"]
     typer.echo(f"{d.label} design at {tuple(d.center_m.tolist())}, CTLL {d.ctll_N:g} N: success {res.success_rate:.3f} "
@@ -699,7 +667,6 @@ def sweep_cmd(
     import warnings
 
     from . import sweep as sw
-    from .files import staged_output
     from .output.sweep import write_sweep
     if example:
         typer.echo(sw.EXAMPLE, nl=False)

@@ -167,6 +167,16 @@ class PointResult:
     reason: np.ndarray
     kinematics: str = "exact"  # cable-speed definition of power_W (see cable_speeds)
 
+    def record(self, i: int) -> dict:
+        """Everything computed at point ``i`` (the JSON of ``aircdpr map --point``)."""
+        f, inv = self.forward, self.inverse
+        return {"point_m": self.P_m[i], "ctll_N": self.ctll_N, "compensated": bool(inv.compensated),
+                "converged": bool(self.valid[i]), "reason": str(self.reason[i]), "error_m": float(self.error_m[i]),
+                "power_W": float(self.power_W[i]), "P_true_m": f.P_m[i], "tau_N": inv.tau_N[i], "L0_m": inv.L0_m[i],
+                "t_B_N": f.t_B_N[i], "t_A_N": f.t_A_N[i], "iterations": int(f.iterations[i]),
+                "residual_m": float(f.residual_m[i]), "residual_Nm": float(f.residual_Nm[i]),
+                "power_kinematics": self.kinematics}
+
 
 def evaluate_points(P: np.ndarray, ctll: float, params: Params, compensated: bool = False,
                     kinematics: str | None = None, robot: RobotModel | None = None) -> PointResult:
