@@ -76,14 +76,16 @@ def test_far_start_beyond_camera_range_is_not_acquired_until_close(initial, scen
     short = scenario.with_(camera_max_range_m=R, gust_rms_m=0.0, pixel_noise_px=0.0)
     r = simulate_runs(initial, short, run_seeds(3, 8), record=True)
     tr = r.trace
-    dist = np.linalg.norm(tr["uav"] - tr["rope"], axis=-1)  # (frames, runs) at the camera frames
-    seen = np.isfinite(tr["meas"][..., 0])
+    dist = np.linalg.norm(tr.uav_m - tr.end_effector_m, axis=-1)  # (frames, runs) at the camera frames
+    seen = np.isfinite(tr.measured_m[..., 0])
     for j in range(8):
         first = np.argmax(seen[:, j])
         assert seen[:, j].any() and not seen[:first, j].any()
         assert dist[first, j] <= R < dist[first - 1, j]  # acquired the frame it comes within range
-        assert tr["t"][first] > (short.p.start_distance_m - R) / short.p.closing_speed_mps - 1.0
+        assert tr.t_s[first] > (short.p.start_distance_m - R) / short.p.closing_speed_mps - 1.0
     assert "not_acquired" not in set(r.outcome)  # close enough for min_detections frames
+    assert r.success and r.reason == "" and tr.uav_m.shape == (tr.t_s.size, 8, 3)
+    assert tr.hook_half_height_m == short.p.hook_height_m / 2
     assert (r.detections >= short.p.min_detections).all()
 
 
@@ -235,7 +237,7 @@ def test_success_vs_gust_library_function(initial, scenario):
         success_vs_gust({"a": initial}, scenario, 5, 0, gusts_m=(-0.1,))
 
 
-def test_mission_cli_outputs(tmp_path, capsys):
+def test_mission_cli_outputs(tmp_path, capsys, initial, scenario):
     out = tmp_path / "m"
     assert main(["mission", "--runs", "40", "--seed", "9", "--design", "initial", "--out", str(out)]) == 0
     d = json.loads((out / "mission.json").read_text())
@@ -246,6 +248,10 @@ def test_mission_cli_outputs(tmp_path, capsys):
     df = pd.read_csv(out / "mission_runs.csv")
     assert list(df.columns[:6]) == ["run", "seed", "outcome", "miss_lateral_m", "miss_vertical_m", "capture_time_s"]
     assert len(df) == 40 and (df.outcome == "captured").mean() == pytest.approx(d["success_rate"])
+    # the CSV is the result's frame: the same runs, rebuilt from the recorded seed
+    again = monte_carlo(initial, scenario, 40, seed=9).to_frame()
+    assert list(df.columns) == list(again.columns) and (df.seed.astype("uint64") == again.seed).all()
+    assert (df.outcome == again.outcome).all()
     assert (out / "figure_mission_run.png").stat().st_size > 10_000
     # the success-vs-gust study is opt-in
     assert "success_vs_gust" not in d and not (out / "figure_mission_success.png").exists()

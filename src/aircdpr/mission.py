@@ -41,7 +41,7 @@ from .params import MissionParams, Params
 from .workspace import evaluate_points
 
 __all__ = ["OUTCOMES", "RecoveryDesign", "recovery_design", "Scenario", "scenario_from_params",
-           "KalmanTracker", "camera_model", "simulate_runs", "monte_carlo", "MissionResult",
+           "KalmanTracker", "camera_model", "simulate_runs", "monte_carlo", "MissionResult", "MissionTrace",
            "wilson_interval", "run_seeds", "design_from_params", "success_vs_gust", "DEFAULT_GUSTS_M"]
 
 DEFAULT_GUSTS_M = (0.0, 0.025, 0.05, 0.1, 0.2, 0.4)  # gust RMS levels of the success-vs-gust study [m]
@@ -212,9 +212,30 @@ def run_seeds(seed: int, runs: int) -> np.ndarray:
                     dtype=np.uint64)
 
 
+@dataclass(frozen=True)
+class MissionTrace:
+    """The trajectories of recorded runs (``simulate_runs(..., record=True)``), one row per camera
+    frame after the first: arrays of shape (frames,) for time, (frames, runs, 3) for positions in
+    the body frame [m] (z down). Entries are NaN where the quantity does not exist at that frame."""
+
+    t_s: np.ndarray               # frame times [s]
+    uav_m: np.ndarray             # the UAV's true position (its body)
+    measured_m: np.ndarray        # camera fix (NaN when the UAV is not seen)
+    estimate_m: np.ndarray        # Kalman estimate of the UAV (NaN before the track starts)
+    predicted_m: np.ndarray       # predicted crossing of the hook's middle (NaN until acquired)
+    commanded_m: np.ndarray       # commanded end-effector position
+    end_effector_m: np.ndarray    # true end-effector (rope) position: command + static error
+    hook_half_height_m: float     # from the UAV body to the hook's middle, along z
+
+
 @dataclass
 class MissionResult:
-    """Per-run outcomes (and, for recorded runs, trajectories)."""
+    """Per-run outcomes (and, for recorded runs, their trajectories in ``trace``).
+
+    ``success``: every run reached the rope plane and has an outcome (``reason`` says which did not
+    otherwise). ``simulate_runs`` raises rather than return runs without one, so a result it returns
+    is always a success; the field is the one success spelling every result of the package carries.
+    A captured UAV is ``outcome == "captured"``, counted by ``success_rate``."""
 
     seeds: np.ndarray
     outcome: np.ndarray
@@ -222,11 +243,20 @@ class MissionResult:
     miss_vertical_m: np.ndarray
     capture_time_s: np.ndarray
     detections: np.ndarray
-    trace: dict = field(default_factory=dict)
+    trace: MissionTrace | None = None
 
     @property
     def runs(self) -> int:
         return int(self.seeds.size)
+
+    @property
+    def success(self) -> bool:
+        return bool(np.isin(self.outcome, OUTCOMES).all())
+
+    @property
+    def reason(self) -> str:
+        bad = int((~np.isin(self.outcome, OUTCOMES)).sum())
+        return "" if bad == 0 else f"{bad} of {self.runs} runs have no outcome"
 
     def counts(self) -> dict[str, int]:
         return {o: int((self.outcome == o).sum()) for o in OUTCOMES}
@@ -234,6 +264,15 @@ class MissionResult:
     @property
     def success_rate(self) -> float:
         return float((self.outcome == "captured").mean())
+
+    def to_frame(self):
+        """One row per run (the rows of mission_runs.csv): run, seed, outcome, miss_lateral_m,
+        miss_vertical_m, capture_time_s, detections."""
+        import pandas as pd
+        return pd.DataFrame({"run": np.arange(self.runs), "seed": self.seeds.astype(np.uint64),
+                             "outcome": self.outcome, "miss_lateral_m": self.miss_lateral_m,
+                             "miss_vertical_m": self.miss_vertical_m, "capture_time_s": self.capture_time_s,
+                             "detections": self.detections})
 
 
 def wilson_interval(k: int, n: int, z: float = 1.959963984540054) -> tuple[float, float]:
@@ -357,9 +396,10 @@ def simulate_runs(design: RecoveryDesign, scenario: Scenario, seeds: np.ndarray,
     if not done.all():
         raise RuntimeError(f"{int((~done).sum())} runs never reached the rope plane within "
                            f"{K * dt:.0f} s: raise mission.horizon_margin_s")
-    trace = {k: np.array(v) for k, v in tr.items()} if record else {}
+    trace = None
     if record:
-        trace["hook_half_m"] = m.hook_height_m / 2
+        trace = MissionTrace(np.array(tr["t"]), *(np.array(tr[k]) for k in ("uav", "meas", "est", "pred", "cmd", "rope")),
+                             hook_half_height_m=m.hook_height_m / 2)
     return MissionResult(np.asarray(seeds), outcome.astype(str), miss_lat, miss_ver, t_cross, detections, trace)
 
 

@@ -19,8 +19,8 @@ def figure_mission_run(result, design, path: Path | None, run: int = 0):
     end-effector's path, from above (x-y) and from the side (x-z), and y, z against time. The paths
     are 30 m long and a few decimetres wide: the projections are not to scale."""
     tr = result.trace
-    uav, meas, est, pred = tr["uav"][:, run], tr["meas"][:, run], tr["est"][:, run], tr["pred"][:, run]
-    cmd, rope = tr["cmd"][:, run], tr["rope"][:, run]
+    uav, meas, est, pred = tr.uav_m[:, run], tr.measured_m[:, run], tr.estimate_m[:, run], tr.predicted_m[:, run]
+    cmd, rope = tr.commanded_m[:, run], tr.end_effector_m[:, run]
     C, h = design.center_m, design.size_m / 2
     fig, axes = subplots(2, 2, figsize=(11, 6.2), layout="constrained")
     for ax, j, name in ((axes[0, 0], 1, "y"), (axes[1, 0], 2, "z")):
@@ -34,8 +34,8 @@ def figure_mission_run(result, design, path: Path | None, run: int = 0):
         ax.set_title(("from above (x-y)" if j == 1 else "from the side (x-z, z down)") + ", not to scale")
     axes[1, 0].invert_yaxis()
     axes[1, 0].set_xlabel("x (m), body frame")
-    t = tr["t"]
-    hook_z = uav[:, 2] - tr["hook_half_m"]
+    t = tr.t_s
+    hook_z = uav[:, 2] - tr.hook_half_height_m
     for ax, j, truth, name in ((axes[0, 1], 1, uav[:, 1], "y"), (axes[1, 1], 2, hook_z, "z")):
         ax.plot(t, truth, "k-", lw=1, label="UAV hook (true, right panels)")
         ax.plot(t, pred[:, j], "g--", lw=0.8, label="predicted crossing")
@@ -108,14 +108,9 @@ def mission_summary(res, design, scenario, runs: int, seed: int, success_vs_gust
 def write_mission(summary: dict, res, one, design, out: Path) -> dict[str, Path]:
     """mission.json, mission_runs.csv (one row per run), the figure of run 0 (``one``: a recorded
     run) and, with a success-vs-gust study in ``summary``, its figure."""
-    import pandas as pd
     out = Path(out)
     write_json(out / "mission.json", summary)
-    write_csv(pd.DataFrame({"run": np.arange(summary["runs"]), "seed": res.seeds.astype(np.uint64),
-                            "outcome": res.outcome, "miss_lateral_m": res.miss_lateral_m,
-                            "miss_vertical_m": res.miss_vertical_m, "capture_time_s": res.capture_time_s,
-                            "detections": res.detections}),
-              out / "mission_runs.csv", float_format="%.9g")
+    write_csv(res.to_frame(), out / "mission_runs.csv", float_format="%.9g")
     figure_mission_run(one, design, out / "figure_mission_run.png")
     files = {"mission": out / "mission.json", "mission_runs": out / "mission_runs.csv",
              "figure_mission_run": out / "figure_mission_run.png"}
