@@ -7,7 +7,7 @@ from pathlib import Path
 
 import aircdpr
 
-GROUND = {"params", "newton", "csmath", "paper_values", "decision", "files"}
+GROUND = {"params", "newton", "csmath", "paper_values", "decision", "files", "progress"}
 KERNELS = {"cable", "rod", "statics"}
 ANALYSES = {"cable_study", "workspace", "reference", "design", "optimizers", "mission", "sweep"}
 MAIN_JOB = {"paper"}  # runs the analyses and hands their results to the output wing

@@ -415,7 +415,7 @@ def map_cmd(
     grid = workspace_grid(params)
     with staged_output(out) as stage:
         with _progress(len(levels), "maps") as bar:
-            results = workspace_map(params, levels, compensated=compensated, grid=grid, progress=bar.update)
+            results = workspace_map(params, levels, compensated=compensated, grid=grid, progress=bar)
         files = write_maps(params, results, stage, reference_sweep(params, maps=results), rod_load_curves(params))
     bad = sum(int((~r.valid).sum()) for r in results)
     typer.echo(f"{grid.shape[0]} points x {len(levels)} CTLL levels, {bad} failed points")
@@ -455,7 +455,7 @@ def optimize_cmd(
     kw = {} if generations is None or method == "exhaustive" else {"generations": generations}
     with _progress(len(levels), "design database") as bar:
         run = optimize(params, "exhaustive", ctll_levels=levels, cache_dir=cache_dir, use_cache=not no_cache,
-                       progress=bar.update)
+                       progress=bar)
     db, obj, ex = run.database, run.objective, run.result
     res = ex if method == "exhaustive" else minimize(db, obj, method, seed=seed, **kw)
     if not res.success:
@@ -464,7 +464,7 @@ def optimize_cmd(
     rows = None
     if sensitivity:
         with _progress(9, "sensitivity") as bar:
-            rows = sensitivity_rows(params, levels, cache_dir=cache_dir, use_cache=not no_cache, progress=bar.update,
+            rows = sensitivity_rows(params, levels, cache_dir=cache_dir, use_cache=not no_cache, progress=bar,
                                     database=db)
     with staged_output(out) as stage:
         files = write_optimum(res, db, obj, stage, rows, ex)
@@ -474,32 +474,47 @@ def optimize_cmd(
         typer.echo(f"{key:>10s}: {out / path.name}")
 
 
-class _LineProgress:
-    """Plain progress lines for logs (stderr is not a terminal)."""
+class _Progress:
+    """The CLI's ``progress.Progress``: a tqdm bar on a terminal, else plain lines for logs (at most
+    one per 2 s, and the last). ``note()``: extra text for each line (counts the analysis keeps
+    elsewhere). Closes itself once ``total`` is reached (a report step needs no ``with``)."""
 
-    def __init__(self, total: int, desc: str):
-        self.total, self.desc, self.n, self.t0, self.last = total, desc, 0, time.perf_counter(), -1.0
+    def __init__(self, total: int, desc: str, note=None):
+        self.total, self.desc, self.note, self.n = total, desc, note, 0
+        self.t0, self.last = time.perf_counter(), -1.0
+        self.bar = None
+        if sys.stderr.isatty():
+            from tqdm import tqdm
+            self.bar = tqdm(total=total, desc=desc, file=sys.stderr, mininterval=0.2)
 
-    def update(self, n: int = 1) -> None:
-        self.n += n
+    def __call__(self, done: int = 1) -> None:
+        self.n += done
+        note = self.note() if self.note is not None else ""
+        if self.bar is not None:
+            if note:
+                self.bar.set_postfix_str(note, refresh=False)
+            self.bar.update(done)
+            if self.n >= self.total:
+                self.bar.close()
+            return
         now = time.perf_counter() - self.t0
         if self.n >= self.total or now - self.last >= 2.0:
             self.last = now
-            print(f"[{self.desc}] {self.n}/{self.total} ({now:.1f} s)", file=sys.stderr, flush=True)
+            print(f"[{self.desc}] {self.n}/{self.total} ({now:.1f} s){', ' + note if note else ''}", file=sys.stderr,
+                  flush=True)
 
     def __enter__(self):
         return self
 
     def __exit__(self, *exc):
+        if self.bar is not None:
+            self.bar.close()
         return False
 
 
-def _progress(total: int, desc: str):
+def _progress(total: int, desc: str, note=None) -> _Progress:
     """A tqdm bar on a terminal, plain lines in a log."""
-    if sys.stderr.isatty():
-        from tqdm import tqdm
-        return tqdm(total=total, desc=desc, file=sys.stderr, mininterval=0.2)
-    return _LineProgress(total, desc)
+    return _Progress(total, desc, note)
 
 
 @app.command("report", short_help="The whole paper into DIR/report.html.")
@@ -525,19 +540,8 @@ def report_cmd(
         source += " with --set " + " ".join(set_)
     steps = ReportSteps(ctll_levels_N=levels, ga_seed=seed, nsga2_seed=seed, sensitivity=sensitivity,
                         cache_dir=cache_dir, use_cache=not no_cache)
-    bars: dict = {}
-
-    def progress(name, done, total):
-        if name not in bars:
-            bars[name] = _progress(total, name)
-            bars[name].__enter__()
-        bar = bars[name]
-        bar.update(done - bar.n)
-        if done >= total:
-            bar.__exit__(None, None, None)
-
     with staged_output(out) as stage:
-        run_report(params, stage, steps, progress=progress, source=source)
+        run_report(params, stage, steps, progress=lambda name, total: _progress(total, name), source=source)
     typer.echo(f"report: {out / 'report.html'} ({steps.timings['total']:.1f} s)")
 
 
@@ -629,7 +633,7 @@ def mission_cmd(
             raise  # the preset's own design: not the user's option
         raise UserError(f"{'--design' if custom is not None else '--ctll'}: {exc}") from None
     with _progress(runs, "missions") as bar:
-        res = ms.monte_carlo(d, scenario, runs, seed, progress=bar.update)
+        res = ms.monte_carlo(d, scenario, runs, seed, progress=bar)
     one = ms.simulate_runs(d, scenario, res.seeds[:1], record=True)
     gust_rows = None
     if gust_study:
@@ -639,7 +643,7 @@ def mission_cmd(
                    for label in ("initial", "optimal")}
         designs.setdefault(d.label, d)
         with _progress(len(gusts) * len(designs), "success vs gust") as bar:
-            gust_rows = ms.success_vs_gust(designs, scenario, sweep_runs, seed, gusts, progress=bar.update)
+            gust_rows = ms.success_vs_gust(designs, scenario, sweep_runs, seed, gusts, progress=bar)
     summary = mission_summary(res, d, scenario, runs, seed, gust_rows)
     counts = summary["outcomes"]
     with staged_output(out) as stage:
@@ -681,18 +685,19 @@ def sweep_cmd(
     spec = sw.load_sweep(file)
     _writable_dir(out, "--out")
     typer.echo(f"{len(spec.cases)} cases over {', '.join(f'{k} ({len(v)})' for k, v in spec.axes.items())}")
-    t0 = time.perf_counter()
+    t0, counts = time.perf_counter(), {}
 
-    def progress(s):
-        eta = s["eta_s"]
-        print(f"[sweep] {s['done']}/{s['total']} cases, {s['failed']} failed, "
-              f"{time.perf_counter() - t0:.0f} s elapsed, ~{eta:.0f} s left", file=sys.stderr, flush=True)
+    def note() -> str:  # the sweep's counts, kept up to date by run_sweep
+        n = counts.get("computed", 0)
+        left = counts.get("total", 0) - counts.get("skipped", 0) - n - counts.get("unfinished", 0)
+        return f"{counts.get('failed', 0)} failed" + (f", ~{left * (time.perf_counter() - t0) / n:.0f} s left" if n else "")
 
     with warnings.catch_warnings(record=True) as caught:  # discarded case files: one line each
         warnings.simplefilter("always", sw.CacheWarning)
         try:
-            stats = sw.run_sweep(spec, out, scheduler=scheduler, workers=workers, progress=progress,
-                                 retry_failed=retry_failed)
+            with _progress(len(spec.cases), "sweep", note) as bar:
+                stats = sw.run_sweep(spec, out, scheduler=scheduler, workers=workers, progress=bar, stats=counts,
+                                     retry_failed=retry_failed)
         except sw.SchedulerError as exc:
             print(f"aircdpr: error: {exc}", file=sys.stderr)
             raise typer.Exit(1) from None

@@ -31,6 +31,7 @@ import numpy as np
 from . import __version__
 from .files import atomic_write
 from .params import Params
+from .progress import Progress
 from .statics import robot_model
 from .workspace import (evaluate_points, interception_centers, interception_metrics, interception_space,
                         workspace_grid)
@@ -172,13 +173,13 @@ def _load_database(path: Path, key: str, levels: np.ndarray) -> DesignDatabase |
 
 
 def design_database(params: Params, ctll_levels=None, cache_dir: Path | str | None = None,
-                    use_cache: bool = True, progress=None, maps=None) -> DesignDatabase:
+                    use_cache: bool = True, progress: Progress | None = None, maps=None) -> DesignDatabase:
     """Build (or load from the cache) the design database from the workspace maps.
 
     One map per CTLL level (all 1368 grid points at once); E and P of a centre are the means over
     its 24 points. Cached as ``<cache_dir>/designdb-<key>.npz`` with a checksum of its arrays,
     written atomically; a cache file that cannot be read or verified is discarded (CacheWarning)
-    and recomputed.
+    and recomputed. ``progress(1)`` after each CTLL level (all of them at once from the cache).
     """
     params.require("robot", "rod_fit", "workspace", "analysis")
     levels = np.asarray(params.analysis.ctll_levels_N if ctll_levels is None else ctll_levels, float)

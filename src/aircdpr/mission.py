@@ -38,6 +38,7 @@ import numpy as np
 from scipy.interpolate import RegularGridInterpolator
 
 from .params import MissionParams, Params
+from .progress import Progress
 from .workspace import evaluate_points
 
 __all__ = ["OUTCOMES", "RecoveryDesign", "recovery_design", "Scenario", "scenario_from_params",
@@ -404,8 +405,9 @@ def simulate_runs(design: RecoveryDesign, scenario: Scenario, seeds: np.ndarray,
 
 
 def monte_carlo(design: RecoveryDesign, scenario: Scenario, runs: int, seed: int,
-                batch_size: int = 1000, progress=None) -> MissionResult:
-    """``runs`` missions with per-run seeds from SeedSequence(seed).spawn(runs), in batches."""
+                batch_size: int = 1000, progress: Progress | None = None) -> MissionResult:
+    """``runs`` missions with per-run seeds from SeedSequence(seed).spawn(runs), in batches
+    (``progress(n)`` after each batch of n runs)."""
     seeds = run_seeds(seed, runs)
     parts = []
     for lo in range(0, runs, batch_size):
@@ -418,7 +420,7 @@ def monte_carlo(design: RecoveryDesign, scenario: Scenario, runs: int, seed: int
 
 
 def success_vs_gust(designs, scenario: Scenario, runs: int, seed: int,
-                    gusts_m=DEFAULT_GUSTS_M, progress=None) -> list[dict]:
+                    gusts_m=DEFAULT_GUSTS_M, progress: Progress | None = None) -> list[dict]:
     """Capture success against turbulence: ``runs`` missions per design and gust RMS [m].
 
     ``designs``: {label: RecoveryDesign}. Every (design, gust) cell flies the same per-run seeds

@@ -23,6 +23,7 @@ from . import design
 from .decision import pareto_mask, topsis
 from .design import Design, DesignDatabase, Objective, objective_table
 from .params import Params
+from .progress import Progress
 
 __all__ = ["DesignResult", "Optimization", "METHODS", "minimize", "optimize", "exhaustive", "genetic",
            "nsga2", "sensitivity"]
@@ -313,7 +314,7 @@ class Optimization:
 
 
 def optimize(params: Params, method: str = "exhaustive", seed: int = 0, ctll_levels=None, cache_dir=None,
-             use_cache: bool = True, progress=None, maps=None, **options) -> Optimization:
+             use_cache: bool = True, progress: Progress | None = None, maps=None, **options) -> Optimization:
     """The whole chain: build or load the design database (``design.design_database``, with its
     cache, ``progress`` and ``maps``), the objective, then ``minimize(database, objective, method)``."""
     if method not in METHODS:  # before the database, which takes seconds
@@ -325,7 +326,7 @@ def optimize(params: Params, method: str = "exhaustive", seed: int = 0, ctll_lev
 
 
 def sensitivity(params: Params, ctll_levels=None, cache_dir=None, use_cache: bool = True,
-                rel: float = 0.10, progress=None, database: DesignDatabase | None = None) -> list[dict]:
+                rel: float = 0.10, progress: Progress | None = None, database: DesignDatabase | None = None) -> list[dict]:
     """How the exhaustive optimum moves when |PB| or each weight changes by +-rel.
 
     The baseline and the six weight cases share one design database (the weights do not change

@@ -26,6 +26,7 @@ from .output.design import write_optimum
 from .output.html import render_html
 from .output.maps import write_maps
 from .params import Params, load_params
+from .progress import Progress, ProgressSteps
 from .reference import reference_sweep
 from .statics import robot_model
 from .workspace import evaluate_points, interception_space, rod_load_curves, workspace_grid, workspace_map
@@ -90,18 +91,19 @@ class ReportSteps:
     timings: dict = field(default_factory=dict)
 
 
-def _progress_noop(*_a, **_k):
-    return None
+def _no_progress(_name: str, _total: int) -> Progress:
+    return lambda _done=1: None
 
 
-def run_report(params: Params, out: Path, steps: ReportSteps | None = None, progress=None,
+def run_report(params: Params, out: Path, steps: ReportSteps | None = None, progress: ProgressSteps | None = None,
                source: str = "preset 'paper'") -> Path:
     """Run every step and write ``out/report.html`` plus all files. Returns the HTML path.
 
-    ``progress(step_name, done, total)`` is called as steps advance.
+    ``progress(step_name, total)`` is asked for each step's ``Progress`` as the step starts, which
+    is then advanced to ``total`` (1, or one per CTLL level for the maps).
     """
     steps = steps or ReportSteps()
-    progress = progress or _progress_noop
+    progress = progress or _no_progress
     params.require("robot", "rod_fit", "workspace", "analysis", "design")
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
@@ -112,10 +114,10 @@ def run_report(params: Params, out: Path, steps: ReportSteps | None = None, prog
 
     def step(name, fn):
         t0 = time.perf_counter()
-        progress(name, 0, 1)
+        bar = progress(name, 1)
         r = fn()
         timings[name] = time.perf_counter() - t0
-        progress(name, 1, 1)
+        bar(1)
         return r
 
     cable_params = params if params.cable_test is not None else load_params("paper-cable-test")
@@ -123,15 +125,8 @@ def run_report(params: Params, out: Path, steps: ReportSteps | None = None, prog
 
     grid = workspace_grid(p)
     robot = robot_model(p)
-    maps = []
-
-    def run_maps():
-        for i, c in enumerate(levels):
-            maps.extend(workspace_map(p, [c], grid=grid, robot=robot))
-            progress("maps", i + 1, len(levels))
-        return maps
     t0 = time.perf_counter()
-    run_maps()
+    maps = workspace_map(p, levels, grid=grid, robot=robot, progress=progress("maps", len(levels)))
     timings["maps (Figures 12, 15)"] = time.perf_counter() - t0
     sweep = step("reference points (Figure 13)", lambda: reference_sweep(p, maps=maps))
     # also reference_points.csv (plateau at 3/5/7 %, levelled_off, plateau_note)
@@ -163,9 +158,9 @@ def run_report(params: Params, out: Path, steps: ReportSteps | None = None, prog
             "cable_study_parameters": "the run's own [cable_test] section" if params.cable_test is not None
             else "preset 'paper-cable-test' (the Section 4.1 cable; the design's parameters have no [cable_test])"}
     write_json(out / "run.json", meta)
-    progress("HTML", 0, 1)
+    bar = progress("HTML", 1)
     path = render_html(out, p)
-    progress("HTML", 1, 1)
+    bar(1)
     return path
 
 

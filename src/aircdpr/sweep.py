@@ -51,6 +51,7 @@ from . import __version__
 from .design import MODEL_VERSION, CacheWarning, Design, check_weights
 from .files import atomic_write
 from .params import ParameterError, Params, load_params, read_toml
+from .progress import Progress
 
 __all__ = ["SweepSpec", "load_sweep", "isa_density", "case_params", "case_identity", "evaluate_case",
            "run_sweep", "run_serial", "collect", "EXAMPLE", "SweepError", "SchedulerError", "MAX_CASES"]
@@ -476,9 +477,9 @@ def _connect(address: str | None, workers: int, connect_timeout_s: float):
 
 
 def run_sweep(spec: SweepSpec, out: Path, client=None, scheduler: str | None = None, workers: int = 2,
-              progress: Callable[[dict], None] | None = None, on_result: Callable[[int, dict], None] | None = None,
+              progress: Progress | None = None, on_result: Callable[[int, dict], None] | None = None,
               retries: int = 3, retry_failed: bool = False, window: int | None = None,
-              evaluate: Callable = evaluate_case, connect_timeout_s: float = 10.0) -> dict:
+              evaluate: Callable = evaluate_case, connect_timeout_s: float = 10.0, stats: dict | None = None) -> dict:
     """Run the cases of ``spec`` not yet done on Dask, writing each record as it completes.
 
     ``client``: an existing ``distributed.Client``; else ``scheduler`` (or $DASK_SCHEDULER_ADDRESS)
@@ -487,7 +488,9 @@ def run_sweep(spec: SweepSpec, out: Path, client=None, scheduler: str | None = N
     flight (default 4 per worker thread, at least 8). ``evaluate(params, compute) -> dict`` is the
     case function (a test hook; its name is part of every record, so records never mix).
 
-    Returns counts {total, skipped, computed, failed, unfinished, seconds}; ``unfinished`` cases
+    ``progress(n)``: n more cases done (the skipped ones at once, first, then one per computed case).
+    Returns counts {total, skipped, computed, failed, unfinished, seconds}, kept up to date as cases
+    finish in ``stats`` if given (a progress display reads them); ``unfinished`` cases
     met an infrastructure failure and are retried by the next run. Raises SchedulerError when the
     scheduler cannot be reached, or is lost mid-run (``stats`` on the exception: what was kept).
     """
@@ -504,8 +507,8 @@ def run_sweep(spec: SweepSpec, out: Path, client=None, scheduler: str | None = N
         rec = _read_case(_case_path(out, c), ident, name, c)
         if rec is None or (retry_failed and rec["status"] != "ok"):
             todo.append(i)
-    stats = {"total": len(spec.cases), "skipped": len(spec.cases) - len(todo), "computed": 0, "failed": 0,
-             "unfinished": 0}
+    stats = {} if stats is None else stats
+    stats.update(total=len(spec.cases), skipped=len(spec.cases) - len(todo), computed=0, failed=0, unfinished=0)
     t0 = time.perf_counter()
     if not todo:
         stats["seconds"] = 0.0
@@ -518,6 +521,8 @@ def run_sweep(spec: SweepSpec, out: Path, client=None, scheduler: str | None = N
             client, own_cluster = _connect(address, workers, connect_timeout_s)
         try:
             (out / "cases").mkdir(parents=True, exist_ok=True)  # only once there is a scheduler
+            if progress is not None and stats["skipped"]:
+                progress(stats["skipped"])
             threads = sum(client.nthreads().values()) or workers
             width = window or max(8, 4 * threads)
             pending = iter(todo)
@@ -553,13 +558,10 @@ def run_sweep(spec: SweepSpec, out: Path, client=None, scheduler: str | None = N
                     stats["failed"] += rec["status"] != "ok"
                     if on_result is not None:
                         on_result(i, rec)
+                    if progress is not None:
+                        progress(1)
                 else:
                     stats["unfinished"] += 1
-                if progress is not None:
-                    n, dt = stats["computed"], time.perf_counter() - t0
-                    left = len(todo) - n - stats["unfinished"]
-                    progress({"done": n + stats["skipped"], "total": stats["total"], "failed": stats["failed"],
-                              "unfinished": stats["unfinished"], "eta_s": left * dt / n if n else float("nan")})
                 submit_next()
         finally:
             with contextlib.suppress(Exception):

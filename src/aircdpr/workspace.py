@@ -206,7 +206,7 @@ def evaluate_points(P: np.ndarray, ctll: float, params: Params, compensated: boo
 def workspace_map(params: Params, ctll_levels, compensated: bool = False, grid: np.ndarray | None = None,
                   kinematics: str | None = None, progress=None, robot: RobotModel | None = None) -> list[PointResult]:
     """Error and power at every workspace grid point for each CTLL level [N] (``robot``: the
-    model of ``params`` if already built)."""
+    model of ``params`` if already built; ``progress``: a ``progress.Progress``, 1 per level)."""
     grid = workspace_grid(params) if grid is None else grid
     robot = robot_model(params) if robot is None else robot
     out = []
