@@ -326,7 +326,10 @@ def test_failed_case_recorded_and_retried_only_on_request(tmp_path, inproc):
     rec = collect(spec, tmp_path / "o", evaluate=_flaky)[0][0]
     assert rec["status"] == "error" and "infeasible" in rec["error"]
     assert run_sweep(spec, tmp_path / "o", client=inproc, evaluate=_flaky)["skipped"] == 1
-    assert run_sweep(spec, tmp_path / "o", client=inproc, evaluate=_flaky, retry_failed=True)["computed"] == 1
+    done, counts = [], {}  # progress(1) per finished case; the counts kept up to date in ``stats``
+    assert run_sweep(spec, tmp_path / "o", client=inproc, evaluate=_flaky, retry_failed=True, progress=done.append,
+                     stats=counts)["computed"] == 1
+    assert done == [1] and (counts["computed"], counts["failed"], counts["total"]) == (1, 1, 1)
     # a record of another case function never counts for this one
     assert run_sweep(spec, tmp_path / "o", client=inproc)["computed"] == 1
 
