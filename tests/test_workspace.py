@@ -8,7 +8,8 @@ import xarray as xr
 from aircdpr.cli import main
 from aircdpr.reference import reference_sweep
 from aircdpr.workspace import (cable_speeds, evaluate_points, in_workspace, interception_centers,
-                               interception_metrics, interception_space, workspace_grid, workspace_map)
+                               interception_metrics, interception_space, workspace_grid, workspace_map,
+                               WorkspaceMap)
 
 
 @pytest.fixture(scope="module")
@@ -146,6 +147,10 @@ def test_forward_failures_are_flagged_through_the_map_files(paper, grid, tmp_pat
     write_maps(paper, results, tmp_path, reference_sweep(paper, maps=results), rod_load_curves(paper))
     df, bad = _check_failures_in_map_csv(tmp_path, "forced failure")
     np.testing.assert_array_equal(bad.to_numpy(), df.x_m.to_numpy() > 3.0)
+    # the map's one-line summary counts the same failures the file flags
+    n = int((grid[:, 0] > 3.0).sum())
+    assert 0 < n < grid.shape[0] and not results.success
+    assert results.reason == f"{n} of {grid.shape[0]} points failed: forced failure (test) ({n})"
 
 
 def test_error_falls_and_power_rises_with_ctll(paper, grid):
@@ -254,3 +259,23 @@ def test_map_point_json_and_refusals(capsys):
     assert "outside the workspace" in capsys.readouterr().err
     assert main(["map", "--point", "0,0,4", "--ctll", "-5"]) == 2
     assert "--ctll" in capsys.readouterr().err
+
+
+def test_workspace_map_is_a_sequence_and_its_tables(paper, grid):
+    """WorkspaceMap: the per-level results in order, a frame of one row per point and level whose
+    values are the results' own, a Dataset over (ctll, point), success where nothing failed."""
+    levels = [0.0, 1000.0]
+    wmap = workspace_map(paper, levels, grid=grid)
+    assert len(wmap) == 2 and [r.ctll_N for r in wmap] == levels and wmap[1] is wmap.results[1]
+    assert wmap.ctll_levels_N == (0.0, 1000.0) and wmap.kinematics == paper.analysis.power_kinematics
+    assert wmap.success and wmap.reason == "" and not wmap.compensated
+    df = wmap.to_frame()
+    assert list(df.columns) == ["x_m", "y_m", "z_m", "ctll_N", "error_m", "power_W", "tA1_N", "tA2_N", "tA3_N",
+                                "tA4_N", "converged", "reason"]
+    assert len(df) == 2 * grid.shape[0]
+    np.testing.assert_array_equal(df.error_m.to_numpy()[grid.shape[0]:], wmap[1].error_m)
+    ds = wmap.to_xarray()
+    assert ds.error.shape == (2, grid.shape[0]) and ds.t_A.shape == (2, grid.shape[0], 4)
+    np.testing.assert_array_equal(ds.power.values[0], wmap[0].power_W)
+    with pytest.raises(ValueError, match="inverse mode"):
+        WorkspaceMap.of([wmap[0], evaluate_points(grid, 500.0, paper, compensated=True)], paper)

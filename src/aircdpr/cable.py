@@ -343,6 +343,17 @@ class CableProfile:
     def tension_magnitude_N(self) -> np.ndarray:
         return np.linalg.norm(self.tension_N, axis=-1)
 
+    @property
+    def success(self) -> np.ndarray:
+        """Per cable: False where the profile is not physical (``over_strength``: the cable breaks)."""
+        over = np.zeros(self.t_A_N.shape[:-1], bool) if self.over_strength is None else np.asarray(self.over_strength)
+        return ~over
+
+    @property
+    def reason(self) -> np.ndarray:
+        """Per cable: why the profile is not physical ('' where it is)."""
+        return np.where(self.success, "", "tension exceeds the breaking strength").astype(object)
+
 
 def cable_profile(t_B: np.ndarray, L0: np.ndarray, l: np.ndarray | int, env: CableEnv,
                   model: Literal["closed", "exact"] = "closed", rtol: float = 1e-10) -> CableProfile:
@@ -686,6 +697,11 @@ class CableSolution:
     iterations: np.ndarray
     residual_m: np.ndarray
     reason: np.ndarray
+
+    @property
+    def success(self) -> np.ndarray:
+        """Per cable: the same as ``converged`` (the one success name of every result; ``reason`` says why not)."""
+        return np.asarray(self.converged, bool)
 
 
 def initial_end_force(chord: np.ndarray, L0: np.ndarray, env: CableEnv) -> np.ndarray:

@@ -33,6 +33,11 @@ class NewtonResult:
     iterations: np.ndarray
     reason: np.ndarray
 
+    @property
+    def success(self) -> np.ndarray:
+        """Per row: the same as ``converged`` (the one success name of every result; ``reason`` says why not)."""
+        return np.asarray(self.converged, bool)
+
 
 def _newton_step(J: np.ndarray, F: np.ndarray) -> np.ndarray:
     with np.errstate(all="ignore"):

@@ -28,7 +28,7 @@ from .output.maps import write_maps
 from .params import Params, load_params
 from .reference import reference_sweep
 from .statics import robot_model
-from .workspace import evaluate_points, interception_space, rod_load_curves, workspace_grid, workspace_map
+from .workspace import WorkspaceMap, evaluate_points, interception_space, rod_load_curves, workspace_grid, workspace_map
 
 __all__ = ["run_report", "ReportSteps", "reproduce_cable", "table4_designs", "pb_fit"]
 
@@ -133,6 +133,7 @@ def run_report(params: Params, out: Path, steps: ReportSteps | None = None, prog
     t0 = time.perf_counter()
     run_maps()
     timings["maps (Figures 12, 15)"] = time.perf_counter() - t0
+    maps = WorkspaceMap.of(maps, p)
     sweep = step("reference points (Figure 13)", lambda: reference_sweep(p, maps=maps))
     # also reference_points.csv (plateau at 3/5/7 %, levelled_off, plateau_note)
     step("map files and Figures 12-15", lambda: write_maps(p, maps, out, sweep, rod_load_curves(p)))

@@ -109,6 +109,11 @@ class TensionDistribution:
     ctll_N: float
     compensated: bool
 
+    @property
+    def success(self) -> np.ndarray:
+        """Per point: the same as ``feasible`` (the one success name of every result; ``reason`` says why not)."""
+        return np.asarray(self.feasible, bool)
+
 
 def _normal_components(M: np.ndarray, ea: np.ndarray, eb: np.ndarray) -> np.ndarray:
     """(M . e_alpha, M . e_beta) (..., 2): the moment components the cables must balance."""
@@ -213,6 +218,11 @@ class ForwardResult:
     residual_Nm: np.ndarray
     reason: np.ndarray
     retries: np.ndarray
+
+    @property
+    def success(self) -> np.ndarray:
+        """Per point: the same as ``converged`` (the one success name of every result; ``reason`` says why not)."""
+        return np.asarray(self.converged, bool)
 
 
 def _residual(x, L, L0, robot: RobotModel, jac: bool):

@@ -13,7 +13,10 @@ turn, averaged over the three directions.
 
 from __future__ import annotations
 
+import hashlib
+import json
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -24,7 +27,7 @@ from .statics import (ForwardResult, RobotModel, TensionDistribution, cable_geom
 
 __all__ = ["workspace_alpha_range_deg", "RodLoadCurves", "rod_load_curves", "workspace_grid", "in_workspace", "interception_offsets", "interception_centers",
            "interception_space", "PointResult", "evaluate_points", "cable_speeds", "drive_power",
-           "workspace_map", "interception_metrics", "reference_points", "ctll_levels_from_step",
+           "workspace_map", "WorkspaceMap", "CABLE_MODEL", "params_sha256", "interception_metrics", "reference_points", "ctll_levels_from_step",
            "MAX_CTLL_LEVELS"]
 
 MAX_CTLL_LEVELS = 301  # one map is ~0.12 s: 301 levels take ~40 s per design database
@@ -167,6 +170,11 @@ class PointResult:
     reason: np.ndarray
     kinematics: str = "exact"  # cable-speed definition of power_W (see cable_speeds)
 
+    @property
+    def success(self) -> np.ndarray:
+        """Per point: the same as ``valid`` (inverse feasible and forward converged; ``reason`` why not)."""
+        return np.asarray(self.valid, bool)
+
     def record(self, i: int) -> dict:
         """Everything computed at point ``i`` (the JSON of ``aircdpr map --point``)."""
         f, inv = self.forward, self.inverse
@@ -203,8 +211,138 @@ def evaluate_points(P: np.ndarray, ctll: float, params: Params, compensated: boo
                        np.where(valid, power, np.nan), valid, reason, kin)
 
 
+CABLE_MODEL = "closed form, Eq. (10): elastic cable with mass and airflow (forward step)"
+
+
+def params_sha256(params: Params) -> str:
+    """SHA-256 of the whole parameter tree (JSON, sorted keys): which parameters a file came from."""
+    text = json.dumps(params.model_dump(mode="json"), sort_keys=True)
+    return hashlib.sha256(text.encode()).hexdigest()
+
+
+@dataclass(frozen=True)
+class WorkspaceMap(Sequence):
+    """Error and power maps of one grid at several CTLL levels, in one inverse mode and power kinematics.
+
+    A sequence of the per-level :class:`PointResult` (``for r in wmap``, ``len``, ``wmap[i]``);
+    ``to_frame()`` is map.csv, ``to_xarray()`` map.nc, ``provenance()`` how they were computed
+    (map.json). ``success`` is True when every point of every level converged, else ``reason`` sums
+    the failures up. Build one with :func:`workspace_map` or :meth:`of` (results of one grid).
+    """
+
+    results: tuple[PointResult, ...]
+    params: Params
+    grid_m: np.ndarray
+    ctll_levels_N: tuple[float, ...]
+    compensated: bool
+    kinematics: str
+
+    @classmethod
+    def of(cls, results, params: Params) -> "WorkspaceMap":
+        """The map of computed results (one grid, inverse mode and power kinematics)."""
+        if isinstance(results, WorkspaceMap):
+            return results
+        results = tuple(results)
+        if not results:
+            raise ValueError("results: no CTLL level")
+        modes = {bool(r.inverse.compensated) for r in results}
+        kins = {r.kinematics for r in results}
+        if len(modes) != 1 or len(kins) != 1:
+            raise ValueError("results: maps of one file must share the inverse mode and the power kinematics")
+        grid = results[0].P_m
+        if any(not np.array_equal(r.P_m, grid) for r in results[1:]):
+            raise ValueError("results: maps of one file must share the grid")
+        return cls(results, params, grid, tuple(float(r.ctll_N) for r in results), modes.pop(), kins.pop())
+
+    def __getitem__(self, i):
+        return self.results[i]
+
+    def __len__(self) -> int:
+        return len(self.results)
+
+    @property
+    def failed_points(self) -> int:
+        return int(sum(int((~r.valid).sum()) for r in self.results))
+
+    @property
+    def success(self) -> bool:
+        return self.failed_points == 0
+
+    @property
+    def reason(self) -> str:
+        """'' on success, else e.g. '12 of 21888 points failed: infeasible: ... (10); ... (2)'."""
+        if self.success:
+            return ""
+        reasons, counts = np.unique(np.concatenate([r.reason[~r.valid] for r in self.results]).astype(str),
+                                    return_counts=True)
+        order = np.argsort(-counts, kind="stable")
+        total = len(self.results) * self.grid_m.shape[0]
+        return (f"{self.failed_points} of {total} points failed: "
+                + "; ".join(f"{reasons[k]} ({counts[k]})" for k in order))
+
+    def provenance(self) -> dict:
+        """How the maps were computed: inverse mode, power kinematics, cable model, levels and the
+        parameters' hash (``map.json``, the attributes of ``map.nc``, the figures' subtitles)."""
+        from . import __version__
+        compensated = self.compensated
+        return {
+            "inverse_mode": "compensated" if compensated else "uncompensated",
+            "inverse_step": ("straight cables, minimum 2-norm tensions >= CTLL balancing the rod loads M_w + M_mg "
+                             "(a load-aware controller)") if compensated else
+                            ("straight cables, minimum 2-norm tensions >= CTLL, rod loads M_w, M_mg left out "
+                             "(the paper's procedure)"),
+            "compensated": compensated,
+            "power_kinematics": self.kinematics,
+            "cable_model": CABLE_MODEL,
+            "ctll_levels_N": list(self.ctll_levels_N),
+            "points": int(self.grid_m.shape[0]),
+            "failed_points": self.failed_points,
+            "preset": self.params.name,
+            "params_sha256": params_sha256(self.params),
+            "aircdpr_version": __version__,
+            "frame": "aircraft body axes, x forward, z down",
+        }
+
+    def to_frame(self):
+        """One row per grid point and CTLL: the columns of ``map.csv`` (tensions NaN where a point failed)."""
+        import pandas as pd
+        rows = []
+        for r in self.results:
+            d = {"x_m": r.P_m[:, 0], "y_m": r.P_m[:, 1], "z_m": r.P_m[:, 2],
+                 "ctll_N": np.full(r.P_m.shape[0], r.ctll_N), "error_m": r.error_m, "power_W": r.power_W}
+            for i in range(4):
+                d[f"tA{i + 1}_N"] = np.where(r.valid, r.forward.t_A_N[:, i], np.nan)
+            d["converged"] = r.valid
+            d["reason"] = r.reason
+            rows.append(pd.DataFrame(d))
+        return pd.concat(rows, ignore_index=True)
+
+    def to_xarray(self):
+        """The maps as an xarray Dataset (dims ctll, point, cable; ``map.nc``), units and provenance
+        in the attributes."""
+        import xarray as xr
+        res, P = self.results, self.grid_m
+        attrs = {"title": "aircdpr error and power maps", "pb_m": self.params.robot.pb_m,
+                 **{k: (int(v) if isinstance(v, bool) else v) for k, v in self.provenance().items()}}  # NetCDF has no bool
+        return xr.Dataset(
+            {
+                "error": (("ctll", "point"), np.stack([r.error_m for r in res]), {"units": "m", "long_name": "end-effector position error |P' - P|"}),
+                "power": (("ctll", "point"), np.stack([r.power_W for r in res]), {"units": "W", "long_name": "cable-drive power, Eq. (13)"}),
+                "t_A": (("ctll", "point", "cable"), np.stack([np.where(r.valid[:, None], r.forward.t_A_N, np.nan) for r in res]), {"units": "N", "long_name": "drive-end cable tension"}),
+                "tau": (("ctll", "point", "cable"), np.stack([r.inverse.tau_N for r in res]), {"units": "N", "long_name": "inverse-step (straight-cable) tension"}),
+                "converged": (("ctll", "point"), np.stack([r.valid for r in res]).astype(np.int8), {"long_name": "1 if inverse feasible and forward converged"}),
+                "iterations": (("ctll", "point"), np.stack([r.forward.iterations for r in res]), {"long_name": "forward Newton iterations"}),
+                "reason": (("ctll", "point"), np.stack([r.reason.astype(str) for r in res]), {"long_name": "why a point failed ('' if it did not)"}),
+            },
+            coords={"ctll": ("ctll", [r.ctll_N for r in res], {"units": "N", "long_name": "cable tension lower limit"}),
+                    "x": ("point", P[:, 0], {"units": "m"}), "y": ("point", P[:, 1], {"units": "m"}),
+                    "z": ("point", P[:, 2], {"units": "m"}), "cable": ("cable", [1, 2, 3, 4])},
+            attrs=attrs,
+        )
+
+
 def workspace_map(params: Params, ctll_levels, compensated: bool = False, grid: np.ndarray | None = None,
-                  kinematics: str | None = None, progress=None, robot: RobotModel | None = None) -> list[PointResult]:
+                  kinematics: str | None = None, progress=None, robot: RobotModel | None = None) -> WorkspaceMap:
     """Error and power at every workspace grid point for each CTLL level [N] (``robot``: the
     model of ``params`` if already built)."""
     grid = workspace_grid(params) if grid is None else grid
@@ -215,7 +353,7 @@ def workspace_map(params: Params, ctll_levels, compensated: bool = False, grid: 
                                    robot=robot))
         if progress is not None:
             progress(1)
-    return out
+    return WorkspaceMap.of(out, params)
 
 
 def interception_metrics(result: PointResult, centers: np.ndarray, params: Params):

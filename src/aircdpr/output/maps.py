@@ -3,8 +3,6 @@ Figures 12-15. Handed computed maps, the reference sweep and the rod-load curves
 
 from __future__ import annotations
 
-import hashlib
-import json
 from pathlib import Path
 
 import numpy as np
@@ -15,91 +13,14 @@ from ..params import Params
 from ..reference import PLATEAU_FRACTION, PLATEAU_FRACTIONS, PLATEAU_RULE
 from .figures import finish, new_figure, styled, subplots
 
-__all__ = ["map_frame", "CABLE_MODEL", "params_sha256", "map_provenance", "map_dataset", "figure_map",
+__all__ = ["figure_map",
            "reference_frame", "figure13", "figure14", "write_maps"]
 
-
-
-def map_frame(results, params: Params):
-    """One row per grid point and CTLL: the columns of ``map.csv``."""
-    import pandas as pd
-    rows = []
-    for r in results:
-        d = {"x_m": r.P_m[:, 0], "y_m": r.P_m[:, 1], "z_m": r.P_m[:, 2],
-             "ctll_N": np.full(r.P_m.shape[0], r.ctll_N), "error_m": r.error_m, "power_W": r.power_W}
-        for i in range(4):
-            d[f"tA{i + 1}_N"] = np.where(r.valid, r.forward.t_A_N[:, i], np.nan)
-        d["converged"] = r.valid
-        d["reason"] = r.reason
-        rows.append(pd.DataFrame(d))
-    return pd.concat(rows, ignore_index=True)
-
-
-CABLE_MODEL = "closed form, Eq. (10): elastic cable with mass and airflow (forward step)"
-
-
-def params_sha256(params: Params) -> str:
-    """SHA-256 of the whole parameter tree (JSON, sorted keys): which parameters a file came from."""
-    text = json.dumps(params.model_dump(mode="json"), sort_keys=True)
-    return hashlib.sha256(text.encode()).hexdigest()
-
-
-def map_provenance(results, params: Params) -> dict:
-    """How a set of maps was computed: inverse mode, power kinematics, cable model, levels and
-    the parameters' hash (``map.json``, the attributes of ``map.nc``, the figures' subtitles)."""
-    from .. import __version__
-    modes = {bool(r.inverse.compensated) for r in results}
-    kins = {r.kinematics for r in results}
-    if len(modes) != 1 or len(kins) != 1:
-        raise ValueError("results: maps of one file must share the inverse mode and the power kinematics")
-    compensated, kin = modes.pop(), kins.pop()
-    return {
-        "inverse_mode": "compensated" if compensated else "uncompensated",
-        "inverse_step": ("straight cables, minimum 2-norm tensions >= CTLL balancing the rod loads M_w + M_mg "
-                         "(a load-aware controller)") if compensated else
-                        ("straight cables, minimum 2-norm tensions >= CTLL, rod loads M_w, M_mg left out "
-                         "(the paper's procedure)"),
-        "compensated": compensated,
-        "power_kinematics": kin,
-        "cable_model": CABLE_MODEL,
-        "ctll_levels_N": [float(r.ctll_N) for r in results],
-        "points": int(results[0].P_m.shape[0]),
-        "failed_points": int(sum(int((~r.valid).sum()) for r in results)),
-        "preset": params.name,
-        "params_sha256": params_sha256(params),
-        "aircdpr_version": __version__,
-        "frame": "aircraft body axes, x forward, z down",
-    }
 
 
 def _mode_line(prov: dict) -> str:
     return (f"inverse step {prov['inverse_mode']}, power kinematics {prov['power_kinematics']}, "
             f"params {prov['params_sha256'][:12]}")
-
-
-def map_dataset(results, params: Params):
-    """The maps as an xarray Dataset (dims ctll, point), units and provenance in the attributes."""
-    import xarray as xr
-    P = results[0].P_m
-    prov = map_provenance(results, params)
-    attrs = {"title": "aircdpr error and power maps", "pb_m": params.robot.pb_m,
-             **{k: (int(v) if isinstance(v, bool) else v) for k, v in prov.items()}}  # NetCDF has no bool
-    ds = xr.Dataset(
-        {
-            "error": (("ctll", "point"), np.stack([r.error_m for r in results]), {"units": "m", "long_name": "end-effector position error |P' - P|"}),
-            "power": (("ctll", "point"), np.stack([r.power_W for r in results]), {"units": "W", "long_name": "cable-drive power, Eq. (13)"}),
-            "t_A": (("ctll", "point", "cable"), np.stack([np.where(r.valid[:, None], r.forward.t_A_N, np.nan) for r in results]), {"units": "N", "long_name": "drive-end cable tension"}),
-            "tau": (("ctll", "point", "cable"), np.stack([r.inverse.tau_N for r in results]), {"units": "N", "long_name": "inverse-step (straight-cable) tension"}),
-            "converged": (("ctll", "point"), np.stack([r.valid for r in results]).astype(np.int8), {"long_name": "1 if inverse feasible and forward converged"}),
-            "iterations": (("ctll", "point"), np.stack([r.forward.iterations for r in results]), {"long_name": "forward Newton iterations"}),
-            "reason": (("ctll", "point"), np.stack([r.reason.astype(str) for r in results]), {"long_name": "why a point failed ('' if it did not)"}),
-        },
-        coords={"ctll": ("ctll", [r.ctll_N for r in results], {"units": "N", "long_name": "cable tension lower limit"}),
-                "x": ("point", P[:, 0], {"units": "m"}), "y": ("point", P[:, 1], {"units": "m"}),
-                "z": ("point", P[:, 2], {"units": "m"}), "cable": ("cable", [1, 2, 3, 4])},
-        attrs=attrs,
-    )
-    return ds
 
 
 def _pick_levels(results, wanted=(0.0, 500.0, 1000.0, 1500.0)):
@@ -255,14 +176,19 @@ def figure14(curves, path: Path | None):
 def write_maps(params: Params, results, out: Path, sweep: dict, rod_curves) -> dict[str, Path]:
     """map.csv, map.json, map.nc, reference_points.csv and Figures 12-15 for computed maps.
 
+    ``results``: a :class:`aircdpr.workspace.WorkspaceMap`; its ``to_frame()``, ``to_xarray()``
+    and ``provenance()`` are written as they are.
+
     ``sweep`` (Figure 13, reference_points.csv) is :func:`aircdpr.reference.reference_sweep` with
     ``maps=results``: it must match the maps' levels, inverse mode and power kinematics.
     ``rod_curves`` (Figure 14) is :func:`aircdpr.workspace.rod_load_curves`. map.json records how
-    every file was computed (:func:`map_provenance`) and the whole parameter tree.
+    every file was computed (``results.provenance()``) and the whole parameter tree.
     """
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    prov = map_provenance(results, params)
+    if not hasattr(results, "to_frame"):
+        raise TypeError("results: expected a WorkspaceMap (aircdpr.workspace.workspace_map)")
+    prov = results.provenance()
     d = next(iter(sweep.values()))
     if (not np.array_equal(np.asarray(d["ctll_N"], float), np.array(prov["ctll_levels_N"]))
             or bool(d["compensated"]) != prov["compensated"] or d["kinematics"] != prov["power_kinematics"]):
@@ -271,8 +197,8 @@ def write_maps(params: Params, results, out: Path, sweep: dict, rod_curves) -> d
     names = {"map_csv": "map.csv", "map_json": "map.json", "map_nc": "map.nc",
              "reference_points": "reference_points.csv", "figure12": "figure12.png",
              "figure13": "figure13.png", "figure14": "figure14.png", "figure15": "figure15.png"}
-    write_csv(map_frame(results, params), out / "map.csv", float_format="%.9g")
-    save_netcdf(map_dataset(results, params), out / "map.nc")
+    write_csv(results.to_frame(), out / "map.csv", float_format="%.9g")
+    save_netcdf(results.to_xarray(), out / "map.nc")
     write_csv(reference_frame(sweep), out / "reference_points.csv", float_format="%.9g")
     mode = _mode_line(prov)
     figure_map(results, "error_m", out / "figure12.png", "error (m)",
