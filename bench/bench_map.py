@@ -1,5 +1,7 @@
 """Error/power map throughput: one map (1368 points, one CTLL) and all 16 CTLLs 0..1500 N,
-against a per-point scipy.optimize.root loop, plus where the time goes.
+against a per-point scipy.optimize.root loop, plus where the time goes; and the end-to-end
+``aircdpr map`` (files and figures included) for the 16 levels against the plain evaluation of
+the same 16 maps in the same run (issue 12: at most 1.5x), and ``aircdpr map --ctll 500`` alone.
 
 Run: python bench/bench_map.py [--json FILE]
 """
@@ -7,13 +9,17 @@ Run: python bench/bench_map.py [--json FILE]
 from __future__ import annotations
 
 import cProfile
+import contextlib
+import io
 import pstats
+import tempfile
 import time
 
 import numpy as np
 from scipy.optimize import root
 
 from _util import best_of, emit, parse_args
+from aircdpr.cli import main as aircdpr_main
 from aircdpr.params import load_params
 from aircdpr.statics import _residual, robot_model, tension_distribution
 from aircdpr.workspace import evaluate_points, workspace_grid, workspace_map
@@ -40,6 +46,16 @@ def scipy_loop(P, ctll, params):
     return np.array(errs), ref.error_m
 
 
+def cli_map(levels) -> None:
+    """``aircdpr map --ctll ... --out TMP`` in-process, all files and figures written."""
+    argv = ["map", *(a for c in levels for a in ("--ctll", f"{c:g}"))]
+    with tempfile.TemporaryDirectory() as tmp, contextlib.redirect_stdout(io.StringIO()), \
+            contextlib.redirect_stderr(io.StringIO()):
+        status = aircdpr_main([*argv, "--out", f"{tmp}/map"])
+    if status != 0:
+        raise RuntimeError(f"aircdpr {' '.join(argv)}: exit status {status}")
+
+
 def main() -> None:
     args = parse_args()
     p = load_params("paper")
@@ -48,6 +64,14 @@ def main() -> None:
     t_one = best_of(lambda: evaluate_points(grid, 1000.0, p))
     t_one0 = best_of(lambda: evaluate_points(grid, 0.0, p))
     t_all = best_of(lambda: workspace_map(p, p.analysis.ctll_levels_N, grid=grid), repeat=2)
+    levels = [float(c) for c in range(0, 1501, 100)]
+    cli_map([500.0])  # warm-up: matplotlib, xarray, netCDF
+    # interleaved, least of three each: a shared machine's load hits both alike
+    t_cli16 = t_eval16 = np.inf
+    for _ in range(3):
+        t_eval16 = min(t_eval16, best_of(lambda: workspace_map(p, levels, grid=grid), repeat=1))
+        t_cli16 = min(t_cli16, best_of(lambda: cli_map(levels), repeat=1))
+    t_cli1 = best_of(lambda: cli_map([500.0]), repeat=2)
     sub = grid[::20]
     t0 = time.perf_counter()
     e_loop, e_ours = scipy_loop(sub, 1000.0, p)
@@ -59,6 +83,10 @@ def main() -> None:
         "all_16_maps_s": t_all,
         "scipy_root_loop_one_map_s_extrapolated": t_loop,
         "scipy_vs_ours_max_error_difference_m": float(np.nanmax(np.abs(e_loop - e_ours))),
+        "aircdpr_map_16_levels_end_to_end_s": t_cli16,
+        "workspace_map_same_16_levels_s": t_eval16,
+        "end_to_end_vs_evaluation_ratio": t_cli16 / t_eval16,
+        "aircdpr_map_ctll500_end_to_end_s": t_cli1,
     }
     emit(res, args.json, 42)
     print(f"{'speed-up vs per-point loop':>42s}: {t_loop / t_one:.0f}x")
