@@ -11,9 +11,7 @@ import pytest
 import aircdpr
 
 SUFFIXES = ("Result", "Solution", "Distribution", "Map")
-# Mission outcomes are captures and misses, not a solver's success: MissionResult reports its
-# ``outcome`` per run and ``success_rate``.
-EXEMPT = {"MissionResult"}
+EXEMPT: set[str] = set()  # every result class has success and reason (MissionResult: every run ended)
 
 
 def _result_classes():
