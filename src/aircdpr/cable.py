@@ -38,7 +38,7 @@ from scipy.integrate import solve_ivp
 from scipy.integrate._ivp.dop853_coefficients import A as _RK_A, B as _RK_B, N_STAGES as _RK_S  # DOP853's tableau
 
 from .csmath import arcsinh, dot, rsign, rsqrt, sqrt
-from .newton import damped_newton
+from .newton import ConvergedResult, damped_newton
 from .params import Params
 
 __all__ = [
@@ -684,7 +684,7 @@ def exact_cable_ends(t_B: np.ndarray, L0: np.ndarray, env: CableEnv, derivatives
 
 
 @dataclass(frozen=True)
-class CableSolution:
+class CableSolution(ConvergedResult):
     """Result of the inverse cable problem, per cable.
 
     t_B_N (..., 3) end force; t_A_N (...) drive-end tension magnitude; converged (...) bool;
@@ -698,10 +698,6 @@ class CableSolution:
     residual_m: np.ndarray
     reason: np.ndarray
 
-    @property
-    def success(self) -> np.ndarray:
-        """Per cable: the same as ``converged`` (the one success name of every result; ``reason`` says why not)."""
-        return np.asarray(self.converged, bool)
 
 
 def initial_end_force(chord: np.ndarray, L0: np.ndarray, env: CableEnv) -> np.ndarray:

@@ -12,14 +12,23 @@ from typing import Callable
 
 import numpy as np
 
-__all__ = ["NewtonResult", "damped_newton"]
+__all__ = ["ConvergedResult", "NewtonResult", "damped_newton"]
 
 Evaluate = Callable[[np.ndarray, np.ndarray, bool], tuple[np.ndarray, np.ndarray | None]]
 RowTest = Callable[[np.ndarray, np.ndarray], np.ndarray]
 
 
+class ConvergedResult:
+    """Mixin of the solver results: ``success`` (the one success name of every result of the package;
+    ``reason`` says why not) is the per-row ``converged`` flag."""
+
+    @property
+    def success(self) -> np.ndarray:
+        return np.asarray(self.converged, bool)
+
+
 @dataclass(frozen=True)
-class NewtonResult:
+class NewtonResult(ConvergedResult):
     """The outcome of a batched Newton solve, per row i of n systems of k equations.
 
     ``x`` (n, k) the last iterate; ``residual`` (n, k) F at ``x`` (callers take the norms their
@@ -33,10 +42,6 @@ class NewtonResult:
     iterations: np.ndarray
     reason: np.ndarray
 
-    @property
-    def success(self) -> np.ndarray:
-        """Per row: the same as ``converged`` (the one success name of every result; ``reason`` says why not)."""
-        return np.asarray(self.converged, bool)
 
 
 def _newton_step(J: np.ndarray, F: np.ndarray) -> np.ndarray:

@@ -28,7 +28,7 @@ import numpy as np
 
 from .cable import (CableEnv, cable_end, cable_end_jacobian, cable_env, distributed_load, initial_end_force,
                     max_tension, strength_failures)
-from .newton import NewtonResult, damped_newton
+from .newton import ConvergedResult, NewtonResult, damped_newton
 from .params import Params
 from .rod import RodModel, rod_frame, rod_loads, rod_model
 
@@ -201,7 +201,7 @@ def tension_distribution(P: np.ndarray, ctll: float, robot: RobotModel, compensa
 
 
 @dataclass(frozen=True)
-class ForwardResult:
+class ForwardResult(ConvergedResult):
     """Forward step at N points.
 
     P_m (N,3) true equilibrium end point; t_B_N (N,4,3) end forces; t_A_N (N,4) drive-end tension
@@ -219,10 +219,6 @@ class ForwardResult:
     reason: np.ndarray
     retries: np.ndarray
 
-    @property
-    def success(self) -> np.ndarray:
-        """Per point: the same as ``converged`` (the one success name of every result; ``reason`` says why not)."""
-        return np.asarray(self.converged, bool)
 
 
 def _residual(x, L, L0, robot: RobotModel, jac: bool):
