@@ -5,7 +5,6 @@ import re
 import subprocess
 import sys
 import warnings
-from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -14,7 +13,7 @@ import typer
 from typer.testing import CliRunner
 
 from aircdpr import cli
-from aircdpr.cli import app, main
+from aircdpr.cli import app, leaf_commands, main
 from aircdpr.params import ParameterError
 from aircdpr.workspace import ctll_levels_from_step
 
@@ -94,17 +93,6 @@ def test_reproduce_cable_writes_tables_and_figures(capsys, tmp_path):
     assert not list(tmp_path.glob("*.tmp"))
 
 
-def _leaf_commands():
-    stack = [("", typer.main.get_command(app))]
-    while stack:
-        prefix, c = stack.pop()
-        subs = getattr(c, "commands", None)
-        if subs:
-            stack.extend((f"{prefix} {n}".strip(), sub) for n, sub in subs.items())
-        else:
-            yield prefix, c
-
-
 def _flat(text):
     return " ".join(text.split())
 
@@ -117,7 +105,7 @@ def test_help_shows_every_unit():
     root = runner.invoke(app, ["--help"])
     assert root.exit_code == 0
     units_seen = 0
-    for name, cmd in _leaf_commands():
+    for name, cmd in leaf_commands():
         # the short help in the command list is shown whole (not cut with "...")
         assert _flat(cmd.get_short_help_str(limit=1000)) in _flat(root.output) or " " in name
         r = runner.invoke(app, name.split() + ["--help"])
@@ -296,7 +284,7 @@ def test_options_refused_before_any_work(capsys, monkeypatch, tmp_path, argv, ne
 
 def test_preset_help_lists_only_accepted_presets():
     runner = CliRunner()
-    helps = {name: _flat(runner.invoke(app, name.split() + ["--help"]).output) for name, _ in _leaf_commands()}
+    helps = {name: _flat(runner.invoke(app, name.split() + ["--help"]).output) for name, _ in leaf_commands()}
     for name in ("map", "optimize", "report", "mission"):
         assert "Built-in parameter set (paper)." in helps[name]
     for name in ("cable profile", "cable solve"):

@@ -6,30 +6,17 @@ import sys
 from pathlib import Path
 
 import numpy as np
-import typer
 
-from aircdpr.cli import app
+from aircdpr.cli import leaf_commands
 from aircdpr.sweep import EXAMPLE
 
 README = Path(__file__).parents[1] / "README.md"
 GENERAL = {"--preset", "--config", "--set", "--help"}  # documented once for every command
 
 
-def _commands():
-    cmd = typer.main.get_command(app)
-    stack = [("", cmd)]
-    while stack:
-        prefix, c = stack.pop()
-        subs = getattr(c, "commands", None)
-        if subs:
-            stack.extend((f"{prefix} {name}".strip(), sub) for name, sub in subs.items())
-        else:
-            yield prefix, c
-
-
 def test_every_command_and_option_is_documented():
     text = README.read_text()
-    for name, cmd in _commands():
+    for name, cmd in leaf_commands():
         assert f"aircdpr {name}" in text, f"command 'aircdpr {name}' missing from README"
         for p in cmd.params:
             for opt in list(p.opts) + list(getattr(p, "secondary_opts", [])):

@@ -732,5 +732,17 @@ def main(argv: list[str] | None = None) -> int:
     return typer.main.get_command(app).main(args=argv, prog_name="aircdpr", standalone_mode=False)
 
 
+
+def leaf_commands():
+    """Every runnable command as (name, click command), e.g. ("cable solve", ...): for docs and tests."""
+    stack = [("", typer.main.get_command(app))]
+    while stack:
+        prefix, c = stack.pop()
+        subs = getattr(c, "commands", None)
+        if subs:
+            stack.extend((f"{prefix} {n}".strip(), sub) for n, sub in subs.items())
+        else:
+            yield prefix, c
+
 def entry() -> None:
     sys.exit(main())

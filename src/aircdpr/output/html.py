@@ -14,6 +14,7 @@ import numpy as np
 import pandas as pd
 
 from .. import paper_values
+from ..files import write_text
 from ..params import Params, load_params
 from .figures import FIGURE_DPI
 
@@ -356,7 +357,5 @@ def render_html(out: Path, params: Params) -> Path:
                                                for p in sorted(out.rglob("*")) if p.is_file() and p.name != "report.html")
              + "</p></body></html>")
     path = out / "report.html"
-    tmp = path.with_suffix(".html.tmp")
-    tmp.write_text("\n".join(h))
-    tmp.replace(path)
+    write_text(path, "\n".join(h))
     return path
