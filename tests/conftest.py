@@ -28,6 +28,7 @@ SLOW = {
     "tests/test_workspace.py::test_map_files_say_how_they_were_computed_and_figure13_follows",
     "tests/test_design.py::test_optimize_cli_outputs",
     "tests/test_mission.py::test_mission_cli_gust_study_shows_the_flown_design",
+    "tests/test_statics_exact.py::test_exact_map_every_point_converges_and_is_mirror_symmetric",  # 16 exact maps, ~9 s
 }
 
 

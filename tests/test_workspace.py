@@ -225,7 +225,7 @@ def test_map_files_say_how_they_were_computed_and_figure13_follows(tmp_path):
         assert not list(out.glob(".staging-*"))
         meta = json.loads((out / "map.json").read_text())
         assert meta["inverse_mode"] == mode and meta["compensated"] == (mode == "compensated")
-        assert meta["power_kinematics"] == "exact" and "Eq. (10)" in meta["cable_model"]
+        assert meta["power_kinematics"] == "exact" and meta["cable_model"] == "closed" and "Eq. (10)" in meta["cable_model_description"]
         assert meta["ctll_levels_N"] == [0.0, 1000.0] and meta["parameters"]["robot"]["pb_m"] == 0.8
         ds = xr.open_dataset(out / "map.nc", engine="h5netcdf")
         assert ds.error.attrs["units"] == "m" and ds.power.attrs["units"] == "W"

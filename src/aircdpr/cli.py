@@ -156,11 +156,17 @@ def _preset_opt(sections: tuple[str, ...]):
 ConfigOpt = Annotated[Optional[Path], typer.Option("--config", help="TOML file merged over the preset.")]
 SetOpt = Annotated[Optional[list[str]], typer.Option("--set", help="Override, e.g. --set robot.pb_m=0.9 (repeatable).")]
 OutOpt = Annotated[Path, typer.Option("--out", help="Output folder.")]
+CableModelOpt = Annotated[Optional[str], typer.Option(
+    "--cable-model", help="Forward-step cable model: closed (Eq. 10, the paper's) | exact (no Eq. 7); "
+    "default analysis.cable_model.")]
 
 
 def _params(preset: str | None, config: Path | None, overrides: list[str] | None,
-            sections: tuple[str, ...], default: str = "paper") -> Params:
-    """Load and validate the parameters; refuse a set that lacks a section the command needs."""
+            sections: tuple[str, ...], default: str = "paper", cable_model: str | None = None) -> Params:
+    """Load and validate the parameters; refuse a set that lacks a section the command needs.
+    ``cable_model`` (--cable-model) is ``analysis.cable_model``, applied after the --set overrides."""
+    if cable_model is not None and cable_model not in ("closed", "exact"):
+        raise UserError(f"--cable-model: expected closed or exact, got '{cable_model}'")
     if config is not None:
         if config.is_dir():
             raise UserError(f"--config: {config} is a directory, not a TOML file")
@@ -174,6 +180,7 @@ def _params(preset: str | None, config: Path | None, overrides: list[str] | None
         key = text.split("=", 1)[0].strip()
         if "=" not in text or not key or "" in key.split("."):
             raise UserError(f"--set: '{text}': expected section.key=value, e.g. robot.pb_m=0.9")
+    overrides = [*(overrides or ()), *([f"analysis.cable_model={cable_model}"] if cable_model else [])]
     params = load_params(preset or (None if config else default) or default, config, overrides or None)
     missing = [s for s in sections if getattr(params, s) is None]
     if missing:
@@ -389,6 +396,7 @@ def map_cmd(
     ctll: Annotated[Optional[list[float]], typer.Option("--ctll", help="CTLL level [N] (repeatable; default 0, 500, 1000, 1500).")] = None,
     compensated: Annotated[bool, typer.Option("--compensated", help="Inverse step includes the rod loads M_w + M_mg.")] = False,
     point: Annotated[Optional[str], typer.Option("--point", help="One point X,Y,Z [m]: print its full result as JSON.")] = None,
+    cable_model: CableModelOpt = None,
     out: OutOpt = Path("results/map"),
     preset: _preset_opt(_ROBOT) = None, config: ConfigOpt = None, set_: SetOpt = None,
 ) -> None:
@@ -400,7 +408,7 @@ def map_cmd(
         _nonnegative(c, "--ctll")
     _count(len(levels), "--ctll (number of levels)", 1, MAX_CTLL_LEVELS, " (about 0.12 s of maps each)")
     P = None if point is None else parse_vector(point, "--point")
-    params = _params(preset, config, set_, _ROBOT)
+    params = _params(preset, config, set_, _ROBOT, cable_model=cable_model)
     if P is not None:
         if not in_workspace(P, params):
             raise UserError(f"--point: {point} is outside the workspace (Section 3.3 constraints)")
@@ -436,6 +444,7 @@ def optimize_cmd(
     sensitivity: Annotated[bool, typer.Option("--sensitivity/--no-sensitivity", help="Optimum under |PB| and weights +-10 %.")] = True,
     cache_dir: CacheOpt = None,
     no_cache: Annotated[bool, typer.Option("--no-cache", help="Recompute the design database.")] = False,
+    cable_model: CableModelOpt = None,
     out: OutOpt = Path("results/optimize"),
     preset: _preset_opt(_DESIGN) = None, config: ConfigOpt = None, set_: SetOpt = None,
 ) -> None:
@@ -447,7 +456,7 @@ def optimize_cmd(
     _seed(seed)
     if generations is not None:
         _count(generations, "--generations", 1, MAX_GENERATIONS)
-    params = _params(preset, config, set_, _DESIGN)
+    params = _params(preset, config, set_, _DESIGN, cable_model=cable_model)
     levels = _ctll_levels(params, ctll_step)
     _writable_dir(out, "--out")
     if cache_dir is not None:
@@ -525,12 +534,13 @@ def report_cmd(
     sensitivity: Annotated[bool, typer.Option("--sensitivity/--no-sensitivity", help="Optimum under |PB| and weights +-10 %.")] = True,
     cache_dir: CacheOpt = None,
     no_cache: Annotated[bool, typer.Option("--no-cache", help="Recompute the design database.")] = False,
+    cable_model: CableModelOpt = None,
     preset: _preset_opt(_DESIGN) = None, config: ConfigOpt = None, set_: SetOpt = None,
 ) -> None:
     """The whole paper into one report: DIR/report.html plus every CSV, PNG and NetCDF file."""
     from .paper import ReportSteps, run_report
     _seed(seed)
-    params = _params(preset, config, set_, _DESIGN)
+    params = _params(preset, config, set_, _DESIGN, cable_model=cable_model)
     levels = _ctll_levels(params, ctll_step)
     _writable_dir(out, "--out")
     if cache_dir is not None:
@@ -538,6 +548,8 @@ def report_cmd(
     source = f"config {config}" if config else f"preset '{preset or 'paper'}'"
     if set_:
         source += " with --set " + " ".join(set_)
+    if cable_model:
+        source += f" with --cable-model {cable_model}"
     steps = ReportSteps(ctll_levels_N=levels, ga_seed=seed, nsga2_seed=seed, sensitivity=sensitivity,
                         cache_dir=cache_dir, use_cache=not no_cache)
     with staged_output(out) as stage:

@@ -50,10 +50,10 @@ def default_cache_dir() -> Path:
 
 def database_key(params: Params, ctll_levels) -> str:
     """Hash of everything that changes E and P: cable, air, gravity, robot, rod fit, workspace,
-    the power definition, the CTLL levels and the model version."""
+    the power definition, the forward step's cable model, the CTLL levels and the model version."""
     p = params.model_dump(mode="json")
     relevant = {k: p[k] for k in ("cable", "air", "gravity_mps2", "robot", "rod_fit", "workspace")}
-    relevant["analysis"] = {k: p["analysis"][k] for k in ("tuning_speed_mps", "power_kinematics")}
+    relevant["analysis"] = {k: p["analysis"][k] for k in ("tuning_speed_mps", "power_kinematics", "cable_model")}
     relevant["ctll_levels_N"] = [float(c) for c in ctll_levels]
     relevant["version"] = [__version__, MODEL_VERSION]
     return hashlib.sha256(json.dumps(relevant, sort_keys=True).encode()).hexdigest()[:20]

@@ -86,18 +86,23 @@ def damped_newton(x: np.ndarray, evaluate: Evaluate, merit: RowTest, done: RowTe
         idx, step = idx[finite], step[finite]
         lam = np.ones(idx.size)
         pending = np.ones(idx.size, bool)
-        for _ls in range(max_halvings):
+        fresh = np.zeros(idx.size, bool)  # F and J already evaluated at the accepted point
+        for ls in range(max_halvings):
             if not pending.any():
                 break
             sub = idx[pending]
             xc = x[sub] + lam[pending, None] * step[pending]
-            Fc, _ = evaluate(xc, sub, False)
+            # the full step is usually taken: evaluate J with it, so the accepted point needs no second call
+            Fc, Jc = evaluate(xc, sub, ls == 0)
             mc = merit(Fc, sub)
             good = np.isfinite(mc) & (mc < m[sub] * (1 - 1e-4 * lam[pending]))
             if admissible is not None:
                 good &= admissible(xc, sub)
             x[sub[good]] = xc[good]
             pos = np.nonzero(pending)[0]
+            if ls == 0:
+                F[sub[good]], J[sub[good]], m[sub[good]] = Fc[good], Jc[good], mc[good]
+                fresh[pos[good]] = True
             pending[pos[good]] = False
             lam[pos[~good]] *= 0.5
         stuck = idx[pending]
@@ -106,7 +111,7 @@ def damped_newton(x: np.ndarray, evaluate: Evaluate, merit: RowTest, done: RowTe
             conv[stuck[near]] = True
             failed[stuck[~near]] = True
             reason[stuck[~near]] = "line search failed: no descent from this start"
-        moved = idx[~pending]
+        moved = idx[~pending & ~fresh]
         if moved.size:
             Fm, Jm = evaluate(x[moved], moved, True)
             F[moved], J[moved] = Fm, Jm

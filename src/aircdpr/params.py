@@ -324,6 +324,9 @@ class AnalysisParams(_Model):
     power_kinematics: Literal["exact", "b_with_p"] = Field(
         description="'exact': cable speeds from the true motion of B; 'b_with_p': v_i = e_i . v_P "
         "(what reproduces the paper's 389 W and 146.5 W)")
+    cable_model: Literal["closed", "exact"] = Field(
+        default="closed", description="cable model of the forward step: 'closed' (the paper's Eq. 10 with the "
+        "small-bending approximation Eq. 7) or 'exact' (the aerodynamic load on the local tangent)")
 
     @field_validator("ctll_levels_N")
     @classmethod

@@ -22,12 +22,13 @@ once per analysis by :func:`robot_model`, never the parameter tree.
 from __future__ import annotations
 
 import itertools
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
+from typing import Literal
 
 import numpy as np
 
-from .cable import (CableEnv, cable_end, cable_end_jacobian, cable_env, distributed_load, initial_end_force,
-                    max_tension, strength_failures)
+from .cable import (CableEnv, cable_end, cable_end_jacobian, cable_env, distributed_load, exact_cable_ends,
+                    initial_end_force, max_tension, strength_failures)
 from .newton import ConvergedResult, NewtonResult, damped_newton
 from .params import Params
 from .rod import RodModel, rod_frame, rod_loads, rod_model
@@ -42,7 +43,9 @@ class RobotModel:
 
     ``anchors_m`` (4, 3) the A_i; ``pb_m`` |PB|; ``rod_length_min_m``/``rod_length_max_m`` |OP|min/max;
     ``ctll_upper_N`` the optional tension upper limit (None: none); ``cable`` the cable model
-    (EA, loads, breaking strength); ``rod`` the Appendix A rod model.
+    (EA, loads, breaking strength); ``rod`` the Appendix A rod model; ``cable_model`` the cable
+    model of the forward step: 'closed' (the paper's Eq. 10 with Eq. 7) or 'exact' (the load on
+    the local tangent, :func:`aircdpr.cable.exact_cable_ends`), ``analysis.cable_model``.
     """
 
     anchors_m: np.ndarray
@@ -52,6 +55,7 @@ class RobotModel:
     ctll_upper_N: float | None
     cable: CableEnv
     rod: RodModel
+    cable_model: Literal["closed", "exact"] = "closed"
 
     @property
     def breaking_strength_N(self) -> float:
@@ -60,13 +64,15 @@ class RobotModel:
 
 def robot_model(params: Params) -> RobotModel:
     """Build the :class:`RobotModel` of ``params`` (needs the ``robot`` and ``rod_fit`` sections);
-    every check on the parameters happens here, once."""
+    every check on the parameters happens here, once. The cable model is ``analysis.cable_model``
+    ('closed' without an ``[analysis]`` section)."""
     params.require("robot", "rod_fit")
     r = params.robot
     anchors = r.anchors()
     anchors.setflags(write=False)
+    model = params.analysis.cable_model if params.analysis is not None else "closed"
     return RobotModel(anchors, r.pb_m, r.rod_length_min_m, r.rod_length_max_m, r.ctll_upper_N,
-                      cable_env(params), rod_model(params))
+                      cable_env(params), rod_model(params), model)
 
 
 def direction(alpha: np.ndarray, beta: np.ndarray) -> np.ndarray:
@@ -223,7 +229,9 @@ class ForwardResult(ConvergedResult):
 
 def _residual(x, L, L0, robot: RobotModel, jac: bool):
     """Residual (N,14) [closure (m) x12, normal moment / lever (N) x2] and its Jacobian, for the
-    unknowns x = (alpha, beta, t_B1..4) at rod lengths L (N,) and cable lengths L0 (N,4)."""
+    unknowns x = (alpha, beta, t_B1..4) at rod lengths L (N,) and cable lengths L0 (N,4), on the
+    cable model ``robot.cable_model`` (the exact kernel gives NaN for a cable it cannot resolve,
+    which the line search refuses)."""
     n = x.shape[0]
     alpha, beta = x[:, 0], x[:, 1]
     tB = x[:, 2:].reshape(n, 4, 3)
@@ -231,9 +239,9 @@ def _residual(x, L, L0, robot: RobotModel, jac: bool):
     lever = (L - robot.pb_m)
     Bp = lever[:, None] * u
     if jac:
-        end, Jc = cable_end_jacobian(tB, L0, robot.cable)
+        end, Jc = cable_end_jacobian(tB, L0, robot.cable, model=robot.cable_model)
     else:
-        end = cable_end(tB, L0, robot.cable)
+        end = cable_end(tB, L0, robot.cable, model=robot.cable_model)
     closure = robot.anchors_m + end - Bp[:, None, :]
     tsum = tB.sum(1)
 
@@ -311,7 +319,7 @@ def _residual_norms(F: np.ndarray, lever: np.ndarray):
 def forward_statics(rod_length: np.ndarray, L0: np.ndarray, robot: RobotModel,
                     start_P: np.ndarray | None = None, start_tB: np.ndarray | None = None,
                     tol_m: float = 1e-10, tol_Nm: float = 1e-8, max_iter: int = 40,
-                    retry: bool = True) -> ForwardResult:
+                    retry: bool = True, cable_model: Literal["closed", "exact"] | None = None) -> ForwardResult:
     """Forward step: true equilibrium of the rod for commanded rod lengths and cable lengths.
 
     Parameters
@@ -322,8 +330,16 @@ def forward_statics(rod_length: np.ndarray, L0: np.ndarray, robot: RobotModel,
     start_tB : (N, 4, 3) starting end forces (default: the taut-string estimate per cable).
     retry : on failure or a spurious root, retry from a larger starting tension, then by
         continuation in L0 from taut cables.
+    cable_model : 'closed' (Eq. 10 with Eq. 7, the paper's) or 'exact' (no small-bending
+        approximation); default ``robot.cable_model``. The exact solve starts from the converged
+        closed-form equilibrium (within the Eq. 7 error of the exact one) and, where that fails,
+        runs the same retries on the exact model; t_A and the largest tension then come from the
+        exact integration.
     """
     _check_model(robot)
+    model = robot.cable_model if cable_model is None else cable_model
+    if model not in ("closed", "exact"):
+        raise ValueError(f"cable_model: unknown cable model '{model}' (closed|exact)")
     L = np.atleast_1d(np.asarray(rod_length, float))
     L0 = np.atleast_2d(np.asarray(L0, float))
     n = L.size
@@ -335,16 +351,52 @@ def forward_statics(rod_length: np.ndarray, L0: np.ndarray, robot: RobotModel,
     if np.any(~np.isfinite(L)) or np.any(L <= pb):
         raise ValueError("rod_length: must be finite and longer than |PB|")
     env = robot.cable
-    anchors = robot.anchors_m
     lever = L - pb
     u0 = np.tile([0.0, 0.0, 1.0], (n, 1)) if start_P is None else \
         np.asarray(start_P, float) / np.linalg.norm(start_P, axis=-1, keepdims=True)
     a0, b0 = _angles(u0)
     B0 = lever[:, None] * u0
     if start_tB is None:
-        start_tB = initial_end_force(B0[:, None, :] - anchors, L0, env)
+        start_tB = initial_end_force(B0[:, None, :] - robot.anchors_m, L0, env)
     tol = _Tolerances(np.mean(L0) / env.EA, tol_m, tol_Nm, max_iter, 1e-9 * env.EA)
     x0 = np.concatenate([a0[:, None], b0[:, None], np.asarray(start_tB, float).reshape(n, 12)], 1)
+    closed = replace(robot, cable_model="closed")
+    x, conv, it, rm, rN, reason, retries = _solve(x0, L, L0, B0, closed, tol, retry)
+    if model == "exact":
+        exact = replace(robot, cable_model="exact")
+        x0e = np.where(conv[:, None], x, x0)  # the closed-form root, else the caller's start
+        xe, conv, ite, rm, rN, reason, retries_e = _solve(x0e, L, L0, B0, exact, tol, retry)
+        x, it, retries = xe, it + ite, np.maximum(retries, retries_e)
+    alpha, beta = x[:, 0], x[:, 1]
+    P = L[:, None] * direction(alpha, beta)
+    tB = x[:, 2:].reshape(n, 4, 3)
+    if model == "exact":
+        ends = exact_cable_ends(np.where(conv[:, None, None], tB, 1.0), L0, env, derivatives=False)
+        tA_vec, t_max = ends.t_A_N, ends.max_tension_N
+        lost = conv & ~ends.resolved.all(-1)  # cannot happen at a root the line search accepted: say so if it does
+        reason = np.where(lost, "exact cable kernel could not resolve a cable at the root", reason)
+        conv = conv & ~lost
+    else:
+        tA_vec = tB + distributed_load(tB, env) * L0[..., None]
+        t_max = max_tension(tB, tA_vec)
+    t_A = np.linalg.norm(tA_vec, axis=-1)
+    reason = np.where(conv, "", reason)
+    # a cable above its breaking strength is no equilibrium: fail the point with the cable's reason
+    broken, why = strength_failures(t_max, env)
+    for i, j in zip(*np.nonzero(broken & conv[:, None])):
+        reason[i] = f"cable {j + 1}: {why[i, j]}"
+    conv = conv & ~broken.any(-1)
+    return ForwardResult(P, tB, t_A, conv, it, rm, rN, reason.astype(object), retries)
+
+
+def _solve(x0, L, L0, B0, robot: RobotModel, tol: _Tolerances, retry: bool):
+    """Newton from ``x0`` on ``robot.cable_model``, then (``retry``) a larger starting tension,
+    then continuation in L0 from taut cables, for the points still failing. Returns the unknowns,
+    converged, iterations, residual norms (m, N m), reason and the retry level per point."""
+    env, anchors = robot.cable, robot.anchors_m
+    lever = L - robot.pb_m
+    a0, b0 = _angles(B0 / np.linalg.norm(B0, axis=-1, keepdims=True))
+    n = L.size
     r = _newton(x0.copy(), L, L0, robot, tol)
     x, conv, it, reason = r.x.copy(), r.converged.copy(), r.iterations.copy(), r.reason.copy()
     rm, rN = _residual_norms(r.residual, lever)
@@ -378,19 +430,7 @@ def forward_statics(rod_length: np.ndarray, L0: np.ndarray, robot: RobotModel,
             r.reason == "", "continuation in L0 failed", r.reason)))
         _merge(bad, final, lever[bad], x, conv, it, rm, rN, reason, keep_reason_if_failed=True)
         retries[bad] = 2
-    alpha, beta = x[:, 0], x[:, 1]
-    P = L[:, None] * direction(alpha, beta)
-    tB = x[:, 2:].reshape(n, 4, 3)
-    q = distributed_load(tB, env)
-    tA_vec = tB + q * L0[..., None]
-    t_A = np.linalg.norm(tA_vec, axis=-1)
-    reason = np.where(conv, "", reason)
-    # a cable above its breaking strength is no equilibrium: fail the point with the cable's reason
-    broken, why = strength_failures(max_tension(tB, tA_vec), env)
-    for i, j in zip(*np.nonzero(broken & conv[:, None])):
-        reason[i] = f"cable {j + 1}: {why[i, j]}"
-    conv = conv & ~broken.any(-1)
-    return ForwardResult(P, tB, t_A, conv, it, rm, rN, reason.astype(object), retries)
+    return x, conv, it, rm, rN, reason, retries
 
 
 def _merge(idx, r: NewtonResult, lever, x, conv, it, rm, rN, reason, keep_reason_if_failed=False):

@@ -27,7 +27,7 @@ from .statics import (ForwardResult, RobotModel, TensionDistribution, cable_geom
 
 __all__ = ["workspace_alpha_range_deg", "RodLoadCurves", "rod_load_curves", "workspace_grid", "in_workspace", "interception_offsets", "interception_centers",
            "interception_space", "PointResult", "evaluate_points", "cable_speeds", "drive_power",
-           "workspace_map", "WorkspaceMap", "CABLE_MODEL", "params_sha256", "interception_metrics", "reference_points", "ctll_levels_from_step",
+           "workspace_map", "WorkspaceMap", "CABLE_MODELS", "params_sha256", "interception_metrics", "reference_points", "ctll_levels_from_step",
            "MAX_CTLL_LEVELS"]
 
 MAX_CTLL_LEVELS = 301  # one map is ~0.12 s: 301 levels take ~40 s per design database
@@ -169,6 +169,7 @@ class PointResult:
     valid: np.ndarray
     reason: np.ndarray
     kinematics: str = "exact"  # cable-speed definition of power_W (see cable_speeds)
+    cable_model: str = "closed"  # cable model of the forward step (RobotModel.cable_model)
 
     @property
     def success(self) -> np.ndarray:
@@ -183,7 +184,7 @@ class PointResult:
                 "power_W": float(self.power_W[i]), "P_true_m": f.P_m[i], "tau_N": inv.tau_N[i], "L0_m": inv.L0_m[i],
                 "t_B_N": f.t_B_N[i], "t_A_N": f.t_A_N[i], "iterations": int(f.iterations[i]),
                 "residual_m": float(f.residual_m[i]), "residual_Nm": float(f.residual_Nm[i]),
-                "power_kinematics": self.kinematics}
+                "power_kinematics": self.kinematics, "cable_model": self.cable_model}
 
 
 def evaluate_points(P: np.ndarray, ctll: float, params: Params, compensated: bool = False,
@@ -191,7 +192,8 @@ def evaluate_points(P: np.ndarray, ctll: float, params: Params, compensated: boo
     """Inverse step, forward step, end-effector error and drive power at points P (N, 3).
 
     ``robot``: the :func:`~aircdpr.statics.robot_model` of ``params``, when the caller evaluates
-    several batches of one design (built here otherwise).
+    several batches of one design (built here otherwise); its ``cable_model`` is the forward
+    step's ('closed' or 'exact', ``analysis.cable_model``).
     """
     params.require("robot", "rod_fit", "analysis")
     robot = robot_model(params) if robot is None else robot
@@ -208,10 +210,15 @@ def evaluate_points(P: np.ndarray, ctll: float, params: Params, compensated: boo
     valid = inv.feasible & fwd.converged
     reason = np.where(~inv.feasible, inv.reason, fwd.reason).astype(object)
     return PointResult(P, float(ctll), inv, fwd, np.where(valid, err, np.nan),
-                       np.where(valid, power, np.nan), valid, reason, kin)
+                       np.where(valid, power, np.nan), valid, reason, kin, robot.cable_model)
 
 
-CABLE_MODEL = "closed form, Eq. (10): elastic cable with mass and airflow (forward step)"
+CABLE_MODELS = {
+    "closed": "closed form, Eq. (10): elastic cable with mass and airflow, the aerodynamic load evaluated once "
+              "on the end-force direction (Eq. 7) (forward step)",
+    "exact": "exact: elastic cable with mass and airflow, the aerodynamic load on the local tangent (Eqs. 5-6 "
+             "integrated, no small-bending approximation) (forward step)",
+}
 
 
 def params_sha256(params: Params) -> str:
@@ -236,6 +243,7 @@ class WorkspaceMap(Sequence):
     ctll_levels_N: tuple[float, ...]
     compensated: bool
     kinematics: str
+    cable_model: str = "closed"
 
     @classmethod
     def of(cls, results, params: Params) -> "WorkspaceMap":
@@ -247,12 +255,15 @@ class WorkspaceMap(Sequence):
             raise ValueError("results: no CTLL level")
         modes = {bool(r.inverse.compensated) for r in results}
         kins = {r.kinematics for r in results}
-        if len(modes) != 1 or len(kins) != 1:
-            raise ValueError("results: maps of one file must share the inverse mode and the power kinematics")
+        models = {r.cable_model for r in results}
+        if len(modes) != 1 or len(kins) != 1 or len(models) != 1:
+            raise ValueError("results: maps of one file must share the inverse mode, the power kinematics and "
+                             "the cable model")
         grid = results[0].P_m
         if any(not np.array_equal(r.P_m, grid) for r in results[1:]):
             raise ValueError("results: maps of one file must share the grid")
-        return cls(results, params, grid, tuple(float(r.ctll_N) for r in results), modes.pop(), kins.pop())
+        return cls(results, params, grid, tuple(float(r.ctll_N) for r in results), modes.pop(), kins.pop(),
+                   models.pop())
 
     def __getitem__(self, i):
         return self.results[i]
@@ -293,7 +304,8 @@ class WorkspaceMap(Sequence):
                              "(the paper's procedure)"),
             "compensated": compensated,
             "power_kinematics": self.kinematics,
-            "cable_model": CABLE_MODEL,
+            "cable_model": self.cable_model,
+            "cable_model_description": CABLE_MODELS[self.cable_model],
             "ctll_levels_N": list(self.ctll_levels_N),
             "points": int(self.grid_m.shape[0]),
             "failed_points": self.failed_points,

@@ -19,7 +19,8 @@ __all__ = ["figure_map",
 
 
 def _mode_line(prov: dict) -> str:
-    return (f"inverse step {prov['inverse_mode']}, power kinematics {prov['power_kinematics']}, "
+    return (f"inverse step {prov['inverse_mode']}, {prov['cable_model']} cable model, "
+            f"power kinematics {prov['power_kinematics']}, "
             f"params {prov['params_sha256'][:12]}")
 
 
