@@ -103,3 +103,12 @@ def test_cli_refuses_an_unknown_cable_model(capsys):
     assert main(["map", "--point", "4.8,0,2.5", "--cable-model", "catenary"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "--cable-model" in err[0]
+
+
+def test_design_database_key_includes_the_cable_model(paper):
+    """A database of closed-form maps is never reused for the exact model (issue 13 item 4)."""
+    from aircdpr.design import database_key
+    exact = load_params("paper", overrides=["analysis.cable_model=exact"])
+    levels = list(paper.analysis.ctll_levels_N)
+    assert database_key(paper, levels) != database_key(exact, levels)
+    assert database_key(paper, levels) == database_key(load_params("paper"), levels)
