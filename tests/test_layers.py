@@ -9,7 +9,7 @@ import aircdpr
 
 GROUND = {"params", "newton", "csmath", "paper_values", "decision", "files", "progress"}
 KERNELS = {"cable", "rod", "statics"}
-ANALYSES = {"cable_study", "workspace", "reference", "design", "optimizers", "mission", "sweep"}
+ANALYSES = {"cable_study", "workspace", "reference", "design", "optimizers", "approximation", "mission", "sweep"}
 MAIN_JOB = {"paper"}  # runs the analyses and hands their results to the output wing
 
 LAYERS = [
@@ -19,6 +19,7 @@ LAYERS = [
     {"cable_study", "workspace", "reference"},
     {"design", "mission"},
     {"optimizers"},
+    {"approximation"},
     {"sweep"},
     {"output"},  # the output wing, the package aircdpr.output
     MAIN_JOB,

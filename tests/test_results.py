@@ -10,7 +10,7 @@ import pytest
 
 import aircdpr
 
-SUFFIXES = ("Result", "Solution", "Distribution", "Map")
+SUFFIXES = ("Result", "Solution", "Distribution", "Map", "Cost")
 EXEMPT: set[str] = set()  # every result class has success and reason (MissionResult: every run ended)
 
 
@@ -31,7 +31,7 @@ def test_every_result_class_has_success_and_reason():
     classes = _result_classes()
     # the ones issue 12 names must be found, or the introspection looks at nothing
     assert {"ForwardResult", "TensionDistribution", "CableSolution", "PointResult", "NewtonResult",
-            "WorkspaceMap", "DesignResult"} <= set(classes)
+            "WorkspaceMap", "DesignResult", "ApproximationCost"} <= set(classes)
     missing = [n for n, c in classes.items() if n not in EXEMPT and not all(
         hasattr(c, a) or a in {f.name for f in dataclasses.fields(c)} for a in ("success", "reason"))]
     assert missing == []

@@ -33,8 +33,10 @@ def _pick_levels(results, wanted=(0.0, 500.0, 1000.0, 1500.0)):
 
 
 @styled
-def figure_map(results, field: str, path: Path | None, label: str, title: str, n_sections: int = 4):
-    """Figures 12 / 15: a field on uniformly spaced z-sections, one 3-D panel per CTLL."""
+def figure_map(results, field: str, path: Path | None, label: str, title: str, n_sections: int = 4,
+               cmap: str = "jet", symmetric: bool = False):
+    """Figures 12 / 15: a field on uniformly spaced z-sections, one 3-D panel per CTLL (``results``:
+    anything with ``ctll_N``, ``P_m`` and the field; ``symmetric``: a colour scale centred on 0)."""
     from matplotlib.ticker import MaxNLocator
     chosen = _pick_levels(results)
     P = chosen[0].P_m
@@ -43,6 +45,9 @@ def figure_map(results, field: str, path: Path | None, label: str, title: str, n
     on = np.isin(P[:, 2], sections)
     vals = np.stack([getattr(r, field) for r in chosen])[:, on]
     vmin, vmax = np.nanmin(vals), np.nanmax(vals)
+    if symmetric:
+        vmax = max(abs(vmin), abs(vmax))
+        vmin = -vmax
     ncol = 2 if len(chosen) > 1 else 1
     nrow = int(np.ceil(len(chosen) / ncol))
     fig = new_figure(figsize=(4.6 * ncol + 1.0, 4.0 * nrow + 0.5))
@@ -51,7 +56,7 @@ def figure_map(results, field: str, path: Path | None, label: str, title: str, n
                           bottom=0.04, top=1 - 0.55 / fig.get_figheight(), wspace=0.12, hspace=0.12)
     for k, r in enumerate(chosen):
         ax = fig.add_subplot(gs[k // ncol, k % ncol], projection="3d")
-        sc = ax.scatter(P[on, 0], P[on, 1], P[on, 2], c=getattr(r, field)[on], cmap="jet", vmin=vmin,
+        sc = ax.scatter(P[on, 0], P[on, 1], P[on, 2], c=getattr(r, field)[on], cmap=cmap, vmin=vmin,
                         vmax=vmax, s=6, depthshade=False)
         ax.invert_zaxis()
         ax.set_box_aspect(None, zoom=0.82)  # leave room inside the panel for the axis labels

@@ -1,0 +1,51 @@
+"""The closed-form vs exact cable-model comparison (issue 13 item 4), against independent truths: no
+airflow (Eq. 7 is then exact: every difference vanishes), the robot's +-y symmetry, and the error
+change at C3 measured by hand when the issue was filed (6.5-7.5 % at CTLL 0-500 N)."""
+
+import json
+
+import numpy as np
+import xarray as xr
+
+from aircdpr.approximation import approximation_cost
+from aircdpr.output.approximation import FILES, write_approximation
+from aircdpr.params import load_params
+
+LEVELS = [0.0, 500.0, 1000.0, 1500.0]
+
+
+def test_without_airflow_the_approximation_costs_nothing(tmp_path):
+    calm = load_params("paper", overrides=["air.velocity_mps=[0.0, 0.0, 0.0]"])
+    cost = approximation_cost(calm, LEVELS, cache_dir=tmp_path)
+    assert cost.success and cost.reason == ""
+    for d in cost.differences:
+        assert np.nanmax(np.abs(d.shift_m)) < 1e-9 and np.nanmax(np.abs(d.d_error_m)) < 1e-9
+        assert np.nanmax(np.abs(d.d_power_W)) < 1e-6
+    assert not cost.optimum_moves
+    assert abs(cost.optimum["exact"].objective - cost.optimum["closed"].objective) < 1e-9
+
+
+def test_the_cost_in_airflow_is_symmetric_and_as_measured(tmp_path):
+    paper = load_params("paper")
+    cost = approximation_cost(paper, LEVELS, cache_dir=tmp_path)
+    assert cost.success
+    g = cost.differences[0].P_m
+    key = {tuple(np.round(p, 6)): i for i, p in enumerate(g)}
+    mirror = np.array([key[(p[0], -p[1] + 0.0, p[2])] for p in np.round(g, 6)])
+    for d in cost.differences:  # the robot and the airflow (along -x) are symmetric in y
+        assert np.abs(d.d_error_m[mirror] - d.d_error_m).max() < 1e-9
+        assert np.abs(d.d_power_W[mirror] - d.d_power_W).max() < 1e-6
+    # the difference fades as the cables tighten (Eq. 7's error grows with the sag)
+    worst = [np.nanmax(np.abs(d.shift_m)) for d in cost.differences]
+    assert all(a > b for a, b in zip(worst, worst[1:])) and worst[0] > 5e-3
+    sweep = {(r["point"], r["cable_model"]): r for r in cost.plateaus}
+    change = sweep["C3", "exact"]["error_at_lowest_m"] / sweep["C3", "closed"]["error_at_lowest_m"] - 1
+    assert 0.065 <= change <= 0.075  # CTLL 0 at C3: measured 7.48 %
+
+    paths = write_approximation(cost, tmp_path / "out")
+    assert sorted(p.name for p in paths.values()) == sorted(FILES.values())
+    meta = json.loads(paths["json"].read_text())
+    assert meta["optimum_moves"] == cost.optimum_moves and meta["compared_levels_N"] == LEVELS
+    ds = xr.open_dataset(paths["maps"])
+    assert np.array_equal(ds["d_error"].values, np.stack([d.d_error_m for d in cost.differences]), equal_nan=True)
+    assert ds["d_error"].attrs["units"] == "m"
