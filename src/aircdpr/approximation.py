@@ -56,7 +56,7 @@ class ApproximationCost:
     centre, E_m, P_W, all_converged) of the Table 4 designs; ``plateaus`` rows (point, cable_model,
     plateau_ctll_N, levelled_off, plateau_note); ``optimum`` the exhaustive optimum per model;
     ``closed_optimum_on_exact`` the closed-form optimum scored in the exact database (its OBJ with
-    the exact E*, P*). ``success``: every point of both models' maps converged; ``reason`` else.
+    the exact E*, P*); ``exact_from_cache`` whether the exact design database came from the cache. ``success``: every point of both models' maps converged; ``reason`` else.
     """
 
     closed: WorkspaceMap
@@ -138,34 +138,37 @@ def _with_model(params: Params, model: str) -> Params:
     return params.replace(**{"analysis.cable_model": model})
 
 
-def approximation_cost(params: Params, ctll_levels=None, closed_maps: WorkspaceMap | None = None,
-                       closed_run: Optimization | None = None, cache_dir=None, use_cache: bool = True,
+def approximation_cost(params: Params, ctll_levels=None, maps: WorkspaceMap | None = None,
+                       run: Optimization | None = None, cache_dir=None, use_cache: bool = True,
                        compared_levels=COMPARED_LEVELS_N, progress: Progress | None = None) -> ApproximationCost:
     """Compare the closed-form and the exact cable model (see the module docstring).
 
     ``ctll_levels`` the analysed levels (default ``analysis.ctll_levels_N``): the design database
     and the plateaus use all of them, the difference maps those of ``compared_levels`` among them.
-    ``closed_maps`` / ``closed_run``: the closed-form maps and exhaustive optimisation when the
-    caller has them (the report); computed otherwise. The exact design database is cached like the
-    closed one (its key includes the cable model). ``progress(1)`` after each exact map level.
+    ``maps`` / ``run``: the maps and exhaustive optimisation of ``params``' own cable model
+    (``analysis.cable_model``) when the caller has them (the report); the other model's, and these
+    if not given, are computed. Each design database is cached (its key includes the cable model).
+    ``progress(1)`` after each map level computed here.
     """
     params.require("robot", "rod_fit", "workspace", "analysis", "design")
     levels = sorted({float(c) for c in (params.analysis.ctll_levels_N if ctll_levels is None else ctll_levels)})
-    closed_p, exact_p = _with_model(params, "closed"), _with_model(params, "exact")
+    own = params.analysis.cable_model
+    if maps is not None and (maps.cable_model != own or list(maps.ctll_levels_N) != levels):
+        raise ValueError(f"maps: not {own} cable-model maps at the analysed CTLL levels {levels}")
     grid = workspace_grid(params)
-    if closed_maps is None:
-        closed_maps = workspace_map(closed_p, levels, grid=grid)
-    if closed_maps.cable_model != "closed" or list(closed_maps.ctll_levels_N) != levels:
-        raise ValueError("closed_maps: not closed-form maps at the analysed CTLL levels")
-    exact_maps = workspace_map(exact_p, levels, grid=grid, progress=progress)
-    if closed_run is None:
-        closed_run = optimize(closed_p, "exhaustive", ctll_levels=levels, cache_dir=cache_dir, use_cache=use_cache,
-                              maps=closed_maps)
-    exact_run = optimize(exact_p, "exhaustive", ctll_levels=levels, cache_dir=cache_dir, use_cache=use_cache,
-                         maps=exact_maps)
-    for name, run in (("closed", closed_run), ("exact", exact_run)):
-        if not run.result.success:
-            raise ValueError(f"{name} model: exhaustive optimisation found no design: {run.result.reason}")
+    p_of, maps_of, run_of = {}, {}, {}
+    for model in ("closed", "exact"):
+        p = p_of[model] = params.replace(**{"analysis.cable_model": model})
+        given = model == own and maps is not None
+        maps_of[model] = maps if given else workspace_map(p, levels, grid=grid, progress=progress)
+        r = run if model == own and run is not None else optimize(
+            p, "exhaustive", ctll_levels=levels, cache_dir=cache_dir, use_cache=use_cache, maps=maps_of[model])
+        if not r.result.success:
+            raise ValueError(f"{model} model: exhaustive optimisation found no design: {r.result.reason}")
+        run_of[model] = r
+    closed_maps, exact_maps = maps_of["closed"], maps_of["exact"]
+    closed_p, exact_p = p_of["closed"], p_of["exact"]
+    closed_run, exact_run = run_of["closed"], run_of["exact"]
 
     by_c = {r.ctll_N: r for r in closed_maps}
     by_e = {r.ctll_N: r for r in exact_maps}
@@ -193,8 +196,8 @@ def approximation_cost(params: Params, ctll_levels=None, closed_maps: WorkspaceM
                             "all_converged": bool(r.valid.all()), "power_kinematics": r.kinematics})
 
     plateaus = []
-    for name, maps, p in (("closed", closed_maps, closed_p), ("exact", exact_maps, exact_p)):
-        for point, d in reference_sweep(p, maps=maps).items():
+    for name, wmap, p in (("closed", closed_maps, closed_p), ("exact", exact_maps, exact_p)):
+        for point, d in reference_sweep(p, maps=wmap).items():
             plateaus.append({"point": point, "cable_model": name, "plateau_ctll_N": d["plateau_ctll_N"],
                              "plateau_fraction": PLATEAU_FRACTION, "levelled_off": bool(d["levelled_off"]),
                              "plateau_note": d["plateau_note"],

@@ -18,9 +18,11 @@ import numpy as np
 import pandas as pd
 
 from . import __version__, paper_values
+from .approximation import approximation_cost
 from .cable_study import reproduce
 from .files import write_csv, write_json
 from .optimizers import minimize, optimize, sensitivity
+from .output.approximation import write_approximation
 from .output.cable import write_cable
 from .output.design import write_optimum
 from .output.html import render_html
@@ -149,6 +151,12 @@ def run_report(params: Params, out: Path, steps: ReportSteps | None = None, prog
         sub.mkdir(exist_ok=True)
         write_optimum(res, db, obj, sub, rows if name == "exhaustive" else None, ex)
 
+    t0 = time.perf_counter()
+    other = "exact" if p.analysis.cable_model == "closed" else "closed"
+    cost = approximation_cost(p, levels, maps=maps, run=run, cache_dir=steps.cache_dir, use_cache=steps.use_cache,
+                              progress=progress(f"{other}-model maps (what Eq. 7 costs)", len(levels)))
+    write_approximation(cost, out)
+    timings["closed vs exact cable model"] = time.perf_counter() - t0
     write_csv(table4_designs(p, robot), out / "table4_designs.csv")
     step("|PB| fit to Table 4's E", lambda: write_csv(pb_fit(p), out / "pb_fit.csv"))
     timings["total"] = time.perf_counter() - t_start

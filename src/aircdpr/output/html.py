@@ -319,6 +319,8 @@ def render_html(out: Path, params: Params) -> Path:
                      f"<td>{r['top10_spread_pct']:.3f}</td></tr>")
         h.append("</table>")
 
+    h.append(_approximation_html(out))
+
     # interpretations: the text lives in paper_values; what this run did is generated here
     kin = {(r.design, r.power_kinematics): r for r in designs.itertuples()}
     run_evidence = {
@@ -359,3 +361,63 @@ def render_html(out: Path, params: Params) -> Path:
     path = out / "report.html"
     write_text(path, "\n".join(h))
     return path
+
+
+def _approximation_html(out: Path) -> str:
+    """The section "What the small-bending approximation costs", from the approximation_* files."""
+    meta = json.loads((out / "approximation.json").read_text())
+    summ = pd.read_csv(out / "approximation.csv")
+    des = pd.read_csv(out / "approximation_designs.csv")
+    plat = pd.read_csv(out / "approximation_plateaus.csv")
+    h = ["<h2>What the small-bending approximation costs</h2>"
+         "<p>The maps, Table 4 and the optimum above follow the cable model of this run "
+         f"(<code>analysis.cable_model = {html.escape(json.loads((out / 'map.json').read_text())['cable_model'])}</code>). "
+         "Here the same forward statics runs on both models: the paper's closed form "
+         f"({html.escape(meta['closed_model'])}) and the exact one ({html.escape(meta['exact_model'])}). "
+         "Differences are exact minus closed; the inverse step (and so the commanded cable lengths) is the "
+         f"same for both. Failed points: closed {meta['failed_points']['closed']}, exact "
+         f"{meta['failed_points']['exact']}.</p>",
+         "<table><tr><th>CTLL (N)</th><th>largest |dE| (m)</th><th>at (x, y, z) m</th><th>mean |dE| (m)</th>"
+         "<th>largest |dP| (W)</th><th>mean |dP| (W)</th><th>largest equilibrium shift (m)</th></tr>"]
+    for i, r in summ.iterrows():
+        src = f"approximation.csv#{i}/"
+        h.append(f"<tr><td>{r.ctll_N:g}</td>" + _ours(float(r.max_abs_d_error_m), src + "max_abs_d_error_m")
+                 + f"<td class='txt'>({r.d_error_m_x_m:g}, {r.d_error_m_y_m:g}, {r.d_error_m_z_m:g})</td>"
+                 + _ours(float(r.mean_abs_d_error_m), src + "mean_abs_d_error_m")
+                 + _ours(float(r.max_abs_d_power_W), src + "max_abs_d_power_W")
+                 + _ours(float(r.mean_abs_d_power_W), src + "mean_abs_d_power_W")
+                 + _ours(float(r.max_abs_shift_m), src + "max_abs_shift_m") + "</tr>")
+    h.append("</table>")
+    h.append(_img(out, "figure_approximation_error.png", "Error on the exact cable model minus error on the closed form"))
+    h.append(_img(out, "figure_approximation_power.png", "Power on the exact cable model minus power on the closed form"))
+    h.append("<h3>The Table 4 designs on both models</h3><table><tr><th>design</th><th>E closed (m)</th>"
+             "<th>E exact (m)</th><th>dE</th><th>P closed (W)</th><th>P exact (W)</th><th>dP</th></tr>")
+    for name in dict.fromkeys(des.design):
+        i, j = (int(des.index[(des.design == name) & (des.cable_model == m)][0]) for m in ("closed", "exact"))
+        a, b = des.loc[i], des.loc[j]
+        h.append(f"<tr><td class='txt'>{name} ({a.ctll_N:g} N, ({a.cx_m:g}, {a.cy_m:g}, {a.cz_m:g}))</td>"
+                 + _ours(float(a.E_m), f"approximation_designs.csv#{i}/E_m")
+                 + _ours(float(b.E_m), f"approximation_designs.csv#{j}/E_m") + _dev_pct(float(b.E_m), float(a.E_m))
+                 + _ours(float(a.P_W), f"approximation_designs.csv#{i}/P_W")
+                 + _ours(float(b.P_W), f"approximation_designs.csv#{j}/P_W") + _dev_pct(float(b.P_W), float(a.P_W))
+                 + "</tr>")
+    h.append("</table><h3>Where the error levels off (Figure 13's rule) on both models</h3><table><tr>"
+             "<th>point</th><th>closed (N)</th><th>exact (N)</th><th>error at the lowest CTLL, closed / exact (m)</th></tr>")
+    for name in dict.fromkeys(plat.point):
+        i, j = (int(plat.index[(plat.point == name) & (plat.cable_model == m)][0]) for m in ("closed", "exact"))
+        h.append(f"<tr><td class='txt'>{html.escape(str(name))}</td>"
+                 + _ours(float(plat.plateau_ctll_N[i]), f"approximation_plateaus.csv#{i}/plateau_ctll_N")
+                 + _ours(float(plat.plateau_ctll_N[j]), f"approximation_plateaus.csv#{j}/plateau_ctll_N")
+                 + f"<td>{plat.error_at_lowest_m[i]:.4f} / {plat.error_at_lowest_m[j]:.4f}</td></tr>")
+    a, b, c = meta["optimum"]["closed"], meta["optimum"]["exact"], meta["closed_optimum_on_exact"]
+
+    def where(d):
+        return f"CTLL {d['ctll_N']:g} N at ({', '.join(f'{v:g}' for v in d['center_m'])})"
+    verdict = ("<b>The exhaustive optimum moves</b> on the exact model" if meta["optimum_moves"] else
+               "The exhaustive optimum does not move on the exact model")
+    h.append(f"</table><h3>The optimum on both models</h3><p>{verdict}: closed form {where(a)}, OBJ "
+             f"{_fmt(a['objective'])}; exact {where(b)}, OBJ {_fmt(b['objective'])} (change "
+             f"{meta['objective_change']:+.4f}); the closed-form optimum scored on the exact model: OBJ "
+             f"{_fmt(c['objective'])}, E {_fmt(c['E_m'])} m, P {_fmt(c['P_W'])} W (files approximation_*.csv, "
+             "approximation_maps.nc, approximation.json).</p>")
+    return "".join(h)

@@ -53,7 +53,8 @@ def figure_map(results, field: str, path: Path | None, label: str, title: str, n
     fig = new_figure(figsize=(4.6 * ncol + 1.0, 4.0 * nrow + 0.5))
     # panels on a grid with a column of its own for the colour bar: nothing overlaps the z labels
     gs = fig.add_gridspec(nrow, ncol + 1, width_ratios=[1] * ncol + [0.06], left=0.02, right=0.92,
-                          bottom=0.04, top=1 - 0.55 / fig.get_figheight(), wspace=0.12, hspace=0.12)
+                          bottom=0.04, top=1 - (0.35 + 0.2 * (title.count("\n") + 1)) / fig.get_figheight(),
+                          wspace=0.12, hspace=0.12)  # room for every line of the title above the panel titles
     for k, r in enumerate(chosen):
         ax = fig.add_subplot(gs[k // ncol, k % ncol], projection="3d")
         sc = ax.scatter(P[on, 0], P[on, 1], P[on, 2], c=getattr(r, field)[on], cmap=cmap, vmin=vmin,
