@@ -31,6 +31,7 @@ SLOW = {
     "tests/test_statics_exact.py::test_exact_map_every_point_converges_and_is_mirror_symmetric",  # 16 exact maps, ~9 s
     "tests/test_approximation.py::test_without_airflow_the_approximation_costs_nothing",  # 4 levels x 2 models, ~5 s
     "tests/test_approximation.py::test_the_cost_in_airflow_is_symmetric_and_as_measured",  # ~8 s
+    "tests/test_statics_exact.py::test_optimize_on_the_exact_model_says_so",  # two optimize runs, ~3 s
 }
 
 

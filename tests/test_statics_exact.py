@@ -112,3 +112,16 @@ def test_design_database_key_includes_the_cable_model(paper):
     levels = list(paper.analysis.ctll_levels_N)
     assert database_key(paper, levels) != database_key(exact, levels)
     assert database_key(paper, levels) == database_key(load_params("paper"), levels)
+
+
+def test_optimize_on_the_exact_model_says_so(tmp_path, capsys):
+    """``optimize --cable-model exact`` builds its own database (not the closed-form one) and records
+    the model in optimum.json."""
+    args = ["optimize", "--ctll-step", "1500", "--no-sensitivity", "--cache-dir", str(tmp_path / "c")]
+    assert main(args + ["--out", str(tmp_path / "closed")]) == 0
+    assert main(args + ["--cable-model", "exact", "--out", str(tmp_path / "exact")]) == 0
+    a, b = (json.loads((tmp_path / m / "optimum.json").read_text()) for m in ("closed", "exact"))
+    assert (a["cable_model"], b["cable_model"]) == ("closed", "exact")
+    assert a["database_key"] != b["database_key"] and not b["database_from_cache"]
+    assert a["E_m"] != b["E_m"]
+    assert len(list((tmp_path / "c").glob("designdb-*.npz"))) == 2

@@ -22,7 +22,7 @@ import hashlib
 import json
 import os
 import warnings
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import ClassVar
 from pathlib import Path
 
@@ -97,6 +97,7 @@ class DesignDatabase:
     key: str
     from_cache: bool = False
     failed_points: int = 0
+    cable_model: str = "closed"  # the forward step's (analysis.cable_model; part of the key)
 
     def index_of(self, center, ctll) -> tuple[int, int]:
         """(ctll index, centre index) of a design in the database, or ValueError."""
@@ -194,7 +195,7 @@ def design_database(params: Params, ctll_levels=None, cache_dir: Path | str | No
         if db is not None:
             if progress is not None:
                 progress(levels.size)
-            return db
+            return replace(db, cable_model=params.analysis.cable_model)
     grid = workspace_grid(params)
     centers = interception_centers(params, grid)
     E = np.empty((levels.size, centers.shape[0]))
@@ -211,7 +212,7 @@ def design_database(params: Params, ctll_levels=None, cache_dir: Path | str | No
         E[k], P[k], V[k] = interception_metrics(res, centers, params)
         if progress is not None:
             progress(1)
-    db = DesignDatabase(centers, levels, E, P, V, key, False, failed)
+    db = DesignDatabase(centers, levels, E, P, V, key, False, failed, params.analysis.cable_model)
     if use_cache:
         arrays = {"centers": centers, "ctll": levels, "E": E, "P": P, "valid": V,
                   "failed_points": np.asarray(failed, np.int64)}

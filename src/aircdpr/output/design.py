@@ -26,7 +26,8 @@ def design_summary(res, obj, db) -> dict:
         "initial": initial.to_dict(split_center=False),
         "improvement_pct": {"E": 100 * (1 - res.E_m / obj.E_ref), "P": 100 * (1 - res.P_W / obj.P_ref)},
         "safety_gain_m": res.S_m - obj.S_ref, "weights": list(obj.weights),
-        "ctll_levels_N": db.ctll_N.tolist(), "database_key": db.key, "database_from_cache": db.from_cache,
+        "ctll_levels_N": db.ctll_N.tolist(), "cable_model": db.cable_model, "database_key": db.key,
+        "database_from_cache": db.from_cache,
         "info": res.info,
     }
 
