@@ -33,7 +33,7 @@ from .newton import ConvergedResult, NewtonResult, damped_newton
 from .params import Params
 from .rod import RodModel, rod_frame, rod_loads, rod_model
 
-__all__ = ["RobotModel", "robot_model", "TensionDistribution", "ForwardResult", "tension_distribution",
+__all__ = ["RobotModel", "robot_model", "external_load", "Compliance", "compliance", "TensionDistribution", "ForwardResult", "tension_distribution",
            "forward_statics", "direction", "cable_geometry"]
 
 
@@ -88,6 +88,21 @@ def _angles(u: np.ndarray):
 def _check_model(robot) -> None:
     if not isinstance(robot, RobotModel):  # e.g. the Params of the former signature
         raise TypeError(f"robot: expected a RobotModel (robot_model(params)), got {type(robot).__name__}")
+
+
+def external_load(load_N, n: int) -> np.ndarray | None:
+    """The external force F_P [N] at n points as an (n, 3) array (a (3,) load is the same at every
+    point), or None when absent or zero everywhere (no term is added then: results unchanged)."""
+    if load_N is None:
+        return None
+    F = np.asarray(load_N, float)
+    if F.shape == (3,):
+        F = np.broadcast_to(F, (n, 3))
+    if F.shape != (n, 3):
+        raise ValueError(f"load_N: expected shape (3,) or ({n}, 3), got {F.shape}")
+    if not np.isfinite(F).all():
+        raise ValueError("load_N: the external load must be finite")
+    return None if not F.any() else np.ascontiguousarray(F)
 
 
 def cable_geometry(P: np.ndarray, robot: RobotModel):
@@ -175,7 +190,7 @@ def _min_norm_bounded(W: np.ndarray, b: np.ndarray, lo: float, hi: float | None,
 
 
 def tension_distribution(P: np.ndarray, ctll: float, robot: RobotModel, compensated: bool = False,
-                         upper: float | None = None) -> TensionDistribution:
+                         upper: float | None = None, load_N: np.ndarray | None = None) -> TensionDistribution:
     """Inverse step: cable tensions and commanded lengths that hold the rod end at P.
 
     Parameters
@@ -184,6 +199,8 @@ def tension_distribution(P: np.ndarray, ctll: float, robot: RobotModel, compensa
     ctll : cable tension lower limit [N], >= 0.
     compensated : include the rod's own loads M_w + M_mg (the paper does not).
     upper : optional tension upper limit [N] (default ``robot.ctll_upper_N``).
+    load_N : (3,) or (N, 3) external force F_P at P [N]; balanced only when ``compensated`` (a
+        load-aware controller knows what it holds; the paper's inverse step knows no load).
     """
     _check_model(robot)
     if not np.isfinite(ctll) or ctll < 0:
@@ -194,8 +211,11 @@ def tension_distribution(P: np.ndarray, ctll: float, robot: RobotModel, compensa
     P = np.atleast_2d(np.asarray(P, float))
     L, u, B, e, chord = cable_geometry(P, robot)
     W, ea, eb = _moment_matrix(B, e, u)
+    load = external_load(load_N, P.shape[0])  # checked even when not used
     if compensated:
         M = rod_loads(P, robot.rod).moment
+        if load is not None:
+            M = M + np.cross(P, load)
         b = -_normal_components(M, ea, eb)
     else:
         b = np.zeros((P.shape[0], 2))
@@ -227,11 +247,11 @@ class ForwardResult(ConvergedResult):
 
 
 
-def _residual(x, L, L0, robot: RobotModel, jac: bool):
+def _residual(x, L, L0, robot: RobotModel, jac: bool, load=None):
     """Residual (N,14) [closure (m) x12, normal moment / lever (N) x2] and its Jacobian, for the
     unknowns x = (alpha, beta, t_B1..4) at rod lengths L (N,) and cable lengths L0 (N,4), on the
     cable model ``robot.cable_model`` (the exact kernel gives NaN for a cable it cannot resolve,
-    which the line search refuses)."""
+    which the line search refuses); ``load`` (N,3) the external force F_P at P [N] or None."""
     n = x.shape[0]
     alpha, beta = x[:, 0], x[:, 1]
     tB = x[:, 2:].reshape(n, 4, 3)
@@ -249,6 +269,8 @@ def _residual(x, L, L0, robot: RobotModel, jac: bool):
         uu = direction(a, b)
         _, _, _, ea, eb = rod_frame(uu)
         M = np.cross(lever[:, None] * uu, -tsum) + rod_loads(L[:, None] * uu, robot.rod).moment
+        if load is not None:  # F_P of Eq. (11), applied at P = |OP| u
+            M = M + np.cross(L[:, None] * uu, load)
         return _normal_components(M, ea, eb) / lever[:, None]
 
     mom = moments(alpha, beta)
@@ -284,13 +306,13 @@ class _Tolerances:
     t_floor: float
 
 
-def _newton(x, L, L0, robot: RobotModel, tol: _Tolerances) -> NewtonResult:
+def _newton(x, L, L0, robot: RobotModel, tol: _Tolerances, load=None) -> NewtonResult:
     """Damped batched Newton on the 14 equations of :func:`_residual`."""
     lever = L - robot.pb_m
     w = tol.w
 
     def evaluate(xr, idx, jac):
-        return _residual(xr, L[idx], L0[idx], robot, jac)
+        return _residual(xr, L[idx], L0[idx], robot, jac, None if load is None else load[idx])
 
     def merit(F, idx):
         return np.sqrt((F[:, :12] ** 2).sum(-1) + ((w * F[:, 12:]) ** 2).sum(-1))
@@ -319,7 +341,8 @@ def _residual_norms(F: np.ndarray, lever: np.ndarray):
 def forward_statics(rod_length: np.ndarray, L0: np.ndarray, robot: RobotModel,
                     start_P: np.ndarray | None = None, start_tB: np.ndarray | None = None,
                     tol_m: float = 1e-10, tol_Nm: float = 1e-8, max_iter: int = 40,
-                    retry: bool = True, cable_model: Literal["closed", "exact"] | None = None) -> ForwardResult:
+                    retry: bool = True, cable_model: Literal["closed", "exact"] | None = None,
+                    load_N: np.ndarray | None = None) -> ForwardResult:
     """Forward step: true equilibrium of the rod for commanded rod lengths and cable lengths.
 
     Parameters
@@ -335,6 +358,8 @@ def forward_statics(rod_length: np.ndarray, L0: np.ndarray, robot: RobotModel,
         closed-form equilibrium (within the Eq. 7 error of the exact one) and, where that fails,
         runs the same retries on the exact model; t_A and the largest tension then come from the
         exact integration.
+    load_N : (3,) or (N, 3) external force F_P at P [N], body frame (Eq. 11; the captured UAV's
+        load): its moment L u x F_P joins the two normal-moment equations. None: no load.
     """
     _check_model(robot)
     model = robot.cable_model if cable_model is None else cable_model
@@ -350,6 +375,7 @@ def forward_statics(rod_length: np.ndarray, L0: np.ndarray, robot: RobotModel,
     pb = robot.pb_m
     if np.any(~np.isfinite(L)) or np.any(L <= pb):
         raise ValueError("rod_length: must be finite and longer than |PB|")
+    load = external_load(load_N, n)
     env = robot.cable
     lever = L - pb
     u0 = np.tile([0.0, 0.0, 1.0], (n, 1)) if start_P is None else \
@@ -361,11 +387,11 @@ def forward_statics(rod_length: np.ndarray, L0: np.ndarray, robot: RobotModel,
     tol = _Tolerances(np.mean(L0) / env.EA, tol_m, tol_Nm, max_iter, 1e-9 * env.EA)
     x0 = np.concatenate([a0[:, None], b0[:, None], np.asarray(start_tB, float).reshape(n, 12)], 1)
     closed = replace(robot, cable_model="closed")
-    x, conv, it, rm, rN, reason, retries = _solve(x0, L, L0, B0, closed, tol, retry)
+    x, conv, it, rm, rN, reason, retries = _solve(x0, L, L0, B0, closed, tol, retry, load)
     if model == "exact":
         exact = replace(robot, cable_model="exact")
         x0e = np.where(conv[:, None], x, x0)  # the closed-form root, else the caller's start
-        xe, conv, ite, rm, rN, reason, retries_e = _solve(x0e, L, L0, B0, exact, tol, retry)
+        xe, conv, ite, rm, rN, reason, retries_e = _solve(x0e, L, L0, B0, exact, tol, retry, load)
         x, it, retries = xe, it + ite, np.maximum(retries, retries_e)
     alpha, beta = x[:, 0], x[:, 1]
     P = L[:, None] * direction(alpha, beta)
@@ -389,7 +415,7 @@ def forward_statics(rod_length: np.ndarray, L0: np.ndarray, robot: RobotModel,
     return ForwardResult(P, tB, t_A, conv, it, rm, rN, reason.astype(object), retries)
 
 
-def _solve(x0, L, L0, B0, robot: RobotModel, tol: _Tolerances, retry: bool):
+def _solve(x0, L, L0, B0, robot: RobotModel, tol: _Tolerances, retry: bool, load=None):
     """Newton from ``x0`` on ``robot.cable_model``, then (``retry``) a larger starting tension,
     then continuation in L0 from taut cables, for the points still failing. Returns the unknowns,
     converged, iterations, residual norms (m, N m), reason and the retry level per point."""
@@ -397,7 +423,8 @@ def _solve(x0, L, L0, B0, robot: RobotModel, tol: _Tolerances, retry: bool):
     lever = L - robot.pb_m
     a0, b0 = _angles(B0 / np.linalg.norm(B0, axis=-1, keepdims=True))
     n = L.size
-    r = _newton(x0.copy(), L, L0, robot, tol)
+    sub = (lambda idx: None) if load is None else (lambda idx: load[idx])
+    r = _newton(x0.copy(), L, L0, robot, tol, load)
     x, conv, it, reason = r.x.copy(), r.converged.copy(), r.iterations.copy(), r.reason.copy()
     rm, rN = _residual_norms(r.residual, lever)
     retries = np.zeros(n, int)
@@ -406,7 +433,7 @@ def _solve(x0, L, L0, B0, robot: RobotModel, tol: _Tolerances, retry: bool):
         bad = np.nonzero(~conv)[0]
         tB1 = initial_end_force(B0[bad, None, :] - anchors, L0[bad] * 0.995, env)
         x1 = np.concatenate([a0[bad, None], b0[bad, None], tB1.reshape(-1, 12)], 1)
-        r = _newton(x1, L[bad], L0[bad], robot, tol)
+        r = _newton(x1, L[bad], L0[bad], robot, tol, sub(bad))
         _merge(bad, r, lever[bad], x, conv, it, rm, rN, reason)
         retries[bad] = 1
     if retry and not conv.all():
@@ -421,7 +448,7 @@ def _solve(x0, L, L0, B0, robot: RobotModel, tol: _Tolerances, retry: bool):
         total_it = np.zeros(bad.size, int)
         for k in range(1, steps + 1):
             Lk = L_taut + (L0[bad] - L_taut) * (k / steps)
-            r = _newton(xb.copy(), L[bad], Lk, robot, tol)
+            r = _newton(xb.copy(), L[bad], Lk, robot, tol, sub(bad))
             ok &= r.converged
             total_it += r.iterations
             xb = np.where(r.converged[:, None], r.x, xb)
@@ -445,3 +472,74 @@ def _merge(idx, r: NewtonResult, lever, x, conv, it, rm, rN, reason, keep_reason
         reason[nf] = r.reason[~take]
         rm[nf], rN[nf] = rms[~take], rNs[~take]
         x[nf] = r.x[~take]
+
+
+@dataclass(frozen=True)
+class Compliance:
+    """How the equilibrium end point moves under a change of the external load F_P, at N points.
+
+    ``compliance_m_per_N`` (N,3,3) dP/dF_P in the body frame (rank 2: the commanded rod length makes
+    the axial direction rigid, so its row and column along u vanish); ``frame`` (N,2,3) the unit
+    vectors e_alpha, e_beta spanning the plane normal to the rod; ``stiffness_N_per_m`` (N,2,2) the
+    inverse of the compliance in that plane (not symmetric in airflow: the aerodynamic loads are not
+    conservative); ``stiffness_min_N_per_m`` (N,) 1 / the largest displacement per unit force in the
+    plane, and ``weakest_direction`` (N,3) the force direction giving it; ``success``/``reason``
+    per point (False where the forward step failed or its Jacobian is singular).
+    """
+
+    compliance_m_per_N: np.ndarray
+    frame: np.ndarray
+    stiffness_N_per_m: np.ndarray
+    stiffness_min_N_per_m: np.ndarray
+    weakest_direction: np.ndarray
+    success: np.ndarray
+    reason: np.ndarray
+
+
+def compliance(result: ForwardResult, rod_length: np.ndarray, L0: np.ndarray, robot: RobotModel,
+               load_N: np.ndarray | None = None, cable_model: Literal["closed", "exact"] | None = None) -> Compliance:
+    """Compliance dP/dF_P at the equilibria of ``result`` (a :func:`forward_statics` solution for these
+    rod lengths, cable lengths, load and cable model), by implicit differentiation of its 14 equations:
+    with F(x; F_P) = 0, dx/dF_P = -J^-1 dF/dF_P, where J is the forward Newton's Jacobian (cables'
+    sag and aerodynamics, the rod loads' dependence on the pose) and F_P enters only the two moment
+    rows, through (L u x F_P) . e_k / lever. Then dP/dF_P = |OP| [du/dalpha, du/dbeta] dx_(alpha,beta)/dF_P.
+    """
+    _check_model(robot)
+    model = robot.cable_model if cable_model is None else cable_model
+    rob = replace(robot, cable_model=model)
+    L = np.atleast_1d(np.asarray(rod_length, float))
+    L0 = np.atleast_2d(np.asarray(L0, float))
+    n = L.size
+    load = external_load(load_N, n)
+    ok = np.asarray(result.converged, bool).copy()
+    u = result.P_m / np.linalg.norm(result.P_m, axis=-1, keepdims=True)
+    alpha, beta = _angles(u)
+    tB = np.where(ok[:, None, None], result.t_B_N, 1.0)  # failed points: any admissible value, masked below
+    x = np.concatenate([alpha[:, None], beta[:, None], tB.reshape(n, 12)], 1)
+    _, J = _residual(x, L, L0, rob, True, load)
+    lever = L - robot.pb_m
+    _, _, _, ea, eb = rod_frame(u)
+    dF = np.zeros((n, 14, 3))
+    dF[:, 12] = L[:, None] * np.cross(ea, u) / lever[:, None]
+    dF[:, 13] = L[:, None] * np.cross(eb, u) / lever[:, None]
+    with np.errstate(all="ignore"):
+        J = np.where(ok[:, None, None] & np.isfinite(J).all((-1, -2))[:, None, None], J, np.eye(14))
+        cond = np.linalg.cond(J)
+        dx = -np.linalg.solve(J, dF)
+    sa, ca, sb, cb = np.sin(alpha), np.cos(alpha), np.sin(beta), np.cos(beta)
+    du = np.stack([np.stack([-sa, ca * cb, ca * sb], -1), np.stack([np.zeros_like(sa), -sa * sb, sa * cb], -1)], -1)
+    C = L[:, None, None] * (du @ dx[:, :2, :])  # (n, 3, 3)
+    E = np.stack([ea, eb], 1)  # (n, 2, 3)
+    Cn = E @ C @ np.swapaxes(E, 1, 2)
+    singular = ~np.isfinite(cond) | (cond > 1e14)
+    good = ok & ~singular & np.isfinite(Cn).all((-1, -2))
+    Cn_safe = np.where(good[:, None, None], Cn, np.eye(2))
+    K = np.linalg.inv(Cn_safe)
+    U, S, Vt = np.linalg.svd(Cn_safe)
+    kmin = 1.0 / S[:, 0]
+    weakest = (Vt[:, 0, None, :] @ E)[:, 0]  # the force direction of the largest displacement
+    reason = np.where(ok, np.where(good, "", "singular forward Jacobian: no compliance"),
+                      np.asarray(result.reason, object))
+    nan = np.nan
+    return Compliance(np.where(good[:, None, None], C, nan), E, np.where(good[:, None, None], K, nan),
+                      np.where(good, kmin, nan), np.where(good[:, None], weakest, nan), good, reason.astype(object))

@@ -1,0 +1,87 @@
+"""The external load F_P at P in Eq. (11) and the compliance dP/dF_P (issue 14 items 2-3), against
+independent truths: the moment balance recomputed from the returned forces, central finite
+differences of the forward solution, and the rigid axial direction of the commanded rod."""
+
+import numpy as np
+import pytest
+
+from aircdpr.rod import rod_frame, rod_loads
+from aircdpr.statics import compliance, forward_statics, robot_model, tension_distribution
+from aircdpr.workspace import workspace_grid
+
+
+@pytest.fixture(scope="module")
+def setup(paper):
+    robot = robot_model(paper)
+    g = workspace_grid(paper)[::97]
+    inv = tension_distribution(g, 500.0, robot)
+    return robot, g, np.linalg.norm(g, axis=-1), inv.L0_m
+
+
+def test_loaded_equilibrium_balances_eq11_with_the_load(paper, setup):
+    robot, g, L, L0 = setup
+    F = np.array([-120.0, 30.0, 180.0])  # drag aft, a little side force, weight down
+    f = forward_statics(L, L0, robot, start_P=g, load_N=F)
+    assert f.converged.all()
+    u = f.P_m / L[:, None]
+    M = (np.cross((L - robot.pb_m)[:, None] * u, -f.t_B_N.sum(1)) + rod_loads(f.P_m, robot.rod).moment
+         + np.cross(f.P_m, F))
+    _, _, _, ea, eb = rod_frame(u)
+    assert np.abs((M * ea).sum(-1)).max() < 1e-6 and np.abs((M * eb).sum(-1)).max() < 1e-6
+    free = forward_statics(L, L0, robot, start_P=g)
+    sag = np.linalg.norm(f.P_m - free.P_m, axis=-1)
+    assert sag.min() > 1e-3  # a 220 N load moves the end-effector by millimetres at least
+
+
+def test_zero_load_changes_nothing(setup):
+    robot, g, L, L0 = setup
+    a = forward_statics(L, L0, robot, start_P=g)
+    b = forward_statics(L, L0, robot, start_P=g, load_N=np.zeros(3))
+    np.testing.assert_array_equal(a.P_m, b.P_m)
+    np.testing.assert_array_equal(a.t_B_N, b.t_B_N)
+
+
+@pytest.mark.parametrize("model", ["closed", "exact"])
+def test_compliance_matches_central_differences(setup, model):
+    """dP/dF_P by implicit differentiation vs central differences of P_true under +-1 N loads:
+    agree to 1e-4 relative (measured 1.8e-6 closed, 1.9e-6 exact: the O(h^2) error of the differences)."""
+    robot, g, L, L0 = setup
+    base = np.array([0.0, 0.0, 100.0])
+    f = forward_statics(L, L0, robot, start_P=g, load_N=base, cable_model=model)
+    c = compliance(f, L, L0, robot, load_N=base, cable_model=model)
+    assert c.success.all()
+    fd = np.zeros_like(c.compliance_m_per_N)
+    for j in range(3):
+        d = np.zeros(3)
+        d[j] = 1.0
+        fp = forward_statics(L, L0, robot, start_P=f.P_m, load_N=base + d, cable_model=model)
+        fm = forward_statics(L, L0, robot, start_P=f.P_m, load_N=base - d, cable_model=model)
+        fd[:, :, j] = (fp.P_m - fm.P_m) / 2.0
+    scale = np.abs(fd).max((-1, -2), keepdims=True)
+    assert np.abs(c.compliance_m_per_N - fd).max((-1, -2)).max() / scale.min() < 1e-4
+
+
+def test_a_load_along_the_rod_moves_nothing(setup):
+    robot, g, L, L0 = setup
+    f = forward_statics(L, L0, robot, start_P=g)
+    c = compliance(f, L, L0, robot)
+    u = f.P_m / L[:, None]
+    C = c.compliance_m_per_N
+    assert np.abs(np.einsum("nij,nj->ni", C, u)).max() < 1e-15  # column: axial force, no motion
+    assert np.abs(np.einsum("ni,nij->nj", u, C)).max() < 1e-15  # row: P stays on the sphere |OP|
+    # in the normal plane the stiffness is the inverse of the compliance and the weakest direction lies in it
+    Cn = c.frame @ C @ np.swapaxes(c.frame, 1, 2)
+    np.testing.assert_allclose(c.stiffness_N_per_m @ Cn, np.broadcast_to(np.eye(2), Cn.shape), atol=1e-9)
+    assert np.abs((c.weakest_direction * u).sum(-1)).max() < 1e-12
+    worst = np.linalg.norm(np.einsum("nij,nj->ni", C, c.weakest_direction), axis=-1)
+    np.testing.assert_allclose(1 / worst, c.stiffness_min_N_per_m, rtol=1e-12)
+
+
+def test_bad_load_refused(setup):
+    robot, g, L, L0 = setup
+    with pytest.raises(ValueError, match="load_N"):
+        forward_statics(L, L0, robot, load_N=[np.nan, 0, 0])
+    with pytest.raises(ValueError, match="load_N"):
+        forward_statics(L, L0, robot, load_N=np.zeros((2, 3)))
+    with pytest.raises(ValueError, match="load_N"):
+        tension_distribution(g, 0.0, robot, load_N=[1.0, np.inf, 0])
