@@ -85,3 +85,38 @@ def test_bad_load_refused(setup):
         forward_statics(L, L0, robot, load_N=np.zeros((2, 3)))
     with pytest.raises(ValueError, match="load_N"):
         tension_distribution(g, 0.0, robot, load_N=[1.0, np.inf, 0])
+
+
+def _point(capsys, *extra):
+    from aircdpr.cli import main
+    import json
+    assert main(["map", "--point", "-3.4,0.4,4.3", "--ctll", "500", *extra]) == 0
+    return json.loads(capsys.readouterr().out)
+
+
+def test_cli_point_compliance_matches_load_perturbations(capsys):
+    """``map --point --load``: the JSON's compliance against central differences of P_true_m under
+    +-2 N --load perturbations (1e-4 relative); a load along the rod leaves P_true_m in place."""
+    base = np.array([-150.0, 0.0, 120.0])
+    d = _point(capsys, "--load", ",".join(f"{v:g}" for v in base))
+    C = np.array(d["compliance_m_per_N"])
+    assert d["load_N"] == base.tolist() and d["converged"]
+    fd = np.zeros((3, 3))
+    for j in range(3):
+        e = np.zeros(3)
+        e[j] = 2.0
+        p = _point(capsys, "--load", ",".join(f"{v:.17g}" for v in base + e))
+        m = _point(capsys, "--load", ",".join(f"{v:.17g}" for v in base - e))
+        fd[:, j] = (np.array(p["P_true_m"]) - np.array(m["P_true_m"])) / 4.0
+    assert np.abs(C - fd).max() / np.abs(fd).max() < 1e-4
+    u = np.array(d["P_true_m"]) / np.linalg.norm(d["P_true_m"])
+    axial = _point(capsys, "--load", ",".join(f"{v:.17g}" for v in base + 50.0 * u))
+    assert np.linalg.norm(np.subtract(axial["P_true_m"], d["P_true_m"])) < 1e-9
+
+
+def test_cli_refuses_a_bad_load(capsys):
+    from aircdpr.cli import main
+    for bad in ("1,2", "nan,0,0", "0,0,1e9", "true,0,0"):
+        assert main(["map", "--point", "-3.4,0,4.3", "--load", bad]) == 2
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and "--load" in err[0], err

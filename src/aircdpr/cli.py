@@ -190,6 +190,17 @@ def _params(preset: str | None, config: Path | None, overrides: list[str] | None
     return params
 
 
+def _load(text: str, params: Params) -> np.ndarray:
+    """--load FX,FY,FZ [N]: finite, and at most what four cables at their breaking strength could
+    ever hold (4 x cable.breaking_strength_N); beyond that it is a typo, not a load."""
+    F = parse_vector(text, "--load")
+    limit = 4.0 * params.cable.breaking_strength_N
+    if np.linalg.norm(F) > limit:
+        raise UserError(f"--load: |F| = {np.linalg.norm(F):.4g} N is more than four cables at their breaking "
+                        f"strength could hold ({limit:.4g} N, cable.breaking_strength_N)")
+    return F
+
+
 def _num(x) -> str:
     """A number as a reader writes it (never np.float64(...))."""
     try:
@@ -397,6 +408,7 @@ def map_cmd(
     compensated: Annotated[bool, typer.Option("--compensated", help="Inverse step includes the rod loads M_w + M_mg.")] = False,
     point: Annotated[Optional[str], typer.Option("--point", help="One point X,Y,Z [m]: print its full result as JSON.")] = None,
     cable_model: CableModelOpt = None,
+    load: Annotated[Optional[str], typer.Option("--load", help="External force FX,FY,FZ [N] at P, body frame (e.g. a caught UAV's); with --compensated the inverse step balances it too.")] = None,
     out: OutOpt = Path("results/map"),
     preset: _preset_opt(_ROBOT) = None, config: ConfigOpt = None, set_: SetOpt = None,
 ) -> None:
@@ -409,11 +421,13 @@ def map_cmd(
     _count(len(levels), "--ctll (number of levels)", 1, MAX_CTLL_LEVELS, " (about 0.12 s of maps each)")
     P = None if point is None else parse_vector(point, "--point")
     params = _params(preset, config, set_, _ROBOT, cable_model=cable_model)
+    F = None if load is None else _load(load, params)
     if P is not None:
         if not in_workspace(P, params):
             raise UserError(f"--point: {point} is outside the workspace (Section 3.3 constraints)")
         robot = robot_model(params)
-        rows = [evaluate_points(P[None], c, params, compensated=compensated, robot=robot).record(0) for c in levels]
+        rows = [evaluate_points(P[None], c, params, compensated=compensated, robot=robot, load_N=F).record(0)
+                for c in levels]
         _emit(rows[0] if len(rows) == 1 else rows)
         return
     _writable_dir(out, "--out")
@@ -423,7 +437,7 @@ def map_cmd(
     grid = workspace_grid(params)
     with staged_output(out) as stage:
         with _progress(len(levels), "maps") as bar:
-            results = workspace_map(params, levels, compensated=compensated, grid=grid, progress=bar)
+            results = workspace_map(params, levels, compensated=compensated, grid=grid, progress=bar, load_N=F)
         files = write_maps(params, results, stage, reference_sweep(params, maps=results), rod_load_curves(params))
     bad = sum(int((~r.valid).sum()) for r in results)
     typer.echo(f"{grid.shape[0]} points x {len(levels)} CTLL levels, {bad} failed points")

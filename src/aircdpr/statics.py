@@ -232,7 +232,9 @@ class ForwardResult(ConvergedResult):
 
     P_m (N,3) true equilibrium end point; t_B_N (N,4,3) end forces; t_A_N (N,4) drive-end tension
     magnitudes; converged (N,); iterations (N,); residual_m (N,) max cable-closure error;
-    residual_Nm (N,) max normal-moment error; reason (N,) ('' if converged); retries (N,).
+    residual_Nm (N,) max normal-moment error; reason (N,) ('' if converged); retries (N,);
+    max_tension_N (N,4) the largest tension along each cable [N] (at an end for the closed form,
+    from the integration for the exact model).
     """
 
     P_m: np.ndarray
@@ -244,6 +246,7 @@ class ForwardResult(ConvergedResult):
     residual_Nm: np.ndarray
     reason: np.ndarray
     retries: np.ndarray
+    max_tension_N: np.ndarray | None = None
 
 
 
@@ -412,7 +415,7 @@ def forward_statics(rod_length: np.ndarray, L0: np.ndarray, robot: RobotModel,
     for i, j in zip(*np.nonzero(broken & conv[:, None])):
         reason[i] = f"cable {j + 1}: {why[i, j]}"
     conv = conv & ~broken.any(-1)
-    return ForwardResult(P, tB, t_A, conv, it, rm, rN, reason.astype(object), retries)
+    return ForwardResult(P, tB, t_A, conv, it, rm, rN, reason.astype(object), retries, t_max)
 
 
 def _solve(x0, L, L0, B0, robot: RobotModel, tol: _Tolerances, retry: bool, load=None):

@@ -22,8 +22,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from .params import ParameterError, Params, interception_offsets_m, workspace_mask
-from .statics import (ForwardResult, RobotModel, TensionDistribution, cable_geometry, forward_statics, robot_model,
-                      tension_distribution)
+from .statics import (Compliance, ForwardResult, RobotModel, TensionDistribution, cable_geometry, compliance,
+                      external_load, forward_statics, robot_model, tension_distribution)
 
 __all__ = ["workspace_alpha_range_deg", "RodLoadCurves", "rod_load_curves", "workspace_grid", "in_workspace", "interception_offsets", "interception_centers",
            "interception_space", "PointResult", "evaluate_points", "cable_speeds", "drive_power",
@@ -170,6 +170,18 @@ class PointResult:
     reason: np.ndarray
     kinematics: str = "exact"  # cable-speed definition of power_W (see cable_speeds)
     cable_model: str = "closed"  # cable model of the forward step (RobotModel.cable_model)
+    load_N: np.ndarray | None = None  # (N, 3) external force F_P at P [N] (zero: none)
+    stiffness: Compliance | None = None  # compliance and stiffness at the equilibrium
+
+    @property
+    def tension_max_N(self) -> np.ndarray:
+        """(N,) the largest tension along any of the four cables [N] (NaN where the point failed)."""
+        return np.where(self.valid, self.forward.max_tension_N.max(-1), np.nan)
+
+    @property
+    def stiffness_min_N_per_m(self) -> np.ndarray:
+        """(N,) the smallest end-effector stiffness in the plane normal to the rod [N/m] (NaN where failed)."""
+        return np.where(self.valid, self.stiffness.stiffness_min_N_per_m, np.nan)
 
     @property
     def success(self) -> np.ndarray:
@@ -184,33 +196,45 @@ class PointResult:
                 "power_W": float(self.power_W[i]), "P_true_m": f.P_m[i], "tau_N": inv.tau_N[i], "L0_m": inv.L0_m[i],
                 "t_B_N": f.t_B_N[i], "t_A_N": f.t_A_N[i], "iterations": int(f.iterations[i]),
                 "residual_m": float(f.residual_m[i]), "residual_Nm": float(f.residual_Nm[i]),
-                "power_kinematics": self.kinematics, "cable_model": self.cable_model}
+                "power_kinematics": self.kinematics, "cable_model": self.cable_model,
+                "load_N": self.load_N[i], "tension_max_N": float(self.tension_max_N[i]),
+                "compliance_m_per_N": self.stiffness.compliance_m_per_N[i],
+                "stiffness_N_per_m": self.stiffness.stiffness_N_per_m[i],
+                "stiffness_frame": self.stiffness.frame[i],
+                "stiffness_min_N_per_m": float(self.stiffness_min_N_per_m[i]),
+                "weakest_direction": self.stiffness.weakest_direction[i]}
 
 
 def evaluate_points(P: np.ndarray, ctll: float, params: Params, compensated: bool = False,
-                    kinematics: str | None = None, robot: RobotModel | None = None) -> PointResult:
-    """Inverse step, forward step, end-effector error and drive power at points P (N, 3).
+                    kinematics: str | None = None, robot: RobotModel | None = None,
+                    load_N: np.ndarray | None = None) -> PointResult:
+    """Inverse step, forward step, end-effector error, drive power and stiffness at points P (N, 3).
 
     ``robot``: the :func:`~aircdpr.statics.robot_model` of ``params``, when the caller evaluates
     several batches of one design (built here otherwise); its ``cable_model`` is the forward
-    step's ('closed' or 'exact', ``analysis.cable_model``).
+    step's ('closed' or 'exact', ``analysis.cable_model``). ``load_N`` (3,) or (N, 3): the external
+    force F_P at P [N] (body frame; e.g. the captured UAV's), in the forward step and, when
+    ``compensated``, in the inverse step too.
     """
     params.require("robot", "rod_fit", "analysis")
     robot = robot_model(params) if robot is None else robot
     P = np.atleast_2d(np.asarray(P, float))
     if P.shape[-1] != 3 or not np.isfinite(P).all():
         raise ValueError("P: expected finite points of shape (N, 3)")
-    inv = tension_distribution(P, ctll, robot, compensated=compensated)
+    load = external_load(load_N, P.shape[0])
+    inv = tension_distribution(P, ctll, robot, compensated=compensated, load_N=load)
     L = np.linalg.norm(P, axis=-1)
     L0 = np.where(inv.feasible[:, None], inv.L0_m, cable_geometry(P, robot)[4])
-    fwd = forward_statics(L, L0, robot, start_P=P)
+    fwd = forward_statics(L, L0, robot, start_P=P, load_N=load)
+    stiff = compliance(fwd, L, L0, robot, load_N=load)
     err = np.linalg.norm(fwd.P_m - P, axis=-1)
     kin = kinematics or params.analysis.power_kinematics
     power = drive_power(fwd.t_A_N, cable_speeds(P, params, kin, robot))
     valid = inv.feasible & fwd.converged
     reason = np.where(~inv.feasible, inv.reason, fwd.reason).astype(object)
     return PointResult(P, float(ctll), inv, fwd, np.where(valid, err, np.nan),
-                       np.where(valid, power, np.nan), valid, reason, kin, robot.cable_model)
+                       np.where(valid, power, np.nan), valid, reason, kin, robot.cable_model,
+                       np.zeros((P.shape[0], 3)) if load is None else load, stiff)
 
 
 CABLE_MODELS = {
@@ -272,6 +296,12 @@ class WorkspaceMap(Sequence):
         return len(self.results)
 
     @property
+    def load_N(self) -> list[float] | str:
+        """The external force F_P at P [N] of the maps: one vector, or 'varies' point to point."""
+        loads = np.concatenate([r.load_N for r in self.results])
+        return loads[0].tolist() if np.all(loads == loads[0]) else "varies"
+
+    @property
     def failed_points(self) -> int:
         return int(sum(int((~r.valid).sum()) for r in self.results))
 
@@ -306,6 +336,7 @@ class WorkspaceMap(Sequence):
             "power_kinematics": self.kinematics,
             "cable_model": self.cable_model,
             "cable_model_description": CABLE_MODELS[self.cable_model],
+            "load_N": self.load_N,
             "ctll_levels_N": list(self.ctll_levels_N),
             "points": int(self.grid_m.shape[0]),
             "failed_points": self.failed_points,
@@ -324,6 +355,8 @@ class WorkspaceMap(Sequence):
                  "ctll_N": np.full(r.P_m.shape[0], r.ctll_N), "error_m": r.error_m, "power_W": r.power_W}
             for i in range(4):
                 d[f"tA{i + 1}_N"] = np.where(r.valid, r.forward.t_A_N[:, i], np.nan)
+            d["tension_max_N"] = r.tension_max_N
+            d["stiffness_min_N_per_m"] = r.stiffness_min_N_per_m
             d["converged"] = r.valid
             d["reason"] = r.reason
             rows.append(pd.DataFrame(d))
@@ -342,6 +375,8 @@ class WorkspaceMap(Sequence):
                 "power": (("ctll", "point"), np.stack([r.power_W for r in res]), {"units": "W", "long_name": "cable-drive power, Eq. (13)"}),
                 "t_A": (("ctll", "point", "cable"), np.stack([np.where(r.valid[:, None], r.forward.t_A_N, np.nan) for r in res]), {"units": "N", "long_name": "drive-end cable tension"}),
                 "tau": (("ctll", "point", "cable"), np.stack([r.inverse.tau_N for r in res]), {"units": "N", "long_name": "inverse-step (straight-cable) tension"}),
+                "tension_max": (("ctll", "point"), np.stack([r.tension_max_N for r in res]), {"units": "N", "long_name": "largest tension along any cable"}),
+                "stiffness_min": (("ctll", "point"), np.stack([r.stiffness_min_N_per_m for r in res]), {"units": "N m-1", "long_name": "smallest end-effector stiffness normal to the rod"}),
                 "converged": (("ctll", "point"), np.stack([r.valid for r in res]).astype(np.int8), {"long_name": "1 if inverse feasible and forward converged"}),
                 "iterations": (("ctll", "point"), np.stack([r.forward.iterations for r in res]), {"long_name": "forward Newton iterations"}),
                 "reason": (("ctll", "point"), np.stack([r.reason.astype(str) for r in res]), {"long_name": "why a point failed ('' if it did not)"}),
@@ -354,15 +389,17 @@ class WorkspaceMap(Sequence):
 
 
 def workspace_map(params: Params, ctll_levels, compensated: bool = False, grid: np.ndarray | None = None,
-                  kinematics: str | None = None, progress=None, robot: RobotModel | None = None) -> WorkspaceMap:
+                  kinematics: str | None = None, progress=None, robot: RobotModel | None = None,
+                  load_N: np.ndarray | None = None) -> WorkspaceMap:
     """Error and power at every workspace grid point for each CTLL level [N] (``robot``: the
-    model of ``params`` if already built; ``progress``: a ``progress.Progress``, 1 per level)."""
+    model of ``params`` if already built; ``progress``: a ``progress.Progress``, 1 per level;
+    ``load_N``: an external force F_P [N] at P, as in :func:`evaluate_points`)."""
     grid = workspace_grid(params) if grid is None else grid
     robot = robot_model(params) if robot is None else robot
     out = []
     for c in ctll_levels:
         out.append(evaluate_points(grid, float(c), params, compensated=compensated, kinematics=kinematics,
-                                   robot=robot))
+                                   robot=robot, load_N=load_N))
         if progress is not None:
             progress(1)
     return WorkspaceMap.of(out, params)

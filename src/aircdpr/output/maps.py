@@ -215,7 +215,8 @@ def write_maps(params: Params, results, out: Path, sweep: dict, rod_curves) -> d
     figure13(sweep, out / "figure13.png", params.robot.anchors(), subtitle=mode)
     figure14(rod_curves, out / "figure14.png")
     columns = {"x_m": "m", "y_m": "m", "z_m": "m", "ctll_N": "N", "error_m": "m", "power_W": "W",
-               **{f"tA{i}_N": "N" for i in range(1, 5)}, "converged": "bool", "reason": "text"}
+               **{f"tA{i}_N": "N" for i in range(1, 5)}, "tension_max_N": "N", "stiffness_min_N_per_m": "N/m",
+               "converged": "bool", "reason": "text"}
     write_json(out / "map.json", {
         **prov,
         "files": {v: ("figure 14 depends on the rod fit only" if v == "figure14.png" else "computed as above")
