@@ -8,13 +8,13 @@ from pathlib import Path
 import aircdpr
 
 GROUND = {"params", "newton", "csmath", "paper_values", "decision", "files", "progress"}
-KERNELS = {"cable", "rod", "statics"}
+KERNELS = {"cable", "rod", "load", "capacity", "statics"}
 ANALYSES = {"cable_study", "workspace", "reference", "design", "optimizers", "mission", "sweep"}
 MAIN_JOB = {"paper"}  # runs the analyses and hands their results to the output wing
 
 LAYERS = [
     GROUND,
-    {"cable", "rod"},
+    {"cable", "rod", "load", "capacity"},
     {"statics"},
     {"cable_study", "workspace", "reference"},
     {"design", "mission"},

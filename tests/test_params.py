@@ -380,3 +380,57 @@ def test_any_value_for_any_key_is_accepted_or_refused_naming_it(key, raw, preset
         msg = str(exc)
         assert msg.startswith("--set: ") and "\n" not in msg and "np.float64" not in msg
         assert key.split(".")[0] in msg
+
+
+# ---------------------------------------------------------------- issue 14: the caught UAV, tension limit, rod inertia
+
+def test_issue14_keys_load_with_their_defaults():
+    p = load_params("paper")
+    assert (p.uav.mass_kg, p.uav.drag_area_m2, p.uav.lift_fraction) == (20.0, 0.05, 0.0)
+    assert p.analysis.safety_factor == 5.0 and p.robot.end_effector_mass_kg == 5.0
+    assert p.robot.rod_mass_spread == pytest.approx(1 / 3, abs=1e-15)
+    assert p.tension_limit_N == pytest.approx(12.9e3 / 5.0, rel=1e-15)
+    with pytest.raises(ParameterError, match="lacks section"):
+        load_params("paper-cable-test").tension_limit_N  # no [analysis]: no tension limit
+
+
+@pytest.mark.parametrize("override, start", [
+    ("uav.lift_fraction=1.5", "--set: uav.lift_fraction: must be <= 1, got 1.5"),
+    ("uav.lift_fraction=-0.1", "--set: uav.lift_fraction: must be >= 0, got -0.1"),
+    ("uav.mass_kg=0", "--set: uav.mass_kg: must be > 0, got 0"),
+    ("uav.drag_area_m2=-1", "--set: uav.drag_area_m2: must be >= 0, got -1"),
+    ("uav.mass_kg=true", "--set: uav.mass_kg: must be a number, got true"),
+    ("analysis.safety_factor=1", "--set: analysis.safety_factor: must be > 1, got 1"),
+    ("analysis.safety_factor=0.5", "--set: analysis.safety_factor: must be > 1, got 0.5"),
+    ("robot.rod_mass_spread=1.2", "--set: robot.rod_mass_spread: must be <= 1, got 1.2"),
+    ("robot.end_effector_mass_kg=-5", "--set: robot.end_effector_mass_kg: must be >= 0, got -5"),
+    ("uav.wingspan_m=3", "--set: uav.wingspan_m: unknown key (keys of [uav]: mass_kg, drag_area_m2, lift_fraction)"),
+    # the breaking strength, and the limit it gives, must exceed the largest CTLL used
+    ("cable.breaking_strength_N=1500",
+     "--set: cable.breaking_strength_N: 1500 N is not above the CTLL 1500 N of analysis.ctll_levels_N"),
+    ("analysis.safety_factor=9",
+     "--set: analysis.safety_factor: the tension limit cable.breaking_strength_N / analysis.safety_factor = "
+     "12900 N / 9 = 1433.33 N is not above the CTLL 1500 N of analysis.ctll_levels_N"),
+])
+def test_issue14_bad_values_are_refused_naming_the_key(override, start):
+    assert _refused([override]).startswith(start)
+
+
+def test_breaking_strength_against_the_reference_ctll_and_a_file(tmp_path):
+    f = tmp_path / "weak.toml"
+    f.write_text("[cable]\nbreaking_strength_N = 1000\n[analysis]\nctll_levels_N = [0, 500]\n"
+                 "[design]\nreference_ctll_N = 1000\n")
+    assert _refused(config=f).startswith(f"{f}: cable.breaking_strength_N: 1000 N is not above the CTLL 1000 N of "
+                                         "design.reference_ctll_N")
+    f.write_text("[cable]\nbreaking_strength_N = 1200.5\n[analysis]\nctll_levels_N = [0, 500]\nsafety_factor = 1.3\n"
+                 "[design]\nreference_ctll_N = 1000\n")
+    assert _refused(config=f) == (f"{f}: analysis.safety_factor: the tension limit cable.breaking_strength_N / "
+                                  "analysis.safety_factor = 1200.5 N / 1.3 = 923.462 N is not above the CTLL 1000 N "
+                                  "of design.reference_ctll_N")
+    f.write_text("[cable]\nbreaking_strength_N = 3000\n")  # the limit 600 N: the user's key is named
+    assert _refused(config=f).startswith(f"{f}: cable.breaking_strength_N: the tension limit cable.breaking_strength_N / "
+                                         "analysis.safety_factor = 3000 N / 5 = 600 N is not above the CTLL 1500 N")
+    f.write_text("[uav]\nlift_fraction = true\n")
+    assert _refused(config=f) == f"{f}: uav.lift_fraction: must be a number, got true"
+    # the cable test's set has no CTLL: any positive strength will do
+    assert load_params("paper-cable-test", overrides=["cable.breaking_strength_N=10"]).cable.breaking_strength_N == 10

@@ -22,7 +22,8 @@ How a parameter set is built (one rule for ``--config`` and ``--set``):
 Then the whole tree is validated before anything is computed; the first problem is refused with a
 :class:`ParameterError` naming the source (the preset, the file, or ``--set``) and the key. Besides each
 value's own range, a set must be consistent: ``robot.ctll_upper_N`` at or above every CTLL level and the
-reference CTLL; an airflow along -x when ``rod_fit`` is present (the Appendix A fits' domain); each
+reference CTLL; ``cable.breaking_strength_N``, and the tension limit it gives over ``analysis.safety_factor``,
+above the largest of them; an airflow along -x when ``rod_fit`` is present (the Appendix A fits' domain); each
 ``workspace.interception_size_m`` a whole number of grid steps; ``design.reference_center_m`` an
 interception-space centre on the lattice whose whole interception space lies in the workspace;
 ``workspace.reference_points_m`` in the workspace; a non-zero ``cable_test.end_force_direction`` that is not
@@ -58,6 +59,7 @@ __all__ = [
     "CableParams",
     "AirParams",
     "RobotParams",
+    "UavParams",
     "RodFitParams",
     "WorkspaceParams",
     "AnalysisParams",
@@ -232,6 +234,13 @@ class RobotParams(_Model):
                               "(not printed in the paper; 0.8 m is fitted to E of Table 4)")
     ctll_upper_N: StrictFloat | None = Field(default=None, gt=0,
                                              description="optional cable tension upper limit [N]")
+    rod_mass_spread: StrictFloat = Field(
+        ge=0, le=1, description="s, spread of the rod's mass along |OP| (not in the paper; assumption): "
+        "I_O = m |OP|^2 (mu^2 + s mu (1 - mu)) about O, mu from (A1); 0 = all mass at the centre of gravity, "
+        "1 = the widest spread a mass on OP with that centre allows (at O and P), 1/3 = a uniform rod")
+    end_effector_mass_kg: StrictFloat = Field(
+        ge=0, description="mass at P of the camera, blocking rope and their frame [kg] (not in the paper; "
+        "assumption); used by the natural frequencies")
 
     @model_validator(mode="after")
     def _lengths(self) -> "RobotParams":
@@ -251,6 +260,16 @@ class RobotParams(_Model):
         """
         a, b = self.span_x_m / 2, self.span_y_m / 2
         return np.array([[a, b, 0.0], [a, -b, 0.0], [-a, -b, 0.0], [-a, b, 0.0]])
+
+
+class UavParams(_Model):
+    """The caught UAV at P (issue 14; not in the paper: our defaults, see the preset)."""
+
+    mass_kg: StrictFloat = Field(gt=0, description="UAV mass [kg]")
+    drag_area_m2: StrictFloat = Field(ge=0, description="C_D A of the caught UAV at the flow of [air] [m^2]: "
+                                      "drag 0.5 rho_a C_D A |V_w| V_w")
+    lift_fraction: StrictFloat = Field(ge=0, le=1, description="share of its weight the UAV's wing still "
+                                       "carries once caught [-] (0: wings retracted, Section 2)")
 
 
 class RodFitParams(_Model):
@@ -324,6 +343,8 @@ class AnalysisParams(_Model):
     power_kinematics: Literal["exact", "b_with_p"] = Field(
         description="'exact': cable speeds from the true motion of B; 'b_with_p': v_i = e_i . v_P "
         "(what reproduces the paper's 389 W and 146.5 W)")
+    safety_factor: StrictFloat = Field(gt=1, description="tension limit T_max = cable.breaking_strength_N / "
+                                       "safety_factor [-] (not in the paper; assumption)")
 
     @field_validator("ctll_levels_N")
     @classmethod
@@ -542,7 +563,7 @@ def _on_lattice(c, ws: WorkspaceParams) -> tuple[bool, tuple[float, float, float
 
 # ------------------------------------------------------------------ the whole tree
 
-_SECTIONS = ("cable", "air", "robot", "rod_fit", "workspace", "analysis", "cable_test", "design", "mission")
+_SECTIONS = ("cable", "air", "robot", "uav", "rod_fit", "workspace", "analysis", "cable_test", "design", "mission")
 
 
 class Params(_Model):
@@ -553,6 +574,7 @@ class Params(_Model):
     air: AirParams
     gravity_mps2: Vector3 = Field(description="g vector [m/s^2]")
     robot: RobotParams | None = None
+    uav: UavParams | None = None
     rod_fit: RodFitParams | None = None
     workspace: WorkspaceParams | None = None
     analysis: AnalysisParams | None = None
@@ -573,6 +595,19 @@ class Params(_Model):
                 if level is not None and r.ctll_upper_N < level:
                     raise _cross("robot.ctll_upper_N", f"{_num(r.ctll_upper_N)} N is below the CTLL "
                                  f"{_num(level)} N of {key}", key)
+        levels = [(k, v) for k, v in (("analysis.ctll_levels_N", max(a.ctll_levels_N) if a else None),
+                                      ("design.reference_ctll_N", d.reference_ctll_N if d else None)) if v is not None]
+        if levels:
+            key, top = max(levels, key=lambda kv: kv[1])
+            strength = self.cable.breaking_strength_N
+            if strength <= top:
+                raise _cross("cable.breaking_strength_N", f"{_num(strength)} N is not above the CTLL {_num(top)} N "
+                             f"of {key}: every cable would break", key)
+            if a is not None and strength / a.safety_factor <= top:
+                raise _cross("analysis.safety_factor", f"the tension limit cable.breaking_strength_N / "
+                             f"analysis.safety_factor = {_num(strength)} N / {_num(a.safety_factor)} = "
+                             f"{strength / a.safety_factor:.6g} N is not above the CTLL {_num(top)} N of {key}",
+                             "cable.breaking_strength_N", key)
         if self.cable_test is not None:
             g, e = np.asarray(self.gravity_mps2), np.asarray(self.cable_test.end_force_direction)
             if not g.any():
@@ -610,6 +645,12 @@ class Params(_Model):
                              f"workspace at {int(out.sum())} of {len(pts)} points (e.g. {_show(np.round(first, 9))}: "
                              f"{_outside(first, r, w)})", *geometry, "workspace.interception_size_m")
         return self
+
+    @property
+    def tension_limit_N(self) -> float:
+        """T_max = cable.breaking_strength_N / analysis.safety_factor [N] (needs the ``analysis`` section)."""
+        self.require("analysis")
+        return self.cable.breaking_strength_N / self.analysis.safety_factor
 
     def require(self, *sections: str) -> "Params":
         """Raise ParameterError unless the named sections are present."""
