@@ -88,7 +88,9 @@ def test_bad_input_and_non_finite_points():
     W[1, 0, 0] = np.nan
     r = capacity_margin(W, np.zeros((2, 2)), 0.0, 1.0, [1.0, 1.0])
     assert np.isnan(r.margin_N[1]) and not r.success[1] and "non-finite" in r.reason[1]
-    for kwargs, msg in [(dict(lo=2.0, hi=1.0), "tension bounds"), (dict(lo=0.0, hi=np.inf), "tension bounds"),
+    empty = capacity_margin(np.ones((2, 2, 4)), np.zeros((2, 2)), 2.0, 1.0, 1.0)  # T_max below the CTLL
+    assert np.all(empty.margin_N == -np.inf) and not empty.success.any() and "below the lower limit" in empty.reason[0]
+    for kwargs, msg in [(dict(lo=-1.0, hi=1.0), "tension bounds"), (dict(lo=0.0, hi=np.inf), "tension bounds"),
                         (dict(lever_m=0.0), "lever_m"), (dict(b=np.zeros((3, 2))), "b: expected")]:
         args = dict(W=np.ones((2, 2, 4)), b=np.zeros((2, 2)), lo=0.0, hi=1.0, lever_m=1.0) | kwargs
         with pytest.raises(ValueError, match=msg):

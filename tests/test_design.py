@@ -116,7 +116,7 @@ def test_cache_reuses_and_invalidates(paper_power, cache, db):
 
 # Fields that do not change E or P (each checked below by evaluating one interception space).
 NOT_IN_E_P = ("name", "design.", "mission.", "cable_test.", "analysis.ctll_levels_N",
-              "workspace.reference_points_m")
+              "workspace.reference_points_m", "uav.", "analysis.safety_factor")  # the last two: after the catch
 
 
 def _leaves(tree, prefix=""):

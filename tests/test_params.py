@@ -408,9 +408,7 @@ def test_issue14_keys_load_with_their_defaults():
     # the breaking strength, and the limit it gives, must exceed the largest CTLL used
     ("cable.breaking_strength_N=1500",
      "--set: cable.breaking_strength_N: 1500 N is not above the CTLL 1500 N of analysis.ctll_levels_N"),
-    ("analysis.safety_factor=9",
-     "--set: analysis.safety_factor: the tension limit cable.breaking_strength_N / analysis.safety_factor = "
-     "12900 N / 9 = 1433.33 N is not above the CTLL 1500 N of analysis.ctll_levels_N"),
+    ("cable.breaking_strength_N=-5", "--set: cable.breaking_strength_N: must be > 0, got -5"),
 ])
 def test_issue14_bad_values_are_refused_naming_the_key(override, start):
     assert _refused([override]).startswith(start)
@@ -422,14 +420,8 @@ def test_breaking_strength_against_the_reference_ctll_and_a_file(tmp_path):
                  "[design]\nreference_ctll_N = 1000\n")
     assert _refused(config=f).startswith(f"{f}: cable.breaking_strength_N: 1000 N is not above the CTLL 1000 N of "
                                          "design.reference_ctll_N")
-    f.write_text("[cable]\nbreaking_strength_N = 1200.5\n[analysis]\nctll_levels_N = [0, 500]\nsafety_factor = 1.3\n"
-                 "[design]\nreference_ctll_N = 1000\n")
-    assert _refused(config=f) == (f"{f}: analysis.safety_factor: the tension limit cable.breaking_strength_N / "
-                                  "analysis.safety_factor = 1200.5 N / 1.3 = 923.462 N is not above the CTLL 1000 N "
-                                  "of design.reference_ctll_N")
-    f.write_text("[cable]\nbreaking_strength_N = 3000\n")  # the limit 600 N: the user's key is named
-    assert _refused(config=f).startswith(f"{f}: cable.breaking_strength_N: the tension limit cable.breaking_strength_N / "
-                                         "analysis.safety_factor = 3000 N / 5 = 600 N is not above the CTLL 1500 N")
+    # a tension limit below the CTLL is a design that holds nothing (the capacity margin says so), not bad input
+    assert load_params("paper", overrides=["analysis.safety_factor=9"]).tension_limit_N == pytest.approx(12900 / 9)
     f.write_text("[uav]\nlift_fraction = true\n")
     assert _refused(config=f) == f"{f}: uav.lift_fraction: must be a number, got true"
     # the cable test's set has no CTLL: any positive strength will do

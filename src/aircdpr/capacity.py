@@ -47,6 +47,8 @@ def zonotope_vertices(W: np.ndarray, lo: float, hi: float) -> np.ndarray:
     Zero or parallel generators give repeated or collinear vertices (zero-length edges).
     """
     W, lo, hi = _check(W, lo, hi)
+    if hi < lo:
+        raise ValueError(f"tension bounds: hi = {hi} N < lo = {lo} N, the set is empty")
     c, g = _generators(W, lo, hi)
     return _vertices(c, g)[0]
 
@@ -92,8 +94,8 @@ def _check(W, lo, hi):
     if W.ndim != 3 or W.shape[1:] != (2, 4):
         raise ValueError(f"W: expected shape (N, 2, 4), got {W.shape}")
     lo, hi = float(lo), float(hi)
-    if not (np.isfinite(lo) and np.isfinite(hi)) or lo < 0 or hi < lo:
-        raise ValueError(f"tension bounds: need finite 0 <= lo <= hi, got [{lo}, {hi}] N")
+    if not (np.isfinite(lo) and np.isfinite(hi)) or lo < 0 or hi < 0:
+        raise ValueError(f"tension bounds: need finite lo, hi >= 0, got [{lo}, {hi}] N")
     return W, lo, hi
 
 
@@ -104,7 +106,8 @@ def capacity_margin(W: np.ndarray, b: np.ndarray, lo: float, hi: float, lever_m:
     ----------
     W : (N, 2, 4) normal moment about O per unit tension of each cable [m] (along e_alpha, e_beta).
     b : (N, 2) normal moment the cables must supply [N m] (W tau = b at equilibrium).
-    lo, hi : tension bounds [N], 0 <= lo <= hi (the CTLL and T_max).
+    lo, hi : tension bounds [N] >= 0 (the CTLL and T_max). With hi < lo no tension is admissible: the
+        set is empty and every point gets margin -inf, ``inside`` False and the reason.
     lever_m : (N,) or scalar |OP| [m], > 0: the margin is divided by it to give a force at P.
 
     A point with a non-finite W or b gets margin NaN, ``inside`` False and a reason.
@@ -145,4 +148,8 @@ def capacity_margin(W: np.ndarray, b: np.ndarray, lo: float, hi: float, lever_m:
     reason = np.where(inside, "", f"cannot hold: the moment the loads require is outside what tensions in "
                                   f"[{lo:g}, {hi:g}] N can balance (margin_N < 0)").astype(object)
     reason[~finite] = "non-finite W or b (no equilibrium to evaluate)"
+    if hi < lo:  # the distance to an empty set is infinite
+        moment = np.where(finite, -np.inf, np.nan)
+        inside = np.zeros(n, bool)
+        reason[finite] = f"cannot hold: the tension limit {hi:g} N is below the lower limit {lo:g} N (no admissible tensions)"
     return CapacityResult(moment / lever, moment, lever.copy(), inside, (lo, hi), reason)

@@ -22,8 +22,8 @@ How a parameter set is built (one rule for ``--config`` and ``--set``):
 Then the whole tree is validated before anything is computed; the first problem is refused with a
 :class:`ParameterError` naming the source (the preset, the file, or ``--set``) and the key. Besides each
 value's own range, a set must be consistent: ``robot.ctll_upper_N`` at or above every CTLL level and the
-reference CTLL; ``cable.breaking_strength_N``, and the tension limit it gives over ``analysis.safety_factor``,
-above the largest of them; an airflow along -x when ``rod_fit`` is present (the Appendix A fits' domain); each
+reference CTLL; ``cable.breaking_strength_N`` above the largest of them (a tension limit
+``Params.tension_limit_N`` below a CTLL is allowed: no point can then hold a load, which the capacity margin says); an airflow along -x when ``rod_fit`` is present (the Appendix A fits' domain); each
 ``workspace.interception_size_m`` a whole number of grid steps; ``design.reference_center_m`` an
 interception-space centre on the lattice whose whole interception space lies in the workspace;
 ``workspace.reference_points_m`` in the workspace; a non-zero ``cable_test.end_force_direction`` that is not
@@ -603,11 +603,6 @@ class Params(_Model):
             if strength <= top:
                 raise _cross("cable.breaking_strength_N", f"{_num(strength)} N is not above the CTLL {_num(top)} N "
                              f"of {key}: every cable would break", key)
-            if a is not None and strength / a.safety_factor <= top:
-                raise _cross("analysis.safety_factor", f"the tension limit cable.breaking_strength_N / "
-                             f"analysis.safety_factor = {_num(strength)} N / {_num(a.safety_factor)} = "
-                             f"{strength / a.safety_factor:.6g} N is not above the CTLL {_num(top)} N of {key}",
-                             "cable.breaking_strength_N", key)
         if self.cable_test is not None:
             g, e = np.asarray(self.gravity_mps2), np.asarray(self.cable_test.end_force_direction)
             if not g.any():
