@@ -21,14 +21,14 @@ from aircdpr.capacity import capacity_margin
 from aircdpr.load import uav_load_N, uav_model
 from aircdpr.params import load_params
 from aircdpr.rod import rod_loads
-from aircdpr.statics import _moment_matrix, cable_geometry, robot_model
+from aircdpr.statics import moment_matrix, cable_geometry, robot_model
 from aircdpr.workspace import evaluate_points, workspace_grid
 
 
 def required_moment(P, robot, F_P):
     """W (N,2,4), b (N,2) and |OP| (N,) for the rod loads plus a load F_P at P (straight cables)."""
     L, u, B, e, _ = cable_geometry(P, robot)
-    W, ea, eb = _moment_matrix(B, e, u)
+    W, ea, eb = moment_matrix(B, e, u)
     M = rod_loads(P, robot.rod).moment + np.cross(P, F_P)
     return W, -np.stack([(M * ea).sum(-1), (M * eb).sum(-1)], -1), L
 

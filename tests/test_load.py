@@ -120,3 +120,36 @@ def test_cli_refuses_a_bad_load(capsys):
         assert main(["map", "--point", "-3.4,0,4.3", "--load", bad]) == 2
         err = capsys.readouterr().err.strip().splitlines()
         assert len(err) == 1 and "--load" in err[0], err
+
+
+def test_capacity_margin_sign_is_the_load_aware_inverse_feasibility(paper):
+    """At every grid point, holding the default UAV at CTLL 500 and 1500 N: margin >= 0 exactly where the
+    compensated inverse step with the upper limit T_max finds tensions (an independent algorithm: the
+    enumeration of the box's faces in tension_distribution vs the zonotope's geometry)."""
+    from aircdpr.load import uav_load_N, uav_model
+    from aircdpr.workspace import evaluate_points
+    robot = robot_model(paper)
+    F = uav_load_N(uav_model(paper))
+    g = workspace_grid(paper)
+    for ctll in (500.0, 1500.0):
+        r = evaluate_points(g, ctll, paper, robot=robot, load_N=F, held_mass_kg=paper.uav.mass_kg)
+        inv = tension_distribution(g, ctll, robot, compensated=True, upper=paper.tension_limit_N, load_N=F)
+        clear = np.abs(r.capacity_margin_N) > 1e-6
+        assert clear.sum() > 0.99 * g.shape[0]
+        np.testing.assert_array_equal((r.capacity_margin_N >= 0)[clear], inv.feasible[clear])
+    assert (r.capacity_margin_N < 0).any()  # at 1500 N some points cannot hold it (measured 144)
+
+
+def test_holding_the_uav_lowers_the_frequencies(paper):
+    """The same stiffness with 20 kg more at P: f falls as 1/sqrt(m_eff) when the stiffness does not
+    change (no load), and the rod alone is quicker than with the UAV."""
+    from aircdpr.rod import rod_inertia_kg_m2
+    from aircdpr.workspace import evaluate_points
+    robot = robot_model(paper)
+    g = workspace_grid(paper)[::50]
+    a = evaluate_points(g, 500.0, paper, robot=robot)
+    b = evaluate_points(g, 500.0, paper, robot=robot, held_mass_kg=20.0)
+    L = np.linalg.norm(g, axis=-1)
+    m_a = rod_inertia_kg_m2(L, robot.rod) / L ** 2 + robot.rod.end_effector_mass_kg
+    np.testing.assert_allclose(b.f1_Hz / a.f1_Hz, np.sqrt(m_a / (m_a + 20.0)), rtol=1e-12)
+    assert np.all(a.f1_Hz <= a.f2_Hz) and np.all(b.f1_Hz < a.f1_Hz)

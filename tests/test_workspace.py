@@ -218,7 +218,8 @@ def test_map_files_say_how_they_were_computed_and_figure13_follows(tmp_path):
         assert main(["map", "--ctll", "0", "--ctll", "1000", *extra, "--out", str(out)]) == 0
         df = pd.read_csv(out / "map.csv", keep_default_na=False)
         assert list(df.columns) == ["x_m", "y_m", "z_m", "ctll_N", "error_m", "power_W", "tA1_N", "tA2_N",
-                                    "tA3_N", "tA4_N", "tension_max_N", "stiffness_min_N_per_m", "converged", "reason"]  # unchanged: the report reads them
+                                    "tA3_N", "tA4_N", "tension_max_N", "stiffness_min_N_per_m", "f1_Hz", "f2_Hz", "capacity_margin_N", "converged",
+                                    "reason"]  # unchanged: the report reads them
         assert len(df) == 2 * 1368 and df.converged.all()
         for f in ("figure12.png", "figure13.png", "figure14.png", "figure15.png"):
             assert (out / f).stat().st_size > 10_000
@@ -271,7 +272,8 @@ def test_workspace_map_is_a_sequence_and_its_tables(paper, grid):
     assert wmap.success and wmap.reason == "" and not wmap.compensated
     df = wmap.to_frame()
     assert list(df.columns) == ["x_m", "y_m", "z_m", "ctll_N", "error_m", "power_W", "tA1_N", "tA2_N", "tA3_N",
-                                "tA4_N", "tension_max_N", "stiffness_min_N_per_m", "converged", "reason"]
+                                "tA4_N", "tension_max_N", "stiffness_min_N_per_m", "f1_Hz", "f2_Hz", "capacity_margin_N", "converged",
+                                    "reason"]
     assert len(df) == 2 * grid.shape[0]
     np.testing.assert_array_equal(df.error_m.to_numpy()[grid.shape[0]:], wmap[1].error_m)
     ds = wmap.to_xarray()

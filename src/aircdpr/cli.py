@@ -409,6 +409,7 @@ def map_cmd(
     point: Annotated[Optional[str], typer.Option("--point", help="One point X,Y,Z [m]: print its full result as JSON.")] = None,
     cable_model: CableModelOpt = None,
     load: Annotated[Optional[str], typer.Option("--load", help="External force FX,FY,FZ [N] at P, body frame (e.g. a caught UAV's); with --compensated the inverse step balances it too.")] = None,
+    uav: Annotated[bool, typer.Option("--uav", help="Hold the [uav] section's UAV at P: its weight x (1 - lift_fraction) and drag as --load, its mass in the natural frequencies.")] = False,
     out: OutOpt = Path("results/map"),
     preset: _preset_opt(_ROBOT) = None, config: ConfigOpt = None, set_: SetOpt = None,
 ) -> None:
@@ -421,13 +422,21 @@ def map_cmd(
     _count(len(levels), "--ctll (number of levels)", 1, MAX_CTLL_LEVELS, " (about 0.12 s of maps each)")
     P = None if point is None else parse_vector(point, "--point")
     params = _params(preset, config, set_, _ROBOT, cable_model=cable_model)
+    if uav and load is not None:
+        raise UserError("--uav: give either --uav (the [uav] section's load) or --load FX,FY,FZ, not both")
     F = None if load is None else _load(load, params)
+    held = 0.0
+    if uav:
+        from .load import uav_load_N, uav_model
+        if params.uav is None:
+            raise UserError(f"--uav: parameter set '{params.name}' has no [uav] section")
+        F, held = uav_load_N(uav_model(params)), params.uav.mass_kg
     if P is not None:
         if not in_workspace(P, params):
             raise UserError(f"--point: {point} is outside the workspace (Section 3.3 constraints)")
         robot = robot_model(params)
-        rows = [evaluate_points(P[None], c, params, compensated=compensated, robot=robot, load_N=F).record(0)
-                for c in levels]
+        rows = [evaluate_points(P[None], c, params, compensated=compensated, robot=robot, load_N=F,
+                                held_mass_kg=held).record(0) for c in levels]
         _emit(rows[0] if len(rows) == 1 else rows)
         return
     _writable_dir(out, "--out")
@@ -437,7 +446,8 @@ def map_cmd(
     grid = workspace_grid(params)
     with staged_output(out) as stage:
         with _progress(len(levels), "maps") as bar:
-            results = workspace_map(params, levels, compensated=compensated, grid=grid, progress=bar, load_N=F)
+            results = workspace_map(params, levels, compensated=compensated, grid=grid, progress=bar, load_N=F,
+                                    held_mass_kg=held)
         files = write_maps(params, results, stage, reference_sweep(params, maps=results), rod_load_curves(params))
     bad = sum(int((~r.valid).sum()) for r in results)
     typer.echo(f"{grid.shape[0]} points x {len(levels)} CTLL levels, {bad} failed points")

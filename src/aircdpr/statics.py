@@ -33,7 +33,7 @@ from .newton import ConvergedResult, NewtonResult, damped_newton
 from .params import Params
 from .rod import RodModel, rod_frame, rod_loads, rod_model
 
-__all__ = ["RobotModel", "robot_model", "external_load", "Compliance", "compliance", "TensionDistribution", "ForwardResult", "tension_distribution",
+__all__ = ["RobotModel", "robot_model", "external_load", "Compliance", "compliance", "moment_matrix", "required_moment", "TensionDistribution", "ForwardResult", "tension_distribution",
            "forward_statics", "direction", "cable_geometry"]
 
 
@@ -42,7 +42,8 @@ class RobotModel:
     """What the statics kernels need, extracted once from :class:`Params` by :func:`robot_model`.
 
     ``anchors_m`` (4, 3) the A_i; ``pb_m`` |PB|; ``rod_length_min_m``/``rod_length_max_m`` |OP|min/max;
-    ``ctll_upper_N`` the optional tension upper limit (None: none); ``cable`` the cable model
+    ``ctll_upper_N`` the optional tension upper limit of the inverse step (None: none);
+    ``tension_limit_N`` T_max of the capacity margin (None without an ``[analysis]`` section); ``cable`` the cable model
     (EA, loads, breaking strength); ``rod`` the Appendix A rod model; ``cable_model`` the cable
     model of the forward step: 'closed' (the paper's Eq. 10 with Eq. 7) or 'exact' (the load on
     the local tangent, :func:`aircdpr.cable.exact_cable_ends`), ``analysis.cable_model``.
@@ -56,6 +57,7 @@ class RobotModel:
     cable: CableEnv
     rod: RodModel
     cable_model: Literal["closed", "exact"] = "closed"
+    tension_limit_N: float | None = None  # T_max = breaking strength / analysis.safety_factor
 
     @property
     def breaking_strength_N(self) -> float:
@@ -71,8 +73,9 @@ def robot_model(params: Params) -> RobotModel:
     anchors = r.anchors()
     anchors.setflags(write=False)
     model = params.analysis.cable_model if params.analysis is not None else "closed"
+    t_max = params.tension_limit_N if params.analysis is not None else None
     return RobotModel(anchors, r.pb_m, r.rod_length_min_m, r.rod_length_max_m, r.ctll_upper_N,
-                      cable_env(params), rod_model(params), model)
+                      cable_env(params), rod_model(params), model, t_max)
 
 
 def direction(alpha: np.ndarray, beta: np.ndarray) -> np.ndarray:
@@ -141,8 +144,9 @@ def _normal_components(M: np.ndarray, ea: np.ndarray, eb: np.ndarray) -> np.ndar
     return np.stack([(M * ea).sum(-1), (M * eb).sum(-1)], -1)
 
 
-def _moment_matrix(B: np.ndarray, e: np.ndarray, u: np.ndarray):
-    """W (N,2,4): normal moment about O per unit tension of each straight cable, and the frame."""
+def moment_matrix(B: np.ndarray, e: np.ndarray, u: np.ndarray):
+    """W (N,2,4): normal moment about O per unit tension of each straight cable (unit vectors e
+    (N,4,3) from the anchors to B (N,3), rod direction u (N,3)), and the frame e_alpha, e_beta."""
     _, _, _, ea, eb = rod_frame(u)
     m = np.cross(B[:, None, :], -e)  # moment of a unit pull -e_i applied at B
     W = np.stack([(m * ea[:, None, :]).sum(-1), (m * eb[:, None, :]).sum(-1)], axis=1)
@@ -189,6 +193,18 @@ def _min_norm_bounded(W: np.ndarray, b: np.ndarray, lo: float, hi: float | None,
     return best, np.isfinite(best_norm)
 
 
+def required_moment(P: np.ndarray, robot: RobotModel, load=None) -> tuple[np.ndarray, np.ndarray]:
+    """W (N,2,4) of the straight cables at the target points P (N,3) and b (N,2) the normal moment
+    they must supply to hold the rod's own loads M_w + M_mg and the external force ``load`` (N,3)
+    at P: W tau = b is the compensated inverse step's equation (Eq. 11)."""
+    L, u, B, e, _ = cable_geometry(P, robot)
+    W, ea, eb = moment_matrix(B, e, u)
+    M = rod_loads(P, robot.rod).moment
+    if load is not None:
+        M = M + np.cross(P, load)
+    return W, -_normal_components(M, ea, eb)
+
+
 def tension_distribution(P: np.ndarray, ctll: float, robot: RobotModel, compensated: bool = False,
                          upper: float | None = None, load_N: np.ndarray | None = None) -> TensionDistribution:
     """Inverse step: cable tensions and commanded lengths that hold the rod end at P.
@@ -209,16 +225,11 @@ def tension_distribution(P: np.ndarray, ctll: float, robot: RobotModel, compensa
     if hi is not None and hi < ctll:
         raise ValueError(f"upper: tension upper limit {hi} N is below the CTLL {ctll} N")
     P = np.atleast_2d(np.asarray(P, float))
-    L, u, B, e, chord = cable_geometry(P, robot)
-    W, ea, eb = _moment_matrix(B, e, u)
+    chord = cable_geometry(P, robot)[4]
     load = external_load(load_N, P.shape[0])  # checked even when not used
-    if compensated:
-        M = rod_loads(P, robot.rod).moment
-        if load is not None:
-            M = M + np.cross(P, load)
-        b = -_normal_components(M, ea, eb)
-    else:
-        b = np.zeros((P.shape[0], 2))
+    W, b = required_moment(P, robot, load)
+    if not compensated:
+        b = np.zeros_like(b)
     tau, feasible = _min_norm_bounded(W, b, float(ctll), hi)
     reason = np.where(feasible, "", f"infeasible: no tensions in [{ctll:g}, {hi if hi else 'inf'}] N "
                                      "balance the moment normal to the rod")

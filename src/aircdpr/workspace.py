@@ -22,8 +22,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from .params import ParameterError, Params, interception_offsets_m, workspace_mask
+from .capacity import CapacityResult, capacity_margin
+from .rod import ModesResult, natural_frequencies, rod_inertia_kg_m2
 from .statics import (Compliance, ForwardResult, RobotModel, TensionDistribution, cable_geometry, compliance,
-                      external_load, forward_statics, robot_model, tension_distribution)
+                      external_load, forward_statics, required_moment, robot_model, tension_distribution)
 
 __all__ = ["workspace_alpha_range_deg", "RodLoadCurves", "rod_load_curves", "workspace_grid", "in_workspace", "interception_offsets", "interception_centers",
            "interception_space", "PointResult", "evaluate_points", "cable_speeds", "drive_power",
@@ -172,6 +174,23 @@ class PointResult:
     cable_model: str = "closed"  # cable model of the forward step (RobotModel.cable_model)
     load_N: np.ndarray | None = None  # (N, 3) external force F_P at P [N] (zero: none)
     stiffness: Compliance | None = None  # compliance and stiffness at the equilibrium
+    modes: ModesResult | None = None  # natural frequencies on that stiffness
+    capacity: CapacityResult | None = None  # capacity margin, tensions in [CTLL, T_max]
+    held_mass_kg: float = 0.0  # mass held at P besides the end-effector (the UAV)
+
+    @property
+    def f1_Hz(self) -> np.ndarray:
+        """(N,) the lower natural frequency of the rod + masses at P about O (NaN where failed)."""
+        return np.where(self.valid & self.modes.success, self.modes.frequencies_Hz[:, 0], np.nan)
+
+    @property
+    def f2_Hz(self) -> np.ndarray:
+        return np.where(self.valid & self.modes.success, self.modes.frequencies_Hz[:, 1], np.nan)
+
+    @property
+    def capacity_margin_N(self) -> np.ndarray:
+        """(N,) the capacity margin as a force at P [N]: < 0 the load cannot be held within [CTLL, T_max]."""
+        return self.capacity.margin_N
 
     @property
     def tension_max_N(self) -> np.ndarray:
@@ -202,19 +221,30 @@ class PointResult:
                 "stiffness_N_per_m": self.stiffness.stiffness_N_per_m[i],
                 "stiffness_frame": self.stiffness.frame[i],
                 "stiffness_min_N_per_m": float(self.stiffness_min_N_per_m[i]),
-                "weakest_direction": self.stiffness.weakest_direction[i]}
+                "weakest_direction": self.stiffness.weakest_direction[i],
+                "natural_frequencies_Hz": [float(self.f1_Hz[i]), float(self.f2_Hz[i])],
+                "modes_reason": str(self.modes.reason[i]) if self.valid[i] else str(self.reason[i]),
+                "held_mass_kg": self.held_mass_kg,
+                "capacity_margin_N": float(self.capacity_margin_N[i]),
+                "tension_limit_N": float(self.capacity.tension_bounds_N[1]),
+                "capacity_reason": str(self.capacity.reason[i])}
 
 
 def evaluate_points(P: np.ndarray, ctll: float, params: Params, compensated: bool = False,
                     kinematics: str | None = None, robot: RobotModel | None = None,
-                    load_N: np.ndarray | None = None) -> PointResult:
+                    load_N: np.ndarray | None = None, held_mass_kg: float = 0.0) -> PointResult:
     """Inverse step, forward step, end-effector error, drive power and stiffness at points P (N, 3).
 
     ``robot``: the :func:`~aircdpr.statics.robot_model` of ``params``, when the caller evaluates
     several batches of one design (built here otherwise); its ``cable_model`` is the forward
     step's ('closed' or 'exact', ``analysis.cable_model``). ``load_N`` (3,) or (N, 3): the external
     force F_P at P [N] (body frame; e.g. the captured UAV's), in the forward step and, when
-    ``compensated``, in the inverse step too.
+    ``compensated``, in the inverse step too; ``held_mass_kg`` a mass held at P besides the
+    end-effector (the caught UAV's) in the natural frequencies. At every point also: the stiffness
+    (:func:`~aircdpr.statics.compliance`), the two natural frequencies of the rod and the masses at P
+    about O on it (:func:`~aircdpr.rod.natural_frequencies`), and the capacity margin
+    (:func:`~aircdpr.capacity.capacity_margin`: tensions in [CTLL, T_max], straight cables at the
+    target P, the moment of the rod loads and of ``load_N``: the compensated inverse step's problem).
     """
     params.require("robot", "rod_fit", "analysis")
     robot = robot_model(params) if robot is None else robot
@@ -227,6 +257,13 @@ def evaluate_points(P: np.ndarray, ctll: float, params: Params, compensated: boo
     L0 = np.where(inv.feasible[:, None], inv.L0_m, cable_geometry(P, robot)[4])
     fwd = forward_statics(L, L0, robot, start_P=P, load_N=load)
     stiff = compliance(fwd, L, L0, robot, load_N=load)
+    if not np.isfinite(held_mass_kg) or held_mass_kg < 0:
+        raise ValueError(f"held_mass_kg: must be a finite mass >= 0, got {held_mass_kg}")
+    modes = natural_frequencies(np.where(stiff.success[:, None, None], stiff.stiffness_N_per_m, np.eye(2)),
+                                rod_inertia_kg_m2(L, robot.rod), robot.rod.end_effector_mass_kg + held_mass_kg, L)
+    W, b = required_moment(P, robot, load)
+    t_max = robot.tension_limit_N if robot.tension_limit_N is not None else np.inf
+    capacity = capacity_margin(W, b, float(ctll), t_max, L)
     err = np.linalg.norm(fwd.P_m - P, axis=-1)
     kin = kinematics or params.analysis.power_kinematics
     power = drive_power(fwd.t_A_N, cable_speeds(P, params, kin, robot))
@@ -234,7 +271,8 @@ def evaluate_points(P: np.ndarray, ctll: float, params: Params, compensated: boo
     reason = np.where(~inv.feasible, inv.reason, fwd.reason).astype(object)
     return PointResult(P, float(ctll), inv, fwd, np.where(valid, err, np.nan),
                        np.where(valid, power, np.nan), valid, reason, kin, robot.cable_model,
-                       np.zeros((P.shape[0], 3)) if load is None else load, stiff)
+                       np.zeros((P.shape[0], 3)) if load is None else load, stiff, modes, capacity,
+                       float(held_mass_kg))
 
 
 CABLE_MODELS = {
@@ -337,6 +375,9 @@ class WorkspaceMap(Sequence):
             "cable_model": self.cable_model,
             "cable_model_description": CABLE_MODELS[self.cable_model],
             "load_N": self.load_N,
+            "held_mass_kg": float(self.results[0].held_mass_kg),
+            "end_effector_mass_kg": float(self.params.robot.end_effector_mass_kg),
+            "tension_limit_N": float(self.results[0].capacity.tension_bounds_N[1]),
             "ctll_levels_N": list(self.ctll_levels_N),
             "points": int(self.grid_m.shape[0]),
             "failed_points": self.failed_points,
@@ -357,6 +398,8 @@ class WorkspaceMap(Sequence):
                 d[f"tA{i + 1}_N"] = np.where(r.valid, r.forward.t_A_N[:, i], np.nan)
             d["tension_max_N"] = r.tension_max_N
             d["stiffness_min_N_per_m"] = r.stiffness_min_N_per_m
+            d["f1_Hz"], d["f2_Hz"] = r.f1_Hz, r.f2_Hz
+            d["capacity_margin_N"] = r.capacity_margin_N
             d["converged"] = r.valid
             d["reason"] = r.reason
             rows.append(pd.DataFrame(d))
@@ -377,6 +420,9 @@ class WorkspaceMap(Sequence):
                 "tau": (("ctll", "point", "cable"), np.stack([r.inverse.tau_N for r in res]), {"units": "N", "long_name": "inverse-step (straight-cable) tension"}),
                 "tension_max": (("ctll", "point"), np.stack([r.tension_max_N for r in res]), {"units": "N", "long_name": "largest tension along any cable"}),
                 "stiffness_min": (("ctll", "point"), np.stack([r.stiffness_min_N_per_m for r in res]), {"units": "N m-1", "long_name": "smallest end-effector stiffness normal to the rod"}),
+                "f1": (("ctll", "point"), np.stack([r.f1_Hz for r in res]), {"units": "Hz", "long_name": "lower natural frequency of the rod about O"}),
+                "f2": (("ctll", "point"), np.stack([r.f2_Hz for r in res]), {"units": "Hz", "long_name": "higher natural frequency of the rod about O"}),
+                "capacity_margin": (("ctll", "point"), np.stack([r.capacity_margin_N for r in res]), {"units": "N", "long_name": "capacity margin as a force at P (< 0: the load cannot be held within [CTLL, T_max])"}),
                 "converged": (("ctll", "point"), np.stack([r.valid for r in res]).astype(np.int8), {"long_name": "1 if inverse feasible and forward converged"}),
                 "iterations": (("ctll", "point"), np.stack([r.forward.iterations for r in res]), {"long_name": "forward Newton iterations"}),
                 "reason": (("ctll", "point"), np.stack([r.reason.astype(str) for r in res]), {"long_name": "why a point failed ('' if it did not)"}),
@@ -390,16 +436,17 @@ class WorkspaceMap(Sequence):
 
 def workspace_map(params: Params, ctll_levels, compensated: bool = False, grid: np.ndarray | None = None,
                   kinematics: str | None = None, progress=None, robot: RobotModel | None = None,
-                  load_N: np.ndarray | None = None) -> WorkspaceMap:
+                  load_N: np.ndarray | None = None, held_mass_kg: float = 0.0) -> WorkspaceMap:
     """Error and power at every workspace grid point for each CTLL level [N] (``robot``: the
     model of ``params`` if already built; ``progress``: a ``progress.Progress``, 1 per level;
-    ``load_N``: an external force F_P [N] at P, as in :func:`evaluate_points`)."""
+    ``load_N``, ``held_mass_kg``: an external force F_P [N] and a mass held at P, as in
+    :func:`evaluate_points`)."""
     grid = workspace_grid(params) if grid is None else grid
     robot = robot_model(params) if robot is None else robot
     out = []
     for c in ctll_levels:
         out.append(evaluate_points(grid, float(c), params, compensated=compensated, kinematics=kinematics,
-                                   robot=robot, load_N=load_N))
+                                   robot=robot, load_N=load_N, held_mass_kg=held_mass_kg))
         if progress is not None:
             progress(1)
     return WorkspaceMap.of(out, params)

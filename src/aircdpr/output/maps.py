@@ -216,6 +216,7 @@ def write_maps(params: Params, results, out: Path, sweep: dict, rod_curves) -> d
     figure14(rod_curves, out / "figure14.png")
     columns = {"x_m": "m", "y_m": "m", "z_m": "m", "ctll_N": "N", "error_m": "m", "power_W": "W",
                **{f"tA{i}_N": "N" for i in range(1, 5)}, "tension_max_N": "N", "stiffness_min_N_per_m": "N/m",
+               "f1_Hz": "Hz", "f2_Hz": "Hz", "capacity_margin_N": "N",
                "converged": "bool", "reason": "text"}
     write_json(out / "map.json", {
         **prov,
