@@ -116,7 +116,9 @@ def test_cache_reuses_and_invalidates(paper_power, cache, db):
 
 # Fields that do not change E or P (each checked below by evaluating one interception space).
 NOT_IN_E_P = ("name", "design.", "mission.", "cable_test.", "analysis.ctll_levels_N",
-              "workspace.reference_points_m", "uav.", "analysis.safety_factor")  # the last two: after the catch
+              "workspace.reference_points_m", "uav.", "analysis.safety_factor")
+# ... of which these still change the database (its holding columns), so they must reach the key too
+IN_DATABASE_NOT_E_P = ("uav.", "analysis.safety_factor")
 
 
 def _leaves(tree, prefix=""):
@@ -175,6 +177,8 @@ def test_every_parameter_that_changes_e_and_p_reaches_the_cache_key(paper_power)
             r = evaluate_points(pts, 1000.0, changed)
             np.testing.assert_array_equal(r.error_m, ref.error_m, err_msg=name)
             np.testing.assert_array_equal(r.power_W, ref.power_W, err_msg=name)
+            if name.startswith(IN_DATABASE_NOT_E_P) and database_key(changed, levels) == key:
+                missing.append(name)
         elif database_key(changed, levels) == key:
             missing.append(name)
     assert not missing, f"fields that change E/P but not the cache key: {missing}"
@@ -254,7 +258,8 @@ def test_design_record_and_result_tables(db, obj, tmp_path):
     with pytest.raises(dataclasses.FrozenInstanceError):
         r.best.ctll_N = 0.0  # type: ignore[misc]
     b = r.best
-    assert list(b.to_dict()) == ["ctll_N", "cx_m", "cy_m", "cz_m", "objective", "E_m", "P_W", "S_m"]
+    assert list(b.to_dict()) == ["ctll_N", "cx_m", "cy_m", "cz_m", "objective", "E_m", "P_W", "S_m",
+                                 "stiffness_N_per_m", "f1_held_Hz", "capacity_held_N"]
     assert b.to_dict(split_center=False)["center_m"] == [-3.4, 0.0, 4.3] and b.S_m == b.center_m[2]
     k, m = db.index_of(b.center_m, b.ctll_N)
     assert (b.E_m, b.P_W) == (db.E_m[k, m], db.P_W[k, m])

@@ -469,6 +469,7 @@ def optimize_cmd(
     cache_dir: CacheOpt = None,
     no_cache: Annotated[bool, typer.Option("--no-cache", help="Recompute the design database.")] = False,
     cable_model: CableModelOpt = None,
+    require_capacity: Annotated[bool, typer.Option("--require-capacity", help="A design is infeasible when any point of its interception space cannot hold the [uav] UAV within T_max.")] = False,
     out: OutOpt = Path("results/optimize"),
     preset: _preset_opt(_DESIGN) = None, config: ConfigOpt = None, set_: SetOpt = None,
 ) -> None:
@@ -490,6 +491,11 @@ def optimize_cmd(
         run = optimize(params, "exhaustive", ctll_levels=levels, cache_dir=cache_dir, use_cache=not no_cache,
                        progress=bar)
     db, obj, ex = run.database, run.objective, run.result
+    if require_capacity:
+        if params.uav is None:
+            raise UserError(f"--require-capacity: parameter set '{params.name}' has no [uav] section")
+        db = db.require_capacity()
+        ex = minimize(db, obj, "exhaustive")
     res = ex if method == "exhaustive" else minimize(db, obj, method, seed=seed, **kw)
     if not res.success:
         print(f"aircdpr: {method}: {res.reason}", file=sys.stderr)

@@ -33,13 +33,14 @@ from .files import atomic_write
 from .params import Params
 from .progress import Progress
 from .statics import robot_model
-from .workspace import (evaluate_points, interception_centers, interception_metrics, interception_space,
-                        workspace_grid)
+from .load import uav_load_N, uav_model
+from .workspace import (evaluate_points, holding_metrics, interception_centers, interception_members,
+                        interception_metrics, interception_space, workspace_grid)
 
 __all__ = ["Design", "DesignDatabase", "design_database", "database_key", "Objective", "objective",
            "objective_table", "check_weights", "default_cache_dir", "CacheWarning"]
 
-MODEL_VERSION = "1"  # bump when the physics changes: invalidates every cached database
+MODEL_VERSION = "2"  # bump when the physics changes: invalidates every cached database
 
 
 def default_cache_dir() -> Path:
@@ -49,11 +50,13 @@ def default_cache_dir() -> Path:
 
 
 def database_key(params: Params, ctll_levels) -> str:
-    """Hash of everything that changes E and P: cable, air, gravity, robot, rod fit, workspace,
-    the power definition, the forward step's cable model, the CTLL levels and the model version."""
+    """Hash of everything that changes the database: cable, air, gravity, robot, rod fit, workspace,
+    the UAV and the safety factor (the holding columns), the power definition, the forward step's
+    cable model, the CTLL levels and the model version."""
     p = params.model_dump(mode="json")
-    relevant = {k: p[k] for k in ("cable", "air", "gravity_mps2", "robot", "rod_fit", "workspace")}
-    relevant["analysis"] = {k: p["analysis"][k] for k in ("tuning_speed_mps", "power_kinematics", "cable_model")}
+    relevant = {k: p[k] for k in ("cable", "air", "gravity_mps2", "robot", "rod_fit", "workspace", "uav")}
+    relevant["analysis"] = {k: p["analysis"][k] for k in ("tuning_speed_mps", "power_kinematics", "cable_model",
+                                                          "safety_factor")}
     relevant["ctll_levels_N"] = [float(c) for c in ctll_levels]
     relevant["version"] = [__version__, MODEL_VERSION]
     return hashlib.sha256(json.dumps(relevant, sort_keys=True).encode()).hexdigest()[:20]
@@ -65,9 +68,11 @@ class Design:
 
     Field order is the order of optimum.json; ``to_dict()`` gives the table columns ``COLUMNS``."""
 
-    COLUMNS: ClassVar[tuple[str, ...]] = ("ctll_N", "cx_m", "cy_m", "cz_m", "objective", "E_m", "P_W", "S_m")
+    COLUMNS: ClassVar[tuple[str, ...]] = ("ctll_N", "cx_m", "cy_m", "cz_m", "objective", "E_m", "P_W", "S_m",
+                                          "stiffness_N_per_m", "f1_held_Hz", "capacity_held_N")
     UNITS: ClassVar[dict[str, str]] = {"ctll_N": "N", "cx_m": "m", "cy_m": "m", "cz_m": "m", "objective": "1",
-                                       "E_m": "m", "P_W": "W", "S_m": "m"}
+                                       "E_m": "m", "P_W": "W", "S_m": "m", "stiffness_N_per_m": "N/m",
+                                       "f1_held_Hz": "Hz", "capacity_held_N": "N"}
 
     ctll_N: float
     center_m: tuple[float, float, float]  # interception-space centre C
@@ -75,19 +80,32 @@ class Design:
     E_m: float  # mean error over the interception space
     P_W: float  # mean power over the interception space
     S_m: float  # safety distance c_z
+    stiffness_N_per_m: float = float("nan")  # mean over the space of the smallest stiffness normal to the rod
+    f1_held_Hz: float = float("nan")  # lowest first natural frequency over the space, the UAV held
+    capacity_held_N: float = float("nan")  # lowest capacity margin over the space, the UAV held (< 0: cannot)
 
     def to_dict(self, split_center: bool = True) -> dict:
-        """``ctll_N, cx_m, cy_m, cz_m, objective, E_m, P_W, S_m`` (a table row); with
-        ``split_center=False`` the centre stays one ``center_m`` list (the JSON form)."""
+        """``ctll_N, cx_m, cy_m, cz_m, objective, E_m, P_W, S_m, stiffness_N_per_m, f1_held_Hz,
+        capacity_held_N`` (a table row); with ``split_center=False`` the centre stays one ``center_m``
+        list (the JSON form)."""
         c = {"cx_m": self.center_m[0], "cy_m": self.center_m[1], "cz_m": self.center_m[2]} if split_center \
             else {"center_m": list(self.center_m)}
         return {"ctll_N": self.ctll_N, **c, "objective": self.objective, "E_m": self.E_m, "P_W": self.P_W,
-                "S_m": self.S_m}
+                "S_m": self.S_m, "stiffness_N_per_m": self.stiffness_N_per_m, "f1_held_Hz": self.f1_held_Hz,
+                "capacity_held_N": self.capacity_held_N}
 
 
 @dataclass(frozen=True)
 class DesignDatabase:
-    """E [m], P [W] and validity of every interception-space centre (M) at every CTLL level (K)."""
+    """E [m], P [W] and validity of every interception-space centre (M) at every CTLL level (K),
+    and what holding the UAV asks of each (issue 14): ``stiffness_N_per_m`` the mean over the space
+    of the smallest stiffness normal to the rod (at the waiting equilibrium), ``f1_held_Hz`` the
+    lowest first natural frequency with the UAV's mass at P on that stiffness (the instant of the
+    catch), ``capacity_held_N`` the lowest capacity margin for the rod loads plus the UAV's load
+    (tensions in [CTLL, T_max]); ``uav_held`` False when the parameters have no ``[uav]`` (then the
+    margin is for the rod loads alone and f1 for the end-effector alone). ``require_capacity()``:
+    the same database with the designs that cannot hold the UAV made invalid.
+    """
 
     centers_m: np.ndarray  # (M, 3)
     ctll_N: np.ndarray  # (K,)
@@ -98,6 +116,17 @@ class DesignDatabase:
     from_cache: bool = False
     failed_points: int = 0
     cable_model: str = "closed"  # the forward step's (analysis.cable_model; part of the key)
+    stiffness_N_per_m: np.ndarray | None = None  # (K, M)
+    f1_held_Hz: np.ndarray | None = None  # (K, M)
+    capacity_held_N: np.ndarray | None = None  # (K, M)
+    uav_held: bool = True
+    capacity_required: bool = False
+
+    def require_capacity(self) -> "DesignDatabase":
+        """The database with every design whose interception space cannot hold the UAV within T_max
+        (``capacity_held_N`` < 0, or unknown) made invalid: every optimiser then avoids it."""
+        ok = np.isfinite(self.capacity_held_N) & (self.capacity_held_N >= 0)
+        return replace(self, valid=self.valid & ok, capacity_required=True)
 
     def index_of(self, center, ctll) -> tuple[int, int]:
         """(ctll index, centre index) of a design in the database, or ValueError."""
@@ -113,7 +142,8 @@ class DesignDatabase:
         """The design at CTLL index k and centre index m, with its OBJ (from ``objective_table``)."""
         c = self.centers_m[m]
         return Design(float(self.ctll_N[k]), (float(c[0]), float(c[1]), float(c[2])), float(objective_value),
-                      float(self.E_m[k, m]), float(self.P_W[k, m]), float(c[2]))
+                      float(self.E_m[k, m]), float(self.P_W[k, m]), float(c[2]), float(self.stiffness_N_per_m[k, m]),
+                      float(self.f1_held_Hz[k, m]), float(self.capacity_held_N[k, m]))
 
 
 class CacheWarning(UserWarning):
@@ -121,7 +151,9 @@ class CacheWarning(UserWarning):
     recomputed; or the result could not be cached."""
 
 
-_DB_FIELDS = ("centers", "ctll", "E", "P", "valid", "failed_points")
+_DB_FIELDS = ("centers", "ctll", "E", "P", "valid", "failed_points", "stiffness", "f1_held", "capacity_held",
+              "uav_held")
+_DB_PER_DESIGN = ("E", "P", "valid", "stiffness", "f1_held", "capacity_held")  # the (K, M) arrays
 
 
 def _arrays_checksum(key: str, arrays: dict) -> str:
@@ -153,8 +185,8 @@ def _load_database(path: Path, key: str, levels: np.ndarray) -> DesignDatabase |
         c, lv = arrays["centers"], arrays["ctll"]
         K = levels.size
         M = c.shape[0] if c.ndim == 2 else -1
-        if (c.shape != (M, 3) or lv.shape != (K,) or arrays["E"].shape != (K, M) or arrays["P"].shape != (K, M)
-                or arrays["valid"].shape != (K, M) or arrays["valid"].dtype != bool or arrays["failed_points"].shape != ()):
+        if (c.shape != (M, 3) or lv.shape != (K,) or any(arrays[n].shape != (K, M) for n in _DB_PER_DESIGN)
+                or arrays["valid"].dtype != bool or arrays["failed_points"].shape != () or arrays["uav_held"].shape != ()):
             raise ValueError("arrays of the wrong shapes")
         if not np.array_equal(lv, levels):
             raise ValueError("CTLL levels differ from the key's")
@@ -170,7 +202,9 @@ def _load_database(path: Path, key: str, levels: np.ndarray) -> DesignDatabase |
                 path.unlink()
         return None
     return DesignDatabase(arrays["centers"], arrays["ctll"], arrays["E"], arrays["P"], arrays["valid"], key, True,
-                          int(arrays["failed_points"]))
+                          int(arrays["failed_points"]), stiffness_N_per_m=arrays["stiffness"],
+                          f1_held_Hz=arrays["f1_held"], capacity_held_N=arrays["capacity_held"],
+                          uav_held=bool(arrays["uav_held"]))
 
 
 def design_database(params: Params, ctll_levels=None, cache_dir: Path | str | None = None,
@@ -199,23 +233,33 @@ def design_database(params: Params, ctll_levels=None, cache_dir: Path | str | No
     grid = workspace_grid(params)
     centers = interception_centers(params, grid)
     E = np.empty((levels.size, centers.shape[0]))
-    P = np.empty_like(E)
+    P, K_min, f1, cap = (np.empty_like(E) for _ in range(4))
     V = np.empty(E.shape, bool)
     failed = 0
     by_level = {} if maps is None else {float(r.ctll_N): r for r in maps}
     robot = robot_model(params)
+    ids = interception_members(grid, centers, params)
+    held = params.uav is not None
+    F, m_uav = (uav_load_N(uav_model(params)), params.uav.mass_kg) if held else (None, 0.0)
     for k, c in enumerate(levels):
         res = by_level.get(float(c))
-        if res is None or res.P_m.shape != grid.shape or not np.allclose(res.P_m, grid):
+        if (res is None or res.P_m.shape != grid.shape or not np.allclose(res.P_m, grid)
+                or (res.load_N is not None and res.load_N.any())):
             res = evaluate_points(grid, float(c), params, robot=robot)
         failed += int((~res.valid).sum())
         E[k], P[k], V[k] = interception_metrics(res, centers, params)
+        f1_pt, cap_pt = holding_metrics(res, robot, F, m_uav)
+        K_min[k] = np.where(V[k], res.stiffness_min_N_per_m[ids].mean(-1), np.nan)
+        f1[k] = np.where(V[k], f1_pt[ids].min(-1), np.nan)
+        cap[k] = cap_pt[ids].min(-1)  # at the target points: defined even where the forward step failed
         if progress is not None:
             progress(1)
-    db = DesignDatabase(centers, levels, E, P, V, key, False, failed, params.analysis.cable_model)
+    db = DesignDatabase(centers, levels, E, P, V, key, False, failed, params.analysis.cable_model, K_min, f1, cap,
+                        held)
     if use_cache:
         arrays = {"centers": centers, "ctll": levels, "E": E, "P": P, "valid": V,
-                  "failed_points": np.asarray(failed, np.int64)}
+                  "failed_points": np.asarray(failed, np.int64), "stiffness": K_min, "f1_held": f1,
+                  "capacity_held": cap, "uav_held": np.asarray(held)}
         try:
             cache.mkdir(parents=True, exist_ok=True)
             atomic_write(path, lambda f: np.savez(f, key=key, checksum=_arrays_checksum(key, arrays), **arrays))

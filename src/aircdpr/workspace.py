@@ -29,7 +29,7 @@ from .statics import (Compliance, ForwardResult, RobotModel, TensionDistribution
 
 __all__ = ["workspace_alpha_range_deg", "RodLoadCurves", "rod_load_curves", "workspace_grid", "in_workspace", "interception_offsets", "interception_centers",
            "interception_space", "PointResult", "evaluate_points", "cable_speeds", "drive_power",
-           "workspace_map", "WorkspaceMap", "CABLE_MODELS", "params_sha256", "interception_metrics", "reference_points", "ctll_levels_from_step",
+           "workspace_map", "WorkspaceMap", "CABLE_MODELS", "params_sha256", "interception_metrics", "interception_members", "holding_metrics", "reference_points", "ctll_levels_from_step",
            "MAX_CTLL_LEVELS"]
 
 MAX_CTLL_LEVELS = 301  # one map is ~0.12 s: 301 levels take ~40 s per design database
@@ -230,6 +230,32 @@ class PointResult:
                 "capacity_reason": str(self.capacity.reason[i])}
 
 
+def _modes_and_capacity(P, ctll: float, stiff: Compliance, robot: RobotModel, load, held_mass_kg: float):
+    """Natural frequencies on the stiffness ``stiff`` with the end-effector and ``held_mass_kg`` at P,
+    and the capacity margin (tensions in [CTLL, T_max]) for the rod loads plus ``load`` (N,3) or None."""
+    if not np.isfinite(held_mass_kg) or held_mass_kg < 0:
+        raise ValueError(f"held_mass_kg: must be a finite mass >= 0, got {held_mass_kg}")
+    L = np.linalg.norm(P, axis=-1)
+    modes = natural_frequencies(np.where(stiff.success[:, None, None], stiff.stiffness_N_per_m, np.eye(2)),
+                                rod_inertia_kg_m2(L, robot.rod), robot.rod.end_effector_mass_kg + held_mass_kg, L)
+    W, b = required_moment(P, robot, load)
+    t_max = robot.tension_limit_N if robot.tension_limit_N is not None else np.inf
+    return modes, capacity_margin(W, b, ctll, t_max, L)
+
+
+def holding_metrics(result: PointResult, robot: RobotModel, load_N, held_mass_kg: float):
+    """(f1_Hz, capacity_margin_N) (N,) at the points of ``result`` when they take over ``load_N`` and
+    ``held_mass_kg`` at P (the caught UAV): f1 on the stiffness of ``result``'s own equilibrium (the
+    instant of the catch, before the load moves the pose; NaN where the point failed), the capacity
+    margin for the rod loads plus the load (the straight-cable problem at the target P)."""
+    load = external_load(load_N, result.P_m.shape[0])
+    if result.load_N is not None and result.load_N.any():
+        raise ValueError("result: expected a map without an external load (holding_metrics adds one)")
+    modes, cap = _modes_and_capacity(result.P_m, result.ctll_N, result.stiffness, robot, load, held_mass_kg)
+    f1 = np.where(result.valid & modes.success, modes.frequencies_Hz[:, 0], np.nan)
+    return f1, cap.margin_N
+
+
 def evaluate_points(P: np.ndarray, ctll: float, params: Params, compensated: bool = False,
                     kinematics: str | None = None, robot: RobotModel | None = None,
                     load_N: np.ndarray | None = None, held_mass_kg: float = 0.0) -> PointResult:
@@ -257,13 +283,7 @@ def evaluate_points(P: np.ndarray, ctll: float, params: Params, compensated: boo
     L0 = np.where(inv.feasible[:, None], inv.L0_m, cable_geometry(P, robot)[4])
     fwd = forward_statics(L, L0, robot, start_P=P, load_N=load)
     stiff = compliance(fwd, L, L0, robot, load_N=load)
-    if not np.isfinite(held_mass_kg) or held_mass_kg < 0:
-        raise ValueError(f"held_mass_kg: must be a finite mass >= 0, got {held_mass_kg}")
-    modes = natural_frequencies(np.where(stiff.success[:, None, None], stiff.stiffness_N_per_m, np.eye(2)),
-                                rod_inertia_kg_m2(L, robot.rod), robot.rod.end_effector_mass_kg + held_mass_kg, L)
-    W, b = required_moment(P, robot, load)
-    t_max = robot.tension_limit_N if robot.tension_limit_N is not None else np.inf
-    capacity = capacity_margin(W, b, float(ctll), t_max, L)
+    modes, capacity = _modes_and_capacity(P, float(ctll), stiff, robot, load, held_mass_kg)
     err = np.linalg.norm(fwd.P_m - P, axis=-1)
     kin = kinematics or params.analysis.power_kinematics
     power = drive_power(fwd.t_A_N, cable_speeds(P, params, kin, robot))
@@ -458,17 +478,21 @@ def interception_metrics(result: PointResult, centers: np.ndarray, params: Param
     Returns (E_m (M,), P_W (M,), valid (M,)); an interception space with any failed point is
     invalid (its E and P are NaN and ``valid`` False).
     """
-    index = {tuple(k): i for i, k in enumerate(_key(result.P_m, params))}
-    off = interception_offsets(params)
-    members = np.asarray(centers, float)[:, None, :] + off[None]
-    try:
-        ids = np.array([index[tuple(k)] for k in _key(members.reshape(-1, 3), params)]).reshape(members.shape[:2])
-    except KeyError as exc:
-        raise ValueError(f"centers: an interception-space point {exc} is not in the evaluated grid") from None
+    ids = interception_members(result.P_m, centers, params)
     ok = result.valid[ids].all(-1)
     E = np.where(ok, result.error_m[ids].mean(-1), np.nan)  # failed points are NaN: so is their mean
     Pw = np.where(ok, result.power_W[ids].mean(-1), np.nan)
     return E, Pw, ok
+
+
+def interception_members(P: np.ndarray, centers: np.ndarray, params: Params) -> np.ndarray:
+    """(M, 24) row indices into the grid points ``P`` of each interception space's points."""
+    index = {tuple(k): i for i, k in enumerate(_key(P, params))}
+    members = np.asarray(centers, float)[:, None, :] + interception_offsets(params)[None]
+    try:
+        return np.array([index[tuple(k)] for k in _key(members.reshape(-1, 3), params)]).reshape(members.shape[:2])
+    except KeyError as exc:
+        raise ValueError(f"centers: an interception-space point {exc} is not in the evaluated grid") from None
 
 
 def workspace_alpha_range_deg(params: Params) -> tuple[float, float]:

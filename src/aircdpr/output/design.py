@@ -19,13 +19,23 @@ def design_summary(res, obj, db) -> dict:
     from ..design import Design, objective_table
     k, m = db.index_of(obj.reference_center, obj.reference_ctll) if np.isclose(db.ctll_N, obj.reference_ctll).any() \
         else (None, None)
+    nan = float("nan")
     initial = Design(obj.reference_ctll, obj.reference_center,
-                     1.0 if k is None else float(objective_table(db, obj)[k, m]), obj.E_ref, obj.P_ref, obj.S_ref)
+                     1.0 if k is None else float(objective_table(db, obj)[k, m]), obj.E_ref, obj.P_ref, obj.S_ref,
+                     *((nan, nan, nan) if k is None else
+                       (float(db.stiffness_N_per_m[k, m]), float(db.f1_held_Hz[k, m]), float(db.capacity_held_N[k, m]))))
     return {
         "method": res.method, "seed": res.seed, **res.best.to_dict(split_center=False),
         "initial": initial.to_dict(split_center=False),
         "improvement_pct": {"E": 100 * (1 - res.E_m / obj.E_ref), "P": 100 * (1 - res.P_W / obj.P_ref)},
         "safety_gain_m": res.S_m - obj.S_ref, "weights": list(obj.weights),
+        "holding": {"uav_held": db.uav_held, "capacity_required": db.capacity_required,
+                    "holds_uav": bool(res.best.capacity_held_N >= 0),
+                    "initial_holds_uav": bool(initial.capacity_held_N >= 0),
+                    "note": "stiffness_N_per_m: mean over the interception space of the smallest stiffness normal "
+                            "to the rod; f1_held_Hz: its lowest first natural frequency with the UAV's mass at P; "
+                            "capacity_held_N: its lowest capacity margin holding the UAV's load, tensions in "
+                            "[CTLL, T_max] (< 0: some point cannot hold it)"},
         "ctll_levels_N": db.ctll_N.tolist(), "cable_model": db.cable_model, "database_key": db.key,
         "database_from_cache": db.from_cache,
         "info": res.info,
@@ -40,7 +50,8 @@ def table4_frame(summary: dict):
         pv = TABLE4[name]
         rows.append({"design": name, "ctll_N": ours["ctll_N"], "cx_m": ours["center_m"][0], "cy_m": ours["center_m"][1],
                      "cz_m": ours["center_m"][2], "E_m": ours["E_m"], "P_W": ours["P_W"], "S_m": ours["S_m"],
-                     "objective": ours["objective"], "paper_ctll_N": pv["ctll_N"], "paper_cx_m": pv["center_m"][0],
+                     "objective": ours["objective"], "stiffness_N_per_m": ours["stiffness_N_per_m"],
+                     "f1_held_Hz": ours["f1_held_Hz"], "capacity_held_N": ours["capacity_held_N"], "paper_ctll_N": pv["ctll_N"], "paper_cx_m": pv["center_m"][0],
                      "paper_cy_m": pv["center_m"][1], "paper_cz_m": pv["center_m"][2], "paper_E_m": pv["E_m"],
                      "paper_P_W": pv["P_W"], "paper_S_m": pv["S_m"], "paper_objective": pv["objective"]})
     return pd.DataFrame(rows)

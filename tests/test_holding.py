@@ -1,0 +1,53 @@
+"""Holding the UAV in the design (issue 14 item 6): the database's holding columns against the same
+quantities evaluated point by point, and --require-capacity against the load-aware inverse step."""
+
+import json
+
+import numpy as np
+import pytest
+
+from aircdpr.cli import main
+from aircdpr.design import design_database
+from aircdpr.load import uav_load_N, uav_model
+from aircdpr.params import load_params
+from aircdpr.statics import robot_model, tension_distribution
+from aircdpr.workspace import evaluate_points, interception_space
+
+LEVELS = [0.0, 500.0, 1000.0, 1500.0]
+
+
+def test_database_holding_columns_are_the_interception_spaces(tmp_path, paper):
+    db = design_database(paper, LEVELS, cache_dir=tmp_path)
+    k, m = db.index_of((4.6, 0.0, 3.1), 1000.0)
+    pts = interception_space((4.6, 0.0, 3.1), paper)
+    F = uav_load_N(uav_model(paper))
+    free = evaluate_points(pts, 1000.0, paper)
+    held = evaluate_points(pts, 1000.0, paper, load_N=F, held_mass_kg=paper.uav.mass_kg)
+    assert db.uav_held and db.stiffness_N_per_m[k, m] == pytest.approx(free.stiffness_min_N_per_m.mean(), rel=1e-12)
+    assert db.capacity_held_N[k, m] == pytest.approx(held.capacity_margin_N.min(), rel=1e-12)
+    # f1 of the database: the UAV's mass on the waiting stiffness (the instant of the catch)
+    waiting_held = evaluate_points(pts, 1000.0, paper, held_mass_kg=paper.uav.mass_kg)
+    assert db.f1_held_Hz[k, m] == pytest.approx(waiting_held.f1_Hz.min(), rel=1e-12)
+    again = design_database(paper, LEVELS, cache_dir=tmp_path)  # from the cache, with the same columns
+    assert again.from_cache and np.array_equal(again.capacity_held_N, db.capacity_held_N)
+
+
+def test_require_capacity_moves_the_optimum_when_the_uav_is_heavy(tmp_path, capsys):
+    """A 250 kg UAV: the unconstrained optimum cannot hold it (margin -341 N); with --require-capacity the optimum
+    is a design whose every point the load-aware inverse step with T_max can hold."""
+    heavy = ["--set", "uav.mass_kg=250.0", "--ctll-step", "500", "--no-sensitivity", "--cache-dir", str(tmp_path / "c")]
+    assert main(["optimize", *heavy, "--out", str(tmp_path / "free")]) == 0
+    assert main(["optimize", *heavy, "--require-capacity", "--out", str(tmp_path / "held")]) == 0
+    free, held = (json.loads((tmp_path / d / "optimum.json").read_text()) for d in ("free", "held"))
+    assert not free["holding"]["holds_uav"] and free["capacity_held_N"] < 0
+    assert held["holding"]["holds_uav"] and held["holding"]["capacity_required"] and held["capacity_held_N"] >= 0
+    assert held["objective"] > free["objective"]
+    p = load_params("paper", overrides=["uav.mass_kg=250.0"])
+    pts = interception_space(held["center_m"], p)
+    inv = tension_distribution(pts, held["ctll_N"], robot_model(p), compensated=True, upper=p.tension_limit_N,
+                               load_N=uav_load_N(uav_model(p)))
+    assert inv.feasible.all()
+    pts = interception_space(free["center_m"], p)
+    inv = tension_distribution(pts, free["ctll_N"], robot_model(p), compensated=True, upper=p.tension_limit_N,
+                               load_N=uav_load_N(uav_model(p)))
+    assert not inv.feasible.all()
