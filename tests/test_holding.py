@@ -16,8 +16,8 @@ from aircdpr.workspace import evaluate_points, interception_space
 LEVELS = [0.0, 500.0, 1000.0, 1500.0]
 
 
-def test_database_holding_columns_are_the_interception_spaces(tmp_path, paper):
-    db = design_database(paper, LEVELS, cache_dir=tmp_path)
+def test_database_holding_columns_are_the_interception_spaces(paper):
+    db = design_database(paper, LEVELS)  # the session cache: other tests build the same database
     k, m = db.index_of((4.6, 0.0, 3.1), 1000.0)
     pts = interception_space((4.6, 0.0, 3.1), paper)
     F = uav_load_N(uav_model(paper))
@@ -28,7 +28,7 @@ def test_database_holding_columns_are_the_interception_spaces(tmp_path, paper):
     # f1 of the database: the UAV's mass on the waiting stiffness (the instant of the catch)
     waiting_held = evaluate_points(pts, 1000.0, paper, held_mass_kg=paper.uav.mass_kg)
     assert db.f1_held_Hz[k, m] == pytest.approx(waiting_held.f1_Hz.min(), rel=1e-12)
-    again = design_database(paper, LEVELS, cache_dir=tmp_path)  # from the cache, with the same columns
+    again = design_database(paper, LEVELS)  # from the cache, with the same columns
     assert again.from_cache and np.array_equal(again.capacity_held_N, db.capacity_held_N)
 
 
