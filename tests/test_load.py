@@ -153,3 +153,13 @@ def test_holding_the_uav_lowers_the_frequencies(paper):
     m_a = rod_inertia_kg_m2(L, robot.rod) / L ** 2 + robot.rod.end_effector_mass_kg
     np.testing.assert_allclose(b.f1_Hz / a.f1_Hz, np.sqrt(m_a / (m_a + 20.0)), rtol=1e-12)
     assert np.all(a.f1_Hz <= a.f2_Hz) and np.all(b.f1_Hz < a.f1_Hz)
+
+
+@pytest.mark.parametrize("argv", [["map", "--point", "-3.4,0,4.3", "--ctll", "20000"],
+                                  ["map", "--ctll", "12900", "--out", "unused"],
+                                  ["mission", "--runs", "2", "--ctll", "13000", "--out", "unused"]])
+def test_ctll_at_the_breaking_strength_is_refused(capsys, argv):
+    from aircdpr.cli import main
+    assert main(argv) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "--ctll" in err[0] and "breaking_strength_N" in err[0]

@@ -232,6 +232,15 @@ def _nonnegative(value: float, name: str) -> float:
     return value
 
 
+def _below_strength(levels, params: Params, name: str = "--ctll") -> None:
+    """A CTLL at or above the cable's breaking strength is no design: refused before any work."""
+    strength = params.cable.breaking_strength_N
+    for c in levels:
+        if c >= strength:
+            raise UserError(f"{name}: {_num(c)} N is at or above cable.breaking_strength_N ({_num(strength)} N): "
+                            "no cable can carry it")
+
+
 def _count(value: int, name: str, lo: int, hi: int, what: str = "") -> int:
     """A whole number in [lo, hi]; ``what`` says why there is an upper bound."""
     if value < lo:
@@ -422,6 +431,7 @@ def map_cmd(
     _count(len(levels), "--ctll (number of levels)", 1, MAX_CTLL_LEVELS, " (about 0.12 s of maps each)")
     P = None if point is None else parse_vector(point, "--point")
     params = _params(preset, config, set_, _ROBOT, cable_model=cable_model)
+    _below_strength(levels, params)
     if uav and load is not None:
         raise UserError("--uav: give either --uav (the [uav] section's load) or --load FX,FY,FZ, not both")
     F = None if load is None else _load(load, params)
@@ -644,6 +654,8 @@ def mission_cmd(
     if design_opt not in ("initial", "optimal"):
         custom = parse_vector(design_opt, "--design")
     params = _params(preset, config, set_, _MISSION)
+    if ctll is not None:
+        _below_strength([ctll], params)
     if custom is not None:
         from .workspace import interception_space
         try:
