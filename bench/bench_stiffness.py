@@ -13,22 +13,29 @@ from dataclasses import replace
 import numpy as np
 
 from _util import best_of, emit, parse_args
-from aircdpr.capacity import capacity_margin
 from aircdpr.load import uav_load_N, uav_model
 from aircdpr.params import load_params
-from aircdpr.rod import natural_frequencies, rod_inertia_kg_m2
-from aircdpr.statics import compliance, required_moment, robot_model
-from aircdpr.workspace import evaluate_points, workspace_grid
+from aircdpr.statics import _compliance, _residual, external_load, robot_model
+from aircdpr.workspace import _modes_and_capacity, evaluate_points, workspace_grid
 
 
-def added_steps(r, robot, load):
-    """The three steps evaluate_points adds to the inverse + forward + power of a map."""
+def added_steps(r, robot, load, J):
+    """The three steps evaluate_points adds to the inverse + forward + power of a map: the compliance
+    from the forward Newton's last Jacobian J (kept by forward_statics; timed here from the same J),
+    the natural frequencies and the capacity margin."""
     L = np.linalg.norm(r.P_m, axis=-1)
-    c = compliance(r.forward, L, r.inverse.L0_m, robot, load_N=load)
-    natural_frequencies(np.where(c.success[:, None, None], c.stiffness_N_per_m, np.eye(2)),
-                        rod_inertia_kg_m2(L, robot.rod), robot.rod.end_effector_mass_kg, L)
-    W, b = required_moment(r.P_m, robot, load)
-    capacity_margin(W, b, r.ctll_N, robot.tension_limit_N, L)
+    u = r.forward.P_m / L[:, None]
+    a, b = np.arccos(np.clip(u[:, 0], -1, 1)), np.arctan2(u[:, 2], u[:, 1])
+    stiff = _compliance(J, a, b, L, robot, r.forward.converged, r.forward.reason)
+    _modes_and_capacity(r.P_m, r.ctll_N, stiff, robot, load, 0.0)
+
+
+def jacobian_at_roots(r, robot, load):
+    L = np.linalg.norm(r.P_m, axis=-1)
+    u = r.forward.P_m / L[:, None]
+    x = np.concatenate([np.arccos(np.clip(u[:, :1], -1, 1)), np.arctan2(u[:, 2:], u[:, 1:2]),
+                        r.forward.t_B_N.reshape(-1, 12)], 1)
+    return _residual(x, L, r.inverse.L0_m, robot, True, load)[1]
 
 
 def main() -> None:
@@ -42,7 +49,9 @@ def main() -> None:
         for tag, load in (("", None), ("_uav", F)):
             t_map = best_of(lambda: evaluate_points(grid, 500.0, params, robot=robot, load_N=load), repeat=3)
             r = evaluate_points(grid, 500.0, params, robot=robot, load_N=load)
-            t_add = best_of(lambda: added_steps(r, robot, load), repeat=3)
+            F = external_load(load, grid.shape[0])
+            J = jacobian_at_roots(r, robot, F)
+            t_add = best_of(lambda: added_steps(r, robot, F, J), repeat=3)
             res[f"{model}{tag}_map_s"] = t_map
             res[f"{model}{tag}_stiffness_frequency_capacity_s"] = t_add
             res[f"{model}{tag}_added_share_of_map_without_pct"] = 100 * t_add / (t_map - t_add)

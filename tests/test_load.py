@@ -163,3 +163,16 @@ def test_ctll_at_the_breaking_strength_is_refused(capsys, argv):
     assert main(argv) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "--ctll" in err[0] and "breaking_strength_N" in err[0]
+
+
+@pytest.mark.parametrize("model", ["closed", "exact"])
+def test_compliance_from_the_newtons_jacobian_is_the_fresh_one(setup, model):
+    """forward_statics' own compliance (its last Newton Jacobian) equals one from a Jacobian evaluated
+    afresh at the returned root (measured: 6e-15 relative)."""
+    robot, g, L, L0 = setup
+    F = np.array([-100.0, 20.0, 150.0])
+    f = forward_statics(L, L0, robot, start_P=g, load_N=F, cable_model=model)
+    fresh = compliance(f, L, L0, robot, load_N=F, cable_model=model)
+    C, D = f.compliance.compliance_m_per_N, fresh.compliance_m_per_N
+    assert f.compliance.success.all() and fresh.success.all()
+    assert np.abs(C - D).max() <= 1e-9 * np.abs(D).max()

@@ -33,7 +33,8 @@ class NewtonResult(ConvergedResult):
 
     ``x`` (n, k) the last iterate; ``residual`` (n, k) F at ``x`` (callers take the norms their
     equations need, e.g. closure in m and moment in N m separately); ``converged`` (n,);
-    ``iterations`` (n,); ``reason`` (n,) why a row failed, '' where converged.
+    ``iterations`` (n,); ``reason`` (n,) why a row failed, '' where converged; ``jacobian`` (n, k, k)
+    J at ``x`` (None when not kept), e.g. for implicit differentiation at the root.
     """
 
     x: np.ndarray
@@ -41,6 +42,7 @@ class NewtonResult(ConvergedResult):
     converged: np.ndarray
     iterations: np.ndarray
     reason: np.ndarray
+    jacobian: np.ndarray | None = None
 
 
 
@@ -120,4 +122,4 @@ def damped_newton(x: np.ndarray, evaluate: Evaluate, merit: RowTest, done: RowTe
     stalled = ~conv & ~failed
     reason[stalled] = f"no convergence in {max_iter} iterations"
     reason[conv] = ""
-    return NewtonResult(x, F, conv, it, reason)
+    return NewtonResult(x, F, conv, it, reason, J)

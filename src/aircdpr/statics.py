@@ -245,7 +245,8 @@ class ForwardResult(ConvergedResult):
     magnitudes; converged (N,); iterations (N,); residual_m (N,) max cable-closure error;
     residual_Nm (N,) max normal-moment error; reason (N,) ('' if converged); retries (N,);
     max_tension_N (N,4) the largest tension along each cable [N] (at an end for the closed form,
-    from the integration for the exact model).
+    from the integration for the exact model); compliance the :class:`Compliance` at the roots
+    (from the Newton's last Jacobian, see :func:`compliance`).
     """
 
     P_m: np.ndarray
@@ -258,6 +259,7 @@ class ForwardResult(ConvergedResult):
     reason: np.ndarray
     retries: np.ndarray
     max_tension_N: np.ndarray | None = None
+    compliance: "Compliance | None" = None
 
 
 
@@ -344,7 +346,7 @@ def _newton(x, L, L0, robot: RobotModel, tol: _Tolerances, load=None) -> NewtonR
     spurious = r.converged & (tmin < tol.t_floor)
     reason = r.reason.copy()
     reason[spurious] = "rejected spurious root: an end tension |t_B| vanishes (Eq. 7 undefined)"
-    return NewtonResult(r.x, r.residual, r.converged & ~spurious, r.iterations, reason)
+    return NewtonResult(r.x, r.residual, r.converged & ~spurious, r.iterations, reason, r.jacobian)
 
 
 def _residual_norms(F: np.ndarray, lever: np.ndarray):
@@ -401,11 +403,11 @@ def forward_statics(rod_length: np.ndarray, L0: np.ndarray, robot: RobotModel,
     tol = _Tolerances(np.mean(L0) / env.EA, tol_m, tol_Nm, max_iter, 1e-9 * env.EA)
     x0 = np.concatenate([a0[:, None], b0[:, None], np.asarray(start_tB, float).reshape(n, 12)], 1)
     closed = replace(robot, cable_model="closed")
-    x, conv, it, rm, rN, reason, retries = _solve(x0, L, L0, B0, closed, tol, retry, load)
+    x, conv, it, rm, rN, reason, retries, J = _solve(x0, L, L0, B0, closed, tol, retry, load)
     if model == "exact":
         exact = replace(robot, cable_model="exact")
         x0e = np.where(conv[:, None], x, x0)  # the closed-form root, else the caller's start
-        xe, conv, ite, rm, rN, reason, retries_e = _solve(x0e, L, L0, B0, exact, tol, retry, load)
+        xe, conv, ite, rm, rN, reason, retries_e, J = _solve(x0e, L, L0, B0, exact, tol, retry, load)
         x, it, retries = xe, it + ite, np.maximum(retries, retries_e)
     alpha, beta = x[:, 0], x[:, 1]
     P = L[:, None] * direction(alpha, beta)
@@ -426,7 +428,8 @@ def forward_statics(rod_length: np.ndarray, L0: np.ndarray, robot: RobotModel,
     for i, j in zip(*np.nonzero(broken & conv[:, None])):
         reason[i] = f"cable {j + 1}: {why[i, j]}"
     conv = conv & ~broken.any(-1)
-    return ForwardResult(P, tB, t_A, conv, it, rm, rN, reason.astype(object), retries, t_max)
+    stiff = _compliance(J, alpha, beta, L, robot, conv, reason.astype(object))
+    return ForwardResult(P, tB, t_A, conv, it, rm, rN, reason.astype(object), retries, t_max, stiff)
 
 
 def _solve(x0, L, L0, B0, robot: RobotModel, tol: _Tolerances, retry: bool, load=None):
@@ -440,6 +443,7 @@ def _solve(x0, L, L0, B0, robot: RobotModel, tol: _Tolerances, retry: bool, load
     sub = (lambda idx: None) if load is None else (lambda idx: load[idx])
     r = _newton(x0.copy(), L, L0, robot, tol, load)
     x, conv, it, reason = r.x.copy(), r.converged.copy(), r.iterations.copy(), r.reason.copy()
+    J = r.jacobian.copy()
     rm, rN = _residual_norms(r.residual, lever)
     retries = np.zeros(n, int)
     if retry and not conv.all():
@@ -448,7 +452,7 @@ def _solve(x0, L, L0, B0, robot: RobotModel, tol: _Tolerances, retry: bool, load
         tB1 = initial_end_force(B0[bad, None, :] - anchors, L0[bad] * 0.995, env)
         x1 = np.concatenate([a0[bad, None], b0[bad, None], tB1.reshape(-1, 12)], 1)
         r = _newton(x1, L[bad], L0[bad], robot, tol, sub(bad))
-        _merge(bad, r, lever[bad], x, conv, it, rm, rN, reason)
+        _merge(bad, r, lever[bad], x, conv, it, rm, rN, reason, J)
         retries[bad] = 1
     if retry and not conv.all():
         # 2) continuation in L0: from cables shortened until taut to the commanded lengths
@@ -468,24 +472,25 @@ def _solve(x0, L, L0, B0, robot: RobotModel, tol: _Tolerances, retry: bool, load
             xb = np.where(r.converged[:, None], r.x, xb)
         done = ok & r.converged
         final = NewtonResult(r.x, r.residual, done, total_it, np.where(done, "", np.where(
-            r.reason == "", "continuation in L0 failed", r.reason)))
-        _merge(bad, final, lever[bad], x, conv, it, rm, rN, reason, keep_reason_if_failed=True)
+            r.reason == "", "continuation in L0 failed", r.reason)), r.jacobian)
+        _merge(bad, final, lever[bad], x, conv, it, rm, rN, reason, J, keep_reason_if_failed=True)
         retries[bad] = 2
-    return x, conv, it, rm, rN, reason, retries
+    return x, conv, it, rm, rN, reason, retries, J
 
 
-def _merge(idx, r: NewtonResult, lever, x, conv, it, rm, rN, reason, keep_reason_if_failed=False):
+def _merge(idx, r: NewtonResult, lever, x, conv, it, rm, rN, reason, J, keep_reason_if_failed=False):
     """Write the retry ``r`` at points ``idx`` (lever arms ``lever``) into the running arrays."""
     rms, rNs = _residual_norms(r.residual, lever)
     it[idx] += r.iterations
     take = r.converged
     sel = idx[take]
-    x[sel], conv[sel], rm[sel], rN[sel], reason[sel] = r.x[take], True, rms[take], rNs[take], ""
+    x[sel], conv[sel], rm[sel], rN[sel], reason[sel], J[sel] = r.x[take], True, rms[take], rNs[take], "", \
+        r.jacobian[take]
     if keep_reason_if_failed:
         nf = idx[~take]
         reason[nf] = r.reason[~take]
         rm[nf], rN[nf] = rms[~take], rNs[~take]
-        x[nf] = r.x[~take]
+        x[nf], J[nf] = r.x[~take], r.jacobian[~take]
 
 
 @dataclass(frozen=True)
@@ -513,47 +518,56 @@ class Compliance:
 def compliance(result: ForwardResult, rod_length: np.ndarray, L0: np.ndarray, robot: RobotModel,
                load_N: np.ndarray | None = None, cable_model: Literal["closed", "exact"] | None = None) -> Compliance:
     """Compliance dP/dF_P at the equilibria of ``result`` (a :func:`forward_statics` solution for these
-    rod lengths, cable lengths, load and cable model), by implicit differentiation of its 14 equations:
-    with F(x; F_P) = 0, dx/dF_P = -J^-1 dF/dF_P, where J is the forward Newton's Jacobian (cables'
-    sag and aerodynamics, the rod loads' dependence on the pose) and F_P enters only the two moment
-    rows, through (L u x F_P) . e_k / lever. Then dP/dF_P = |OP| [du/dalpha, du/dbeta] dx_(alpha,beta)/dF_P.
-    """
+    rod lengths, cable lengths, load and cable model), by implicit differentiation of its 14 equations
+    with the Jacobian evaluated afresh at the root. :func:`forward_statics` gives the same in its
+    result's ``compliance`` from the Newton's own last Jacobian (no extra evaluation)."""
     _check_model(robot)
     model = robot.cable_model if cable_model is None else cable_model
-    rob = replace(robot, cable_model=model)
     L = np.atleast_1d(np.asarray(rod_length, float))
     L0 = np.atleast_2d(np.asarray(L0, float))
     n = L.size
-    load = external_load(load_N, n)
-    ok = np.asarray(result.converged, bool).copy()
+    ok = np.asarray(result.converged, bool)
     u = result.P_m / np.linalg.norm(result.P_m, axis=-1, keepdims=True)
     alpha, beta = _angles(u)
     tB = np.where(ok[:, None, None], result.t_B_N, 1.0)  # failed points: any admissible value, masked below
     x = np.concatenate([alpha[:, None], beta[:, None], tB.reshape(n, 12)], 1)
-    _, J = _residual(x, L, L0, rob, True, load)
+    _, J = _residual(x, L, L0, replace(robot, cable_model=model), True, external_load(load_N, n))
+    return _compliance(J, alpha, beta, L, robot, ok, np.asarray(result.reason, object))
+
+
+def _compliance(J, alpha, beta, L, robot: RobotModel, ok, reason) -> Compliance:
+    """The implicit differentiation of :func:`compliance` from the forward Jacobian J (N,14,14) at the
+    roots (angles alpha, beta): with F(x; F_P) = 0, dx/dF_P = -J^-1 dF/dF_P, F_P entering only the two
+    moment rows, through (L u x F_P) . e_k / lever; then dP/dF_P = |OP| [du/dalpha, du/dbeta] dx_(alpha,beta)/dF_P."""
+    n = L.size
+    u = direction(alpha, beta)
     lever = L - robot.pb_m
     _, _, _, ea, eb = rod_frame(u)
     dF = np.zeros((n, 14, 3))
     dF[:, 12] = L[:, None] * np.cross(ea, u) / lever[:, None]
     dF[:, 13] = L[:, None] * np.cross(eb, u) / lever[:, None]
+    ok = ok & np.isfinite(J).all((-1, -2))
+    Js = np.where(ok[:, None, None], J, np.eye(14))
     with np.errstate(all="ignore"):
-        J = np.where(ok[:, None, None] & np.isfinite(J).all((-1, -2))[:, None, None], J, np.eye(14))
-        cond = np.linalg.cond(J)
-        dx = -np.linalg.solve(J, dF)
+        try:
+            dx = -np.linalg.solve(Js, dF)
+        except np.linalg.LinAlgError:  # an exactly singular one somewhere: least squares, checked below
+            dx = -np.stack([np.linalg.lstsq(j, f, rcond=None)[0] for j, f in zip(Js, dF)])
+        # a (nearly) singular Jacobian shows in the solve's residual: no compliance there
+        solved = np.abs(Js @ dx + dF).max((-1, -2)) <= 1e-8 * (np.abs(Js).max((-1, -2)) * np.abs(dx).max((-1, -2))
+                                                                + np.abs(dF).max((-1, -2)))
     sa, ca, sb, cb = np.sin(alpha), np.cos(alpha), np.sin(beta), np.cos(beta)
     du = np.stack([np.stack([-sa, ca * cb, ca * sb], -1), np.stack([np.zeros_like(sa), -sa * sb, sa * cb], -1)], -1)
     C = L[:, None, None] * (du @ dx[:, :2, :])  # (n, 3, 3)
     E = np.stack([ea, eb], 1)  # (n, 2, 3)
     Cn = E @ C @ np.swapaxes(E, 1, 2)
-    singular = ~np.isfinite(cond) | (cond > 1e14)
-    good = ok & ~singular & np.isfinite(Cn).all((-1, -2))
+    good = ok & solved & np.isfinite(Cn).all((-1, -2))
     Cn_safe = np.where(good[:, None, None], Cn, np.eye(2))
     K = np.linalg.inv(Cn_safe)
-    U, S, Vt = np.linalg.svd(Cn_safe)
+    _, S, Vt = np.linalg.svd(Cn_safe)
     kmin = 1.0 / S[:, 0]
     weakest = (Vt[:, 0, None, :] @ E)[:, 0]  # the force direction of the largest displacement
-    reason = np.where(ok, np.where(good, "", "singular forward Jacobian: no compliance"),
-                      np.asarray(result.reason, object))
+    why = np.where(np.asarray(ok), np.where(good, "", "singular forward Jacobian: no compliance"), reason)
     nan = np.nan
     return Compliance(np.where(good[:, None, None], C, nan), E, np.where(good[:, None, None], K, nan),
-                      np.where(good, kmin, nan), np.where(good[:, None], weakest, nan), good, reason.astype(object))
+                      np.where(good, kmin, nan), np.where(good[:, None], weakest, nan), good, why.astype(object))

@@ -24,7 +24,7 @@ import numpy as np
 from .params import ParameterError, Params, interception_offsets_m, workspace_mask
 from .capacity import CapacityResult, capacity_margin
 from .rod import ModesResult, natural_frequencies, rod_inertia_kg_m2
-from .statics import (Compliance, ForwardResult, RobotModel, TensionDistribution, cable_geometry, compliance,
+from .statics import (Compliance, ForwardResult, RobotModel, TensionDistribution, cable_geometry,
                       external_load, forward_statics, required_moment, robot_model, tension_distribution)
 
 __all__ = ["workspace_alpha_range_deg", "RodLoadCurves", "rod_load_curves", "workspace_grid", "in_workspace", "interception_offsets", "interception_centers",
@@ -282,7 +282,7 @@ def evaluate_points(P: np.ndarray, ctll: float, params: Params, compensated: boo
     L = np.linalg.norm(P, axis=-1)
     L0 = np.where(inv.feasible[:, None], inv.L0_m, cable_geometry(P, robot)[4])
     fwd = forward_statics(L, L0, robot, start_P=P, load_N=load)
-    stiff = compliance(fwd, L, L0, robot, load_N=load)
+    stiff = fwd.compliance
     modes, capacity = _modes_and_capacity(P, float(ctll), stiff, robot, load, held_mass_kg)
     err = np.linalg.norm(fwd.P_m - P, axis=-1)
     kin = kinematics or params.analysis.power_kinematics
