@@ -2,7 +2,6 @@
 independent truths: solve_ivp on an independently written right-hand side, the closed form where
 it is exact (no airflow), central finite differences, and its own step refinement."""
 
-import dataclasses
 import json
 
 import numpy as np

@@ -32,7 +32,7 @@ seed is recorded, and a run's result does not depend on how the runs are batched
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 from scipy.interpolate import RegularGridInterpolator
