@@ -28,6 +28,9 @@ SLOW = {
     "tests/test_workspace.py::test_map_files_say_how_they_were_computed_and_figure13_follows",
     "tests/test_design.py::test_optimize_cli_outputs",
     "tests/test_mission.py::test_mission_cli_gust_study_shows_the_flown_design",
+    # MoorDyn runs: 20/40/80 segments (~25 s) and a 2.5 s impulse ring-down (~4 s)
+    "tests/test_dynamics.py::test_segment_study_shows_the_hold_error_is_moordyns_discretisation",
+    "tests/test_dynamics.py::test_impulse_ring_down_matches_the_linearised_natural_frequencies",
 }
 
 

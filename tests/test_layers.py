@@ -9,14 +9,14 @@ import aircdpr
 
 GROUND = {"params", "newton", "csmath", "paper_values", "decision", "files", "progress"}
 KERNELS = {"cable", "rod", "statics"}
-ANALYSES = {"cable_study", "workspace", "reference", "design", "optimizers", "mission", "sweep"}
+ANALYSES = {"cable_study", "workspace", "reference", "dynamics", "design", "optimizers", "mission", "sweep"}
 MAIN_JOB = {"paper"}  # runs the analyses and hands their results to the output wing
 
 LAYERS = [
     GROUND,
     {"cable", "rod"},
     {"statics"},
-    {"cable_study", "workspace", "reference"},
+    {"cable_study", "workspace", "reference", "dynamics"},
     {"design", "mission"},
     {"optimizers"},
     {"sweep"},

@@ -397,6 +397,25 @@ class MissionParams(_Model):
         return self
 
 
+class CaptureParams(_Model):
+    """Capture dynamics on MoorDyn (issue 15); all defaults are ours, documented in the preset."""
+
+    segments: StrictInt = Field(ge=2, description="MoorDyn segments per cable")
+    coupling_dt_s: StrictFloat = Field(gt=0, description="coupling step between the rod and MoorDyn [s]")
+    axial_cfl: StrictFloat = Field(gt=0, le=1, description="MoorDyn's internal step dtM = axial_cfl x segment "
+                                   "length / axial wave speed sqrt(EA / mass per length) (RK4 holds up to ~1.4)")
+    duration_s: StrictFloat = Field(gt=0, description="simulated time after the release of the rod [s]")
+    settle_s: StrictFloat = Field(ge=0, description="time the cables settle in the airflow with B held, before "
+                                  "the rod is released [s] (MoorDyn's initial-condition solver ignores currents)")
+    cable_damping_ratio: StrictFloat = Field(ge=0, description="cable internal (axial) damping, fraction of "
+                                             "critical of a segment (MoorDyn's -zeta)")
+    impulse_time_s: StrictFloat = Field(ge=0, description="when the impulse scenario strikes P [s]")
+    winch_speed_max_mps: StrictFloat = Field(gt=0, description="reel speed limit [m/s]")
+    winch_accel_max_mps2: StrictFloat = Field(gt=0, description="reel acceleration limit [m/s^2]")
+    rope_stiffness_N_per_m: StrictFloat = Field(gt=0, description="blocking rope stiffness [N/m]")
+    rope_damping_N_s_per_m: StrictFloat = Field(ge=0, description="blocking rope damping [N s/m]")
+
+
 # ------------------------------------------------------------------ workspace geometry from the fields
 # Pure functions of the parameter values, used by the validation below and by aircdpr.workspace.
 
@@ -543,6 +562,7 @@ def _on_lattice(c, ws: WorkspaceParams) -> tuple[bool, tuple[float, float, float
 # ------------------------------------------------------------------ the whole tree
 
 _SECTIONS = ("cable", "air", "robot", "rod_fit", "workspace", "analysis", "cable_test", "design", "mission")
+_SECTIONS += ("capture",)  # issue 15
 
 
 class Params(_Model):
@@ -559,6 +579,7 @@ class Params(_Model):
     cable_test: CableTestParams | None = None
     design: DesignParams | None = None
     mission: MissionParams | None = None
+    capture: CaptureParams | None = None
 
     @model_validator(mode="after")
     def _consistent(self) -> "Params":

@@ -1,0 +1,629 @@
+"""Capture dynamics in time: the four cables on MoorDyn, the rod integrated here (issue 15, item 1).
+
+The cable engine is MoorDyn (NREL's lumped-mass mooring dynamics, ``pip install moordyn``): four
+lines from the fixed anchors A_i to one *coupled* point at B. The rod's two rotational degrees of
+freedom about the spherical joint O are ours; each coupling step we impose B's motion on MoorDyn
+and read the cable forces at B back.
+
+Air instead of water (measured on MoorDyn 2.7.2, see docs of issue 15):
+
+* the fluid density is the air density; the airflow is a uniform steady current (``Currents 1``
+  with a ``current_profile.txt`` beside the input file);
+* MoorDyn's normal drag 0.5 rho d Cd |v_n| v_n and axial drag 0.5 rho d pi CdAx |v_t| v_t are the
+  paper's Eq. (4): Cd = c_n, CdAx = c_t; both act per unstretched length, like Eq. (8);
+* MoorDyn subtracts the buoyancy rho (pi/4) d^2 g per length: the line's mass per length is raised
+  by rho_air (pi/4) d^2 so that its net weight is rho_c A g (its inertia grows by 0.1 %);
+* MoorDyn's z points up with the water surface at z = 0: the body frame (x forward, z down) maps
+  to (x, -y, -z) with O placed :data:`DEPTH_M` below the surface, in water :data:`WATER_DEPTH_M` deep.
+
+Quirks of 2.7.2 designed around: the ``dtM`` option of the input file is not applied (``GetDt``
+of the C library reads 0 after ``Create``; the wrapper's ``GetDt`` returns None) so we call
+``SetDt``; the default CFL step (0.5 of a segment's natural period) is beyond RK4's stability limit
+for the axial modes, so dtM = ``axial_cfl`` x segment length / sqrt(EA / m); the default RK2 scheme
+slowly blows up on barely damped transverse modes, so ``tScheme RK4``; the initial-condition
+solver ignores currents and took seconds per line, so we start from MoorDyn's initial shape without
+it (``Init_NoIC``) and let the cables settle in the airflow by time-stepping with B held
+(``capture.settle_s``); ``GetPointForce`` stays zero for fixed points, so every end force is read
+from the line's end node (``GetLineNodeForce``).
+
+The rod (slender, axisymmetric, no spin about its axis): angular momentum about O is I omega with
+omega normal to u, so I d(omega)/dt = M - (M . u) u (the joint reacts the axial moment, Eq. 11)
+and du/dt = omega x u. M = B x F_cables + M_w + M_mg: the Appendix A fits quasi-steady at the
+instantaneous pose (:func:`aircdpr.rod.rod_loads`); no aerodynamic damping of the rod's own motion
+(the fits know no rod speed: the damping comes from the cables' drag, which MoorDyn computes from
+the relative velocity). Coupling: symplectic Euler -- omega from the force at the start of the
+step, then u, then MoorDyn is stepped with B moving at the constant velocity that lands it on the
+new B, which returns the force at the end of the step.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import importlib.metadata
+import os
+import sys
+import tempfile
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from scipy.optimize import root
+
+from .cable import solve_cable
+from .params import Params, workspace_mask
+from .rod import mu_factor, rod_frame, rod_loads
+from .statics import RobotModel, direction, forward_statics, robot_model, tension_distribution
+
+__all__ = ["DEPTH_M", "WATER_DEPTH_M", "CaptureModel", "capture_model", "write_moordyn_input", "CaptureResult",
+           "simulate", "ExactPoseResult", "exact_static_pose", "normal_stiffness", "natural_frequencies",
+           "ring_down_frequencies", "run_capture", "moordyn_version", "to_moordyn", "from_moordyn"]
+
+DEPTH_M = 500.0  # O this far below MoorDyn's water surface: the whole robot stays far under it
+WATER_DEPTH_M = 1000.0  # and far above its seabed (no contact forces)
+_FLIP = np.array([1.0, -1.0, -1.0])  # body (x fwd, z down) <-> MoorDyn (z up), a proper rotation
+SCENARIOS = ("hold", "impulse")
+
+
+def moordyn_version() -> str:
+    return importlib.metadata.version("moordyn")
+
+
+def to_moordyn(p: np.ndarray) -> np.ndarray:
+    """Body-frame points (..., 3) [m] to MoorDyn's frame."""
+    return np.asarray(p, float) * _FLIP + np.array([0.0, 0.0, -DEPTH_M])
+
+
+def from_moordyn(p: np.ndarray) -> np.ndarray:
+    """MoorDyn points (..., 3) [m] to the body frame (vectors: multiply by (1, -1, -1) only)."""
+    return (np.asarray(p, float) - np.array([0.0, 0.0, -DEPTH_M])) * _FLIP
+
+
+@dataclass(frozen=True)
+class CaptureModel:
+    """What the coupled simulation needs, built once from :class:`Params` by :func:`capture_model`.
+
+    ``robot`` the statics model (anchors, |PB|, cable environment, rod fits); cable ``diameter_m``,
+    ``mass_per_length_kg_m`` (rho_c A, the cable's own), ``EA_N``; air ``air_density_kg_m3``,
+    ``airflow_mps`` (3,) body frame, ``drag_normal`` c_n, ``drag_axial`` c_t; ``gravity_mps2`` |g|
+    (along body +z); ``rod_mass_kg`` m; ``rod_inertia_kg_m2`` about O normal to the rod (None: the
+    assumption of :meth:`inertia`); the ``[capture]`` numerics.
+    """
+
+    robot: RobotModel
+    diameter_m: float
+    mass_per_length_kg_m: float
+    EA_N: float
+    air_density_kg_m3: float
+    airflow_mps: np.ndarray
+    drag_normal: float
+    drag_axial: float
+    gravity_mps2: float
+    rod_mass_kg: float
+    rod_inertia_kg_m2: float | None
+    segments: int
+    coupling_dt_s: float
+    axial_cfl: float
+    settle_s: float
+    cable_damping_ratio: float
+
+    @property
+    def moordyn_mass_per_length_kg_m(self) -> float:
+        """rho_c A + rho_air (pi/4) d^2: MoorDyn's buoyancy then leaves the net weight rho_c A g."""
+        return self.mass_per_length_kg_m + self.air_density_kg_m3 * np.pi / 4 * self.diameter_m ** 2
+
+    @property
+    def axial_wave_speed_mps(self) -> float:
+        return float(np.sqrt(self.EA_N / self.moordyn_mass_per_length_kg_m))
+
+    def inertia(self, rod_length: float) -> float:
+        """Rod moment of inertia about O normal to the rod [kg m^2].
+
+        Given explicitly, or (default) our assumption until the robot's inertia is a parameter:
+        the rod's mass m spread uniformly over [0, 2 mu |OP|], the uniform rod whose centre of
+        gravity is the (A1) fit's mu |OP|, so I = m (2 mu |OP|)^2 / 3.
+        """
+        if self.rod_inertia_kg_m2 is not None:
+            return float(self.rod_inertia_kg_m2)
+        reach = 2.0 * float(mu_factor(np.asarray(rod_length, float), self.robot.rod)) * rod_length
+        return self.rod_mass_kg * reach ** 2 / 3.0
+
+    def moordyn_dt(self, L0: np.ndarray) -> float:
+        """MoorDyn's internal step dtM [s]: ``axial_cfl`` x the shortest segment / axial wave speed."""
+        return self.axial_cfl * float(np.min(L0)) / self.segments / self.axial_wave_speed_mps
+
+
+def capture_model(params: Params, segments: int | None = None, rod_inertia_kg_m2: float | None = None,
+                  coupling_dt_s: float | None = None, settle_s: float | None = None) -> CaptureModel:
+    """Build the :class:`CaptureModel` of ``params`` (sections robot, rod_fit, capture); the
+    keyword arguments override ``[capture]``. Raises ValueError naming the option on bad input."""
+    params.require("robot", "rod_fit", "capture")
+    cap = params.capture
+    g = np.asarray(params.gravity_mps2, float)
+    if g[0] != 0 or g[1] != 0 or g[2] <= 0:
+        raise ValueError(f"gravity_mps2: the capture model needs gravity along +z (z down), got {list(g)}")
+    if segments is None:
+        segments = cap.segments
+    if isinstance(segments, bool) or not isinstance(segments, (int, np.integer)) or segments < 2:
+        raise ValueError(f"segments: must be a whole number >= 2, got {segments!r}")
+    for name, v, lo in (("rod_inertia_kg_m2", rod_inertia_kg_m2, 0.0), ("coupling_dt_s", coupling_dt_s, 0.0),
+                        ("settle_s", settle_s, -1.0)):
+        if v is not None and (isinstance(v, bool) or not np.isfinite(v) or v <= lo):
+            raise ValueError(f"{name}: must be a finite number > {max(lo, 0):g}, got {v!r}")
+    c, a = params.cable, params.air
+    flow = np.asarray(a.velocity_mps, float)
+    flow.setflags(write=False)
+    return CaptureModel(robot_model(params), c.diameter_m, c.mass_per_length_kg_m, c.EA, a.density_kg_m3, flow,
+                        a.drag_coefficient, a.friction_coefficient, float(g[2]), params.robot.rod_mass_kg,
+                        None if rod_inertia_kg_m2 is None else float(rod_inertia_kg_m2), int(segments),
+                        cap.coupling_dt_s if coupling_dt_s is None else float(coupling_dt_s), cap.axial_cfl,
+                        cap.settle_s if settle_s is None else float(settle_s), cap.cable_damping_ratio)
+
+
+def _f(x: float) -> str:
+    return repr(float(x))
+
+
+def write_moordyn_input(model: CaptureModel, L0: np.ndarray, B_m: np.ndarray, directory: str | Path) -> Path:
+    """Write MoorDyn's input file (and ``current_profile.txt`` beside it) into ``directory`` for
+    cables of unstretched lengths ``L0`` (4,) [m] from the anchors to a coupled point at ``B_m``
+    (3,) [m, body frame]. Returns the input file's path."""
+    directory = Path(directory)
+    anchors = to_moordyn(model.robot.anchors_m)
+    B = to_moordyn(B_m)
+    zeta = model.cable_damping_ratio
+    lines = [
+        "--------------------- MoorDyn Input File ------------------------------------",
+        "aircdpr capture: four cables A_i -> coupled point B, in air (see aircdpr.dynamics)",
+        "---------------------- LINE TYPES ----------------------------------------------------------",
+        "TypeName Diam Mass/m EA BA/-zeta EI Cd Ca CdAx CaAx",
+        "(name) (m) (kg/m) (N) (N-s/-) (N-m^2) (-) (-) (-) (-)",
+        f"cable {_f(model.diameter_m)} {_f(model.moordyn_mass_per_length_kg_m)} {_f(model.EA_N)} {_f(-zeta)} 0 "
+        f"{_f(model.drag_normal)} 0 {_f(model.drag_axial)} 0",
+        "---------------------- POINTS --------------------------------------------------------------",
+        "ID Attachment X Y Z Mass Volume CdA Ca",
+        "(#) (word/ID) (m) (m) (m) (kg) (m^3) (m^2) (-)",
+    ]
+    lines += [f"{i + 1} Fixed {_f(p[0])} {_f(p[1])} {_f(p[2])} 0 0 0 0" for i, p in enumerate(anchors)]
+    lines += [f"5 Coupled {_f(B[0])} {_f(B[1])} {_f(B[2])} 0 0 0 0",
+              "---------------------- LINES ---------------------------------------------------------------",
+              "ID LineType AttachA AttachB UnstrLen NumSegs LineOutputs",
+              "(#) (name) (ID) (ID) (m) (-) (-)"]
+    lines += [f"{i + 1} cable {i + 1} 5 {_f(L)} {model.segments} -" for i, L in enumerate(np.asarray(L0, float))]
+    lines += ["---------------------- OPTIONS -------------------------------------------------------------",
+              f"{_f(model.moordyn_dt(L0))} dtM  (not applied by 2.7.2: set again with SetDt)",
+              "RK4 tScheme",
+              f"{_f(model.air_density_kg_m3)} rho",
+              f"{_f(model.gravity_mps2)} g",
+              f"{_f(WATER_DEPTH_M)} WtrDpth",
+              "1 Currents",
+              "0 writeLog",
+              "1 disableOutput",
+              "1 disableOutTime",
+              "------------------------- END -------------------------------------------------------------", ""]
+    path = directory / "capture.dat"
+    path.write_text("\n".join(lines))
+    v = model.airflow_mps * _FLIP  # uniform: the same velocity above and below the whole system
+    rows = [f"{_f(z)} {_f(v[0])} {_f(v[1])} {_f(v[2])}" for z in (-WATER_DEPTH_M, -DEPTH_M, 0.0)]
+    (directory / "current_profile.txt").write_text(
+        "--- MoorDyn steady currents: the airflow, uniform ---\nz (m), ux (m/s), uy (m/s), uz (m/s)\n---\n"
+        + "\n".join(rows) + "\n")
+    return path
+
+
+@contextlib.contextmanager
+def _quiet_stdout():
+    """Silence MoorDyn's banner and log, which the C++ library prints on file descriptor 1."""
+    sys.stdout.flush()
+    saved = os.dup(1)
+    try:
+        with open(os.devnull, "w") as null:
+            os.dup2(null.fileno(), 1)
+            yield
+    finally:
+        os.dup2(saved, 1)
+        os.close(saved)
+
+
+def _load_cable_shapes(system, model: CaptureModel, L0: np.ndarray, t_B: np.ndarray, directory: str) -> None:
+    """Put the exact static profiles of cables with end forces ``t_B`` (4, 3) [N] into MoorDyn's
+    state as its initial shape, at rest (MoorDyn's own initial-condition solver ignores the airflow).
+
+    The Python wrapper cannot set node positions, so this goes through ``SaveState`` /
+    ``LoadState``: a file ``MoorDyn`` + 2 version bytes, then uint64 (size, count) and per object
+    uint64 (rows, columns) and float64 rows; 2.7.2 writes the 5 points (1 x 6 each) and then each
+    line's N - 1 interior nodes (position, velocity). Anything else is refused, not guessed."""
+    import moordyn
+
+    from .cable import cable_profile
+
+    n = model.segments
+    prof = cable_profile(np.asarray(t_B, float), L0, n + 1, model.robot.cable, model="exact")
+    nodes = to_moordyn(model.robot.anchors_m[:, None, :] + prof.xyz_m)  # (4, n + 1, 3)
+    path = os.path.join(directory, "state.bin")
+    moordyn.SaveState(system, path)
+    raw = bytearray(Path(path).read_bytes())
+    if raw[:7] != b"MoorDyn":
+        raise RuntimeError(f"MoorDyn {moordyn_version()}: unexpected state file header {bytes(raw[:9])!r}")
+    _, count = np.frombuffer(raw, "<u8", 2, 9)
+    off, blocks = 25, []
+    for _ in range(int(count)):
+        r, c = (int(v) for v in np.frombuffer(raw, "<u8", 2, off))
+        blocks.append((off + 16, r, c))
+        off += 16 + 8 * r * c
+    shapes = [(r, c) for _, r, c in blocks]
+    if off != len(raw) or shapes[-4:] != [(n - 1, 6)] * 4:
+        raise RuntimeError(f"MoorDyn {moordyn_version()}: state layout {shapes} is not the expected points and "
+                           f"4 lines of {n - 1} interior nodes")
+    for (start, r, c), xyz in zip(blocks[-4:], nodes):
+        state = np.zeros((r, c))
+        state[:, :3] = xyz[1:-1]
+        raw[start:start + 8 * r * c] = state.astype("<f8").tobytes()
+    Path(path).write_bytes(bytes(raw))
+    moordyn.LoadState(system, path)
+
+
+@dataclass(frozen=True)
+class CaptureResult:
+    """One coupled simulation; time 0 is the release of the rod (after ``settle_s`` with B held).
+
+    time_s (n,); P_m (n, 3) end-effector, body frame; tension_A_N, tension_B_N (n, 4) drive-end and
+    rod-end tensions (MoorDyn's end-node forces); L0_m (n, 4) unstretched lengths as MoorDyn has
+    them; static_P_m (3,) the forward-statics pose on the exact cable model for the same commands
+    (None if not computed); success, reason ('' if the run ended); numerics and provenance.
+    """
+
+    scenario: str
+    time_s: np.ndarray
+    P_m: np.ndarray
+    tension_A_N: np.ndarray
+    tension_B_N: np.ndarray
+    L0_m: np.ndarray
+    success: bool
+    reason: str
+    rod_length_m: float
+    inertia_kg_m2: float
+    segments: int
+    coupling_dt_s: float
+    moordyn_dt_s: float
+    settle_s: float
+    impulse_Ns: np.ndarray | None
+    impulse_time_s: float | None
+    static_P_m: np.ndarray | None
+    static_tension_B_N: np.ndarray | None
+    moordyn_version: str
+    wall_time_s: float
+    moordyn_time_s: float
+
+    def to_xarray(self):
+        """The run as an :class:`xarray.Dataset` (units and provenance in the attributes)."""
+        import xarray as xr
+
+        cable = np.arange(1, 5)
+        ds = xr.Dataset(
+            {"P_m": (("time_s", "axis"), self.P_m, {"units": "m", "long_name": "end-effector P, body frame"}),
+             "tension_A_N": (("time_s", "cable"), self.tension_A_N, {"units": "N", "long_name": "drive-end tension"}),
+             "tension_B_N": (("time_s", "cable"), self.tension_B_N, {"units": "N", "long_name": "rod-end tension"}),
+             "L0_m": (("time_s", "cable"), self.L0_m, {"units": "m", "long_name": "unstretched cable length"})},
+            coords={"time_s": ("time_s", self.time_s, {"units": "s", "long_name": "time after the release"}),
+                    "axis": ["x", "y", "z"], "cable": cable})
+        ds.attrs.update({
+            "scenario": self.scenario, "success": int(self.success), "reason": self.reason,
+            "rod_length_m": self.rod_length_m, "inertia_kg_m2": self.inertia_kg_m2, "segments": self.segments,
+            "coupling_dt_s": self.coupling_dt_s, "moordyn_dt_s": self.moordyn_dt_s, "settle_s": self.settle_s,
+            "moordyn_version": self.moordyn_version, "wall_time_s": self.wall_time_s,
+            "moordyn_time_s": self.moordyn_time_s, "cable_engine": "MoorDyn (lumped mass, RK4), air as the fluid"})
+        if self.impulse_Ns is not None:
+            ds.attrs.update({"impulse_Ns": list(map(float, self.impulse_Ns)), "impulse_time_s": self.impulse_time_s})
+        if self.static_P_m is not None:
+            ds.attrs["static_P_m"] = list(map(float, self.static_P_m))
+            ds.attrs["static_tension_B_N"] = list(map(float, self.static_tension_B_N))
+        return ds
+
+
+def _rotate(v: np.ndarray, axis_angle: np.ndarray) -> np.ndarray:
+    """Rodrigues: v (3,) rotated by the rotation vector ``axis_angle`` (3,) [rad]."""
+    th = float(np.linalg.norm(axis_angle))
+    if th == 0.0:
+        return v.copy()
+    k = axis_angle / th
+    return v * np.cos(th) + np.cross(k, v) * np.sin(th) + k * (k @ v) * (1.0 - np.cos(th))
+
+
+def _normal(M: np.ndarray, u: np.ndarray) -> np.ndarray:
+    return M - (M @ u) * u
+
+
+def simulate(model: CaptureModel, L0: np.ndarray, rod_length: float, u0: np.ndarray, duration_s: float,
+             impulse_Ns: np.ndarray | None = None, impulse_time_s: float | None = None, scenario: str = "hold",
+             static_P_m: np.ndarray | None = None, static_tension_B_N: np.ndarray | None = None,
+             t_B_N: np.ndarray | None = None) -> CaptureResult:
+    """Coupled simulation: cables of unstretched lengths ``L0`` (4,) [m] held by the winches, a rod
+    of length ``rod_length`` [m] released at rest along ``u0`` (3,) after the cables have settled
+    for ``model.settle_s`` with B held, for ``duration_s`` [s]; optionally an impulse ``impulse_Ns``
+    (3,) [N s] at P at ``impulse_time_s`` [s]. ``t_B_N`` (4, 3) [N]: start the cables from their
+    exact static profiles under these end forces (None: from MoorDyn's windless initial shape).
+    A run that blows up stops there with success False and the reason."""
+    import moordyn
+
+    L0 = np.asarray(L0, float).reshape(4)
+    if not np.all(np.isfinite(L0)) or np.any(L0 <= 0):
+        raise ValueError(f"L0: unstretched lengths must be finite and > 0, got {L0}")
+    if not (np.isfinite(rod_length) and rod_length > model.robot.pb_m):
+        raise ValueError(f"rod_length: must be finite and longer than |PB| = {model.robot.pb_m} m, got {rod_length}")
+    if isinstance(duration_s, bool) or not np.isfinite(duration_s) or duration_s <= 0:
+        raise ValueError(f"duration_s: must be a finite number > 0, got {duration_s!r}")
+    if impulse_Ns is not None:
+        impulse_Ns = np.asarray(impulse_Ns, float).reshape(3)
+        if not np.all(np.isfinite(impulse_Ns)):
+            raise ValueError(f"impulse: must be finite, got {impulse_Ns}")
+        if impulse_time_s is None or not (0 <= impulse_time_s < duration_s):
+            raise ValueError(f"impulse_time_s: must lie in [0, duration_s = {duration_s}) s, got {impulse_time_s}")
+    u = np.asarray(u0, float) / np.linalg.norm(u0)
+    dt = model.coupling_dt_s
+    dtm = model.moordyn_dt(L0)
+    if dtm > dt:
+        dtm = dt  # MoorDyn never steps past a coupling step anyway
+    n_settle = int(round(model.settle_s / dt))
+    n = int(round(duration_s / dt))
+    lever = rod_length - model.robot.pb_m
+    inertia = model.inertia(rod_length)
+    rod = model.robot.rod
+    flip = _FLIP
+    time_s = np.full(n + 1, np.nan)
+    P = np.full((n + 1, 3), np.nan)
+    tA = np.full((n + 1, 4), np.nan)
+    tB = np.full((n + 1, 4), np.nan)
+    L0_rec = np.full((n + 1, 4), np.nan)
+    wall0 = time.perf_counter()
+    md_time = 0.0
+    success, reason = True, ""
+    k_done = -1
+    with tempfile.TemporaryDirectory(prefix="aircdpr-moordyn-") as tmp:
+        path = write_moordyn_input(model, L0, lever * u, tmp)
+        with _quiet_stdout():
+            system = moordyn.Create(str(path))
+            if system is None:
+                raise RuntimeError(f"MoorDyn could not read its input file {path}")
+            moordyn.SetDt(system, dtm)
+            B_md = to_moordyn(lever * u)
+            moordyn.Init_NoIC(system, list(B_md), [0.0, 0.0, 0.0])
+            if t_B_N is not None:
+                _load_cable_shapes(system, model, L0, t_B_N, tmp)
+        try:
+            lines = [moordyn.GetLine(system, i + 1) for i in range(4)]
+            nseg = model.segments
+            t_md = 0.0
+
+            def ends():
+                fB = np.array([moordyn.GetLineNodeForce(ln, nseg) for ln in lines]) * flip  # on B, body frame
+                fA = np.array([moordyn.GetLineNodeForce(ln, 0) for ln in lines])
+                return fB, np.linalg.norm(fA, axis=1)
+
+            for _ in range(n_settle):  # the cables find their windy shape, B held
+                t0 = time.perf_counter()
+                moordyn.Step(system, list(B_md), [0.0, 0.0, 0.0], t_md, dt)
+                md_time += time.perf_counter() - t0
+                t_md += dt
+            fB, ta = ends()
+            omega = np.zeros(3)
+            kick_at = None if impulse_Ns is None else int(round(impulse_time_s / dt))
+            limit = 100.0 * max(model.robot.breaking_strength_N if np.isfinite(model.robot.breaking_strength_N)
+                                else 0.0, float(np.abs(fB).sum()), 1.0)
+            for k in range(n + 1):
+                Pk = rod_length * u
+                time_s[k], P[k], tA[k], tB[k] = k * dt, Pk, ta, np.linalg.norm(fB, axis=1)
+                L0_rec[k] = [moordyn.GetLineUnstretchedLength(ln) for ln in lines]
+                k_done = k
+                if not (np.all(np.isfinite(fB)) and np.abs(fB).max() < limit):
+                    success, reason = False, (f"blew up at t = {k * dt:.6g} s: a cable end force reached "
+                                              f"{np.abs(fB).max():.3g} N (limit {limit:.3g} N)")
+                    break
+                if k == n:
+                    break
+                if kick_at is not None and k == kick_at:
+                    omega = omega + _normal(np.cross(Pk, impulse_Ns), u) / inertia
+                M = np.cross(lever * u, fB.sum(0)) + rod_loads(Pk, rod).moment
+                omega = omega + dt * _normal(M, u) / inertia
+                u_new = _rotate(u, omega * dt)
+                u_new /= np.linalg.norm(u_new)
+                B_new = to_moordyn(lever * u_new)
+                v = (B_new - B_md) / dt
+                t0 = time.perf_counter()
+                try:
+                    moordyn.Step(system, list(B_md), list(v), t_md, dt)
+                except Exception as err:  # MoorDyn raises on NaN states
+                    md_time += time.perf_counter() - t0
+                    success, reason = False, f"MoorDyn failed at t = {(k + 1) * dt:.6g} s: {err}"
+                    break
+                md_time += time.perf_counter() - t0
+                t_md += dt
+                u, B_md = u_new, B_new
+                fB, ta = ends()
+        finally:
+            moordyn.Close(system)
+    keep = slice(0, k_done + 1)
+    return CaptureResult(scenario, time_s[keep], P[keep], tA[keep], tB[keep], L0_rec[keep], success, reason,
+                         float(rod_length), float(inertia), model.segments, dt, dtm, n_settle * dt, impulse_Ns,
+                         None if impulse_Ns is None else float(impulse_time_s), static_P_m, static_tension_B_N,
+                         moordyn_version(), time.perf_counter() - wall0, md_time)
+
+
+# ------------------------------------------------------------------ statics on the exact cable model
+
+@dataclass(frozen=True)
+class ExactPoseResult:
+    """Forward statics of one pose on the exact cable model (held rod length and L0).
+
+    P_m (3,); t_B_N (4, 3) forces applied to the cables at B; t_A_N (4,) drive-end tensions;
+    residual_Nm the largest normal-moment error; success, reason.
+    """
+
+    P_m: np.ndarray
+    t_B_N: np.ndarray
+    t_A_N: np.ndarray
+    residual_Nm: float
+    success: bool
+    reason: str
+
+
+def _exact_moment(u: np.ndarray, rod_length: float, L0: np.ndarray, robot: RobotModel, t0: np.ndarray | None):
+    """Moment about O on the rod along u with the cables on the exact model: (M (3,), t_B (4,3),
+    CableSolution)."""
+    lever = rod_length - robot.pb_m
+    B = lever * u
+    sol = solve_cable(robot.anchors_m, np.broadcast_to(B, (4, 3)), L0, robot.cable, t_B0=t0, model="exact")
+    M = np.cross(B, -sol.t_B_N.sum(0)) + rod_loads(rod_length * u, robot.rod).moment
+    return M, sol
+
+
+def exact_static_pose(rod_length: float, L0: np.ndarray, robot: RobotModel,
+                      start_P: np.ndarray | None = None, tol_Nm: float = 1e-7) -> ExactPoseResult:
+    """The rod's static pose for rod length ``rod_length`` [m] and cable lengths ``L0`` (4,) [m]
+    on the exact cable model (:func:`aircdpr.cable.solve_cable` with ``model="exact"`` per cable at
+    the trial B; the two normal-moment equations of Eq. 11 solved by scipy's hybrid Powell), started
+    from the closed-model forward statics (or ``start_P``)."""
+    L0 = np.asarray(L0, float).reshape(4)
+    if start_P is None:
+        fw = forward_statics(np.array([rod_length]), L0[None], robot)
+        start_P = fw.P_m[0] if fw.success[0] else np.array([0.0, 0.0, rod_length])
+    u0 = np.asarray(start_P, float) / np.linalg.norm(start_P)
+    a0, b0 = np.arccos(np.clip(u0[0], -1, 1)), np.arctan2(u0[2], u0[1])
+    lever = rod_length - robot.pb_m
+    state = {"t": None, "ok": True, "why": ""}
+
+    def residual(x):
+        u = direction(x[0], x[1])
+        M, sol = _exact_moment(u, rod_length, L0, robot, state["t"])
+        if not sol.success.all():
+            state["ok"], state["why"] = False, "; ".join(f"cable {i + 1}: {r}" for i, r in enumerate(sol.reason) if r)
+            return np.full(2, 1e6)
+        state["ok"], state["t"] = True, sol.t_B_N
+        _, _, _, ea, eb = rod_frame(u)
+        return np.array([M @ ea, M @ eb]) / lever
+
+    r = root(residual, [a0, b0], method="hybr", options={"xtol": 1e-13})
+    u = direction(r.x[0], r.x[1])
+    M, sol = _exact_moment(u, rod_length, L0, robot, state["t"])
+    _, _, _, ea, eb = rod_frame(u)
+    res = float(max(abs(M @ ea), abs(M @ eb)))
+    ok = bool(sol.success.all()) and res <= tol_Nm * max(1.0, float(np.abs(sol.t_B_N).max()) * lever)
+    why = "" if ok else (state["why"] or f"no static pose: normal moment {res:.3g} N m left ({r.message})")
+    return ExactPoseResult(rod_length * u, sol.t_B_N, sol.t_A_N, res, ok, why)
+
+
+def normal_stiffness(rod_length: float, L0: np.ndarray, u0: np.ndarray, robot: RobotModel,
+                     h_rad: float = 1e-6) -> tuple[np.ndarray, np.ndarray]:
+    """Rotational stiffness of the static equilibrium in the plane normal to the rod: K (2, 2)
+    [N m/rad] with M_normal . e_i = -K_ij phi_j for small rotations phi = phi_1 e_1 + phi_2 e_2 of
+    the rod about O, cables quasi-static on the exact model at held L0 (central differences).
+    Returns (K, E) with E (2, 3) the rotation axes (e_alpha, e_beta) of the pose ``u0``: a rotation
+    about E[j] moves P along E[j] x u0 (about e_alpha: sideways, along -e_beta)."""
+    u0 = np.asarray(u0, float) / np.linalg.norm(u0)
+    _, _, _, ea, eb = rod_frame(u0)
+    E = np.stack([ea, eb])
+    _, sol0 = _exact_moment(u0, rod_length, L0, robot, None)
+    K = np.zeros((2, 2))
+    for j in range(2):
+        g = []
+        for s in (1.0, -1.0):
+            u = _rotate(u0, s * h_rad * E[j])
+            M, sol = _exact_moment(u, rod_length, L0, robot, sol0.t_B_N)
+            if not sol.success.all():
+                raise RuntimeError(f"normal_stiffness: a cable has no exact solution near the pose ({sol.reason})")
+            g.append(E @ _normal(M, u))
+        K[:, j] = -(g[0] - g[1]) / (2 * h_rad)
+    return K, E
+
+
+def natural_frequencies(K: np.ndarray, inertia: float) -> np.ndarray:
+    """Natural frequencies [Hz] of I phi'' = -K phi (ascending; NaN for an unstable direction)."""
+    lam = np.sort(np.linalg.eigvals(K / inertia).real)
+    return np.where(lam > 0, np.sqrt(np.abs(lam)) / (2 * np.pi), np.nan)
+
+
+def ring_down_frequencies(result: CaptureResult, E: np.ndarray, after_s: float | None = None) -> np.ndarray:
+    """Dominant frequency [Hz] of P's motion along each row of E (k, 3) after the impulse (or after
+    ``after_s``): the FFT peak (Hann window, zero-padded x16, parabolic interpolation), refined by a
+    least-squares fit of one damped sinusoid."""
+    from scipy.optimize import curve_fit
+
+    t0 = result.impulse_time_s if after_s is None else after_s
+    sel = result.time_s > t0 + 0.5 * result.coupling_dt_s
+    t = result.time_s[sel] - result.time_s[sel][0]
+    out = []
+    for e in np.atleast_2d(E):
+        x = result.P_m[sel] @ e
+        x = x - x[len(x) // 2:].mean()
+        n = len(x)
+        nfft = 16 * int(2 ** np.ceil(np.log2(n)))
+        spec = np.abs(np.fft.rfft(x * np.hanning(n), nfft))
+        spec[0] = 0.0
+        i = int(np.argmax(spec))
+        if 0 < i < len(spec) - 1:
+            a, b, c = np.log(spec[i - 1:i + 2] + 1e-300)
+            i = i + 0.5 * (a - c) / (a - 2 * b + c)
+        f0 = i / (nfft * result.coupling_dt_s)
+
+        def ring(tt, A, zeta_w, f, ph, c0):
+            return A * np.exp(-zeta_w * tt) * np.cos(2 * np.pi * f * tt + ph) + c0
+
+        A0 = np.abs(x).max()
+        try:
+            p, _ = curve_fit(ring, t, x, p0=[A0, 1.0, f0, 0.0, 0.0], maxfev=20000)
+            f = abs(p[2]) if abs(abs(p[2]) - f0) < 0.2 * f0 else f0  # keep the FFT peak if the fit wandered
+        except RuntimeError:
+            f = f0
+        out.append(f)
+    return np.array(out)
+
+
+# ------------------------------------------------------------------ scenarios
+
+def run_capture(params: Params, scenario: str = "hold", point_m=None, ctll_N: float | None = None,
+                duration_s: float | None = None, segments: int | None = None, impulse_Ns=None,
+                rod_inertia_kg_m2: float | None = None, compensated: bool = False,
+                settle_s: float | None = None) -> CaptureResult:
+    """A scenario at the commanded point ``point_m`` (default: the design's reference centre) and
+    CTLL (default ``design.reference_ctll_N``): the winches hold the inverse-statics L0
+    (:func:`aircdpr.statics.tension_distribution`), the rod starts at rest at the forward-statics
+    pose on the exact cable model; ``impulse`` strikes P with ``impulse_Ns`` at
+    ``capture.impulse_time_s``. Bad input raises ValueError naming the option, before any run."""
+    if scenario not in SCENARIOS:
+        raise ValueError(f"scenario: unknown '{scenario}' ({'|'.join(SCENARIOS)})")
+    model = capture_model(params, segments=segments, rod_inertia_kg_m2=rod_inertia_kg_m2, settle_s=settle_s)
+    cap = params.capture
+    if point_m is None:
+        params.require("design")
+        point_m = params.design.reference_center_m
+    P = np.asarray(point_m, float).reshape(3)
+    if params.workspace is not None and not workspace_mask(P[None], params.robot, params.workspace)[0]:
+        raise ValueError(f"point: {list(P)} is outside the workspace")
+    if ctll_N is None:
+        params.require("design")
+        ctll_N = params.design.reference_ctll_N
+    if isinstance(ctll_N, bool) or not np.isfinite(ctll_N) or ctll_N < 0:
+        raise ValueError(f"ctll: must be a finite number >= 0, got {ctll_N!r}")
+    duration_s = cap.duration_s if duration_s is None else duration_s
+    if isinstance(duration_s, bool) or not np.isfinite(duration_s) or duration_s <= 0:
+        raise ValueError(f"duration: must be a finite number > 0, got {duration_s!r}")
+    kick_t = None
+    if scenario == "impulse":
+        if impulse_Ns is None:
+            raise ValueError("impulse: the impulse scenario needs an impulse IX,IY,IZ [N s]")
+        kick_t = cap.impulse_time_s
+        if kick_t >= duration_s:
+            raise ValueError(f"duration: {duration_s} s ends before the impulse at capture.impulse_time_s = {kick_t} s")
+    else:
+        impulse_Ns = None
+    td = tension_distribution(P[None], float(ctll_N), model.robot, compensated=compensated)
+    if not td.success[0]:
+        raise ValueError(f"point: {list(P)} at ctll {ctll_N} N: {td.reason[0]}")
+    L0 = td.L0_m[0]
+    rod_length = float(np.linalg.norm(P))
+    pose = exact_static_pose(rod_length, L0, model.robot)
+    if not pose.success:
+        raise ValueError(f"point: {list(P)} at ctll {ctll_N} N has no static pose on the exact cable model: "
+                         f"{pose.reason}")
+    return simulate(model, L0, rod_length, pose.P_m, duration_s, impulse_Ns, kick_t, scenario, pose.P_m,
+                    np.linalg.norm(pose.t_B_N, axis=1), pose.t_B_N)

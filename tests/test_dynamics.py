@@ -1,0 +1,160 @@
+"""Capture dynamics on MoorDyn (issue 15, item 1): four MoorDyn cables coupled to our rod.
+
+The truths: the forward statics on the exact cable model (solved here independently of MoorDyn),
+the second-order convergence of MoorDyn's lumped-mass discretisation, and the natural frequencies
+of the linearised equilibrium (finite-difference stiffness and the rod inertia)."""
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from aircdpr import dynamics as dyn
+from aircdpr.statics import tension_distribution
+
+pytest.importorskip("moordyn")
+
+# The hardest hold we know: C1 (front bottom edge) at CTLL 100 N. The rear cables run nearly along
+# the 80 m/s flow and are barely taut (lightly damped, most sag): the largest MoorDyn error.
+C1 = np.array([4.8, 0.0, 2.5])
+
+
+@pytest.fixture(scope="module")
+def hold_c1(paper):
+    return dyn.run_capture(paper, "hold", C1, 100.0, duration_s=0.3, settle_s=0.5)
+
+
+def test_frame_map_is_a_rotation_that_puts_gravity_down_and_everything_deep():
+    E = dyn.from_moordyn(dyn.to_moordyn(np.eye(3))) - dyn.from_moordyn(dyn.to_moordyn(np.zeros(3)))
+    np.testing.assert_allclose(E, np.eye(3), atol=1e-12)  # round trip
+    R = dyn.to_moordyn(np.eye(3)) - dyn.to_moordyn(np.zeros(3))  # images of the body axes
+    assert np.linalg.det(R) == pytest.approx(1.0)  # proper: a right-handed frame stays right-handed
+    np.testing.assert_allclose(R[2], [0, 0, -1])  # body z (down, gravity) is MoorDyn's -z
+    # the whole workspace (|OP| <= 6.22 m) is far below the surface and far above the seabed
+    assert dyn.to_moordyn([0, 0, -6.22])[2] < -400 and dyn.to_moordyn([0, 0, 6.22])[2] > -dyn.WATER_DEPTH_M + 400
+
+
+def test_hold_stays_at_the_exact_static_pose(hold_c1, paper):
+    r = hold_c1
+    assert r.success and r.reason == ""
+    assert r.time_s[0] == 0 and r.time_s[-1] == pytest.approx(0.3)
+    dP = np.linalg.norm(r.P_m - r.static_P_m, axis=1)
+    # issue 15: never farther than 2 mm at the default segment count; measured 1.1e-5 m at most
+    assert dP.max() < 2e-5
+    rel = np.abs(r.tension_B_N - r.static_tension_B_N) / r.static_tension_B_N
+    assert rel.max() < 3e-3  # issue 15: 0.5 %; measured 2.2e-3 at most, 1.0e-3 on average (rear cables)
+    # the winches held the inverse-statics lengths (read back from MoorDyn)
+    td = tension_distribution(C1[None], 100.0, dyn.capture_model(paper).robot)
+    np.testing.assert_allclose(r.L0_m, np.broadcast_to(td.L0_m[0], r.L0_m.shape), rtol=1e-12)
+    # the mirror cables (1, 2) and (3, 4) of a point on y = 0 carry the same tensions
+    np.testing.assert_allclose(r.tension_B_N[:, [1, 3]], r.tension_B_N[:, [0, 2]], rtol=1e-8)
+    assert np.all(r.tension_A_N > 0) and r.moordyn_time_s < r.wall_time_s
+
+
+def test_exact_pose_balances_the_moments_and_differs_from_the_closed_model(paper):
+    model = dyn.capture_model(paper)
+    td = tension_distribution(C1[None], 100.0, model.robot)
+    L = float(np.linalg.norm(C1))
+    pose = dyn.exact_static_pose(L, td.L0_m[0], model.robot)
+    assert pose.success and pose.residual_Nm < 1e-6
+    assert np.linalg.norm(pose.P_m) == pytest.approx(L, rel=1e-13)
+    from aircdpr.statics import forward_statics
+    closed = forward_statics(np.array([L]), td.L0_m, model.robot)
+    # Eq. 7's closed form is a few mm off here: the hold test could tell the two models apart
+    assert 1e-3 < np.linalg.norm(closed.P_m[0] - pose.P_m) < 1e-2
+
+
+def test_result_as_xarray_carries_units_and_provenance(hold_c1, tmp_path):
+    ds = hold_c1.to_xarray()
+    assert ds["P_m"].dims == ("time_s", "axis") and ds["tension_B_N"].dims == ("time_s", "cable")
+    assert ds["P_m"].attrs["units"] == "m" and ds["tension_A_N"].attrs["units"] == "N"
+    assert ds["time_s"].attrs["units"] == "s" and ds["L0_m"].attrs["units"] == "m"
+    assert ds.attrs["moordyn_version"].startswith("2.") and ds.attrs["segments"] == 20
+    assert ds.attrs["success"] == 1 and len(ds.attrs["static_P_m"]) == 3
+    ds.to_netcdf(tmp_path / "x.nc", engine="h5netcdf")  # every attribute is storable
+
+
+def test_bad_input_is_refused_before_any_simulation(paper, monkeypatch):
+    def never(*a, **k):
+        raise AssertionError("a simulation started")
+
+    monkeypatch.setattr(dyn, "simulate", never)
+    cases = [
+        (dict(segments=1), r"^segments: must be a whole number >= 2"),
+        (dict(segments=True), r"^segments: "),
+        (dict(duration_s=-1.0), r"^duration: "),
+        (dict(point_m=[0.0, 0.0, 7.0]), r"^point: .* outside the workspace"),
+        (dict(ctll_N=-5.0), r"^ctll: "),
+        (dict(scenario="wobble"), r"^scenario: unknown"),
+        (dict(scenario="impulse"), r"^impulse: "),
+        (dict(rod_inertia_kg_m2=0.0), r"^rod_inertia_kg_m2: "),
+    ]
+    for kw, msg in cases:
+        args = dict(scenario="hold", point_m=C1, ctll_N=100.0) | kw
+        with pytest.raises(ValueError, match=msg):
+            dyn.run_capture(paper, **args)
+
+
+def test_a_blow_up_stops_with_the_time_and_the_reason(paper):
+    model = dataclasses.replace(dyn.capture_model(paper, settle_s=0.0), axial_cfl=3.0)  # past RK4's limit
+    td = tension_distribution(C1[None], 100.0, model.robot)
+    L = float(np.linalg.norm(C1))
+    pose = dyn.exact_static_pose(L, td.L0_m[0], model.robot)
+    r = dyn.simulate(model, td.L0_m[0], L, pose.P_m, 0.3, t_B_N=pose.t_B_N)
+    assert not r.success and r.reason.startswith("blew up at t = ")
+    assert r.time_s[-1] < 0.3 and len(r.time_s) == len(r.P_m)  # stopped there, nothing after
+
+
+def test_ring_down_frequency_of_a_known_damped_signal():
+    dt = 1e-3
+    t = np.arange(0, 3.0 + dt / 2, dt)
+    e = np.array([0.0, 0.6, 0.8])
+    f_true = 2.345
+    x = np.where(t > 1.0, 0.01 * np.exp(-0.3 * (t - 1)) * np.sin(2 * np.pi * f_true * (t - 1)), 0.0)
+    P = np.array([1.0, 2.0, 3.0]) + x[:, None] * e
+    n = len(t)
+    r = dyn.CaptureResult("impulse", t, P, np.ones((n, 4)), np.ones((n, 4)), np.ones((n, 4)), True, "", 5.0,
+                          1.0, 20, dt, 1e-4, 0.0, np.zeros(3), 1.0, None, None, "test", 0.0, 0.0)
+    assert dyn.ring_down_frequencies(r, e[None])[0] == pytest.approx(f_true, rel=1e-4)
+
+
+def test_segment_study_shows_the_hold_error_is_moordyns_discretisation(paper):
+    """20 vs 40 vs 80 segments: the deviation from the exact statics falls as N^-2, so it is
+    MoorDyn's discretisation error (measured |dP| 5.1e-6 / 1.3e-6 / 3.2e-7 m, tension 1.0e-3 /
+    2.5e-4 / 6.3e-5)."""
+    dP, dT = {}, {}
+    for n in (20, 40, 80):
+        r = dyn.run_capture(paper, "hold", C1, 100.0, duration_s=0.6, segments=n, settle_s=0.3)
+        assert r.success
+        late = r.time_s > 0.2
+        dP[n] = np.linalg.norm(r.P_m[late].mean(0) - r.static_P_m)
+        dT[n] = np.abs(r.tension_B_N[late].mean(0) / r.static_tension_B_N - 1).max()
+    assert dP[20] < 2e-3 and dT[20] < 5e-3  # the acceptance at the default segment count
+    for a, b in ((20, 40), (40, 80)):  # second order: halving the segment length quarters the error
+        assert 3.3 < dP[a] / dP[b] < 4.7 and 3.3 < dT[a] / dT[b] < 4.7
+    # Richardson's extrapolation removes nearly all of it: what is left is not a model difference
+    assert abs(dT[80] - (dT[40] - dT[80]) / 3) < 0.1 * dT[80]
+
+
+def test_impulse_ring_down_matches_the_linearised_natural_frequencies(paper):
+    """An impulse at P (t = 0.2 s here, to keep the run short): P's ring-down frequencies vs the
+    finite-difference stiffness of the exact-model equilibrium and the rod inertia (issue 15: 10 %;
+    measured 0.6 %)."""
+    P = np.array([4.6, 0.0, 3.1])  # the initial design of Table 4, CTLL 1000 N
+    p = paper.replace(**{"capture.impulse_time_s": 0.2})
+    model = dyn.capture_model(p)
+    td = tension_distribution(P[None], 1000.0, model.robot)
+    L = float(np.linalg.norm(P))
+    pose = dyn.exact_static_pose(L, td.L0_m[0], model.robot)
+    K, E = dyn.normal_stiffness(L, td.L0_m[0], pose.P_m, model.robot)
+    # the plane y = 0 is a mirror plane: in-plane and sideways rotations decouple
+    assert abs(K[0, 1]) < 1e-6 * abs(K).max() and abs(K[1, 0]) < 1e-6 * abs(K).max()
+    f_lin = np.sqrt(np.diag(K) / model.inertia(L)) / (2 * np.pi)  # per rotation axis E[j]
+    np.testing.assert_allclose(np.sort(f_lin), dyn.natural_frequencies(K, model.inertia(L)))
+    r = dyn.run_capture(p, "impulse", P, 1000.0, duration_s=2.2, impulse_Ns=[5.0, 10.0, -5.0], settle_s=0.3)
+    assert r.success
+    moves = np.cross(E, pose.P_m / L)  # a rotation about E[j] moves P along E[j] x u
+    f_sim = dyn.ring_down_frequencies(r, moves)
+    np.testing.assert_allclose(f_sim, f_lin, rtol=0.02)
+    amp = np.abs((r.P_m - r.static_P_m) @ moves.T).max(0)
+    assert np.all(amp > 1e-3) and np.all(amp < 0.05)  # both modes rang, and stayed small (linear)
