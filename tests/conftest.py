@@ -31,6 +31,7 @@ SLOW = {
     # MoorDyn runs: 20/40/80 segments (~25 s) and a 2.5 s impulse ring-down (~4 s)
     "tests/test_dynamics.py::test_segment_study_shows_the_hold_error_is_moordyns_discretisation",
     "tests/test_dynamics.py::test_impulse_ring_down_matches_the_linearised_natural_frequencies",
+    "tests/test_dynamics.py::test_reeling_moves_the_rod_to_the_exact_pose_of_the_new_lengths",
 }
 
 

@@ -113,7 +113,7 @@ def test_ring_down_frequency_of_a_known_damped_signal():
     x = np.where(t > 1.0, 0.01 * np.exp(-0.3 * (t - 1)) * np.sin(2 * np.pi * f_true * (t - 1)), 0.0)
     P = np.array([1.0, 2.0, 3.0]) + x[:, None] * e
     n = len(t)
-    r = dyn.CaptureResult("impulse", t, P, np.ones((n, 4)), np.ones((n, 4)), np.ones((n, 4)), True, "", 5.0,
+    r = dyn.CaptureResult("impulse", t, P, *[np.ones((n, 4))] * 5, True, "", 5.0,
                           1.0, 20, dt, 1e-4, 0.0, np.zeros(3), 1.0, None, None, "test", 0.0, 0.0)
     assert dyn.ring_down_frequencies(r, e[None])[0] == pytest.approx(f_true, rel=1e-4)
 
@@ -158,3 +158,57 @@ def test_impulse_ring_down_matches_the_linearised_natural_frequencies(paper):
     np.testing.assert_allclose(f_sim, f_lin, rtol=0.02)
     amp = np.abs((r.P_m - r.static_P_m) @ moves.T).max(0)
     assert np.all(amp > 1e-3) and np.all(amp < 0.05)  # both modes rang, and stayed small (linear)
+
+
+def _initial_design(paper, settle_s=0.3):
+    P = np.array([4.6, 0.0, 3.1])  # Table 4's initial design, CTLL 1000 N
+    model = dyn.capture_model(paper, settle_s=settle_s)
+    L0 = tension_distribution(P[None], 1000.0, model.robot).L0_m[0]
+    L = float(np.linalg.norm(P))
+    return model, L0, L, dyn.exact_static_pose(L, L0, model.robot)
+
+
+def test_winch_steps_do_not_eat_references_to_none(paper):
+    """MoorDyn 2.7.2's setters return None without a reference (measured: -1 per call); unpaid,
+    Python 3.11 aborts after a few thousand winch steps. 0.2 s of reeling is 1600 setter calls."""
+    import sys
+
+    model, L0, L, pose = _initial_design(paper, settle_s=0.0)
+    w = dyn.winch_move(L0, L0 - 0.003, 0.0, 0.01, 0.5)  # 0.32 s of reeling in
+    before = sys.getrefcount(None)
+    r = dyn.simulate(model, L0, L, pose.P_m, 0.2, t_B_N=pose.t_B_N, winch=w)
+    assert r.success and sys.getrefcount(None) >= before
+    np.testing.assert_allclose(r.L0_m, w(r.time_s), rtol=0, atol=1e-12)  # MoorDyn has the commanded lengths
+    assert np.all(r.reel_speed_mps[:-1] > 0)  # reeling in, all the way
+
+
+def test_winch_move_is_within_its_limits_and_arrives():
+    a, b = np.array([3.0, 3.0, 6.0, 6.0]), np.array([3.1, 2.95, 6.0, 5.9])
+    w = dyn.winch_move(a, b, 0.5, 0.2, 1.0)
+    t = np.arange(0.0, 2.0, 1e-4)
+    L = w(t)
+    v = np.diff(L, axis=0) / 1e-4
+    acc = np.diff(v, axis=0) / 1e-4
+    assert np.abs(v).max() <= 0.2 * (1 + 1e-9) and np.abs(v).max() > 0.199  # the most-moving cable cruises
+    assert np.abs(acc).max() <= 1.0 * (1 + 1e-3)
+    assert np.all(L[t < 0.5] == a) and np.all(L[t > 1.2 + 1e-9] == b)  # 0.1 m at 0.2 m/s + 0.2 s ramp: 0.7 s
+    assert not np.allclose(L[t > 1.19], b)
+    with pytest.raises(ValueError, match="^winch_speed_max_mps: "):
+        dyn.winch_move(a, b, 0.0, -1.0, 1.0)
+
+
+def test_reeling_moves_the_rod_to_the_exact_pose_of_the_new_lengths(paper):
+    """Winches shorten the front cables 5 mm and pay out the rear ones 3 mm (one trapezoid,
+    0.1-0.8 s); the rod moves 18.9 mm and settles on the exact-model pose of the new lengths
+    (mean over 1-2 s: measured 3.9e-5 m, its ring-down amplitude 1 mm; tensions 1.7e-4)."""
+    model, L0, L, pose = _initial_design(paper)
+    L1 = L0 + np.array([-0.005, -0.005, 0.003, 0.003])
+    target = dyn.exact_static_pose(L, L1, model.robot, start_P=pose.P_m)
+    w = dyn.winch_move(L0, L1, 0.1, 0.01, 0.05)
+    r = dyn.simulate(model, L0, L, pose.P_m, 2.0, t_B_N=pose.t_B_N, winch=w)
+    assert r.success
+    late = r.time_s >= 1.0
+    assert np.linalg.norm(target.P_m - pose.P_m) > 0.015
+    assert np.linalg.norm(r.P_m[late].mean(0) - target.P_m) < 1e-4
+    rel = np.abs(r.tension_B_N[late].mean(0) / np.linalg.norm(target.t_B_N, axis=1) - 1)
+    assert rel.max() < 5e-4

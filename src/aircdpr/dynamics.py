@@ -21,9 +21,9 @@ of the C library reads 0 after ``Create``; the wrapper's ``GetDt`` returns None)
 ``SetDt``; the default CFL step (0.5 of a segment's natural period) is beyond RK4's stability limit
 for the axial modes, so dtM = ``axial_cfl`` x segment length / sqrt(EA / m); the default RK2 scheme
 slowly blows up on barely damped transverse modes, so ``tScheme RK4``; the initial-condition
-solver ignores currents and took seconds per line, so we start from MoorDyn's initial shape without
-it (``Init_NoIC``) and let the cables settle in the airflow by time-stepping with B held
-(``capture.settle_s``); ``GetPointForce`` stays zero for fixed points, so every end force is read
+solver ignores currents and took seconds per line, so we skip it (``Init_NoIC``), load the exact
+static cable shapes in the airflow as MoorDyn's state (:func:`_load_cable_shapes`) and let the
+lumped model settle by time-stepping with B held (``capture.settle_s``); ``GetPointForce`` stays zero for fixed points, so every end force is read
 from the line's end node (``GetLineNodeForce``).
 
 The rod (slender, axisymmetric, no spin about its axis): angular momentum about O is I omega with
@@ -39,6 +39,7 @@ new B, which returns the force at the end of the step.
 from __future__ import annotations
 
 import contextlib
+import ctypes
 import importlib.metadata
 import os
 import sys
@@ -57,7 +58,7 @@ from .statics import RobotModel, direction, forward_statics, robot_model, tensio
 
 __all__ = ["DEPTH_M", "WATER_DEPTH_M", "CaptureModel", "capture_model", "write_moordyn_input", "CaptureResult",
            "simulate", "ExactPoseResult", "exact_static_pose", "normal_stiffness", "natural_frequencies",
-           "ring_down_frequencies", "run_capture", "moordyn_version", "to_moordyn", "from_moordyn"]
+           "ring_down_frequencies", "run_capture", "moordyn_version", "to_moordyn", "from_moordyn", "winch_move"]
 
 DEPTH_M = 500.0  # O this far below MoorDyn's water surface: the whole robot stays far under it
 WATER_DEPTH_M = 1000.0  # and far above its seabed (no contact forces)
@@ -146,10 +147,10 @@ def capture_model(params: Params, segments: int | None = None, rod_inertia_kg_m2
         segments = cap.segments
     if isinstance(segments, bool) or not isinstance(segments, (int, np.integer)) or segments < 2:
         raise ValueError(f"segments: must be a whole number >= 2, got {segments!r}")
-    for name, v, lo in (("rod_inertia_kg_m2", rod_inertia_kg_m2, 0.0), ("coupling_dt_s", coupling_dt_s, 0.0),
-                        ("settle_s", settle_s, -1.0)):
-        if v is not None and (isinstance(v, bool) or not np.isfinite(v) or v <= lo):
-            raise ValueError(f"{name}: must be a finite number > {max(lo, 0):g}, got {v!r}")
+    for name, v, strict in (("rod_inertia_kg_m2", rod_inertia_kg_m2, True), ("coupling_dt_s", coupling_dt_s, True),
+                            ("settle_s", settle_s, False)):
+        if v is not None and (isinstance(v, bool) or not np.isfinite(v) or v < 0 or (strict and v == 0)):
+            raise ValueError(f"{name}: must be a finite number {'>' if strict else '>='} 0, got {v!r}")
     c, a = params.cable, params.air
     flow = np.asarray(a.velocity_mps, float)
     flow.setflags(write=False)
@@ -211,6 +212,20 @@ def write_moordyn_input(model: CaptureModel, L0: np.ndarray, B_m: np.ndarray, di
     return path
 
 
+def _md_call(fn, *args) -> None:
+    """Call a MoorDyn setter that returns None, and give back the reference it takes.
+
+    2.7.2's ``cmoordyn`` returns ``Py_None`` without a new reference from ``SetDt``,
+    ``SetLineUnstretchedLength(Vel)``, ``SaveState`` and ``LoadState`` (measured: None's reference
+    count falls by one per call); below Python 3.12 None is not immortal and the interpreter aborts
+    ("none_dealloc") once a few thousand winch steps have taken them all. A fixed wrapper loses
+    nothing and gets nothing back."""
+    before = sys.getrefcount(None)
+    fn(*args)  # the result is dropped here, so a stolen reference shows in the count
+    for _ in range(before - sys.getrefcount(None)):
+        ctypes.pythonapi.Py_IncRef(ctypes.py_object(None))
+
+
 @contextlib.contextmanager
 def _quiet_stdout():
     """Silence MoorDyn's banner and log, which the C++ library prints on file descriptor 1."""
@@ -241,7 +256,7 @@ def _load_cable_shapes(system, model: CaptureModel, L0: np.ndarray, t_B: np.ndar
     prof = cable_profile(np.asarray(t_B, float), L0, n + 1, model.robot.cable, model="exact")
     nodes = to_moordyn(model.robot.anchors_m[:, None, :] + prof.xyz_m)  # (4, n + 1, 3)
     path = os.path.join(directory, "state.bin")
-    moordyn.SaveState(system, path)
+    _md_call(moordyn.SaveState, system, path)
     raw = bytearray(Path(path).read_bytes())
     if raw[:7] != b"MoorDyn":
         raise RuntimeError(f"MoorDyn {moordyn_version()}: unexpected state file header {bytes(raw[:9])!r}")
@@ -260,7 +275,7 @@ def _load_cable_shapes(system, model: CaptureModel, L0: np.ndarray, t_B: np.ndar
         state[:, :3] = xyz[1:-1]
         raw[start:start + 8 * r * c] = state.astype("<f8").tobytes()
     Path(path).write_bytes(bytes(raw))
-    moordyn.LoadState(system, path)
+    _md_call(moordyn.LoadState, system, path)
 
 
 @dataclass(frozen=True)
@@ -269,7 +284,8 @@ class CaptureResult:
 
     time_s (n,); P_m (n, 3) end-effector, body frame; tension_A_N, tension_B_N (n, 4) drive-end and
     rod-end tensions (MoorDyn's end-node forces); L0_m (n, 4) unstretched lengths as MoorDyn has
-    them; static_P_m (3,) the forward-statics pose on the exact cable model for the same commands
+    them; reel_speed_mps (n, 4) commanded reel speed from each sample to the next (reeling in > 0);
+    winch_power_W (n, 4) drive power tension_A x reel speed (Eq. 12); static_P_m (3,) the forward-statics pose on the exact cable model for the same commands
     (None if not computed); success, reason ('' if the run ended); numerics and provenance.
     """
 
@@ -279,6 +295,8 @@ class CaptureResult:
     tension_A_N: np.ndarray
     tension_B_N: np.ndarray
     L0_m: np.ndarray
+    reel_speed_mps: np.ndarray
+    winch_power_W: np.ndarray
     success: bool
     reason: str
     rod_length_m: float
@@ -304,7 +322,11 @@ class CaptureResult:
             {"P_m": (("time_s", "axis"), self.P_m, {"units": "m", "long_name": "end-effector P, body frame"}),
              "tension_A_N": (("time_s", "cable"), self.tension_A_N, {"units": "N", "long_name": "drive-end tension"}),
              "tension_B_N": (("time_s", "cable"), self.tension_B_N, {"units": "N", "long_name": "rod-end tension"}),
-             "L0_m": (("time_s", "cable"), self.L0_m, {"units": "m", "long_name": "unstretched cable length"})},
+             "L0_m": (("time_s", "cable"), self.L0_m, {"units": "m", "long_name": "unstretched cable length"}),
+             "reel_speed_mps": (("time_s", "cable"), self.reel_speed_mps,
+                                {"units": "m/s", "long_name": "reel speed, reeling in positive"}),
+             "winch_power_W": (("time_s", "cable"), self.winch_power_W,
+                               {"units": "W", "long_name": "drive power, drive-end tension x reel speed"})},
             coords={"time_s": ("time_s", self.time_s, {"units": "s", "long_name": "time after the release"}),
                     "axis": ["x", "y", "z"], "cable": cable})
         ds.attrs.update({
@@ -319,6 +341,38 @@ class CaptureResult:
             ds.attrs["static_P_m"] = list(map(float, self.static_P_m))
             ds.attrs["static_tension_B_N"] = list(map(float, self.static_tension_B_N))
         return ds
+
+
+def winch_move(L0_from: np.ndarray, L0_to: np.ndarray, t_start_s: float, speed_max_mps: float,
+               accel_max_mps2: float):
+    """Winch commands from ``L0_from`` to ``L0_to`` (4,) [m] starting at ``t_start_s``: one
+    trapezoidal speed profile (triangular if short) sized for the cable that moves most at
+    ``speed_max_mps`` and ``accel_max_mps2``, shared by all four (they start and stop together,
+    each at or below the limits). Returns ``L0(t)`` for times t [s] (scalar -> (4,), (n,) -> (n, 4))."""
+    a, b = np.asarray(L0_from, float).reshape(4), np.asarray(L0_to, float).reshape(4)
+    for name, v in (("winch_speed_max_mps", speed_max_mps), ("winch_accel_max_mps2", accel_max_mps2)):
+        if isinstance(v, bool) or not np.isfinite(v) or v <= 0:
+            raise ValueError(f"{name}: must be a finite number > 0, got {v!r}")
+    d = float(np.abs(b - a).max())
+    if d == 0:
+        return lambda t: np.broadcast_to(a, np.shape(t) + (4,)).copy()
+    v, acc = float(speed_max_mps), float(accel_max_mps2)
+    ta = v / acc if d >= v * v / acc else np.sqrt(d / acc)  # acceleration phase
+    vp = acc * ta  # peak speed
+    T = d / vp + ta  # total duration
+
+    def dist(tt):  # distance covered by the most-moving cable after tt of motion
+        tt = np.clip(tt, 0.0, T)
+        up = 0.5 * acc * np.minimum(tt, ta) ** 2
+        cruise = vp * np.clip(tt - ta, 0.0, T - 2 * ta)
+        down_t = np.clip(tt - (T - ta), 0.0, ta)
+        return up + cruise + vp * down_t - 0.5 * acc * down_t ** 2
+
+    def L0(t):
+        s = dist(np.asarray(t, float) - t_start_s) / d
+        return a + (b - a) * np.asarray(s)[..., None]
+
+    return L0
 
 
 def _rotate(v: np.ndarray, axis_angle: np.ndarray) -> np.ndarray:
@@ -337,12 +391,15 @@ def _normal(M: np.ndarray, u: np.ndarray) -> np.ndarray:
 def simulate(model: CaptureModel, L0: np.ndarray, rod_length: float, u0: np.ndarray, duration_s: float,
              impulse_Ns: np.ndarray | None = None, impulse_time_s: float | None = None, scenario: str = "hold",
              static_P_m: np.ndarray | None = None, static_tension_B_N: np.ndarray | None = None,
-             t_B_N: np.ndarray | None = None) -> CaptureResult:
+             t_B_N: np.ndarray | None = None, winch=None) -> CaptureResult:
     """Coupled simulation: cables of unstretched lengths ``L0`` (4,) [m] held by the winches, a rod
     of length ``rod_length`` [m] released at rest along ``u0`` (3,) after the cables have settled
     for ``model.settle_s`` with B held, for ``duration_s`` [s]; optionally an impulse ``impulse_Ns``
     (3,) [N s] at P at ``impulse_time_s`` [s]. ``t_B_N`` (4, 3) [N]: start the cables from their
     exact static profiles under these end forces (None: from MoorDyn's windless initial shape).
+    ``winch``: commanded unstretched lengths ``L0(t)`` (4,) [m] after the release (e.g.
+    :func:`winch_move`; None: held at ``L0``); each coupling step sets MoorDyn's length and its rate
+    (``SetLineUnstretchedLength``/``Vel``), so the length ramps linearly over the step.
     A run that blows up stops there with success False and the reason."""
     import moordyn
 
@@ -359,6 +416,8 @@ def simulate(model: CaptureModel, L0: np.ndarray, rod_length: float, u0: np.ndar
             raise ValueError(f"impulse: must be finite, got {impulse_Ns}")
         if impulse_time_s is None or not (0 <= impulse_time_s < duration_s):
             raise ValueError(f"impulse_time_s: must lie in [0, duration_s = {duration_s}) s, got {impulse_time_s}")
+    if winch is not None and np.abs(np.asarray(winch(0.0), float) - L0).max() > 1e-9 * L0.max():
+        raise ValueError(f"winch: its lengths at t = 0, {np.asarray(winch(0.0))}, are not L0 = {L0}")
     u = np.asarray(u0, float) / np.linalg.norm(u0)
     dt = model.coupling_dt_s
     dtm = model.moordyn_dt(L0)
@@ -375,6 +434,7 @@ def simulate(model: CaptureModel, L0: np.ndarray, rod_length: float, u0: np.ndar
     tA = np.full((n + 1, 4), np.nan)
     tB = np.full((n + 1, 4), np.nan)
     L0_rec = np.full((n + 1, 4), np.nan)
+    reel = np.zeros((n + 1, 4))
     wall0 = time.perf_counter()
     md_time = 0.0
     success, reason = True, ""
@@ -385,7 +445,7 @@ def simulate(model: CaptureModel, L0: np.ndarray, rod_length: float, u0: np.ndar
             system = moordyn.Create(str(path))
             if system is None:
                 raise RuntimeError(f"MoorDyn could not read its input file {path}")
-            moordyn.SetDt(system, dtm)
+            _md_call(moordyn.SetDt, system, dtm)
             B_md = to_moordyn(lever * u)
             moordyn.Init_NoIC(system, list(B_md), [0.0, 0.0, 0.0])
             if t_B_N is not None:
@@ -429,6 +489,12 @@ def simulate(model: CaptureModel, L0: np.ndarray, rod_length: float, u0: np.ndar
                 u_new /= np.linalg.norm(u_new)
                 B_new = to_moordyn(lever * u_new)
                 v = (B_new - B_md) / dt
+                if winch is not None:
+                    La, Lb = np.asarray(winch(k * dt), float), np.asarray(winch((k + 1) * dt), float)
+                    reel[k] = -(Lb - La) / dt  # reeling in (cable shortening) is positive
+                    for ln, L, rate in zip(lines, La, (Lb - La) / dt):
+                        _md_call(moordyn.SetLineUnstretchedLength, ln, float(L))
+                        _md_call(moordyn.SetLineUnstretchedLengthVel, ln, float(rate))
                 t0 = time.perf_counter()
                 try:
                     moordyn.Step(system, list(B_md), list(v), t_md, dt)
@@ -443,7 +509,8 @@ def simulate(model: CaptureModel, L0: np.ndarray, rod_length: float, u0: np.ndar
         finally:
             moordyn.Close(system)
     keep = slice(0, k_done + 1)
-    return CaptureResult(scenario, time_s[keep], P[keep], tA[keep], tB[keep], L0_rec[keep], success, reason,
+    return CaptureResult(scenario, time_s[keep], P[keep], tA[keep], tB[keep], L0_rec[keep], reel[keep],
+                         tA[keep] * reel[keep], success, reason,
                          float(rod_length), float(inertia), model.segments, dt, dtm, n_settle * dt, impulse_Ns,
                          None if impulse_Ns is None else float(impulse_time_s), static_P_m, static_tension_B_N,
                          moordyn_version(), time.perf_counter() - wall0, md_time)
