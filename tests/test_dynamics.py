@@ -5,6 +5,7 @@ the second-order convergence of MoorDyn's lumped-mass discretisation, and the na
 of the linearised equilibrium (finite-difference stiffness and the rod inertia)."""
 
 import dataclasses
+import json
 
 import numpy as np
 import pytest
@@ -212,3 +213,59 @@ def test_reeling_moves_the_rod_to_the_exact_pose_of_the_new_lengths(paper):
     assert np.linalg.norm(r.P_m[late].mean(0) - target.P_m) < 1e-4
     rel = np.abs(r.tension_B_N[late].mean(0) / np.linalg.norm(target.t_B_N, axis=1) - 1)
     assert rel.max() < 5e-4
+
+
+def _cli(capsys, *argv):
+    from aircdpr.cli import main
+    code = main(list(argv))
+    out = capsys.readouterr()
+    return code, out.out, out.err
+
+
+def test_capture_command_writes_the_time_series_and_the_figures(capsys, tmp_path, paper):
+    out = tmp_path / "cap"
+    code, stdout, err = _cli(capsys, "capture", "--point", "4.8,0,2.5", "--ctll", "100", "--duration", "0.1",
+                             "--out", str(out))
+    assert code == 0, err
+    d = json.loads((out / "capture.json").read_text())
+    assert {"scenario", "point_m", "ctll_N", "duration_s", "segments", "dt_s", "static_P_m", "final_P_m",
+            "peak_tension_N", "peak_tension_cable", "tension_limit_N", "min_tension_N", "slack_time_s",
+            "max_excursion_m", "min_clearance_m", "settle_time_s", "peak_winch_power_W", "moordyn_version",
+            "wall_time_s", "parameters"} <= set(d)
+    # the static pose in the file is the exact-model equilibrium, solved again here
+    model = dyn.capture_model(paper)
+    L0 = tension_distribution(C1[None], 100.0, model.robot).L0_m[0]
+    pose = dyn.exact_static_pose(float(np.linalg.norm(C1)), L0, model.robot)
+    np.testing.assert_allclose(d["static_P_m"], pose.P_m, atol=1e-9)
+    assert d["max_excursion_m"] < 2e-5 and d["settle_time_s"] == 0.0 and d["slack_time_s"] is None
+    assert d["min_clearance_m"] == pytest.approx(min(d["final_P_m"][2], d["static_P_m"][2]), abs=2e-5)
+    assert d["peak_tension_cable"] in (1, 2) and d["peak_tension_N"] < d["tension_limit_N"]  # front cables pull most
+    import xarray as xr
+    with xr.open_dataset(out / "capture.nc", engine="h5netcdf") as ds:
+        assert ds.sizes["time_s"] == 101 and ds["winch_power_W"].attrs["units"] == "W"
+        np.testing.assert_allclose(ds["P_m"].values[-1], d["final_P_m"])
+    assert "capture.json" in stdout and err.count("\n") <= 3  # progress lines only
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["--segments", "1"], "--segments: need at least 2, got 1"),
+    (["--duration", "-1"], "--duration: must be a finite number > 0, got -1"),
+    (["--point", "0,0,7"], "--point: 0,0,7 is outside the workspace"),
+    (["--scenario", "catch"], "--scenario: unknown 'catch'"),
+    (["--scenario", "impulse"], "--impulse: --scenario impulse needs an impulse"),
+    (["--impulse", "1,2,3"], "--impulse: only with --scenario impulse"),
+    (["--ctll", "-3"], "--ctll: must be a finite number >= 0, got -3"),
+    (["--scenario", "impulse", "--impulse", "1,2,3", "--duration", "0.5"], "--duration: 0.5 s ends before the impulse"),
+])
+def test_capture_command_refuses_bad_options_before_any_work(capsys, tmp_path, argv, message):
+    code, _, err = _cli(capsys, "capture", *argv, "--out", str(tmp_path / "cap"))
+    assert code == 2 and err.startswith(f"aircdpr: error: {message}") and err.count("\n") == 1
+    assert not (tmp_path / "cap").exists()
+
+
+def test_capture_command_that_blows_up_writes_no_file(capsys, tmp_path, monkeypatch):
+    real = dyn.capture_model
+    monkeypatch.setattr(dyn, "capture_model", lambda *a, **k: dataclasses.replace(real(*a, **k), axial_cfl=3.0))
+    code, _, err = _cli(capsys, "capture", "--duration", "0.1", "--out", str(tmp_path / "cap"))
+    assert code == 1 and "capture: blew up at t = " in err and "no files written" in err
+    assert not (tmp_path / "cap").exists()

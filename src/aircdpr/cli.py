@@ -727,6 +727,95 @@ def sweep_cmd(
         raise typer.Exit(1)
 
 
+_CAPTURE = _DESIGN + ("capture",)
+MAX_CAPTURE_SEGMENTS = 200  # MoorDyn's cost grows as N^2 (dtM ~ 1/N): 200 segments ~ 100x the default's
+MAX_CAPTURE_DURATION_S = 600.0
+
+
+@app.command("capture", short_help="Capture dynamics on MoorDyn: hold, impulse.")
+def capture_cmd(
+    scenario: Annotated[str, typer.Option("--scenario", help="hold | impulse (the catch and a move are not built yet).")] = "hold",
+    point: Annotated[Optional[str], typer.Option("--point", help="Commanded end-effector point X,Y,Z [m] (default: the design's centre).")] = None,
+    ctll: Annotated[Optional[float], typer.Option("--ctll", help="CTLL [N] (default: the design's).")] = None,
+    design_opt: Annotated[str, typer.Option("--design", help="initial | optimal: the Table 4 design giving the default point and CTLL.")] = "initial",
+    duration: Annotated[Optional[float], typer.Option("--duration", help=f"Simulated time after the release [s], at most {MAX_CAPTURE_DURATION_S:g} (default capture.duration_s).")] = None,
+    segments: Annotated[Optional[int], typer.Option("--segments", help=f"MoorDyn segments per cable, 2 to {MAX_CAPTURE_SEGMENTS} (default capture.segments).")] = None,
+    impulse: Annotated[Optional[str], typer.Option("--impulse", help="Impulse at P IX,IY,IZ [N s] at capture.impulse_time_s (--scenario impulse).")] = None,
+    compensated: Annotated[bool, typer.Option("--compensated", help="Winch lengths from the load-aware inverse (with M_w + M_mg).")] = False,
+    out: OutOpt = Path("results/capture"),
+    preset: _preset_opt(_CAPTURE) = None, config: ConfigOpt = None, set_: SetOpt = None,
+) -> None:
+    """The robot in time on MoorDyn (issue 15): winches hold the inverse-statics lengths and the rod
+    is released at the forward-statics pose of the exact cable model; ``impulse`` strikes P."""
+    from . import dynamics as dyn
+    from .output.capture import write_capture
+    from .params import workspace_mask
+    # every option before any work
+    if scenario not in dyn.SCENARIOS:
+        raise UserError(f"--scenario: unknown '{scenario}' ({' | '.join(dyn.SCENARIOS)}; catch and move: not built yet)")
+    if design_opt not in ("initial", "optimal"):
+        raise UserError(f"--design: expected initial or optimal, got '{design_opt}'")
+    if segments is not None:
+        _count(segments, "--segments", 2, MAX_CAPTURE_SEGMENTS, " (MoorDyn's cost grows as the square of it)")
+    if duration is not None:
+        _positive(duration, "--duration")
+        if duration > MAX_CAPTURE_DURATION_S:
+            raise UserError(f"--duration: {_num(duration)} s is more than {MAX_CAPTURE_DURATION_S:g} s")
+    if ctll is not None:
+        _nonnegative(ctll, "--ctll")
+    P = None if point is None else parse_vector(point, "--point")
+    J = None if impulse is None else parse_vector(impulse, "--impulse")
+    if scenario == "impulse" and J is None:
+        raise UserError("--impulse: --scenario impulse needs an impulse IX,IY,IZ [N s]")
+    if scenario != "impulse" and J is not None:
+        raise UserError(f"--impulse: only with --scenario impulse (got --scenario {scenario})")
+    params = _params(preset, config, set_, _CAPTURE)
+    cap = params.capture
+    duration = cap.duration_s if duration is None else duration
+    if J is not None and duration <= cap.impulse_time_s:
+        raise UserError(f"--duration: {_num(duration)} s ends before the impulse at capture.impulse_time_s = "
+                        f"{_num(cap.impulse_time_s)} s")
+    if P is not None and not workspace_mask(P[None], params.robot, params.workspace)[0]:
+        raise UserError(f"--point: {point} is outside the workspace")
+    _writable_dir(out, "--out")
+    if P is None or ctll is None:
+        if design_opt == "optimal":
+            from .optimizers import optimize
+            res = optimize(params, "exhaustive").result
+            if not res.success:
+                print(f"aircdpr: --design optimal: {res.reason}", file=sys.stderr)
+                raise typer.Exit(1)
+            centre, level = res.best.center_m, res.best.ctll_N
+        else:
+            centre, level = params.design.reference_center_m, params.design.reference_ctll_N
+        P = np.asarray(centre, float) if P is None else P
+        ctll = float(level) if ctll is None else ctll
+    total = dyn.capture_steps(dyn.capture_model(params, segments=segments), duration)
+    options = {"point": "--point", "ctll": "--ctll", "duration": "--duration", "segments": "--segments",
+               "impulse": "--impulse"}
+    try:
+        with _progress(total, f"capture ({scenario})") as bar:
+            r = dyn.run_capture(params, scenario, P, ctll, duration_s=duration, segments=segments, impulse_Ns=J,
+                                compensated=compensated, progress=bar)
+    except ValueError as exc:
+        key, _, rest = str(exc).partition(":")
+        if key not in options:
+            raise
+        raise UserError(f"{options[key]}:{rest}") from None
+    if not r.success:
+        print(f"aircdpr: capture: {r.reason}; no files written", file=sys.stderr)
+        raise typer.Exit(1)
+    summary = r.summary()
+    with staged_output(out) as stage:
+        files = write_capture(r, summary, params.model_dump(mode="json"), stage)
+    typer.echo(f"{scenario} at {tuple(np.round(P, 4).tolist())}, CTLL {_num(ctll)} N, {r.segments} segments: "
+               f"final P {tuple(np.round(r.P_m[-1], 5).tolist())} (static {tuple(np.round(r.static_P_m, 5).tolist())}), "
+               f"peak tension {summary['peak_tension_N']:.1f} N (cable {summary['peak_tension_cable']}); "
+               f"{r.time_s[-1]:g} s simulated in {r.wall_time_s:.1f} s")
+    for key, path in files.items():
+        typer.echo(f"{key:>12s}: {out / path.name}")
+
+
 def main(argv: list[str] | None = None) -> int:
     """Console entry point: runs the app and returns its exit status (see :func:`_run`)."""
     return typer.main.get_command(app).main(args=argv, prog_name="aircdpr", standalone_mode=False)

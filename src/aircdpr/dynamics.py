@@ -40,6 +40,7 @@ from __future__ import annotations
 
 import contextlib
 import ctypes
+import dataclasses
 import importlib.metadata
 import os
 import sys
@@ -58,7 +59,8 @@ from .statics import RobotModel, direction, forward_statics, robot_model, tensio
 
 __all__ = ["DEPTH_M", "WATER_DEPTH_M", "CaptureModel", "capture_model", "write_moordyn_input", "CaptureResult",
            "simulate", "ExactPoseResult", "exact_static_pose", "normal_stiffness", "natural_frequencies",
-           "ring_down_frequencies", "run_capture", "moordyn_version", "to_moordyn", "from_moordyn", "winch_move"]
+           "ring_down_frequencies", "run_capture", "moordyn_version", "to_moordyn", "from_moordyn", "winch_move",
+           "capture_steps"]
 
 DEPTH_M = 500.0  # O this far below MoorDyn's water surface: the whole robot stays far under it
 WATER_DEPTH_M = 1000.0  # and far above its seabed (no contact forces)
@@ -312,6 +314,45 @@ class CaptureResult:
     moordyn_version: str
     wall_time_s: float
     moordyn_time_s: float
+    tension_limit_N: float = np.inf
+    point_m: np.ndarray | None = None
+    ctll_N: float | None = None
+
+    def summary(self, settle_band_m: float = 0.01, slack_N: float = 1.0) -> dict:
+        """The run's figures (the keys of capture.json): peak and least end tension (and which
+        cable), when a cable first went slack (an end tension below ``slack_N``), the largest
+        excursion of P from the held static pose, the closest approach of P to the platform plane
+        z = 0, the settle time (after which P stays within ``settle_band_m`` of the static pose),
+        the peak total winch power. Units in the names; None where a figure does not exist."""
+        ends = np.maximum(self.tension_A_N, self.tension_B_N)
+        k, c = np.unravel_index(np.argmax(ends), ends.shape)
+        low = np.minimum(self.tension_A_N, self.tension_B_N)
+        slack = np.nonzero((low < slack_N).any(1))[0]
+        out = {"scenario": self.scenario, "success": self.success, "reason": self.reason,
+               "point_m": None if self.point_m is None else list(map(float, self.point_m)), "ctll_N": self.ctll_N,
+               "duration_s": float(self.time_s[-1]), "segments": self.segments, "dt_s": self.coupling_dt_s,
+               "moordyn_dt_s": self.moordyn_dt_s, "settle_s": self.settle_s, "rod_length_m": self.rod_length_m,
+               "inertia_kg_m2": self.inertia_kg_m2,
+               "impulse_Ns": None if self.impulse_Ns is None else list(map(float, self.impulse_Ns)),
+               "impulse_time_s": self.impulse_time_s,
+               "static_P_m": None if self.static_P_m is None else list(map(float, self.static_P_m)),
+               "final_P_m": list(map(float, self.P_m[-1])),
+               "peak_tension_N": float(ends[k, c]), "peak_tension_cable": int(c) + 1,
+               "peak_tension_time_s": float(self.time_s[k]),
+               "tension_limit_N": float(self.tension_limit_N), "broken": bool(ends[k, c] > self.tension_limit_N),
+               "min_tension_N": float(low.min()),
+               "slack_time_s": float(self.time_s[slack[0]]) if slack.size else None,
+               "min_clearance_m": float(self.P_m[:, 2].min()),
+               "peak_winch_power_W": float(self.winch_power_W.sum(1).max()),
+               "moordyn_version": self.moordyn_version, "wall_time_s": self.wall_time_s,
+               "moordyn_time_s": self.moordyn_time_s}
+        if self.static_P_m is not None:
+            dev = np.linalg.norm(self.P_m - self.static_P_m, axis=1)
+            outside = np.nonzero(dev > settle_band_m)[0]
+            out["max_excursion_m"] = float(dev.max())
+            out["settle_time_s"] = (0.0 if not outside.size else
+                                    None if outside[-1] == len(dev) - 1 else float(self.time_s[outside[-1] + 1]))
+        return out
 
     def to_xarray(self):
         """The run as an :class:`xarray.Dataset` (units and provenance in the attributes)."""
@@ -334,7 +375,10 @@ class CaptureResult:
             "rod_length_m": self.rod_length_m, "inertia_kg_m2": self.inertia_kg_m2, "segments": self.segments,
             "coupling_dt_s": self.coupling_dt_s, "moordyn_dt_s": self.moordyn_dt_s, "settle_s": self.settle_s,
             "moordyn_version": self.moordyn_version, "wall_time_s": self.wall_time_s,
-            "moordyn_time_s": self.moordyn_time_s, "cable_engine": "MoorDyn (lumped mass, RK4), air as the fluid"})
+            "moordyn_time_s": self.moordyn_time_s, "tension_limit_N": float(self.tension_limit_N),
+            "cable_engine": "MoorDyn (lumped mass, RK4), air as the fluid; rod: symplectic Euler about O"})
+        if self.point_m is not None:
+            ds.attrs.update({"point_m": list(map(float, self.point_m)), "ctll_N": float(self.ctll_N)})
         if self.impulse_Ns is not None:
             ds.attrs.update({"impulse_Ns": list(map(float, self.impulse_Ns)), "impulse_time_s": self.impulse_time_s})
         if self.static_P_m is not None:
@@ -375,6 +419,18 @@ def winch_move(L0_from: np.ndarray, L0_to: np.ndarray, t_start_s: float, speed_m
     return L0
 
 
+_PROGRESS_EVERY = 100  # coupling steps between progress calls
+
+
+class _Blowup(Exception):
+    """MoorDyn failed before the rod was released."""
+
+
+def capture_steps(model: CaptureModel, duration_s: float) -> int:
+    """Coupling steps of a run (settling included): the ``progress`` total of :func:`simulate`."""
+    return int(round(model.settle_s / model.coupling_dt_s)) + int(round(duration_s / model.coupling_dt_s))
+
+
 def _rotate(v: np.ndarray, axis_angle: np.ndarray) -> np.ndarray:
     """Rodrigues: v (3,) rotated by the rotation vector ``axis_angle`` (3,) [rad]."""
     th = float(np.linalg.norm(axis_angle))
@@ -391,7 +447,7 @@ def _normal(M: np.ndarray, u: np.ndarray) -> np.ndarray:
 def simulate(model: CaptureModel, L0: np.ndarray, rod_length: float, u0: np.ndarray, duration_s: float,
              impulse_Ns: np.ndarray | None = None, impulse_time_s: float | None = None, scenario: str = "hold",
              static_P_m: np.ndarray | None = None, static_tension_B_N: np.ndarray | None = None,
-             t_B_N: np.ndarray | None = None, winch=None) -> CaptureResult:
+             t_B_N: np.ndarray | None = None, winch=None, progress=None) -> CaptureResult:
     """Coupled simulation: cables of unstretched lengths ``L0`` (4,) [m] held by the winches, a rod
     of length ``rod_length`` [m] released at rest along ``u0`` (3,) after the cables have settled
     for ``model.settle_s`` with B held, for ``duration_s`` [s]; optionally an impulse ``impulse_Ns``
@@ -400,6 +456,7 @@ def simulate(model: CaptureModel, L0: np.ndarray, rod_length: float, u0: np.ndar
     ``winch``: commanded unstretched lengths ``L0(t)`` (4,) [m] after the release (e.g.
     :func:`winch_move`; None: held at ``L0``); each coupling step sets MoorDyn's length and its rate
     (``SetLineUnstretchedLength``/``Vel``), so the length ramps linearly over the step.
+    ``progress(n)`` is called after n more coupling steps (settling included: ``capture_steps``).
     A run that blows up stops there with success False and the reason."""
     import moordyn
 
@@ -446,6 +503,7 @@ def simulate(model: CaptureModel, L0: np.ndarray, rod_length: float, u0: np.ndar
             if system is None:
                 raise RuntimeError(f"MoorDyn could not read its input file {path}")
             _md_call(moordyn.SetDt, system, dtm)
+            moordyn.SetVerbosity(system, moordyn.LEVEL_NONE)  # its NaN report is ours to give, in one line
             B_md = to_moordyn(lever * u)
             moordyn.Init_NoIC(system, list(B_md), [0.0, 0.0, 0.0])
             if t_B_N is not None:
@@ -460,11 +518,19 @@ def simulate(model: CaptureModel, L0: np.ndarray, rod_length: float, u0: np.ndar
                 fA = np.array([moordyn.GetLineNodeForce(ln, 0) for ln in lines])
                 return fB, np.linalg.norm(fA, axis=1)
 
-            for _ in range(n_settle):  # the cables find their windy shape, B held
+            for j in range(n_settle):  # the cables find their windy shape, B held
                 t0 = time.perf_counter()
-                moordyn.Step(system, list(B_md), [0.0, 0.0, 0.0], t_md, dt)
+                try:
+                    moordyn.Step(system, list(B_md), [0.0, 0.0, 0.0], t_md, dt)
+                except RuntimeError as err:  # MoorDyn raises on NaN states
+                    raise _Blowup(f"blew up at t = {t_md + dt - n_settle * dt:.6g} s (the cables settling, B held, "
+                                  f"before the release at t = 0): MoorDyn: {err}") from None
                 md_time += time.perf_counter() - t0
                 t_md += dt
+                if progress is not None and (j + 1) % _PROGRESS_EVERY == 0:
+                    progress(_PROGRESS_EVERY)
+            if progress is not None and n_settle % _PROGRESS_EVERY:
+                progress(n_settle % _PROGRESS_EVERY)
             fB, ta = ends()
             omega = np.zeros(3)
             kick_at = None if impulse_Ns is None else int(round(impulse_time_s / dt))
@@ -498,22 +564,28 @@ def simulate(model: CaptureModel, L0: np.ndarray, rod_length: float, u0: np.ndar
                 t0 = time.perf_counter()
                 try:
                     moordyn.Step(system, list(B_md), list(v), t_md, dt)
-                except Exception as err:  # MoorDyn raises on NaN states
+                except RuntimeError as err:  # MoorDyn raises on NaN states
                     md_time += time.perf_counter() - t0
-                    success, reason = False, f"MoorDyn failed at t = {(k + 1) * dt:.6g} s: {err}"
+                    success, reason = False, f"blew up at t = {(k + 1) * dt:.6g} s: MoorDyn: {err}"
                     break
                 md_time += time.perf_counter() - t0
                 t_md += dt
                 u, B_md = u_new, B_new
                 fB, ta = ends()
+                if progress is not None and (k + 1) % _PROGRESS_EVERY == 0:
+                    progress(_PROGRESS_EVERY)
+        except _Blowup as why:
+            success, reason = False, str(why)
         finally:
             moordyn.Close(system)
+    if progress is not None and n % _PROGRESS_EVERY:
+        progress(n % _PROGRESS_EVERY)
     keep = slice(0, k_done + 1)
     return CaptureResult(scenario, time_s[keep], P[keep], tA[keep], tB[keep], L0_rec[keep], reel[keep],
                          tA[keep] * reel[keep], success, reason,
                          float(rod_length), float(inertia), model.segments, dt, dtm, n_settle * dt, impulse_Ns,
                          None if impulse_Ns is None else float(impulse_time_s), static_P_m, static_tension_B_N,
-                         moordyn_version(), time.perf_counter() - wall0, md_time)
+                         moordyn_version(), time.perf_counter() - wall0, md_time, model.robot.breaking_strength_N)
 
 
 # ------------------------------------------------------------------ statics on the exact cable model
@@ -650,7 +722,7 @@ def ring_down_frequencies(result: CaptureResult, E: np.ndarray, after_s: float |
 def run_capture(params: Params, scenario: str = "hold", point_m=None, ctll_N: float | None = None,
                 duration_s: float | None = None, segments: int | None = None, impulse_Ns=None,
                 rod_inertia_kg_m2: float | None = None, compensated: bool = False,
-                settle_s: float | None = None) -> CaptureResult:
+                settle_s: float | None = None, progress=None) -> CaptureResult:
     """A scenario at the commanded point ``point_m`` (default: the design's reference centre) and
     CTLL (default ``design.reference_ctll_N``): the winches hold the inverse-statics L0
     (:func:`aircdpr.statics.tension_distribution`), the rod starts at rest at the forward-statics
@@ -692,5 +764,6 @@ def run_capture(params: Params, scenario: str = "hold", point_m=None, ctll_N: fl
     if not pose.success:
         raise ValueError(f"point: {list(P)} at ctll {ctll_N} N has no static pose on the exact cable model: "
                          f"{pose.reason}")
-    return simulate(model, L0, rod_length, pose.P_m, duration_s, impulse_Ns, kick_t, scenario, pose.P_m,
-                    np.linalg.norm(pose.t_B_N, axis=1), pose.t_B_N)
+    r = simulate(model, L0, rod_length, pose.P_m, duration_s, impulse_Ns, kick_t, scenario, pose.P_m,
+                 np.linalg.norm(pose.t_B_N, axis=1), pose.t_B_N, progress=progress)
+    return dataclasses.replace(r, point_m=P, ctll_N=float(ctll_N))
