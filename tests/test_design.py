@@ -115,7 +115,7 @@ def test_cache_reuses_and_invalidates(paper_power, cache, db):
 
 
 # Fields that do not change E or P (each checked below by evaluating one interception space).
-NOT_IN_E_P = ("name", "design.", "mission.", "cable_test.", "analysis.ctll_levels_N",
+NOT_IN_E_P = ("name", "design.", "mission.", "capture.", "cable_test.", "analysis.ctll_levels_N",
               "workspace.reference_points_m")
 
 

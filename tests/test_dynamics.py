@@ -225,7 +225,7 @@ def _cli(capsys, *argv):
 def test_capture_command_writes_the_time_series_and_the_figures(capsys, tmp_path, paper):
     out = tmp_path / "cap"
     code, stdout, err = _cli(capsys, "capture", "--point", "4.8,0,2.5", "--ctll", "100", "--duration", "0.1",
-                             "--out", str(out))
+                             "--set", "capture.settle_s=0.1", "--out", str(out))
     assert code == 0, err
     d = json.loads((out / "capture.json").read_text())
     assert {"scenario", "point_m", "ctll_N", "duration_s", "segments", "dt_s", "static_P_m", "final_P_m",

@@ -324,6 +324,8 @@ class CaptureResult:
         excursion of P from the held static pose, the closest approach of P to the platform plane
         z = 0, the settle time (after which P stays within ``settle_band_m`` of the static pose),
         the peak total winch power. Units in the names; None where a figure does not exist."""
+        if not self.time_s.size:
+            raise ValueError(f"summary: the run recorded nothing ({self.reason})")
         ends = np.maximum(self.tension_A_N, self.tension_B_N)
         k, c = np.unravel_index(np.argmax(ends), ends.shape)
         low = np.minimum(self.tension_A_N, self.tension_B_N)
