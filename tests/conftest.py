@@ -32,7 +32,7 @@ SLOW = {
     "tests/test_dynamics.py::test_segment_study_shows_the_hold_error_is_moordyns_discretisation",
     "tests/test_dynamics.py::test_impulse_ring_down_matches_the_linearised_natural_frequencies",
     "tests/test_dynamics.py::test_reeling_moves_the_rod_to_the_exact_pose_of_the_new_lengths",
-    "tests/test_dynamics.py::test_capture_command_writes_the_time_series_and_the_figures",  # ~1.5 s idle, 2.3 loaded
+    "tests/test_dynamics.py::test_capture_command_writes_capture_nc_and_capture_json",  # ~1.5 s idle, 2.3 loaded
 }
 
 

@@ -222,7 +222,7 @@ def _cli(capsys, *argv):
     return code, out.out, out.err
 
 
-def test_capture_command_writes_the_time_series_and_the_figures(capsys, tmp_path, paper):
+def test_capture_command_writes_capture_nc_and_capture_json(capsys, tmp_path, paper):
     out = tmp_path / "cap"
     code, stdout, err = _cli(capsys, "capture", "--point", "4.8,0,2.5", "--ctll", "100", "--duration", "0.1",
                              "--set", "capture.settle_s=0.1", "--out", str(out))
