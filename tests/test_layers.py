@@ -9,14 +9,15 @@ import aircdpr
 
 GROUND = {"params", "newton", "csmath", "paper_values", "decision", "files", "progress"}
 KERNELS = {"cable", "rod", "load", "capacity", "statics"}
-ANALYSES = {"cable_study", "workspace", "reference", "design", "optimizers", "approximation", "mission", "sweep"}
+ANALYSES = {"cable_study", "workspace", "reference", "dynamics", "design", "optimizers", "approximation", "mission",
+            "sweep"}
 MAIN_JOB = {"paper"}  # runs the analyses and hands their results to the output wing
 
 LAYERS = [
     GROUND,
     {"cable", "rod", "load", "capacity"},
     {"statics"},
-    {"cable_study", "workspace", "reference"},
+    {"cable_study", "workspace", "reference", "dynamics"},
     {"design", "mission"},
     {"optimizers"},
     {"approximation"},
