@@ -371,12 +371,12 @@ def test_numbers_in_errors_are_plain(capsys, tmp_path, monkeypatch):
     raw = f"design: the static solution fails around {tuple(np.array([4.6, 0.0, 3.1]))}"
     assert "np.float64" in raw  # numpy >= 2 prints scalars so
 
-    def fails(*a, **k):  # what recovery_design raises when the forward statics fail (CTLL 1e12 N)
+    def fails(*a, **k):  # what recovery_design raises when the forward statics fail (a CTLL too high)
         raise ValueError(raw)
     monkeypatch.setattr(mission, "recovery_design", fails)
     out = tmp_path / "m"
     code, _, err = run(capsys, "mission", "--runs", "5", "--sweep-runs", "5", "--design", "initial",
-                       "--ctll", "1e12", "--out", str(out))
+                       "--ctll", "12000", "--out", str(out))
     assert code == 2 and not out.exists()
     line = _one_error_line(err, "--ctll")
     assert "(4.6, 0.0, 3.1)" in line
