@@ -51,3 +51,22 @@ def test_require_capacity_moves_the_optimum_when_the_uav_is_heavy(tmp_path, caps
     inv = tension_distribution(pts, free["ctll_N"], robot_model(p), compensated=True, upper=p.tension_limit_N,
                                load_N=uav_load_N(uav_model(p)))
     assert not inv.feasible.all()
+
+
+def test_holding_study_of_a_weightless_uav_is_the_free_robot():
+    """A UAV whose wing carries its weight and that has no drag: the held maps are the free maps
+    exactly (only its mass shows, in the frequencies), and the study's counts are the free maps' own
+    (the capacity margin of the rod loads alone)."""
+    from aircdpr.holding import holding_study
+    p = load_params("paper", overrides=["uav.lift_fraction=1.0", "uav.drag_area_m2=0.0",
+                                        "analysis.ctll_levels_N=[0.0, 500.0, 1500.0]"])
+    h = holding_study(p)
+    assert h.success and np.array_equal(h.uav_load_N, np.zeros(3))
+    for f, g in zip(h.free, h.held):
+        np.testing.assert_array_equal(f.error_m, g.error_m)
+        np.testing.assert_array_equal(f.capacity_margin_N, g.capacity_margin_N)
+    df = h.to_frame()
+    assert list(df.ctll_N) == [0.0, 500.0, 1500.0]
+    assert list(df.cannot_hold_points) == [int((f.capacity_margin_N < 0).sum()) for f in h.free]
+    assert {r["point"] for r in h.reference} == {"C1", "C2", "C3"} and len(h.reference) == 9
+    assert all(r["f1_held_Hz"] < r["f1_Hz"] for r in h.reference)

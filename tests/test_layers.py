@@ -9,7 +9,8 @@ import aircdpr
 
 GROUND = {"params", "newton", "csmath", "paper_values", "decision", "files", "progress"}
 KERNELS = {"cable", "rod", "load", "capacity", "statics"}
-ANALYSES = {"cable_study", "workspace", "reference", "dynamics", "design", "optimizers", "approximation", "mission",
+ANALYSES = {"cable_study", "workspace", "reference", "dynamics", "design", "optimizers", "approximation", "holding",
+            "mission",
             "sweep"}
 MAIN_JOB = {"paper"}  # runs the analyses and hands their results to the output wing
 
@@ -20,7 +21,7 @@ LAYERS = [
     {"cable_study", "workspace", "reference", "dynamics"},
     {"design", "mission"},
     {"optimizers"},
-    {"approximation"},
+    {"approximation", "holding"},
     {"sweep"},
     {"output"},  # the output wing, the package aircdpr.output
     MAIN_JOB,

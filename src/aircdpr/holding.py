@@ -1,0 +1,172 @@
+"""Holding the UAV (issue 14): what the caught UAV's load asks of the robot where it waits.
+
+:func:`holding_study` returns a :class:`HoldingStudy`: the maps at the compared CTLL levels with the
+``[uav]`` load F_P at P and its mass held (the commanded lengths stay the unloaded ones, so the error
+map shows how far the catch moves P), beside the free maps; per level the points that cannot hold it
+(capacity margin < 0) and those whose largest tension exceeds T_max; the two Table 4 designs' numbers;
+the stiffness and first frequency vs CTLL at the reference points C1-C3 (Figure 13's points); and the
+exhaustive optimum with and without the capacity constraint (``DesignDatabase.require_capacity``).
+An analysis: it writes no file and draws nothing (:mod:`aircdpr.output.holding` does).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from . import paper_values
+from .design import Design
+from .load import uav_load_N, uav_model
+from .optimizers import Optimization, minimize, optimize
+from .params import Params
+from .statics import robot_model
+from .workspace import (WorkspaceMap, evaluate_points, interception_space, reference_points, workspace_grid,
+                        workspace_map)
+
+__all__ = ["COMPARED_LEVELS_N", "HoldingStudy", "holding_study"]
+
+COMPARED_LEVELS_N = (0.0, 500.0, 1000.0, 1500.0)  # the levels of Figure 12
+
+
+@dataclass(frozen=True)
+class HoldingStudy:
+    """The robot holding the ``[uav]`` UAV (see the module docstring).
+
+    ``free`` / ``held``: the maps at the compared levels without and with the UAV (load ``uav_load_N``
+    at P, mass ``uav_mass_kg`` in the frequencies); ``tension_limit_N`` T_max; ``designs`` rows of
+    the Table 4 designs (E free and held, largest tension, smallest stiffness, f1, capacity margin);
+    ``reference`` rows (point, ctll_N, stiffness_min_N_per_m, f1_Hz, f1_held_Hz) at C1-C3 at every
+    analysed level; ``optimum`` the exhaustive optimum, ``constrained`` the one that holds the UAV at
+    every point of its interception space (None if no design does). ``success``: every point of both
+    maps converged (a point that cannot hold the UAV is a result, not a failure: its margin says so).
+    """
+
+    free: WorkspaceMap
+    held: WorkspaceMap
+    uav_load_N: np.ndarray
+    uav_mass_kg: float
+    tension_limit_N: float
+    designs: tuple[dict, ...]
+    reference: tuple[dict, ...]
+    optimum: Design
+    constrained: Design | None
+
+    @property
+    def success(self) -> bool:
+        return bool(self.free.success and self.held.success)
+
+    @property
+    def reason(self) -> str:
+        return "; ".join(f"{name}: {m.reason}" for name, m in (("free", self.free), ("held", self.held))
+                         if not m.success)
+
+    @property
+    def optimum_moves(self) -> bool:
+        """Does the capacity constraint change the exhaustive optimum?"""
+        c = self.constrained
+        return c is None or not (np.isclose(c.ctll_N, self.optimum.ctll_N)
+                                 and np.allclose(c.center_m, self.optimum.center_m, atol=1e-9))
+
+    def to_frame(self):
+        """One row per compared CTLL: how many points cannot hold the UAV, exceed T_max, the extremes."""
+        import pandas as pd
+        rows = []
+        for f, h in zip(self.free, self.held):
+            cannot = h.capacity_margin_N < 0
+            where = h.P_m[cannot]
+            rows.append({
+                "ctll_N": h.ctll_N, "points": int(h.P_m.shape[0]), "cannot_hold_points": int(cannot.sum()),
+                "cannot_hold_x_min_m": float(where[:, 0].min()) if cannot.any() else np.nan,
+                "cannot_hold_x_max_m": float(where[:, 0].max()) if cannot.any() else np.nan,
+                "cannot_hold_z_min_m": float(where[:, 2].min()) if cannot.any() else np.nan,
+                "cannot_hold_z_max_m": float(where[:, 2].max()) if cannot.any() else np.nan,
+                "over_tension_limit_points": int((h.tension_max_N > self.tension_limit_N).sum()),
+                "failed_points": int((~h.valid).sum()),
+                "capacity_margin_min_N": float(np.nanmin(h.capacity_margin_N)),
+                "tension_max_N": float(np.nanmax(h.tension_max_N)),
+                "error_free_mean_m": float(np.nanmean(f.error_m)), "error_held_mean_m": float(np.nanmean(h.error_m)),
+                "error_held_max_m": float(np.nanmax(h.error_m)),
+                "stiffness_min_N_per_m": float(np.nanmin(f.stiffness_min_N_per_m)),
+                "f1_held_min_Hz": float(np.nanmin(h.f1_Hz))})
+        return pd.DataFrame(rows)
+
+    def designs_frame(self):
+        import pandas as pd
+        return pd.DataFrame(list(self.designs))
+
+    def reference_frame(self):
+        import pandas as pd
+        return pd.DataFrame(list(self.reference))
+
+    def optimum_frame(self):
+        import pandas as pd
+        rows = [{"case": "exhaustive optimum", **self.optimum.to_dict()}]
+        if self.constrained is not None:
+            rows.append({"case": "holding the UAV at every point (--require-capacity)", **self.constrained.to_dict()})
+        return pd.DataFrame(rows)
+
+
+def holding_study(params: Params, maps: WorkspaceMap | None = None, run: Optimization | None = None,
+                  compared_levels=COMPARED_LEVELS_N, cache_dir=None, use_cache: bool = True,
+                  progress=None) -> HoldingStudy:
+    """Holding the ``[uav]`` UAV (see the module docstring).
+
+    ``maps``: the free maps at the analysed levels (``analysis.ctll_levels_N``) when the caller has
+    them (the report), ``run`` its exhaustive optimisation; computed otherwise. ``progress(1)``
+    after each held map level.
+    """
+    params.require("robot", "rod_fit", "workspace", "analysis", "design", "uav")
+    levels = [float(c) for c in params.analysis.ctll_levels_N]
+    grid = workspace_grid(params)
+    robot = robot_model(params)
+    if maps is None:
+        maps = workspace_map(params, levels, grid=grid, robot=robot)
+    if maps.load_N != [0.0, 0.0, 0.0]:
+        raise ValueError("maps: expected the free maps (no external load)")
+    F, m = uav_load_N(uav_model(params)), float(params.uav.mass_kg)
+    compared = [c for c in (float(x) for x in compared_levels) if c in maps.ctll_levels_N]
+    if not compared:
+        raise ValueError(f"compared_levels: none of {list(compared_levels)} is an analysed CTLL level ({levels})")
+    by = {r.ctll_N: r for r in maps}
+    free = WorkspaceMap.of([by[c] for c in compared], params)
+    held = workspace_map(params, compared, grid=grid, robot=robot, load_N=F, held_mass_kg=m, progress=progress)
+
+    designs = []
+    for label, pv in paper_values.TABLE4.items():
+        pts = interception_space(pv["center_m"], params)
+        a = evaluate_points(pts, pv["ctll_N"], params, robot=robot)
+        b = evaluate_points(pts, pv["ctll_N"], params, robot=robot, load_N=F, held_mass_kg=m)
+        designs.append({"design": label, "ctll_N": pv["ctll_N"], "cx_m": pv["center_m"][0], "cy_m": pv["center_m"][1],
+                        "cz_m": pv["center_m"][2], "E_free_m": float(a.error_m.mean()), "E_held_m": float(b.error_m.mean()),
+                        "error_held_max_m": float(b.error_m.max()), "tension_max_N": float(np.nanmax(b.tension_max_N)),
+                        "tension_limit_N": robot.tension_limit_N,
+                        "stiffness_min_N_per_m": float(np.nanmin(a.stiffness_min_N_per_m)),
+                        "f1_free_Hz": float(np.nanmin(a.f1_Hz)), "f1_held_Hz": float(np.nanmin(b.f1_Hz)),
+                        "capacity_margin_N": float(b.capacity_margin_N.min()),
+                        "holds_uav": bool((b.capacity_margin_N >= 0).all()),
+                        "all_converged": bool(a.valid.all() and b.valid.all())})
+
+    reference = []
+    refs = reference_points(params)
+    P = np.stack(list(refs.values()))
+    for r in maps:  # the reference points are grid points of the maps, or evaluated alone
+        hit = np.all(np.isclose(r.P_m[None, :, :], P[:, None, :], atol=1e-9), -1)
+        if hit.any(1).all():
+            idx = hit.argmax(1)
+            k_min, f1 = r.stiffness_min_N_per_m[idx], r.f1_Hz[idx]
+        else:
+            e = evaluate_points(P, r.ctll_N, params, robot=robot)
+            k_min, f1 = e.stiffness_min_N_per_m, e.f1_Hz
+        h = evaluate_points(P, r.ctll_N, params, robot=robot, held_mass_kg=m)
+        for j, name in enumerate(refs):
+            reference.append({"point": name, "ctll_N": r.ctll_N, "stiffness_min_N_per_m": float(k_min[j]),
+                              "f1_Hz": float(f1[j]), "f1_held_Hz": float(h.f1_Hz[j])})
+
+    if run is None:
+        run = optimize(params, "exhaustive", ctll_levels=levels, cache_dir=cache_dir, use_cache=use_cache, maps=maps)
+    if not run.result.success:
+        raise ValueError(f"exhaustive optimisation found no design: {run.result.reason}")
+    constrained = minimize(run.database.require_capacity(), run.objective, "exhaustive")
+    return HoldingStudy(free, held, F, m, float(robot.tension_limit_N), tuple(designs),
+                        tuple(reference), run.result.best, constrained.best if constrained.success else None)
