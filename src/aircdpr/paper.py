@@ -20,10 +20,12 @@ import pandas as pd
 from . import __version__, paper_values
 from .approximation import approximation_cost
 from .cable_study import reproduce
+from .holding import holding_study
 from .files import write_csv, write_json
 from .optimizers import minimize, optimize, sensitivity
 from .output.approximation import write_approximation
 from .output.cable import write_cable
+from .output.holding import write_holding
 from .output.design import write_optimum
 from .output.html import render_html
 from .output.maps import write_maps
@@ -157,6 +159,11 @@ def run_report(params: Params, out: Path, steps: ReportSteps | None = None, prog
                               progress=progress(f"{other}-model maps (what Eq. 7 costs)", len(levels)))
     write_approximation(cost, out)
     timings["closed vs exact cable model"] = time.perf_counter() - t0
+    if p.uav is not None:
+        t0 = time.perf_counter()
+        held = holding_study(p, maps=maps, run=run, progress=progress("maps holding the UAV", 4))
+        write_holding(held, out)
+        timings["holding the UAV"] = time.perf_counter() - t0
     write_csv(table4_designs(p, robot), out / "table4_designs.csv")
     step("|PB| fit to Table 4's E", lambda: write_csv(pb_fit(p), out / "pb_fit.csv"))
     timings["total"] = time.perf_counter() - t_start

@@ -320,6 +320,7 @@ def render_html(out: Path, params: Params) -> Path:
         h.append("</table>")
 
     h.append(_approximation_html(out))
+    h.append(_holding_html(out))
 
     # interpretations: the text lives in paper_values; what this run did is generated here
     kin = {(r.design, r.power_kinematics): r for r in designs.itertuples()}
@@ -420,4 +421,68 @@ def _approximation_html(out: Path) -> str:
              f"{meta['objective_change']:+.4f}); the closed-form optimum scored on the exact model: OBJ "
              f"{_fmt(c['objective'])}, E {_fmt(c['E_m'])} m, P {_fmt(c['P_W'])} W (files approximation_*.csv, "
              "approximation_maps.nc, approximation.json).</p>")
+    return "".join(h)
+
+
+def _holding_html(out: Path) -> str:
+    """The section "Holding the UAV", from the holding_* files ('' when the run had no [uav])."""
+    if not (out / "holding.json").exists():
+        return ""
+    meta = json.loads((out / "holding.json").read_text())
+    summ = pd.read_csv(out / "holding.csv")
+    des = pd.read_csv(out / "holding_designs.csv")
+    F = ", ".join(f"{v:.4g}" for v in meta["uav_load_N"])
+    h = ["<h2>Holding the UAV</h2>"
+         f"<p>The <code>[uav]</code> UAV ({meta['uav_mass_kg']:g} kg) caught at P: its load F_P = ({F}) N (weight "
+         "not carried by its wing, and drag) acts at P and its mass joins the end-effector's in the natural "
+         "frequencies; the cables keep the lengths commanded for the free robot, so the error shows how far the "
+         f"catch moves P. Tension limit T_max = {meta['tension_limit_N']:g} N. The capacity margin is the force at P "
+         "the cables could still add, with tensions in [CTLL, T_max], to the moment the rod loads and F_P require "
+         "(negative: it cannot be held).</p>",
+         "<table><tr><th>CTLL (N)</th><th>points that cannot hold it</th><th>where (x; z, m)</th>"
+         "<th>points above T_max</th><th>smallest margin (N)</th><th>largest tension (N)</th>"
+         "<th>mean error free / held (m)</th><th>smallest stiffness (N/m)</th><th>lowest f1 held (Hz)</th></tr>"]
+    for i, r in summ.iterrows():
+        src = f"holding.csv#{i}/"
+        where = (f"{r.cannot_hold_x_min_m:g} to {r.cannot_hold_x_max_m:g}; {r.cannot_hold_z_min_m:g} to "
+                 f"{r.cannot_hold_z_max_m:g}" if r.cannot_hold_points else "none")
+        h.append(f"<tr><td>{r.ctll_N:g}</td>" + _ours(int(r.cannot_hold_points), src + "cannot_hold_points")
+                 + f"<td class='txt'>{where}</td>" + _ours(int(r.over_tension_limit_points), src + "over_tension_limit_points")
+                 + _ours(float(r.capacity_margin_min_N), src + "capacity_margin_min_N")
+                 + _ours(float(r.tension_max_N), src + "tension_max_N")
+                 + f"<td>{r.error_free_mean_m:.4f} / {r.error_held_mean_m:.4f}</td>"
+                 + _ours(float(r.stiffness_min_N_per_m), src + "stiffness_min_N_per_m")
+                 + _ours(float(r.f1_held_min_Hz), src + "f1_held_min_Hz") + "</tr>")
+    h.append("</table>")
+    for f, cap in (("figure_stiffness.png", "Smallest stiffness normal to the rod, holding the UAV"),
+                   ("figure_frequency.png", "First natural frequency, holding the UAV"),
+                   ("figure_capacity.png", "Capacity margin holding the UAV"),
+                   ("figure_stiffness_ctll.png", "Stiffness and first frequency vs CTLL at C1-C3")):
+        h.append(_img(out, f, cap))
+    h.append("<h3>The Table 4 designs holding the UAV</h3><table><tr><th>design</th><th>E free (m)</th>"
+             "<th>E held (m)</th><th>largest tension (N)</th><th>smallest stiffness (N/m)</th><th>f1 free / held (Hz)</th>"
+             "<th>capacity margin (N)</th><th>holds it</th></tr>")
+    for i, r in des.iterrows():
+        src = f"holding_designs.csv#{i}/"
+        h.append(f"<tr><td class='txt'>{r.design} ({r.ctll_N:g} N, ({r.cx_m:g}, {r.cy_m:g}, {r.cz_m:g}))</td>"
+                 + _ours(float(r.E_free_m), src + "E_free_m") + _ours(float(r.E_held_m), src + "E_held_m")
+                 + _ours(float(r.tension_max_N), src + "tension_max_N")
+                 + _ours(float(r.stiffness_min_N_per_m), src + "stiffness_min_N_per_m")
+                 + f"<td>{r.f1_free_Hz:.3f} / {r.f1_held_Hz:.3f}</td>"
+                 + _ours(float(r.capacity_margin_N), src + "capacity_margin_N")
+                 + f"<td class='txt'>{'yes' if r.holds_uav else '<b>no</b>'}</td></tr>")
+    opt, con = meta["optimum"], meta["constrained_optimum"]
+
+    def where(d):
+        return f"CTLL {d['ctll_N']:g} N at ({', '.join(f'{v:g}' for v in d['center_m'])}), OBJ {_fmt(d['objective'])}"
+    if con is None:
+        verdict = "<b>No design holds the UAV at every point of its interception space.</b>"
+    elif meta["optimum_moves_under_the_capacity_constraint"]:
+        verdict = (f"<b>Under the capacity constraint the optimum moves</b>: from {where(opt)} to {where(con)} "
+                   f"(margin {_fmt(con['capacity_held_N'])} N).")
+    else:
+        verdict = (f"The exhaustive optimum ({where(opt)}) holds the UAV at every point of its interception space "
+                   f"(lowest margin {_fmt(opt['capacity_held_N'])} N): the capacity constraint does not move it.")
+    h.append(f"</table><h3>The optimum under the capacity constraint</h3><p>{verdict} (files holding_*.csv, "
+             "holding_maps.nc, holding.json; <code>aircdpr optimize --require-capacity</code>).</p>")
     return "".join(h)
