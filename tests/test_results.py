@@ -10,7 +10,7 @@ import pytest
 
 import aircdpr
 
-SUFFIXES = ("Result", "Solution", "Distribution", "Map")
+SUFFIXES = ("Result", "Solution", "Distribution", "Map", "Sweep")
 EXEMPT: set[str] = set()  # every result class has success and reason (MissionResult: every run ended)
 
 
@@ -31,7 +31,7 @@ def test_every_result_class_has_success_and_reason():
     classes = _result_classes()
     # the ones issue 12 names must be found, or the introspection looks at nothing
     assert {"ForwardResult", "TensionDistribution", "CableSolution", "PointResult", "NewtonResult",
-            "WorkspaceMap", "DesignResult"} <= set(classes)
+            "WorkspaceMap", "DesignResult", "ReferenceSweep"} <= set(classes)
     missing = [n for n, c in classes.items() if n not in EXEMPT and not all(
         hasattr(c, a) or a in {f.name for f in dataclasses.fields(c)} for a in ("success", "reason"))]
     assert missing == []
@@ -56,3 +56,17 @@ def test_cable_profile_success_flags_broken_cables(paper):
     np.testing.assert_array_equal(prof.success, ~prof.over_strength)
     assert prof.success[0] and not prof.success[1]
     assert prof.reason[0] == "" and "breaking strength" in prof.reason[1]
+
+
+def test_reference_sweep_success_names_the_failed_levels(paper):
+    """ReferenceSweep.success is every point at every level; reason names the point and level that
+    failed (forced: a CTLL above the breaking strength leaves no feasible tension distribution)."""
+    from aircdpr.reference import reference_sweep
+    ok = reference_sweep(paper, [0.0, 500.0])
+    assert ok.success and ok.reason == ""
+    top = 2 * paper.cable.breaking_strength_N
+    bad = reference_sweep(paper, [0.0, top])
+    failed = [(p.name, c) for p in bad.points for c, s in zip(p.ctll_N, p.success) if not s]
+    assert not bad.success and failed and all(c == top for _, c in failed)
+    for name, c in failed:
+        assert f"{name} at {c:g} N: " in bad.reason

@@ -52,20 +52,27 @@ def test_paper_error_and_power_at_table4_designs(paper, center, ctll, E, P_paper
 
 def test_error_plateaus_at_reference_points(paper):
     sweep = reference_sweep(paper)
-    assert {k: v["plateau_ctll_N"] for k, v in sweep.items()} == {"C1": 300.0, "C2": 200.0, "C3": 1200.0}
+    assert sweep.success and sweep.reason == "" and sweep.names == ["C1", "C2", "C3"]
+    assert {k: v.plateau_ctll_N for k, v in sweep.items()} == {"C1": 300.0, "C2": 200.0, "C3": 1200.0}
     # how the result moves with the rule's band (issue 10: 3-4 %: C1 400 N; 7 %: C3 1100 N)
-    assert {k: v["plateau_by_fraction"][0.03] for k, v in sweep.items()} == {"C1": 400.0, "C2": 200.0, "C3": 1300.0}
-    assert {k: v["plateau_by_fraction"][0.07] for k, v in sweep.items()} == {"C1": 300.0, "C2": 200.0, "C3": 1100.0}
+    assert {k: v.plateau_by_fraction[0.03] for k, v in sweep.items()} == {"C1": 400.0, "C2": 200.0, "C3": 1300.0}
+    assert {k: v.plateau_by_fraction[0.07] for k, v in sweep.items()} == {"C1": 300.0, "C2": 200.0, "C3": 1100.0}
     for d in sweep.values():
-        assert d["converged"].all()
-        assert d["error_m"][0] > d["error_m"][-1]
+        assert d.success.all()
+        assert d.error_m[0] > d.error_m[-1]
     # C3 is still falling at 1500 N; C2 has a minimum at 300 N and then rises
-    assert not sweep["C3"]["levelled_off"] and sweep["C3"]["plateau_note"].startswith("still falling at the top level")
-    assert sweep["C1"]["levelled_off"] and sweep["C1"]["plateau_note"] == ""
-    assert sweep["C2"]["levelled_off"] and sweep["C2"]["plateau_note"].startswith("minimum at 300 N")
+    assert not sweep["C3"].levelled_off and sweep["C3"].plateau_note.startswith("still falling at the top level")
+    assert sweep["C1"].levelled_off and sweep["C1"].plateau_note == ""
+    assert sweep["C2"].levelled_off and sweep["C2"].plateau_note.startswith("minimum at 300 N")
     # and with the level spacing: 250 N steps move C1 to 500 N
     coarse = reference_sweep(paper, np.arange(0.0, 1501.0, 250.0))
-    assert coarse["C1"]["plateau_ctll_N"] == 500.0
+    assert coarse["C1"].plateau_ctll_N == 500.0
+    # the frame (reference_points.csv) and the Dataset hold the same numbers as the points
+    df, ds = sweep.to_frame(), sweep.to_xarray()
+    assert len(df) == 3 * 16 and (df.plateau_ctll_N[df.point == "C3"] == 1200.0).all()
+    np.testing.assert_array_equal(df.error_m[df.point == "C2"], sweep["C2"].error_m)
+    np.testing.assert_array_equal(ds.error.sel(point="C2").values, sweep["C2"].error_m)
+    assert float(ds.plateau_7pct_ctll.sel(point="C3")) == 1100.0 and ds.t_A.shape == (3, 16, 4)
 
 
 @pytest.mark.parametrize("tau_N, levelled", [(150.0, True), (400.0, False), (4000.0, False)])

@@ -12,9 +12,12 @@ import matplotlib
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
-__all__ = ["FIGURE_DPI", "STYLE", "styled", "new_figure", "subplots", "finish"]
+__all__ = ["FIGURE_DPI", "PNG_OPTIONS", "STYLE", "styled", "new_figure", "subplots", "finish"]
 
 FIGURE_DPI = 150  # every PNG; the report shows them at 100 px per inch (9 pt text at 12.5 px)
+# zlib level 1: a 1500 x 1300 px map figure encodes in 26 ms instead of PIL's default level 6's
+# 40 ms, for a 9 % larger file
+PNG_OPTIONS = {"compress_level": 1}
 STYLE = {"font.family": "serif", "font.size": 9, "axes.grid": True, "grid.alpha": 0.3,
          "savefig.dpi": FIGURE_DPI, "figure.dpi": 100}
 
@@ -45,5 +48,5 @@ def finish(fig, path):
     """Save a figure; with ``path=None`` return it instead (tests measure its layout)."""
     if path is None:
         return fig
-    fig.savefig(path)
+    fig.savefig(path, pil_kwargs=PNG_OPTIONS)
     return None

@@ -10,12 +10,10 @@ from matplotlib import colormaps
 
 from ..files import save_netcdf, write_csv, write_json
 from ..params import Params
-from ..reference import PLATEAU_FRACTION, PLATEAU_FRACTIONS, PLATEAU_RULE
-from .figures import finish, new_figure, styled, subplots
+from ..reference import PLATEAU_FRACTION, PLATEAU_FRACTIONS, PLATEAU_RULE, ReferenceSweep
+from .figures import PNG_OPTIONS, finish, new_figure, styled, subplots
 
-__all__ = ["figure_map",
-           "reference_frame", "figure13", "figure14", "write_maps"]
-
+__all__ = ["figure_map", "figure_maps", "figure13", "figure14", "write_maps"]
 
 
 def _mode_line(prov: dict) -> str:
@@ -34,24 +32,41 @@ def _pick_levels(results, wanted=(0.0, 500.0, 1000.0, 1500.0)):
 @styled
 def figure_map(results, field: str, path: Path | None, label: str, title: str, n_sections: int = 4):
     """Figures 12 / 15: a field on uniformly spaced z-sections, one 3-D panel per CTLL."""
+    fig, draw = _map_figure(results, n_sections)
+    draw(field, label, title)
+    return finish(fig, path)
+
+
+@styled
+def figure_maps(results, figures, n_sections: int = 4) -> None:
+    """Several figures like :func:`figure_map` of one map (Figures 12 and 15): ``figures`` holds
+    (field, path, label, title) rows. They share the panels' layout, so one figure is built and
+    recoloured for each (axes and ticks are most of a 3-D figure's time)."""
+    fig, draw = _map_figure(results, n_sections)
+    for field, path, label, title in figures:
+        draw(field, label, title)
+        finish(fig, path)
+
+
+def _map_figure(results, n_sections):
+    """The panels of a map figure, and ``draw(field, label, title)`` that colours them by a field."""
     from matplotlib.ticker import MaxNLocator
     chosen = _pick_levels(results)
     P = chosen[0].P_m
     zs = np.unique(P[:, 2])
     sections = zs[np.linspace(0, zs.size - 1, min(n_sections, zs.size)).round().astype(int)]
     on = np.isin(P[:, 2], sections)
-    vals = np.stack([getattr(r, field) for r in chosen])[:, on]
-    vmin, vmax = np.nanmin(vals), np.nanmax(vals)
     ncol = 2 if len(chosen) > 1 else 1
     nrow = int(np.ceil(len(chosen) / ncol))
     fig = new_figure(figsize=(4.6 * ncol + 1.0, 4.0 * nrow + 0.5))
     # panels on a grid with a column of its own for the colour bar: nothing overlaps the z labels
     gs = fig.add_gridspec(nrow, ncol + 1, width_ratios=[1] * ncol + [0.06], left=0.02, right=0.92,
                           bottom=0.04, top=1 - 0.55 / fig.get_figheight(), wspace=0.12, hspace=0.12)
+    scatters = []
     for k, r in enumerate(chosen):
         ax = fig.add_subplot(gs[k // ncol, k % ncol], projection="3d")
-        sc = ax.scatter(P[on, 0], P[on, 1], P[on, 2], c=getattr(r, field)[on], cmap="jet", vmin=vmin,
-                        vmax=vmax, s=6, depthshade=False)
+        scatters.append(ax.scatter(P[on, 0], P[on, 1], P[on, 2], c=np.zeros(int(on.sum())), cmap="jet",
+                                   s=6, depthshade=False))
         ax.invert_zaxis()
         ax.set_box_aspect(None, zoom=0.82)  # leave room inside the panel for the axis labels
         ax.xaxis.set_major_locator(MaxNLocator(5))
@@ -61,89 +76,92 @@ def figure_map(results, field: str, path: Path | None, label: str, title: str, n
         ax.set_ylabel("y (m)")
         ax.set_zlabel("z (m)")
         ax.set_title(f"({'abcdefgh'[k]}) CTLL = {r.ctll_N:g} N", pad=0)
-    cax = fig.add_subplot(gs[:, ncol])
-    fig.colorbar(sc, cax=cax, label=label)
-    fig.suptitle(title)
-    return finish(fig, path)
+    cbar = fig.colorbar(scatters[0], cax=fig.add_subplot(gs[:, ncol]))
+
+    def draw(field, label, title):
+        vals = np.stack([getattr(r, field) for r in chosen])[:, on]
+        for sc, v in zip(scatters, vals):
+            sc.set_array(v)
+            sc.set_clim(np.nanmin(vals), np.nanmax(vals))
+        cbar.set_label(label)
+        fig.suptitle(title)
+    return fig, draw
 
 
-
-def reference_frame(sweep: dict):
-    """The rows of ``reference_points.csv``: one per reference point and CTLL level, with the plateau
-    CTLL at each band of :data:`PLATEAU_FRACTIONS`, whether the curve levelled off and why not."""
-    import pandas as pd
-    rows = []
-    for name, d in sweep.items():
-        for j, c in enumerate(d["ctll_N"]):
-            row = {"point": name, "ctll_N": c, "error_m": d["error_m"][j],
-                   **{f"tA{i + 1}_N": d["t_A_N"][j, i] for i in range(4)},
-                   "converged": bool(d["converged"][j]), "plateau_ctll_N": d["plateau_ctll_N"]}
-            row.update({f"plateau_{100 * f:g}pct_ctll_N": v for f, v in d["plateau_by_fraction"].items()})
-            row.update({f"tau{i + 1}_N": d["tau_N"][j, i] for i in range(4)})
-            row.update({"reason": d["reason"][j], "levelled_off": bool(d["levelled_off"]),
-                        "plateau_note": d["plateau_note"],
-                        "plateau_rule": PLATEAU_RULE.format(pct=100 * PLATEAU_FRACTION),
-                        "inverse_mode": "compensated" if d["compensated"] else "uncompensated",
-                        "power_kinematics": d["kinematics"]})
-            rows.append(row)
-    return pd.DataFrame(rows)
+# Figure 13's fixed layout [in] (what tight_layout gave, without its cost of measuring every tick
+# label): margins left of the first panel, right of the last, between panels (the twin axis' labels
+# and the next panel's), the x axis' labels below the panels, and per title line
+_F13_LEFT, _F13_RIGHT, _F13_GAP, _F13_XLABELS, _F13_TITLE_LINE, _F13_TITLE_PAD = 0.87, 0.75, 1.41, 0.56, 0.155, 0.465
 
 
 @styled
-def figure13(sweep: dict, path: Path, anchors=None, subtitle: str = "") -> None:
+def figure13(sweep: ReferenceSweep, path: Path, anchors=None, subtitle: str = "") -> None:
     """Figure 13: error (left axis) and the realised drive-end tensions t1, t4 (right axis) vs CTLL.
 
     t1, t4 are |t_A| of the forward solution, the tensions the cables really carry; the CTLL bounds
     the inverse step's straight-cable tensions, so a realised tension may lie below it (t4 at C3).
     """
-    names = list(sweep)
-    fig, axes = subplots(1, len(names), figsize=(4.4 * len(names), 5.2), squeeze=False)
-    for k, (ax, name) in enumerate(zip(axes[0], names)):
-        d = sweep[name]
-        c = d["ctll_N"]
-        ax.plot(c, d["error_m"], "k-o", ms=3.5, label="error |P' - P|")
-        ax.set_xlabel("CTLL (N)", fontsize=10)
-        ax.set_ylabel("error (m)", fontsize=10)
-        ax2 = ax.twinx()
-        ax2.plot(c, d["t_A_N"][:, 0], "b--s", ms=3.5, label="t1 (cable 1)")
-        ax2.plot(c, d["t_A_N"][:, 3], "r--^", ms=3.5, label="t4 (cable 4)")
-        ax2.plot(c, c, color="0.5", lw=1, ls="-.", label="tension = CTLL")
-        ax2.set_ylabel("drive-end tension |t_A| (N)", fontsize=10)
-        ax2.grid(False)
-        x, y, z = d["point_m"]
-        pl = d["plateau_ctll_N"]
-        if np.isfinite(pl):
-            ax.axvline(pl, color="0.4", ls=":", lw=1.2)
-            others = ", ".join(f"{100 * f:g} %: {v:g} N" for f, v in d["plateau_by_fraction"].items()
-                               if f != PLATEAU_FRACTION)
-            note = f"plateau {pl:g} N ({others})"
-        else:
-            note = "no plateau"
-        if not d["levelled_off"]:
-            note += "\nNOT levelled off: " + d["plateau_note"].split(":")[0]
-        elif d["plateau_note"]:
-            note += "\n" + d["plateau_note"].replace(" of the total drop", "")
-        ax.set_title(f"({'abcdefgh'[k]}) {name} ({x:g}, {y:g}, {z:g}) m\n{note}", fontsize=9)
-        ax.tick_params(labelsize=9)
-        ax2.tick_params(labelsize=9)
-        if k == 0:
-            h1, l1 = ax.get_legend_handles_labels()
-            h2, l2 = ax2.get_legend_handles_labels()
+    names = list(sweep.names)
+    width, height = 4.4 * len(names), 5.2
+    fig = new_figure(figsize=(width, height))
+    titles = [_figure13_title(k, sweep[name]) for k, name in enumerate(names)]
     which = ""
     if anchors is not None:
         a = np.asarray(anchors)
         which = (f"cable 1 from A1 ({a[0, 0]:g}, {a[0, 1]:g}, 0) m (front, +y), cable 4 from A4 "
                  f"({a[3, 0]:g}, {a[3, 1]:g}, 0) m (rear, +y); t2, t3 are their -y mirrors. ")
-    fig.suptitle("Figure 13: error and realised drive-end tensions t1, t4 (forward solution) vs CTLL", fontsize=11)
     foot = (which + "The CTLL bounds the inverse step's straight-cable tensions; the realised tensions may be lower."
             f"\n{PLATEAU_RULE.format(pct=100 * PLATEAU_FRACTION)} (dotted line)."
             + (f"\n{subtitle}" if subtitle else ""))
     nlines = foot.count("\n") + 1
+    title_lines = max(t.count("\n") + 1 for t in titles)
+    panel = (width - _F13_LEFT - _F13_RIGHT - (len(names) - 1) * _F13_GAP) / len(names)
+    fig.subplots_adjust(left=_F13_LEFT / width, right=1 - _F13_RIGHT / width, wspace=_F13_GAP / panel,
+                        bottom=0.035 * nlines + 0.08 + _F13_XLABELS / height,
+                        top=0.96 - (_F13_TITLE_PAD + _F13_TITLE_LINE * title_lines) / height)
+    axes = fig.subplots(1, len(names), squeeze=False)[0]
+    for k, (ax, name) in enumerate(zip(axes, names)):
+        d = sweep[name]
+        c = d.ctll_N
+        ax.plot(c, d.error_m, "k-o", ms=3.5, label="error |P' - P|")
+        ax.set_xlabel("CTLL (N)", fontsize=10)
+        ax.set_ylabel("error (m)", fontsize=10)
+        ax2 = ax.twinx()
+        ax2.plot(c, d.t_A_N[:, 0], "b--s", ms=3.5, label="t1 (cable 1)")
+        ax2.plot(c, d.t_A_N[:, 3], "r--^", ms=3.5, label="t4 (cable 4)")
+        ax2.plot(c, c, color="0.5", lw=1, ls="-.", label="tension = CTLL")
+        ax2.set_ylabel("drive-end tension |t_A| (N)", fontsize=10)
+        ax2.grid(False)
+        if np.isfinite(d.plateau_ctll_N):
+            ax.axvline(d.plateau_ctll_N, color="0.4", ls=":", lw=1.2)
+        ax.set_title(titles[k], fontsize=9, y=1.0)  # a fixed position: no search over the twin's labels
+        ax.tick_params(labelsize=9)
+        ax2.tick_params(labelsize=9)
+        if k == 0:
+            h1, l1 = ax.get_legend_handles_labels()
+            h2, l2 = ax2.get_legend_handles_labels()
+    fig.suptitle("Figure 13: error and realised drive-end tensions t1, t4 (forward solution) vs CTLL", fontsize=11)
     fig.legend(h1 + h2, l1 + l2, fontsize=9, loc="lower center", ncol=4, bbox_to_anchor=(0.5, 0.025 * nlines + 0.02),
                frameon=False)
     fig.text(0.5, 0.01, foot, ha="center", va="bottom", fontsize=8)
-    fig.tight_layout(rect=(0, 0.035 * nlines + 0.08, 1, 0.96))
-    fig.savefig(path, metadata={"Description": foot})
+    fig.savefig(path, metadata={"Description": foot}, pil_kwargs=PNG_OPTIONS)
+
+
+def _figure13_title(k: int, d) -> str:
+    """A panel's title: the point, its plateau CTLL at each band and whether the curve levelled off."""
+    x, y, z = d.point_m
+    pl = d.plateau_ctll_N
+    if np.isfinite(pl):
+        others = ", ".join(f"{100 * f:g} %: {v:g} N" for f, v in d.plateau_by_fraction.items()
+                           if f != PLATEAU_FRACTION)
+        note = f"plateau {pl:g} N ({others})"
+    else:
+        note = "no plateau"
+    if not d.levelled_off:
+        note += "\nNOT levelled off: " + d.plateau_note.split(":")[0]
+    elif d.plateau_note:
+        note += "\n" + d.plateau_note.replace(" of the total drop", "")
+    return f"({'abcdefgh'[k]}) {d.name} ({x:g}, {y:g}, {z:g}) m\n{note}"
 
 
 @styled
@@ -153,7 +171,9 @@ def figure14(curves, path: Path | None):
     physical there. ``curves``: :func:`aircdpr.workspace.rod_load_curves`."""
     alpha = curves.alpha_deg
     lo, hi = curves.workspace_alpha_deg
-    fig, ax = subplots(figsize=(6.4, 4.2), layout="constrained")
+    fig, ax = subplots(figsize=(6.4, 4.2))
+    # the margins [in] constrained layout gives, fixed: it costs a third of the figure's time
+    fig.subplots_adjust(left=0.75 / 6.4, right=1 - 0.05 / 6.4, bottom=0.45 / 4.2, top=1 - 0.24 / 4.2)
     colors = colormaps["viridis"](np.linspace(0, 0.9, len(curves.lengths_m)))
     for k, (L, c) in enumerate(zip(curves.lengths_m, colors)):
         ax.plot(alpha, curves.M_w[k], color=c, ls="--", lw=1)
@@ -168,18 +188,19 @@ def figure14(curves, path: Path | None):
             ha="center", va="bottom", fontsize=7, zorder=4)
     ax.set_xlabel(f"alpha (deg); the workspace grid spans {lo:.0f}-{hi:.0f} deg")
     ax.set_ylabel("moment y-component (N m)")
-    ax.set_title("Figure 14: M_w (dashed), M_mg (dotted) and their sum (solid)")
+    ax.set_title("Figure 14: M_w (dashed), M_mg (dotted) and their sum (solid)", y=1.0)
     ax.legend(fontsize=7, loc="upper left")
     return finish(fig, path)
 
 
-def write_maps(params: Params, results, out: Path, sweep: dict, rod_curves) -> dict[str, Path]:
+def write_maps(params: Params, results, out: Path, sweep: ReferenceSweep, rod_curves) -> dict[str, Path]:
     """map.csv, map.json, map.nc, reference_points.csv and Figures 12-15 for computed maps.
 
     ``results``: a :class:`aircdpr.workspace.WorkspaceMap`; its ``to_frame()``, ``to_xarray()``
     and ``provenance()`` are written as they are.
 
-    ``sweep`` (Figure 13, reference_points.csv) is :func:`aircdpr.reference.reference_sweep` with
+    ``sweep`` (Figure 13, reference_points.csv: ``sweep.to_frame()``) is
+    :func:`aircdpr.reference.reference_sweep` with
     ``maps=results``: it must match the maps' levels, inverse mode and power kinematics.
     ``rod_curves`` (Figure 14) is :func:`aircdpr.workspace.rod_load_curves`. map.json records how
     every file was computed (``results.provenance()``) and the whole parameter tree.
@@ -189,9 +210,8 @@ def write_maps(params: Params, results, out: Path, sweep: dict, rod_curves) -> d
     if not hasattr(results, "to_frame"):
         raise TypeError("results: expected a WorkspaceMap (aircdpr.workspace.workspace_map)")
     prov = results.provenance()
-    d = next(iter(sweep.values()))
-    if (not np.array_equal(np.asarray(d["ctll_N"], float), np.array(prov["ctll_levels_N"]))
-            or bool(d["compensated"]) != prov["compensated"] or d["kinematics"] != prov["power_kinematics"]):
+    if (not np.array_equal(np.asarray(sweep.ctll_N, float), np.array(prov["ctll_levels_N"]))
+            or sweep.compensated != prov["compensated"] or sweep.kinematics != prov["power_kinematics"]):
         raise ValueError("sweep: the reference-point sweep was computed for other CTLL levels, inverse "
                          "mode or power kinematics than the maps")
     names = {"map_csv": "map.csv", "map_json": "map.json", "map_nc": "map.nc",
@@ -199,12 +219,11 @@ def write_maps(params: Params, results, out: Path, sweep: dict, rod_curves) -> d
              "figure13": "figure13.png", "figure14": "figure14.png", "figure15": "figure15.png"}
     write_csv(results.to_frame(), out / "map.csv", float_format="%.9g")
     save_netcdf(results.to_xarray(), out / "map.nc")
-    write_csv(reference_frame(sweep), out / "reference_points.csv", float_format="%.9g")
+    write_csv(sweep.to_frame(), out / "reference_points.csv", float_format="%.9g")
     mode = _mode_line(prov)
-    figure_map(results, "error_m", out / "figure12.png", "error (m)",
-               f"Figure 12: position error distribution under different CTLL\n({mode})")
-    figure_map(results, "power_W", out / "figure15.png", "power (W)",
-               f"Figure 15: power consumption distribution under different CTLL\n({mode})")
+    figure_maps(results, [
+        ("error_m", out / "figure12.png", "error (m)", f"Figure 12: position error distribution under different CTLL\n({mode})"),
+        ("power_W", out / "figure15.png", "power (W)", f"Figure 15: power consumption distribution under different CTLL\n({mode})")])
     figure13(sweep, out / "figure13.png", params.robot.anchors(), subtitle=mode)
     figure14(rod_curves, out / "figure14.png")
     columns = {"x_m": "m", "y_m": "m", "z_m": "m", "ctll_N": "N", "error_m": "m", "power_W": "W",
