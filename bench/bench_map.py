@@ -25,8 +25,6 @@ from aircdpr.statics import _residual, robot_model, tension_distribution
 from aircdpr.workspace import evaluate_points, workspace_grid, workspace_map
 
 
-
-
 def scipy_loop(P, ctll, params):
     """Baseline: the same equations, one point at a time, with scipy.optimize.root (hybr, FD Jacobian)."""
     robot = robot_model(params)
@@ -44,6 +42,13 @@ def scipy_loop(P, ctll, params):
         Pp = L * np.array([np.cos(a), np.sin(a) * np.cos(b), np.sin(a) * np.sin(b)])
         errs.append(np.linalg.norm(Pp - P[n]))
     return np.array(errs), ref.error_m
+
+
+def wall_and_cpu(fn) -> tuple[float, float]:
+    """(wall, process CPU) seconds of one call."""
+    t0, c0 = time.perf_counter(), time.process_time()
+    fn()
+    return time.perf_counter() - t0, time.process_time() - c0
 
 
 def cli_map(levels) -> None:
@@ -66,11 +71,14 @@ def main() -> None:
     t_all = best_of(lambda: workspace_map(p, p.analysis.ctll_levels_N, grid=grid), repeat=2)
     levels = [float(c) for c in range(0, 1501, 100)]
     cli_map([500.0])  # warm-up: matplotlib, xarray, netCDF
-    # interleaved, least of three each: a shared machine's load hits both alike
-    t_cli16 = t_eval16 = np.inf
+    # interleaved, least of three each: a shared machine's load hits both alike; CPU time too (what
+    # the process itself spent, the steadier figure when other jobs share the cores)
+    t_cli16 = t_eval16 = c_cli16 = c_eval16 = np.inf
     for _ in range(3):
-        t_eval16 = min(t_eval16, best_of(lambda: workspace_map(p, levels, grid=grid), repeat=1))
-        t_cli16 = min(t_cli16, best_of(lambda: cli_map(levels), repeat=1))
+        t, c = wall_and_cpu(lambda: workspace_map(p, levels, grid=grid))
+        t_eval16, c_eval16 = min(t_eval16, t), min(c_eval16, c)
+        t, c = wall_and_cpu(lambda: cli_map(levels))
+        t_cli16, c_cli16 = min(t_cli16, t), min(c_cli16, c)
     t_cli1 = best_of(lambda: cli_map([500.0]), repeat=2)
     sub = grid[::20]
     t0 = time.perf_counter()
@@ -86,6 +94,9 @@ def main() -> None:
         "aircdpr_map_16_levels_end_to_end_s": t_cli16,
         "workspace_map_same_16_levels_s": t_eval16,
         "end_to_end_vs_evaluation_ratio": t_cli16 / t_eval16,
+        "aircdpr_map_16_levels_cpu_s": c_cli16,
+        "workspace_map_same_16_levels_cpu_s": c_eval16,
+        "end_to_end_vs_evaluation_cpu_ratio": c_cli16 / c_eval16,
         "aircdpr_map_ctll500_end_to_end_s": t_cli1,
     }
     emit(res, args.json, 42)
