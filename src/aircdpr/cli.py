@@ -8,7 +8,6 @@ it, checked before any work; an internal failure exits 1 with one line (``--debu
 from __future__ import annotations
 
 import errno
-import json
 import math
 import os
 import re
@@ -25,7 +24,7 @@ import numpy as np
 import typer
 from typer.core import TyperGroup
 
-from .files import staged_output, write_text
+from .files import json_text, staged_output, write_text
 from .params import ParameterError, Params, available_presets, load_params
 from .sweep import SweepError
 
@@ -245,24 +244,9 @@ def _writable_dir(path: Path, name: str) -> None:
         raise UserError(f"{name}: {probe} is not writable")
 
 
-def _finite_json(obj):
-    """numpy -> Python, non-finite floats -> None (JSON has no NaN)."""
-    if isinstance(obj, dict):
-        return {str(k): _finite_json(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [_finite_json(v) for v in obj]
-    if isinstance(obj, np.ndarray):
-        return _finite_json(obj.tolist())
-    if isinstance(obj, np.generic):
-        obj = obj.item()
-    if isinstance(obj, float) and not math.isfinite(obj):
-        return None
-    return obj
-
-
 def _emit(obj) -> None:
-    """Print strict JSON: NaN and inf become null."""
-    typer.echo(json.dumps(_finite_json(obj), indent=2, allow_nan=False))
+    """Print strict JSON: NaN and inf become null (files.json_text, as in every file)."""
+    typer.echo(json_text(obj))
 
 
 MAX_POINTS = 1_000_000  # cable profile: 1e6 points ~ 100 MB of work arrays

@@ -10,6 +10,7 @@ from __future__ import annotations
 import contextlib
 import hashlib
 import json
+import math
 import os
 import re
 import shutil
@@ -18,7 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["atomic_write", "write_text", "write_json", "jsonable", "write_csv", "csv_text", "save_netcdf", "save_npz",
+__all__ = ["atomic_write", "write_text", "write_json", "json_text", "jsonable", "write_csv", "csv_text", "save_netcdf", "save_npz",
            "staged_output", "clean_staging", "host_tag"]
 
 
@@ -57,18 +58,30 @@ def write_text(path: Path, text: str) -> None:
 
 
 def write_json(path: Path, obj) -> None:
-    """Write JSON atomically (a temporary file, fsynced, renamed into place)."""
-    text = json.dumps(obj, indent=2, default=jsonable).encode()
+    """Write strict JSON (:func:`json_text`) atomically (a temporary file, fsynced, renamed into place)."""
+    text = json_text(obj).encode()
     atomic_write(Path(path), lambda f: f.write(text))
 
 
-def jsonable(x):
-    """``default=`` for json.dumps: numpy arrays and scalars as Python values."""
-    if isinstance(x, np.ndarray):
-        return x.tolist()
-    if isinstance(x, (np.floating, np.integer, np.bool_)):
-        return x.item()
-    raise TypeError(f"not JSON serialisable: {type(x)}")
+def json_text(obj, indent: int | None = 2) -> str:
+    """Strict JSON of ``obj`` (:func:`jsonable`): what every file and the CLI's stdout carry."""
+    return json.dumps(jsonable(obj), indent=indent, allow_nan=False)
+
+
+def jsonable(obj):
+    """``obj`` with numpy arrays and scalars (values and keys) as Python values, and NaN and inf as
+    None: JSON has no non-finite number (a bare NaN makes a file unreadable to strict parsers)."""
+    if isinstance(obj, dict):
+        return {(k.item() if isinstance(k, np.generic) else k): jsonable(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [jsonable(v) for v in obj]
+    if isinstance(obj, np.ndarray):
+        return jsonable(obj.tolist())
+    if isinstance(obj, np.generic):
+        obj = obj.item()
+    if isinstance(obj, float) and not math.isfinite(obj):
+        return None
+    return obj
 
 
 def write_csv(df, path: Path, float_format: str = "%.6g") -> None:
@@ -107,8 +120,9 @@ def _plain(v: np.ndarray) -> bool:
 
 
 def _csv_field(s: str) -> str:
-    """A field quoted as the csv module's QUOTE_MINIMAL does (pandas' default)."""
-    return '"' + s.replace('"', '""') + '"' if any(ch in s for ch in ',"\n\r') else s
+    """A field quoted as pandas' writer does (QUOTE_MINIMAL, line terminator "\\n": a comma, quote
+    or newline; a lone carriage return is not quoted)."""
+    return '"' + s.replace('"', '""') + '"' if any(ch in s for ch in ',"\n') else s
 
 
 def save_netcdf(ds, path: Path) -> None:
