@@ -172,7 +172,7 @@ def _one_error_line(err, needle):
 
 
 def test_internal_error_exits_1_and_debug_shows_the_traceback(capsys, monkeypatch):
-    import aircdpr.cable as cable
+    import aircdpr.cable_study as cable  # `cable profile` calls cable_profile from there
 
     def broken(*a, **k):
         raise np.linalg.LinAlgError("Singular matrix")
@@ -197,14 +197,14 @@ def test_same_handling_through_clirunner(monkeypatch):
     runner = CliRunner()
     r = runner.invoke(app, ["cable", "profile", "--points", "1"])
     assert r.exit_code == 2 and _one_error_line(r.stderr, "--points")
-    import aircdpr.cable as cable
+    import aircdpr.cable_study as cable  # where `cable profile` calls cable_profile
     monkeypatch.setattr(cable, "cable_profile", lambda *a, **k: np.linalg.inv(np.zeros((2, 2))))
     r = runner.invoke(app, ["cable", "profile", "--points", "3"])
     assert r.exit_code == 1 and "internal error: LinAlgError" in r.stderr
 
 
 def test_warnings_are_one_line_each(capsys, monkeypatch):
-    import aircdpr.cable as cable
+    import aircdpr.cable_study as cable  # where `cable profile` calls cable_profile
     real = cable.cable_profile
 
     def noisy(*a, **k):

@@ -38,6 +38,7 @@ class WorkStarted(Exception):
 @pytest.fixture
 def tripwire(monkeypatch):
     import aircdpr.cable as cable
+    import aircdpr.cable_study as cable_study
     import aircdpr.design as design
     import aircdpr.mission as mission
     import aircdpr.optimizers as optimizers
@@ -47,7 +48,7 @@ def tripwire(monkeypatch):
 
     def stop(*a, **k):
         raise WorkStarted("work started on bad input")
-    for mod, name in [(cable, "cable_profile"), (cable, "solve_cable"), (workspace, "evaluate_points"),
+    for mod, name in [(cable, "cable_profile"), (cable_study, "cable_profile"), (cable, "solve_cable"), (workspace, "evaluate_points"),
                       (workspace, "workspace_map"), (design, "design_database"), (optimizers, "optimize"),
                       (mission, "monte_carlo"), (paper, "reproduce_cable"), (paper, "run_report"),
                       (sweep, "run_sweep")]:

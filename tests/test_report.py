@@ -14,7 +14,8 @@ import pytest
 
 from aircdpr import paper_values
 from aircdpr.cli import main
-from aircdpr.output.html import paper_differences, render_html
+from aircdpr.paper import render_report
+from aircdpr.paper_values import paper_differences
 from aircdpr.params import load_params
 
 _VOID = ("img", "meta", "br", "input")
@@ -253,7 +254,7 @@ def test_report_text_follows_the_parameters(report_dir, tmp_path):
     assert paper_differences(mine) == [("robot.pb_m", 0.9, 0.8)]
     out = tmp_path / "mine"
     shutil.copytree(report_dir, out)
-    p = _parse(render_html(out, mine))
+    p = _parse(render_report(out, mine))
     text = _page_text(p)
     assert "the paper reproduced" not in text
     assert "differs from the paper's (the paper preset) in 1 parameter: robot.pb_m = 0.9 (paper 0.8)" in text
@@ -266,7 +267,7 @@ def test_report_text_follows_the_parameters(report_dir, tmp_path):
     assert others and all("changed" not in r[-1][1] for r in others), rows
     # weights do not change E: it stays the fitted quantity, but the title says the design differs
     weights = load_params("paper").replace(**{"design.weights": [0.5, 0.2, 0.3]})
-    p = _parse(render_html(out, weights))
+    p = _parse(render_report(out, weights))
     assert "in 1 parameter: design.weights" in _page_text(p)
     assert len([s for s in p.classes.get("fit", []) if s.startswith("table4_designs.csv")]) == 4
 

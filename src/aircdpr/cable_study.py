@@ -13,11 +13,12 @@ import dataclasses
 import numpy as np
 import pandas as pd
 
-from .cable import CableEnv, cable_env, cable_profile, eq7_indicator
+from .cable import (EQ7_LIMIT, CableEnv, CableProfile, cable_env, cable_profile, distributed_load, eq7_indicator,
+                    max_tension)
 from .params import Params
 
 __all__ = ["CableStudy", "cable_study", "table1", "table2", "model_comparison", "configuration_curves",
-           "CableReproduction", "reproduce"]
+           "CableReproduction", "reproduce", "ProfileResult", "checked_profile"]
 
 
 @dataclasses.dataclass(frozen=True)
@@ -169,3 +170,52 @@ def reproduce(params: Params) -> CableReproduction:
         (f"C5{k} ({t:g} kN)", t * 1000.0, ct.table2_speed_mps) for k, t in enumerate(ct.table2_tensions_kN)]
     return CableReproduction(tables, cmp, configuration_curves(study, rows10), configuration_curves(study, rows11),
                              float(ct.table2_speed_mps))
+
+
+@dataclasses.dataclass(frozen=True)
+class ProfileResult:
+    """One cable's profile with the checks ``aircdpr cable profile`` reports: ``success`` is False
+    (``profile`` None, ``reason`` says why) when the tension along the cable would exceed the
+    breaking strength; ``warning`` (or None) says when the profile is slack or the closed form is
+    outside the range of Eq. 7 (``eq7_indicator`` eta > ``EQ7_LIMIT``)."""
+
+    model: str
+    profile: CableProfile | None
+    breaking_strength_N: float
+    eq7_indicator: float
+    warning: str | None
+    success: bool
+    reason: str
+
+    @property
+    def eq7_valid(self) -> bool:
+        return bool(self.eq7_indicator <= EQ7_LIMIT)
+
+
+def checked_profile(t_B, L0: float, points: int, env: CableEnv, strength_N: float, model: str = "closed") -> ProfileResult:
+    """The profile of one cable (:func:`aircdpr.cable.cable_profile`) after the strength check: the
+    maximum tension is estimated first (from t_B and the distributed load), so a cable that would
+    break is refused before the work; the exact model's tension is checked again afterwards."""
+    t = np.asarray(t_B, float)
+
+    def broken(tension: float) -> ProfileResult:
+        return ProfileResult(model, None, strength_N, float("nan"), None, False,
+                             f"the tension along the cable reaches {tension:.4g} N, above "
+                             f"cable.breaking_strength_N = {strength_N:.4g} N: the cable would break")
+    with np.errstate(all="ignore"):  # the estimate may overflow to inf: then it is refused
+        t_max = float(max_tension(t, t + distributed_load(t, env) * L0))
+    if not t_max <= strength_N:
+        return broken(t_max)
+    prof = cable_profile(t, L0, points, env, model=model)
+    if prof.over_strength:  # the exact model's tension differs slightly from the estimate
+        return broken(float(prof.max_tension_N))
+    eta = float(eq7_indicator(t, np.asarray(L0), env))
+    warning = None
+    if prof.slack or not np.isfinite(eta):
+        warning = ("the tension vanishes along the cable (slack): a cable cannot push, so this profile is "
+                   "not an equilibrium there, and Eq. 7 has no tangent")
+    elif model == "closed" and eta > EQ7_LIMIT:
+        warning = (f"closed form outside the range of Eq. 7 (aerodynamic load taken on the t_B direction): "
+                   f"eta = |k_w(t_A) - k_w(t_B)| L0 / |T|min = {eta:.3g} > {EQ7_LIMIT:g}; expect a difference "
+                   f"from --model exact of order min(eta/8, 1) L0 = {min(eta / 8, 1.0) * L0:.3g} m")
+    return ProfileResult(model, prof, strength_N, eta, warning, True, "")

@@ -294,7 +294,9 @@ def cable_profile_cmd(
     preset: _preset_opt(_BASE) = None, config: ConfigOpt = None, set_: SetOpt = None,
 ) -> None:
     """Print one cable's profile as JSON (positions [m] relative to the anchor A)."""
-    from .cable import SCALE_MAX, EQ7_LIMIT, cable_env, cable_profile, distributed_load, eq7_indicator, max_tension
+    from .cable import SCALE_MAX, cable_env
+    from .cable_study import checked_profile
+    from .output.cable import profile_record
     _positive(L0, "--L0")
     if L0 > SCALE_MAX:
         raise UserError(f"--L0: must be <= {SCALE_MAX:.0e} m, got {L0:g}")
@@ -308,35 +310,12 @@ def cable_profile_cmd(
         raise UserError(f"--tB: components must be <= {SCALE_MAX:.0e} N, got '{tB}'")
     w = None if wind is None else parse_vector(wind, "--wind")
     params = _params(preset, config, set_, _BASE)
-    env = cable_env(params, w)
-    strength = params.cable.breaking_strength_N
-    with np.errstate(all="ignore"):  # the estimate may overflow to inf: then it is refused
-        t_max = float(max_tension(t, t + distributed_load(t, env) * L0))
-
-    def too_strong(tension: float) -> UserError:
-        return UserError(f"--tB/--L0/--wind: the tension along the cable reaches {tension:.4g} N, above "
-                         f"cable.breaking_strength_N = {strength:.4g} N: the cable would break")
-    if not t_max <= strength:
-        raise too_strong(t_max)
-    prof = cable_profile(t, L0, points, env, model=model)
-    if prof.over_strength:  # the exact model's tension differs slightly from the estimate
-        raise too_strong(float(prof.max_tension_N))
-    eta = float(eq7_indicator(t, np.asarray(L0), env))
-    warning = None
-    if prof.slack or not np.isfinite(eta):
-        warning = ("the tension vanishes along the cable (slack): a cable cannot push, so this profile is "
-                   "not an equilibrium there, and Eq. 7 has no tangent")
-        typer.echo(f"aircdpr: warning: {warning}", err=True)
-    elif model == "closed" and eta > EQ7_LIMIT:
-        warning = (f"closed form outside the range of Eq. 7 (aerodynamic load taken on the t_B direction): "
-                   f"eta = |k_w(t_A) - k_w(t_B)| L0 / |T|min = {eta:.3g} > {EQ7_LIMIT:g}; expect a difference "
-                   f"from --model exact of order min(eta/8, 1) L0 = {min(eta / 8, 1.0) * L0:.3g} m")
-        typer.echo(f"aircdpr: warning: {warning}", err=True)
-    _emit({"model": model, "l_m": prof.l_m, "xyz_m": prof.xyz_m,
-           "tension_N": prof.tension_magnitude_N, "t_A_N": float(np.linalg.norm(prof.t_A_N)),
-           "max_tension_N": float(prof.max_tension_N), "breaking_strength_N": strength,
-           "slack": bool(prof.slack), "eq7_indicator": eta if np.isfinite(eta) else None,
-           "eq7_valid": bool(eta <= EQ7_LIMIT), "eq7_warning": warning})
+    res = checked_profile(t, L0, points, cable_env(params, w), params.cable.breaking_strength_N, model)
+    if not res.success:
+        raise UserError(f"--tB/--L0/--wind: {res.reason}")
+    if res.warning:
+        typer.echo(f"aircdpr: warning: {res.warning}", err=True)
+    _emit(profile_record(res))
 
 
 @cable_app.command("solve", short_help="End force t_B [N] that holds B, as JSON.")

@@ -28,7 +28,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import __version__
+from . import __version__, paper_values
 from .files import atomic_write
 from .params import Params
 from .progress import Progress
@@ -37,7 +37,8 @@ from .workspace import (evaluate_points, interception_centers, interception_metr
                         workspace_grid)
 
 __all__ = ["Design", "DesignDatabase", "design_database", "database_key", "Objective", "objective",
-           "objective_table", "check_weights", "default_cache_dir", "CacheWarning"]
+           "objective_table", "check_weights", "default_cache_dir", "CacheWarning", "table4_designs", "pb_fit",
+           "PB_SCAN_M"]
 
 MODEL_VERSION = "1"  # bump when the physics changes: invalidates every cached database
 
@@ -266,3 +267,45 @@ def objective_table(database: DesignDatabase, objective: Objective) -> np.ndarra
     with np.errstate(invalid="ignore"):
         out = objective(database.E_m, database.P_W, S)
     return np.where(database.valid, out, np.inf)
+
+
+# E at a Table 4 design "matches" the paper when it rounds to the paper's printed digits
+_E_DIGITS = 3
+PB_SCAN_M = np.round(np.arange(0.70, 0.90 + 1e-9, 0.005), 3)  # the |PB| scan of pb_fit [m]
+
+
+def table4_designs(params: Params, robot=None):
+    """E and P of both Table 4 designs under both power definitions (table4_designs.csv), a
+    DataFrame with ``all_converged`` per row (``robot``: the model of ``params`` if built)."""
+    import pandas as pd
+    robot = robot or robot_model(params)
+    designs = []
+    for label, pv in paper_values.TABLE4.items():
+        pts = interception_space(pv["center_m"], params)
+        for kin in ("exact", "b_with_p"):
+            r = evaluate_points(pts, pv["ctll_N"], params, kinematics=kin, robot=robot)
+            designs.append({"design": label, "power_kinematics": kin, "ctll_N": pv["ctll_N"],
+                            "cx_m": pv["center_m"][0], "cy_m": pv["center_m"][1], "cz_m": pv["center_m"][2],
+                            "E_m": float(r.error_m.mean()), "P_W": float(r.power_W.mean()),
+                            "all_converged": bool(r.valid.all())})
+    return pd.DataFrame(designs)
+
+
+def pb_fit(params: Params):
+    """E at both Table 4 designs for |PB| on a 5 mm scan (:data:`PB_SCAN_M`; the run's other
+    parameters): where |PB| reproduces the paper's E to its printed digits (pb_fit.csv). A design
+    with a failed point has E NaN and does not match."""
+    import pandas as pd
+    rows = []
+    for pb in PB_SCAN_M:
+        q = params.replace(**{"robot.pb_m": float(pb)})
+        row = {"pb_m": float(pb)}
+        ok = True
+        for label, pv in paper_values.TABLE4.items():
+            r = evaluate_points(interception_space(pv["center_m"], q), pv["ctll_N"], q)
+            e = float(r.error_m.mean()) if r.valid.all() else float("nan")
+            row[f"E_{label}_m"] = e
+            ok &= bool(np.isfinite(e) and round(e, _E_DIGITS) == round(pv["E_m"], _E_DIGITS))
+        row["matches_paper"] = ok
+        rows.append(row)
+    return pd.DataFrame(rows)

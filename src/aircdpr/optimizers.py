@@ -25,7 +25,7 @@ from .design import Design, DesignDatabase, Objective, objective_table
 from .params import Params
 from .progress import Progress
 
-__all__ = ["DesignResult", "Optimization", "METHODS", "minimize", "optimize", "exhaustive", "genetic",
+__all__ = ["Firmness", "firmness", "DesignResult", "Optimization", "METHODS", "minimize", "optimize", "exhaustive", "genetic",
            "nsga2", "sensitivity"]
 
 _NO_VALID = "no valid design: every interception space has a point where the statics fail"
@@ -367,3 +367,33 @@ def sensitivity(params: Params, ctll_levels=None, cache_dir=None, use_cache: boo
             row(f"{name} {'+' if sgn > 0 else '-'}{rel:.0%}", params, base_db,
                 dataclasses.replace(base_obj, weights=tuple(float(x) for x in w)))
     return rows
+
+
+@dataclass(frozen=True)
+class Firmness:
+    """How firm an exhaustive optimum is (:func:`firmness`)."""
+
+    gap_pct: float                 # how much worse rank 2 is [%]
+    second_ctll_N: float           # rank 2's design
+    second_center_m: tuple
+    moved: tuple                   # the sensitivity cases whose optimum differs from the baseline's
+    n_cases: int                   # sensitivity cases besides the baseline (0: not run)
+    spread_pct: float              # the ten best designs' objective spread [%]
+    firm: bool
+
+
+def firmness(ranking, sensitivity_rows: list[dict] | None, spread_pct: float) -> Firmness:
+    """How firm the optimum is, from its ranking (a table with rank, objective, ctll_N, cx_m, cy_m,
+    cz_m: ranking.csv) and :func:`sensitivity`'s rows: the gap to rank 2 [%] and which +-10 % cases
+    move it. Firm means no case moves it and rank 2 is more than 1 % worse."""
+    r = ranking.sort_values("rank")
+    best, second = r.iloc[0], r.iloc[1]
+    gap_pct = float(100 * (second.objective - best.objective) / best.objective)
+    moved = ()
+    if sensitivity_rows:
+        base = sensitivity_rows[0]
+        moved = tuple(c for c in sensitivity_rows[1:]
+                      if c["ctll_N"] != base["ctll_N"] or list(c["center_m"]) != list(base["center_m"]))
+    n_cases = len(sensitivity_rows) - 1 if sensitivity_rows else 0
+    return Firmness(gap_pct, float(second.ctll_N), (float(second.cx_m), float(second.cy_m), float(second.cz_m)),
+                    moved, n_cases, float(spread_pct), bool(n_cases) and not moved and gap_pct > 1.0)

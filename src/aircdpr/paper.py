@@ -8,72 +8,36 @@ three optimisers, the Table 4 designs and the |PB| scan) and hands each result t
 
 from __future__ import annotations
 
+import json
 import platform
 import time
 from dataclasses import dataclass, field
 from importlib import metadata
 from pathlib import Path
 
-import numpy as np
 import pandas as pd
 
-from . import __version__, paper_values
+from . import __version__
 from .cable_study import reproduce
+from .design import pb_fit, table4_designs
 from .files import write_csv, write_json
-from .optimizers import minimize, optimize, sensitivity
+from .optimizers import firmness, minimize, optimize, sensitivity
 from .output.cable import write_cable
 from .output.design import write_optimum
 from .output.html import render_html
 from .output.maps import write_maps
+from .paper_values import paper_differences
 from .params import Params, load_params
 from .progress import Progress, ProgressSteps
 from .reference import reference_sweep
 from .statics import robot_model
-from .workspace import WorkspaceMap, evaluate_points, interception_space, rod_load_curves, workspace_grid, workspace_map
+from .workspace import WorkspaceMap, rod_load_curves, workspace_grid, workspace_map
 
-__all__ = ["run_report", "ReportSteps", "reproduce_cable", "table4_designs", "pb_fit"]
-
-# E at a Table 4 design "matches" the paper when it rounds to the paper's printed digits
-_E_DIGITS = 3
-_PB_SCAN_M = np.round(np.arange(0.70, 0.90 + 1e-9, 0.005), 3)
-
+__all__ = ["run_report", "render_report", "ReportSteps", "reproduce_cable"]
 
 def reproduce_cable(params: Params, out: Path) -> dict[str, Path]:
     """The cable study (:func:`aircdpr.cable_study.reproduce`) and its files (Tables 1-2, Figures 10-11)."""
     return write_cable(reproduce(params), out)
-
-
-def pb_fit(params: Params) -> pd.DataFrame:
-    """E at both Table 4 designs for |PB| on a 5 mm scan (the run's other parameters): where |PB|
-    reproduces the paper's E to its printed digits (pb_fit.csv)."""
-    rows = []
-    for pb in _PB_SCAN_M:
-        q = params.replace(**{"robot.pb_m": float(pb)})
-        row = {"pb_m": float(pb)}
-        ok = True
-        for label, pv in paper_values.TABLE4.items():
-            r = evaluate_points(interception_space(pv["center_m"], q), pv["ctll_N"], q)
-            e = float(r.error_m.mean()) if r.valid.all() else float("nan")
-            row[f"E_{label}_m"] = e
-            ok &= bool(np.isfinite(e) and round(e, _E_DIGITS) == round(pv["E_m"], _E_DIGITS))
-        row["matches_paper"] = ok
-        rows.append(row)
-    return pd.DataFrame(rows)
-
-
-def table4_designs(params: Params, robot=None) -> pd.DataFrame:
-    """E and P of both Table 4 designs under both power definitions (table4_designs.csv)."""
-    robot = robot or robot_model(params)
-    designs = []
-    for label, pv in paper_values.TABLE4.items():
-        pts = interception_space(pv["center_m"], params)
-        for kin in ("exact", "b_with_p"):
-            r = evaluate_points(pts, pv["ctll_N"], params, kinematics=kin, robot=robot)
-            designs.append({"design": label, "power_kinematics": kin, "ctll_N": pv["ctll_N"],
-                            "cx_m": pv["center_m"][0], "cy_m": pv["center_m"][1], "cz_m": pv["center_m"][2],
-                            "E_m": float(r.error_m.mean()), "P_W": float(r.power_W.mean()),
-                            "all_converged": bool(r.valid.all())})
-    return pd.DataFrame(designs)
 
 
 @dataclass
@@ -160,9 +124,21 @@ def run_report(params: Params, out: Path, steps: ReportSteps | None = None, prog
             else "preset 'paper-cable-test' (the Section 4.1 cable; the design's parameters have no [cable_test])"}
     write_json(out / "run.json", meta)
     bar = progress("HTML", 1)
-    path = render_html(out, p)
+    path = render_report(out, p)
     bar(1)
     return path
+
+
+def render_report(out: Path, params: Params) -> Path:
+    """``out/report.html`` from the files of a run in ``out``, with the two comparisons the page
+    states computed here: how ``params`` differ from the paper's, and how firm the optimum is. The
+    firmness is computed from exhaustive/ranking.csv and optimum.json as written, the files the
+    page cites for it (a reader recomputes the same gap from them)."""
+    out = Path(out)
+    ex = json.loads((out / "exhaustive" / "optimum.json").read_text())
+    firm = firmness(pd.read_csv(out / "exhaustive" / "ranking.csv"), ex.get("sensitivity"),
+                    ex["info"]["top10_spread_pct"])
+    return render_html(out, params, paper_differences(params), firm)
 
 
 def _versions() -> dict:

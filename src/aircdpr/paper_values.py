@@ -1,4 +1,6 @@
-"""The paper's published numbers, for comparison tables and reports (never used in a computation).
+"""The paper's published numbers, for comparison tables and reports (never used in a computation),
+the readings of the paper (:data:`INTERPRETATIONS`), and which parameters of a run differ from the
+paper's (:func:`paper_differences`).
 
 Source: seed-paper.txt (Tables 1, 2, 4; Sections 4.2 and 5).
 """
@@ -66,3 +68,29 @@ INTERPRETATIONS = (
      "text": "F_w and M_w are fits at 80 m/s and 0.9096 kg/m^3; other flows scale them by the dynamic "
              "pressure rho v^2 (unchanged coefficients)."},
 )
+
+
+def flat_items(tree: dict, prefix: str = ""):
+    """(dotted key, value) of every leaf of a nested dict: {"robot": {"pb_m": 0.8}} -> ("robot.pb_m", 0.8)."""
+    for k, v in tree.items():
+        key = f"{prefix}{k}"
+        if isinstance(v, dict):
+            yield from flat_items(v, key + ".")
+        else:
+            yield key, v
+
+
+def paper_differences(params) -> list[tuple[str, object, object]]:
+    """(key, this run's value, the `paper` preset's value) for every model parameter of ``params``
+    (a :class:`aircdpr.params.Params`) that differs from the paper's. The name and the CTLL levels
+    are left out: they do not change the model. A run's [cable_test] is compared with the
+    `paper-cable-test` preset (the report's default)."""
+    from .params import load_params
+    ours = params.model_dump(mode="json")
+    ref = load_params("paper").model_dump(mode="json")
+    ref["cable_test"] = load_params("paper-cable-test").model_dump(mode="json")["cable_test"]
+    if ours.get("cable_test") is None:
+        ours["cable_test"] = ref["cable_test"]  # the report then uses the preset's cable
+    a, b = dict(flat_items(ours)), dict(flat_items(ref))
+    skip = {"name", "analysis.ctll_levels_N"}
+    return [(k, a.get(k), b.get(k)) for k in sorted(set(a) | set(b)) if k not in skip and a.get(k) != b.get(k)]

@@ -12,7 +12,7 @@ from matplotlib.colors import LogNorm
 from ..files import write_csv
 from .figures import finish, new_figure, styled, subplots
 
-__all__ = ["figure_cable_configurations", "figure_model_comparison", "write_cable"]
+__all__ = ["figure_cable_configurations", "figure_model_comparison", "write_cable", "profile_record"]
 
 
 
@@ -91,3 +91,14 @@ def write_cable(rep, out: Path) -> dict[str, Path]:
     files.update(figure10=out / "figure10.png", figure11=out / "figure11.png",
                  figure_model_comparison=out / "figure_model_comparison.png")
     return files
+
+
+def profile_record(res) -> dict:
+    """The JSON of ``aircdpr cable profile`` for a successful
+    :class:`aircdpr.cable_study.ProfileResult`: positions [m] from the anchor, tensions, checks."""
+    prof, eta = res.profile, res.eq7_indicator
+    return {"model": res.model, "l_m": prof.l_m, "xyz_m": prof.xyz_m,
+            "tension_N": prof.tension_magnitude_N, "t_A_N": float(np.linalg.norm(prof.t_A_N)),
+            "max_tension_N": float(prof.max_tension_N), "breaking_strength_N": res.breaking_strength_N,
+            "slack": bool(prof.slack), "eq7_indicator": eta if np.isfinite(eta) else None,
+            "eq7_valid": res.eq7_valid, "eq7_warning": res.warning}

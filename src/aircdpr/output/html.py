@@ -1,6 +1,8 @@
 """The report page: ``report.html`` rendered from the files of a run (every number in an "ours"
 cell carries a ``data-source`` attribute naming the file and the entry it was read from), and the
-two comparisons the page states: which parameters differ from the paper's, how firm the optimum is.
+two comparisons the page states, handed over computed: which parameters differ from the paper's
+(:func:`aircdpr.paper_values.paper_differences`), how firm the optimum is
+(:func:`aircdpr.optimizers.firmness`). One function per section of the page.
 """
 
 from __future__ import annotations
@@ -15,44 +17,13 @@ import pandas as pd
 
 from .. import paper_values
 from ..files import write_text
-from ..params import Params, load_params
+from ..paper_values import flat_items
+from ..params import Params
 from .figures import FIGURE_DPI
 
-__all__ = ["render_html", "paper_differences", "firmness"]
+__all__ = ["render_html"]
 
 _E_SECTIONS = {"cable", "air", "gravity_mps2", "robot", "rod_fit", "workspace", "analysis"}  # what E depends on
-
-
-def paper_differences(params: Params) -> list[tuple[str, object, object]]:
-    """(key, this run's value, the `paper` preset's value) for every model parameter that differs
-    from the paper's. The name and the CTLL levels are left out: they do not change the model.
-    A run's [cable_test] is compared with the `paper-cable-test` preset (the report's default)."""
-    ours = params.model_dump(mode="json")
-    ref = load_params("paper").model_dump(mode="json")
-    ref["cable_test"] = load_params("paper-cable-test").model_dump(mode="json")["cable_test"]
-    if ours.get("cable_test") is None:
-        ours["cable_test"] = ref["cable_test"]  # the report then uses the preset's cable
-    a, b = dict(_flatten(ours)), dict(_flatten(ref))
-    skip = {"name", "analysis.ctll_levels_N"}
-    return [(k, a.get(k), b.get(k)) for k in sorted(set(a) | set(b)) if k not in skip and a.get(k) != b.get(k)]
-
-
-def firmness(ranking: pd.DataFrame, sensitivity: list[dict] | None, spread_pct: float) -> dict:
-    """How firm the optimum is, from the run's own ranking and sensitivity: the gap to rank 2 [%] and
-    which +-10 % cases move it. Firm means no case moves it and rank 2 is more than 1 % worse."""
-    r = ranking.sort_values("rank")
-    best, second = r.iloc[0], r.iloc[1]
-    gap_pct = float(100 * (second.objective - best.objective) / best.objective)
-    moved = []
-    if sensitivity:
-        base = sensitivity[0]
-        for c in sensitivity[1:]:
-            if c["ctll_N"] != base["ctll_N"] or list(c["center_m"]) != list(base["center_m"]):
-                moved.append(c)
-    n_cases = len(sensitivity) - 1 if sensitivity else 0
-    return {"gap_pct": gap_pct, "second": second, "moved": moved, "n_cases": n_cases,
-            "spread_pct": spread_pct, "firm": bool(n_cases) and not moved and gap_pct > 1.0}
-
 
 
 _CSS = (
@@ -134,121 +105,143 @@ def _cable_table(title, paper, ours, exact, stem, xcol, xlabel, col, dev_label, 
     return "".join(h) + "</table>"
 
 
-def _flatten(tree, prefix=""):
-    for k, v in tree.items():
-        key = f"{prefix}{k}"
-        if isinstance(v, dict):
-            yield from _flatten(v, key + ".")
-        else:
-            yield key, v
-
-
 def _design_txt(ctll, center) -> str:
     return f"CTLL {ctll:g} N at ({', '.join(f'{c:g}' for c in center)})"
 
 
-def _firmness_html(fm: dict) -> str:
-    s = fm["second"]
-    parts = [f"the second-best design ({_design_txt(float(s.ctll_N), (s.cx_m, s.cy_m, s.cz_m))}) is "
-             f"{fm['gap_pct']:.3f} % worse (exhaustive/ranking.csv), the ten best lie within "
-             f"{fm['spread_pct']:.3f} %"]
-    if fm["n_cases"]:
-        moved = "; ".join(f"{html.escape(c['case'])}: {_design_txt(c['ctll_N'], c['center_m'])}" for c in fm["moved"])
-        parts.append(f"{len(fm['moved'])} of the {fm['n_cases']} +-10 % changes of |PB| and the weights move it"
+def _firmness_html(fm) -> str:
+    """The verdict on the optimum (an :class:`aircdpr.optimizers.Firmness`)."""
+    parts = [f"the second-best design ({_design_txt(fm.second_ctll_N, fm.second_center_m)}) is "
+             f"{fm.gap_pct:.3f} % worse (exhaustive/ranking.csv), the ten best lie within "
+             f"{fm.spread_pct:.3f} %"]
+    if fm.n_cases:
+        moved = "; ".join(f"{html.escape(c['case'])}: {_design_txt(c['ctll_N'], c['center_m'])}" for c in fm.moved)
+        parts.append(f"{len(fm.moved)} of the {fm.n_cases} +-10 % changes of |PB| and the weights move it"
                      + (f" ({moved})" if moved else ""))
     else:
         parts.append("the sensitivity was not run (--no-sensitivity)")
-    verdict = ("The optimum is firm" if fm["firm"] else "<b>The optimum is not firm</b>" if fm["n_cases"] or
-               fm["gap_pct"] <= 1.0 else "Whether the optimum is firm is not known")
+    verdict = ("The optimum is firm" if fm.firm else "<b>The optimum is not firm</b>" if fm.n_cases or
+               fm.gap_pct <= 1.0 else "Whether the optimum is firm is not known")
     return (f"<p class='note'>{verdict}: " + "; ".join(parts) + ". (Rule: firm when no +-10 % case moves "
             "it and rank 2 is more than 1 % worse.)</p>")
 
 
-def render_html(out: Path, params: Params) -> Path:
-    """Render ``report.html`` from the files of a run in ``out``."""
+def render_html(out: Path, params: Params, differences, firmness) -> Path:
+    """Render ``report.html`` from the files of a run in ``out``. ``differences``:
+    :func:`aircdpr.paper_values.paper_differences` of ``params``; ``firmness``: the
+    :class:`aircdpr.optimizers.Firmness` of the run's exhaustive optimum."""
     out = Path(out)
-    meta = json.loads((out / "run.json").read_text())
-    t1 = pd.read_csv(out / "table1.csv").set_index("configuration")
-    t1x = pd.read_csv(out / "table1_exact.csv").set_index("configuration")
-    t2 = pd.read_csv(out / "table2.csv").set_index("configuration")
-    t2x = pd.read_csv(out / "table2_exact.csv").set_index("configuration")
-    opt = {m: json.loads((out / m / "optimum.json").read_text()) for m in ("exhaustive", "ga", "nsga2")}
-    designs = pd.read_csv(out / "table4_designs.csv")
-    refs = pd.read_csv(out / "reference_points.csv")
-    pbfit = pd.read_csv(out / "pb_fit.csv")
-    ranking = pd.read_csv(out / "exhaustive" / "ranking.csv")
-    diffs = paper_differences(params)
-    changed = {k for k, _, _ in diffs}
-    is_paper = not diffs
-    h = []
-    h.append("<!DOCTYPE html><html lang='en'><head><meta charset='utf-8'>"
-             f"<title>aircdpr report</title><style>{_CSS}</style></head><body>")
-    if is_paper:
-        h.append("<h1>aircdpr: UAV aerial recovery CDPR, the paper reproduced</h1>")
+    run = _Run(out, params, differences)
+    h = ["<!DOCTYPE html><html lang='en'><head><meta charset='utf-8'>"
+         f"<title>aircdpr report</title><style>{_CSS}</style></head><body>",
+         *_title_section(run), *_cable_section(run), *_maps_section(run),
+         *_optimisation_section(run, firmness), *_interpretations_section(run), *_parameters_section(run)]
+    path = out / "report.html"
+    write_text(path, "\n".join(h))
+    return path
+
+
+class _Run:
+    """What the sections read: the run's files and how its parameters differ from the paper's."""
+
+    def __init__(self, out: Path, params: Params, differences):
+        self.out, self.params, self.diffs = out, params, differences
+        self.meta = json.loads((out / "run.json").read_text())
+        self.opt = {m: json.loads((out / m / "optimum.json").read_text()) for m in ("exhaustive", "ga", "nsga2")}
+        self.designs = pd.read_csv(out / "table4_designs.csv")
+        self.changed = {k for k, _, _ in differences}
+        # E at Table 4's designs is what |PB| = 0.8 m was fitted to, with the paper's other model parameters
+        self.e_is_fit = not any(k.split(".")[0] in _E_SECTIONS for k in self.changed)
+        pbfit = pd.read_csv(out / "pb_fit.csv")
+        match = pbfit[pbfit.matches_paper.astype(bool)]
+        self.fit_txt = (f"|PB| from {match.pb_m.min():g} to {match.pb_m.max():g} m (5 mm scan, pb_fit.csv) gives E "
+                        f"that rounds to the paper's {paper_values.TABLE4['initial']['E_m']:g} m and "
+                        f"{paper_values.TABLE4['optimal']['E_m']:g} m at both designs" if len(match)
+                        else "no |PB| from 0.7 to 0.9 m reproduces the paper's E at both designs with this run's "
+                             "other parameters (pb_fit.csv)")
+
+
+def _title_section(run: _Run) -> list[str]:
+    """The title (the paper reproduced, or how this design differs from it) and how the run was made."""
+    meta, diffs = run.meta, run.diffs
+    if not diffs:
+        h = "<h1>aircdpr: UAV aerial recovery CDPR, the paper reproduced</h1>"
     else:
-        h.append(f"<h1>aircdpr: UAV aerial recovery CDPR, design <code>{html.escape(params.name)}</code> "
-                 "compared with the paper</h1>"
-                 f"<p class='note'>This design differs from the paper's (the <code>paper</code> preset) in "
-                 f"{len(diffs)} parameter{'s' if len(diffs) > 1 else ''}: "
-                 + ", ".join(f"<code>{html.escape(k)}</code> = {html.escape(str(v))} (paper {html.escape(str(r))})"
-                             for k, v, r in diffs)
-                 + ". The paper's numbers are printed beside ours for reference: deviations measure the "
-                 "change of design, not a reproduction.</p>")
-    h.append(f"<p>Parameters: {html.escape(meta['source'])} (name <code>{html.escape(meta['preset_name'])}</code>). "
-             f"Generated {html.escape(meta['generated'])} in {meta['timings_s']['total']:.1f} s; "
-             f"aircdpr {html.escape(meta['aircdpr'])}; seeds: GA {meta['seeds']['ga']}, NSGA-II "
-             f"{meta['seeds']['nsga2']}; CTLL levels {', '.join(f'{c:g}' for c in meta['ctll_levels_N'])} N; "
-             f"failed grid points: {meta['failed_points']}. <span class='ours'>Green cells</span> are ours, "
-             "computed in this run and read back from the files beside this page; "
-             "<span class='fit'>orange cells</span> are ours too but are what a fitted parameter was "
-             "chosen to reproduce (a fit, not a validation).</p>")
+        h = (f"<h1>aircdpr: UAV aerial recovery CDPR, design <code>{html.escape(run.params.name)}</code> "
+             "compared with the paper</h1>"
+             f"<p class='note'>This design differs from the paper's (the <code>paper</code> preset) in "
+             f"{len(diffs)} parameter{'s' if len(diffs) > 1 else ''}: "
+             + ", ".join(f"<code>{html.escape(k)}</code> = {html.escape(str(v))} (paper {html.escape(str(r))})"
+                         for k, v, r in diffs)
+             + ". The paper's numbers are printed beside ours for reference: deviations measure the "
+               "change of design, not a reproduction.</p>")
+    return [h, (
+        f"<p>Parameters: {html.escape(meta['source'])} (name <code>{html.escape(meta['preset_name'])}</code>). "
+        f"Generated {html.escape(meta['generated'])} in {meta['timings_s']['total']:.1f} s; "
+        f"aircdpr {html.escape(meta['aircdpr'])}; seeds: GA {meta['seeds']['ga']}, NSGA-II "
+        f"{meta['seeds']['nsga2']}; CTLL levels {', '.join(f'{c:g}' for c in meta['ctll_levels_N'])} N; "
+        f"failed grid points: {meta['failed_points']}. <span class='ours'>Green cells</span> are ours, "
+        "computed in this run and read back from the files beside this page; "
+        "<span class='fit'>orange cells</span> are ours too but are what a fitted parameter was "
+        "chosen to reproduce (a fit, not a validation).</p>")]
 
-    # Table 1
-    h.append("<h2>Cable model (Section 4.1)</h2>"
-             f"<p>Parameters of the cable study: {html.escape(meta['cable_study_parameters'])}.</p>")
-    h.append(_cable_table("Table 1: relative scale d<sup>1j</sup>/d<sup>01</sup> (%)", paper_values.TABLE1_PCT,
-                          t1, t1x, "table1", "v_mps", "v (m/s)", "p{i}", "dev (pp)", "+.2f"))
-    h.append(_cable_table("Table 2: distance of p1..p6 from C0 (m)", paper_values.TABLE2_M,
-                          t2, t2x, "table2", "tension_kN", "|t_B| (kN)", "p{i}_m", "dev (m)", "+.3f"))
-    h.append(_img(out, "figure10.png", "Figure 10: cable configurations for different airflow velocities"))
-    h.append(_img(out, "figure11.png", "Figure 11: cable configurations under different tensions"))
-    h.append(_img(out, "figure_model_comparison.png",
-                  "Where Eq. (7) holds: closed form vs exact (no small-bending approximation)"))
 
-    # statics
-    match = pbfit[pbfit.matches_paper.astype(bool)]
-    pb_now = params.robot.pb_m
-    # E at Table 4's designs is what |PB| = 0.8 m was fitted to, with the paper's other model parameters
-    e_is_fit = not any(k.split(".")[0] in _E_SECTIONS for k in changed)
-    e_cls = "fit" if e_is_fit else "ours"
-    fit_txt = (f"|PB| from {match.pb_m.min():g} to {match.pb_m.max():g} m (5 mm scan, pb_fit.csv) gives E that "
-               f"rounds to the paper's {paper_values.TABLE4['initial']['E_m']:g} m and "
-               f"{paper_values.TABLE4['optimal']['E_m']:g} m at both designs" if len(match)
-               else "no |PB| from 0.7 to 0.9 m reproduces the paper's E at both designs with this run's other "
-                    "parameters (pb_fit.csv)")
-    h.append("<h2>Error and power (Section 4.2)</h2><h3>E and P at the two designs of Table 4</h3>"
-             + (f"<p class='note'>The E column is a <b>fit</b>: |PB| is not in the paper and was chosen to "
-                f"reproduce these two errors ({fit_txt}; this run uses |PB| = {pb_now:g} m). P is not fitted: it "
-                "checks the power model.</p>" if e_is_fit else
-                "<p class='note'>This run's model parameters differ from the paper preset's (listed at the top), "
-                f"so E here is a result of this design, not the quantity |PB| was fitted to ({fit_txt}; this run "
-                f"uses |PB| = {pb_now:g} m).</p>")
-             + "<table><tr><th>design</th><th>power kinematics</th><th>E paper (m)</th>"
-             + f"<th>E ours{' (fit)' if e_is_fit else ''}</th><th>dev E</th>"
-             "<th>P paper (W)</th><th>P ours</th><th>dev P</th></tr>")
-    for i, row in designs.iterrows():
+def _cable_section(run: _Run) -> list[str]:
+    """Section 4.1: Tables 1 and 2 (both cable models) and Figures 10, 11."""
+    out = run.out
+    t1, t1x, t2, t2x = (pd.read_csv(out / f"{n}.csv").set_index("configuration")
+                        for n in ("table1", "table1_exact", "table2", "table2_exact"))
+    return [
+        "<h2>Cable model (Section 4.1)</h2>"
+        f"<p>Parameters of the cable study: {html.escape(run.meta['cable_study_parameters'])}.</p>",
+        _cable_table("Table 1: relative scale d<sup>1j</sup>/d<sup>01</sup> (%)", paper_values.TABLE1_PCT,
+                     t1, t1x, "table1", "v_mps", "v (m/s)", "p{i}", "dev (pp)", "+.2f"),
+        _cable_table("Table 2: distance of p1..p6 from C0 (m)", paper_values.TABLE2_M,
+                     t2, t2x, "table2", "tension_kN", "|t_B| (kN)", "p{i}_m", "dev (m)", "+.3f"),
+        _img(out, "figure10.png", "Figure 10: cable configurations for different airflow velocities"),
+        _img(out, "figure11.png", "Figure 11: cable configurations under different tensions"),
+        _img(out, "figure_model_comparison.png", "Where Eq. (7) holds: closed form vs exact (no small-bending approximation)"),
+    ]
+
+
+def _maps_section(run: _Run) -> list[str]:
+    """Section 4.2: E and P at Table 4's designs, the plateau CTLL of Figure 13, Figures 12-15."""
+    pb_now, e_cls = run.params.robot.pb_m, "fit" if run.e_is_fit else "ours"
+    h = ["<h2>Error and power (Section 4.2)</h2><h3>E and P at the two designs of Table 4</h3>"
+         + (f"<p class='note'>The E column is a <b>fit</b>: |PB| is not in the paper and was chosen to "
+            f"reproduce these two errors ({run.fit_txt}; this run uses |PB| = {pb_now:g} m). P is not fitted: it "
+            "checks the power model.</p>" if run.e_is_fit else
+            "<p class='note'>This run's model parameters differ from the paper preset's (listed at the top), "
+            f"so E here is a result of this design, not the quantity |PB| was fitted to ({run.fit_txt}; this run "
+            f"uses |PB| = {pb_now:g} m).</p>")
+         + "<table><tr><th>design</th><th>power kinematics</th><th>E paper (m)</th>"
+         + f"<th>E ours{' (fit)' if run.e_is_fit else ''}</th><th>dev E</th>"
+         "<th>P paper (W)</th><th>P ours</th><th>dev P</th></tr>"]
+    for i, row in run.designs.iterrows():
         pv = paper_values.TABLE4[row.design]
         h.append(f"<tr><td class='txt'>{row.design} ({row.ctll_N:g} N, ({row.cx_m:g}, {row.cy_m:g}, {row.cz_m:g}))</td>"
                  f"<td class='txt'>{row.power_kinematics}</td><td>{pv['E_m']:g}</td>"
                  + _ours(float(row.E_m), f"table4_designs.csv#{i}/E_m", cls=e_cls) + _dev_pct(float(row.E_m), pv["E_m"])
                  + f"<td>{pv['P_W']:g}</td>" + _ours(float(row.P_W), f"table4_designs.csv#{i}/P_W")
                  + _dev_pct(float(row.P_W), pv["P_W"]) + "</tr>")
+    h += _plateau_table(pd.read_csv(run.out / "reference_points.csv"))
+    for f, cap in (("figure12.png", "Figure 12: position error distribution under different CTLL"),
+                   ("figure13.png", "Figure 13: errors and cable tensions vs CTLL at C1, C2, C3"),
+                   ("figure14.png", "Figure 14: moments on the telescopic rod"),
+                   ("figure15.png", "Figure 15: power consumption distribution under different CTLL")):
+        h.append(_img(run.out, f, cap))
+    return h
+
+
+def _plateau_table(refs: pd.DataFrame) -> list[str]:
+    """The plateau CTLL per reference point (reference_points.csv) beside the paper's (closing the
+    table before it first)."""
     rule = html.escape(str(refs.plateau_rule.iloc[0])) if "plateau_rule" in refs else ""
-    h.append("</table><h3>CTLL at which the error levels off (Figure 13)</h3>"
-             f"<p>Rule (the paper states none): {rule}. The result moves with the band (3 %, 7 % columns) "
-             "and with the level spacing and the highest level.</p><table><tr><th>point</th>"
-             "<th>paper (N)</th><th>ours (N)</th><th>dev (N)</th><th>3 % band (N)</th><th>7 % band (N)</th>"
-             "<th>levelled off within the range</th></tr>")
+    h = ["</table><h3>CTLL at which the error levels off (Figure 13)</h3>"
+         f"<p>Rule (the paper states none): {rule}. The result moves with the band (3 %, 7 % columns) "
+         "and with the level spacing and the highest level.</p><table><tr><th>point</th>"
+         "<th>paper (N)</th><th>ours (N)</th><th>dev (N)</th><th>3 % band (N)</th><th>7 % band (N)</th>"
+         "<th>levelled off within the range</th></tr>"]
     for name, pv in paper_values.ERROR_PLATEAU_CTLL_N.items():
         sub = refs[refs.point == name]
         if sub.empty:  # a configuration with other reference points
@@ -262,54 +255,53 @@ def render_html(out: Path, params: Params) -> Path:
                  + _ours(float(sub.plateau_ctll_N.iloc[0]), f"reference_points.csv#{idx}/plateau_ctll_N")
                  + _dev_abs(float(sub.plateau_ctll_N.iloc[0]), pv, "+.0f") + extra
                  + f"<td class='txt'>{level}</td></tr>")
-    h.append("</table>")
-    for f, cap in (("figure12.png", "Figure 12: position error distribution under different CTLL"),
-                   ("figure13.png", "Figure 13: errors and cable tensions vs CTLL at C1, C2, C3"),
-                   ("figure14.png", "Figure 14: moments on the telescopic rod"),
-                   ("figure15.png", "Figure 15: power consumption distribution under different CTLL")):
-        h.append(_img(out, f, cap))
+    return h + ["</table>"]
 
-    # optimisation
-    ex = opt["exhaustive"]
-    h.append("<h2>Design optimisation (Section 5)</h2><h3>Table 4 and the objective</h3>"
-             f"<p>Power kinematics used for the optimisation: <code>{html.escape(params.analysis.power_kinematics)}</code>"
-             " (the paper's is <code>b_with_p</code>; see Interpretations).</p>"
-             "<table><tr><th>quantity</th><th>paper</th><th>ours (exhaustive)</th><th>dev</th><th>dev (%)</th></tr>")
-    T4 = paper_values.TABLE4
-    rows = [("E* (m), initial design (fit)", T4["initial"]["E_m"], ex["initial"]["E_m"], "exhaustive/optimum.json#initial.E_m", "+.4f"),
-            ("P* (W), initial design", T4["initial"]["P_W"], ex["initial"]["P_W"], "exhaustive/optimum.json#initial.P_W", "+.1f"),
-            ("optimal CTLL (N)", T4["optimal"]["ctll_N"], ex["ctll_N"], "exhaustive/optimum.json#ctll_N", "+.0f"),
-            ("optimal c_x (m)", T4["optimal"]["center_m"][0], ex["center_m"][0], "exhaustive/optimum.json#center_m.0", "+.1f"),
-            ("optimal c_y (m)", T4["optimal"]["center_m"][1], ex["center_m"][1], "exhaustive/optimum.json#center_m.1", "+.1f"),
-            ("optimal c_z (m)", T4["optimal"]["center_m"][2], ex["center_m"][2], "exhaustive/optimum.json#center_m.2", "+.1f"),
-            ("objective OBJ", T4["optimal"]["objective"], ex["objective"], "exhaustive/optimum.json#objective", "+.4f"),
-            ("E at the optimum (m)", T4["optimal"]["E_m"], ex["E_m"], "exhaustive/optimum.json#E_m", "+.4f"),
-            ("P at the optimum (W)", T4["optimal"]["P_W"], ex["P_W"], "exhaustive/optimum.json#P_W", "+.1f"),
-            ("E reduction (%)", paper_values.IMPROVEMENT["E_pct"], ex["improvement_pct"]["E"], "exhaustive/optimum.json#improvement_pct.E", "+.1f"),
-            ("P reduction (%)", paper_values.IMPROVEMENT["P_pct"], ex["improvement_pct"]["P"], "exhaustive/optimum.json#improvement_pct.P", "+.1f"),
-            ("safety gain (m)", paper_values.IMPROVEMENT["safety_gain_m"], ex["safety_gain_m"], "exhaustive/optimum.json#safety_gain_m", "+.1f")]
-    for label, pv, ov, src, fmt in rows:
-        cls = "fit" if "(fit)" in label and e_is_fit else "ours"
-        label = label if e_is_fit else label.replace(" (fit)", "")
-        h.append(f"<tr><td class='txt'>{label}</td><td>{pv:g}</td>{_ours(ov, src, cls=cls)}"
+
+def _optimisation_section(run: _Run, firmness) -> list[str]:
+    """Section 5: Table 4 and the objective, the firmness verdict, the GA, NSGA-II and the sensitivity."""
+    ex, T4 = run.opt["exhaustive"], paper_values.TABLE4
+    h = ["<h2>Design optimisation (Section 5)</h2><h3>Table 4 and the objective</h3>"
+         f"<p>Power kinematics used for the optimisation: <code>{html.escape(run.params.analysis.power_kinematics)}</code>"
+         " (the paper's is <code>b_with_p</code>; see Interpretations).</p>"
+         "<table><tr><th>quantity</th><th>paper</th><th>ours (exhaustive)</th><th>dev</th><th>dev (%)</th></tr>"]
+    src = "exhaustive/optimum.json#"
+    imp = paper_values.IMPROVEMENT
+    rows = [("E* (m), initial design (fit)", T4["initial"]["E_m"], ex["initial"]["E_m"], "initial.E_m", "+.4f"),
+            ("P* (W), initial design", T4["initial"]["P_W"], ex["initial"]["P_W"], "initial.P_W", "+.1f"),
+            ("optimal CTLL (N)", T4["optimal"]["ctll_N"], ex["ctll_N"], "ctll_N", "+.0f"),
+            *((f"optimal c_{a} (m)", T4["optimal"]["center_m"][j], ex["center_m"][j], f"center_m.{j}", "+.1f")
+              for j, a in enumerate("xyz")),
+            ("objective OBJ", T4["optimal"]["objective"], ex["objective"], "objective", "+.4f"),
+            ("E at the optimum (m)", T4["optimal"]["E_m"], ex["E_m"], "E_m", "+.4f"),
+            ("P at the optimum (W)", T4["optimal"]["P_W"], ex["P_W"], "P_W", "+.1f"),
+            ("E reduction (%)", imp["E_pct"], ex["improvement_pct"]["E"], "improvement_pct.E", "+.1f"),
+            ("P reduction (%)", imp["P_pct"], ex["improvement_pct"]["P"], "improvement_pct.P", "+.1f"),
+            ("safety gain (m)", imp["safety_gain_m"], ex["safety_gain_m"], "safety_gain_m", "+.1f")]
+    for label, pv, ov, key, fmt in rows:
+        cls = "fit" if "(fit)" in label and run.e_is_fit else "ours"
+        label = label if run.e_is_fit else label.replace(" (fit)", "")
+        h.append(f"<tr><td class='txt'>{label}</td><td>{pv:g}</td>{_ours(ov, src + key, cls=cls)}"
                  f"{_dev_abs(ov, pv, fmt)}{_dev_pct(ov, pv)}</tr>")
-    h.append("</table>")
-    sens = ex.get("sensitivity")
-    h.append(_firmness_html(firmness(ranking, sens, ex["info"]["top10_spread_pct"])))
-    ga = opt["ga"]
+    return h + ["</table>", _firmness_html(firmness), *_methods_html(run)]
+
+
+def _methods_html(run: _Run) -> list[str]:
+    """The GA (Figure 16), NSGA-II with TOPSIS, and how the optimum moves (+-10 %)."""
+    out, ga, nz, T4 = run.out, run.opt["ga"], run.opt["nsga2"], paper_values.TABLE4
     gen = ga["info"].get("reached_exhaustive_optimum_at_generation")
-    h.append("<h3>Genetic algorithm (Figure 16)</h3><table><tr><th>quantity</th><th>paper</th><th>ours</th></tr>"
-             f"<tr><td class='txt'>final fitness</td><td>{T4['optimal']['objective']:g}</td>{_ours(ga['objective'], 'ga/optimum.json#objective')}</tr>"
-             f"<tr><td class='txt'>generation reaching the optimum</td><td>{paper_values.GA_CONVERGENCE_GENERATIONS}</td>"
-             + (_ours(float(gen), 'ga/optimum.json#info.reached_exhaustive_optimum_at_generation') if gen is not None
-                else "<td class='ours'>not reached</td>") + "</tr></table>")
-    h.append(_img(out / "ga", "figure16.png", "Figure 16: convergence of the GA", prefix="ga/"))
-    nz = opt["nsga2"]
-    h.append("<h3>Pareto front and TOPSIS (beyond the paper)</h3>"
-             f"<p>NSGA-II front: {nz['info']['front_size']} designs (exact front of the discrete space: "
-             f"{nz['info']['exact_front_size']}). TOPSIS with weights {nz['weights']} picks CTLL "
-             f"{_fmt(nz['ctll_N'])} N at ({', '.join(_fmt(c) for c in nz['center_m'])}), OBJ {_fmt(nz['objective'])}.</p>")
-    h.append(_img(out / "nsga2", "pareto.png", "Pareto front of (E, P, -S)", prefix="nsga2/"))
+    h = ["<h3>Genetic algorithm (Figure 16)</h3><table><tr><th>quantity</th><th>paper</th><th>ours</th></tr>"
+         f"<tr><td class='txt'>final fitness</td><td>{T4['optimal']['objective']:g}</td>{_ours(ga['objective'], 'ga/optimum.json#objective')}</tr>"
+         f"<tr><td class='txt'>generation reaching the optimum</td><td>{paper_values.GA_CONVERGENCE_GENERATIONS}</td>"
+         + (_ours(float(gen), 'ga/optimum.json#info.reached_exhaustive_optimum_at_generation') if gen is not None
+            else "<td class='ours'>not reached</td>") + "</tr></table>",
+         _img(out / "ga", "figure16.png", "Figure 16: convergence of the GA", prefix="ga/"),
+         "<h3>Pareto front and TOPSIS (beyond the paper)</h3>"
+         f"<p>NSGA-II front: {nz['info']['front_size']} designs (exact front of the discrete space: "
+         f"{nz['info']['exact_front_size']}). TOPSIS with weights {nz['weights']} picks CTLL "
+         f"{_fmt(nz['ctll_N'])} N at ({', '.join(_fmt(c) for c in nz['center_m'])}), OBJ {_fmt(nz['objective'])}.</p>",
+         _img(out / "nsga2", "pareto.png", "Pareto front of (E, P, -S)", prefix="nsga2/")]
+    sens = run.opt["exhaustive"].get("sensitivity")
     if sens:
         h.append("<h3>How the optimum moves (+-10 %)</h3><table><tr><th>case</th><th>CTLL (N)</th><th>centre (m)</th>"
                  "<th>OBJ</th><th>top-10 spread (%)</th></tr>")
@@ -318,34 +310,44 @@ def render_html(out: Path, params: Params) -> Path:
                      f"<td>({', '.join(_fmt(c) for c in r['center_m'])})</td>{_ours(r['objective'], f'exhaustive/optimum.json#sensitivity.{j}.objective')}"
                      f"<td>{r['top10_spread_pct']:.3f}</td></tr>")
         h.append("</table>")
+    return h
 
-    # interpretations: the text lives in paper_values; what this run did is generated here
-    kin = {(r.design, r.power_kinematics): r for r in designs.itertuples()}
+
+def _interpretations_section(run: _Run) -> list[str]:
+    """The readings of the paper (their text lives in paper_values) and what this run did with each."""
+    kin = {(r.design, r.power_kinematics): r for r in run.designs.itertuples()}
+    T4, params = paper_values.TABLE4, run.params
     run_evidence = {
-        "|PB| = 0.8 m": f"This run: |PB| = {pb_now:g} m, E = {kin[('initial', 'exact')].E_m:.4f} m and "
-                        f"{kin[('optimal', 'exact')].E_m:.4f} m; {fit_txt}.",
+        "|PB| = 0.8 m": f"This run: |PB| = {params.robot.pb_m:g} m, E = {kin[('initial', 'exact')].E_m:.4f} m and "
+                        f"{kin[('optimal', 'exact')].E_m:.4f} m; {run.fit_txt}.",
         "cable speeds of Eq. (13)": "This run: " + "; ".join(
             f"{k}: {kin[('initial', k)].P_W:.1f} W and {kin[('optimal', k)].P_W:.1f} W" for k in ("b_with_p", "exact"))
             + f" (paper {T4['initial']['P_W']:g} and {T4['optimal']['P_W']:g} W); the optimisation used "
               f"'{params.analysis.power_kinematics}'.",
     }
-    h.append("<h2>Interpretations and fitted values</h2><p>How each reading was checked: "
-             "<code>docs/theory.md</code>, section \"Readings of the paper\".</p>"
-             "<table><tr><th>item</th><th>kind</th><th>reading</th><th>in this run</th></tr>")
+    ours = {k: v for k, v, _ in run.diffs}
+    h = ["<h2>Interpretations and fitted values</h2><p>How each reading was checked: "
+         "<code>docs/theory.md</code>, section \"Readings of the paper\".</p>"
+         "<table><tr><th>item</th><th>kind</th><th>reading</th><th>in this run</th></tr>"]
     for it in paper_values.INTERPRETATIONS:
-        off = sorted(k for k in changed if any(k == key or k.startswith(key + ".") for key in it["keys"]))
+        off = sorted(k for k in run.changed if any(k == key or k.startswith(key + ".") for key in it["keys"]))
         if off:
             use = ("<b>changed</b> from the paper preset: this run sets "
-                   + ", ".join(f"<code>{html.escape(k)}</code> = {html.escape(str(dict((d[0], d[1]) for d in diffs)[k]))}"
-                               for k in off) + ". ")
+                   + ", ".join(f"<code>{html.escape(k)}</code> = {html.escape(str(ours[k]))}" for k in off) + ". ")
         else:
             use = "used (the paper preset's value). " if it["keys"] else "used (built into the code). "
         use += html.escape(run_evidence.get(it["item"], ""))
         h.append(f"<tr><td class='txt'>{html.escape(it['item'])}</td><td class='txt'>{it['kind']}</td>"
                  f"<td class='txt'>{html.escape(it['text'])}</td><td class='txt'>{use}</td></tr>")
-    h.append("</table><h2>Parameters used</h2><table><tr><th>key</th><th>value</th><th>paper preset</th></tr>")
-    ref = {k: r for k, _, r in diffs}
-    for k, v in _flatten(params.model_dump(mode="json")):
+    return h
+
+
+def _parameters_section(run: _Run) -> list[str]:
+    """Every parameter beside the paper preset's, the software versions, timings and the file list."""
+    out, meta = run.out, run.meta
+    ref = {k: r for k, _, r in run.diffs}
+    h = ["</table><h2>Parameters used</h2><table><tr><th>key</th><th>value</th><th>paper preset</th></tr>"]
+    for k, v in flat_items(run.params.model_dump(mode="json")):
         mark = f"<td class='txt'>{html.escape(str(ref[k]))}</td>" if k in ref else "<td class='txt'>same</td>"
         h.append(f"<tr><td class='txt'><code>{html.escape(k)}</code></td><td class='txt'>{html.escape(str(v))}</td>{mark}</tr>")
     h.append("</table><h2>Software and run time</h2><table><tr><th>item</th><th>value</th></tr>")
@@ -356,6 +358,4 @@ def render_html(out: Path, params: Params) -> Path:
     h.append("</table><p>Files: " + ", ".join(f'<a href="{p.relative_to(out)}">{p.relative_to(out)}</a>'
                                                for p in sorted(out.rglob("*")) if p.is_file() and p.name != "report.html")
              + "</p></body></html>")
-    path = out / "report.html"
-    write_text(path, "\n".join(h))
-    return path
+    return h
