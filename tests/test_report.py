@@ -539,3 +539,32 @@ def test_figures_apply_their_style_in_a_context_and_leave_the_callers_alone(tmp_
     assert ax.title.get_fontfamily() == ["serif"] and ax.xaxis.get_gridlines()[0].get_visible()
     # 6.4 x 4.2 in at the style's 150 dpi, not the caller's 72
     assert Image.open(tmp_path / "f14.png").size == (960, 630)
+
+
+def test_a_figure_drawn_beside_is_written_and_its_failure_raised_here(tmp_path, monkeypatch):
+    """output.figures.beside: the child's file exists when the block ends, the child's exception
+    (a full disk) is raised in the parent, and a process with other threads runs the task here."""
+    import errno
+    import os
+    import threading
+
+    from aircdpr.output.figures import beside
+
+    def write():
+        (tmp_path / "child.txt").write_text(str(os.getpid()))
+
+    with beside(write):
+        here = os.getpid()
+    child = int((tmp_path / "child.txt").read_text())
+    assert (child != here) == (threading.active_count() == 1 and hasattr(os, "fork"))
+
+    def full():
+        raise OSError(errno.ENOSPC, "No space left on device", str(tmp_path / "figure12.png"))
+    with pytest.raises(OSError) as info:
+        with beside(full):
+            pass
+    assert info.value.errno == errno.ENOSPC and info.value.filename.endswith("figure12.png")
+    monkeypatch.setattr(threading, "active_count", lambda: 2)  # as with a thread running: no fork
+    with beside(write):
+        pass
+    assert int((tmp_path / "child.txt").read_text()) == here

@@ -8,6 +8,7 @@ it, checked before any work; an internal failure exits 1 with one line (``--debu
 from __future__ import annotations
 
 import errno
+import functools
 import math
 import os
 import re
@@ -448,6 +449,7 @@ class _Progress:
         self.bar = None
         if sys.stderr.isatty():
             from tqdm import tqdm
+            tqdm.monitor_interval = 0  # no monitor thread: the map figures fork only a single-threaded process
             self.bar = tqdm(total=total, desc=desc, file=sys.stderr, mininterval=0.2)
 
     def __call__(self, done: int = 1) -> None:
@@ -692,13 +694,19 @@ def sweep_cmd(
 
 def main(argv: list[str] | None = None) -> int:
     """Console entry point: runs the app and returns its exit status (see :func:`_run`)."""
-    return typer.main.get_command(app).main(args=argv, prog_name="aircdpr", standalone_mode=False)
+    return _command().main(args=argv, prog_name="aircdpr", standalone_mode=False)
+
+
+@functools.cache
+def _command():
+    """The click command of the app, built once (~50 ms; the app's commands do not change)."""
+    return typer.main.get_command(app)
 
 
 
 def leaf_commands():
     """Every runnable command as (name, click command), e.g. ("cable solve", ...): for docs and tests."""
-    stack = [("", typer.main.get_command(app))]
+    stack = [("", _command())]
     while stack:
         prefix, c = stack.pop()
         subs = getattr(c, "commands", None)

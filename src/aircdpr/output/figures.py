@@ -6,13 +6,19 @@ selected or switched.
 
 from __future__ import annotations
 
+import contextlib
 import functools
+import os
+import pickle
+import threading
+from concurrent.futures import ThreadPoolExecutor
 
 import matplotlib
+import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
-__all__ = ["FIGURE_DPI", "PNG_OPTIONS", "STYLE", "styled", "new_figure", "subplots", "finish"]
+__all__ = ["FIGURE_DPI", "PNG_OPTIONS", "STYLE", "styled", "new_figure", "subplots", "finish", "PngWriter", "beside"]
 
 FIGURE_DPI = 150  # every PNG; the report shows them at 100 px per inch (9 pt text at 12.5 px)
 # zlib level 1: a 1500 x 1300 px map figure encodes in 26 ms instead of PIL's default level 6's
@@ -44,9 +50,81 @@ def subplots(nrows: int = 1, ncols: int = 1, *, squeeze: bool = True, **kwargs):
     return fig, fig.subplots(nrows, ncols, squeeze=squeeze)
 
 
-def finish(fig, path):
-    """Save a figure; with ``path=None`` return it instead (tests measure its layout)."""
+def finish(fig, path, save=None, metadata: dict | None = None):
+    """Save a figure (through ``save``, a :class:`PngWriter`, if given); with ``path=None`` return
+    it instead (tests measure its layout)."""
     if path is None:
         return fig
-    fig.savefig(path, pil_kwargs=PNG_OPTIONS)
+    if save is not None:
+        save(fig, path, metadata)
+    else:
+        fig.savefig(path, metadata=metadata, pil_kwargs=PNG_OPTIONS)
     return None
+
+
+class PngWriter:
+    """Saves figures as PNG with the encoding on a worker thread (Pillow's zlib releases the GIL), so
+    that the next figure is drawn, or a table written, meanwhile: the same file as ``fig.savefig``
+    (drawn here at ``savefig.dpi``, encoded by ``matplotlib.image.imsave`` as savefig does). A
+    context: when the block exits every file is complete, or the first error is raised."""
+
+    def __enter__(self):
+        self._pool = ThreadPoolExecutor(1, thread_name_prefix="aircdpr-png")
+        self._jobs = []
+        return self
+
+    def __call__(self, fig, path, metadata: dict | None = None) -> None:
+        from matplotlib.image import imsave
+        dpi = matplotlib.rcParams["savefig.dpi"]
+        dpi = fig.dpi if dpi == "figure" else dpi
+        fig.set_dpi(dpi)  # what savefig does for its draw
+        fig.canvas.draw()
+        rgba = memoryview(np.array(fig.canvas.buffer_rgba()))  # a copy: the figure may be drawn again
+        self._jobs.append(self._pool.submit(imsave, path, rgba, format="png", origin="upper", dpi=dpi,
+                                            metadata=metadata, pil_kwargs=PNG_OPTIONS))
+
+    def __exit__(self, *exc) -> bool:
+        self._pool.shutdown(wait=True)
+        if exc[0] is None:
+            for job in self._jobs:
+                job.result()
+        return False
+
+
+@contextlib.contextmanager
+def beside(task):
+    """Run ``task()`` in a forked child process while the with-block runs here: two figures drawn at
+    once on a machine's two cores. When the block ends the child has ended too, and an exception
+    it raised is raised here (after the block's own, which wins). Forks only a single-threaded
+    process (a fork copies no other thread, nor releases the locks they hold) where fork exists;
+    else ``task()`` runs here first."""
+    if not hasattr(os, "fork") or threading.active_count() > 1:
+        task()
+        yield
+        return
+    r, w = os.pipe()
+    pid = os.fork()
+    if pid == 0:  # the child: run the task, send back its exception, never return
+        os.close(r)
+        status = 0
+        try:
+            task()
+        except BaseException as exc:  # noqa: BLE001 - every failure goes back to the parent
+            status = 1
+            try:
+                data = pickle.dumps(exc)
+            except Exception:  # noqa: BLE001 - an exception that does not pickle
+                data = pickle.dumps(RuntimeError(f"{type(exc).__name__}: {exc}"))
+            with contextlib.suppress(OSError), os.fdopen(w, "wb") as f:
+                f.write(data)
+        finally:
+            os._exit(status)
+    os.close(w)
+    try:
+        yield
+    finally:
+        with os.fdopen(r, "rb") as f:
+            data = f.read()
+        _, status = os.waitpid(pid, 0)
+    if status:
+        raise pickle.loads(data) if data else RuntimeError(f"figure process ended with status {status}")

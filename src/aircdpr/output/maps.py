@@ -11,7 +11,7 @@ from matplotlib import colormaps
 from ..files import save_netcdf, write_csv, write_json
 from ..params import Params
 from ..reference import PLATEAU_FRACTION, PLATEAU_FRACTIONS, PLATEAU_RULE, ReferenceSweep
-from .figures import PNG_OPTIONS, finish, new_figure, styled, subplots
+from .figures import PngWriter, beside, finish, new_figure, styled, subplots
 
 __all__ = ["figure_map", "figure_maps", "figure13", "figure14", "write_maps"]
 
@@ -38,14 +38,15 @@ def figure_map(results, field: str, path: Path | None, label: str, title: str, n
 
 
 @styled
-def figure_maps(results, figures, n_sections: int = 4) -> None:
+def figure_maps(results, figures, n_sections: int = 4, save=None) -> None:
     """Several figures like :func:`figure_map` of one map (Figures 12 and 15): ``figures`` holds
     (field, path, label, title) rows. They share the panels' layout, so one figure is built and
-    recoloured for each (axes and ticks are most of a 3-D figure's time)."""
+    recoloured for each (axes and ticks are most of a 3-D figure's time). ``save``: a
+    :class:`~aircdpr.output.figures.PngWriter` (default: savefig)."""
     fig, draw = _map_figure(results, n_sections)
     for field, path, label, title in figures:
         draw(field, label, title)
-        finish(fig, path)
+        finish(fig, path, save)
 
 
 def _map_figure(results, n_sections):
@@ -95,7 +96,7 @@ _F13_LEFT, _F13_RIGHT, _F13_GAP, _F13_XLABELS, _F13_TITLE_LINE, _F13_TITLE_PAD =
 
 
 @styled
-def figure13(sweep: ReferenceSweep, path: Path, anchors=None, subtitle: str = "") -> None:
+def figure13(sweep: ReferenceSweep, path: Path, anchors=None, subtitle: str = "", save=None) -> None:
     """Figure 13: error (left axis) and the realised drive-end tensions t1, t4 (right axis) vs CTLL.
 
     t1, t4 are |t_A| of the forward solution, the tensions the cables really carry; the CTLL bounds
@@ -144,7 +145,7 @@ def figure13(sweep: ReferenceSweep, path: Path, anchors=None, subtitle: str = ""
     fig.legend(h1 + h2, l1 + l2, fontsize=9, loc="lower center", ncol=4, bbox_to_anchor=(0.5, 0.025 * nlines + 0.02),
                frameon=False)
     fig.text(0.5, 0.01, foot, ha="center", va="bottom", fontsize=8)
-    fig.savefig(path, metadata={"Description": foot}, pil_kwargs=PNG_OPTIONS)
+    finish(fig, path, save, metadata={"Description": foot})
 
 
 def _figure13_title(k: int, d) -> str:
@@ -165,7 +166,7 @@ def _figure13_title(k: int, d) -> str:
 
 
 @styled
-def figure14(curves, path: Path | None):
+def figure14(curves, path: Path | None, save=None):
     """M_w, M_mg and their sum (y components) vs the rod angle alpha in the xoz plane, drawn over
     1-179 deg with the angles the workspace never reaches greyed out: the fits of Appendix A are not
     physical there. ``curves``: :func:`aircdpr.workspace.rod_load_curves`."""
@@ -190,7 +191,7 @@ def figure14(curves, path: Path | None):
     ax.set_ylabel("moment y-component (N m)")
     ax.set_title("Figure 14: M_w (dashed), M_mg (dotted) and their sum (solid)", y=1.0)
     ax.legend(fontsize=7, loc="upper left")
-    return finish(fig, path)
+    return finish(fig, path, save)
 
 
 def write_maps(params: Params, results, out: Path, sweep: ReferenceSweep, rod_curves) -> dict[str, Path]:
@@ -217,15 +218,22 @@ def write_maps(params: Params, results, out: Path, sweep: ReferenceSweep, rod_cu
     names = {"map_csv": "map.csv", "map_json": "map.json", "map_nc": "map.nc",
              "reference_points": "reference_points.csv", "figure12": "figure12.png",
              "figure13": "figure13.png", "figure14": "figure14.png", "figure15": "figure15.png"}
-    write_csv(results.to_frame(), out / "map.csv", float_format="%.9g")
-    save_netcdf(results.to_xarray(), out / "map.nc")
-    write_csv(sweep.to_frame(), out / "reference_points.csv", float_format="%.9g")
     mode = _mode_line(prov)
-    figure_maps(results, [
-        ("error_m", out / "figure12.png", "error (m)", f"Figure 12: position error distribution under different CTLL\n({mode})"),
-        ("power_W", out / "figure15.png", "power (W)", f"Figure 15: power consumption distribution under different CTLL\n({mode})")])
-    figure13(sweep, out / "figure13.png", params.robot.anchors(), subtitle=mode)
-    figure14(rod_curves, out / "figure14.png")
+    def figures_12_15():
+        with PngWriter() as png:
+            figure_maps(results, [
+                ("error_m", out / "figure12.png", "error (m)",
+                 f"Figure 12: position error distribution under different CTLL\n({mode})"),
+                ("power_W", out / "figure15.png", "power (W)",
+                 f"Figure 15: power consumption distribution under different CTLL\n({mode})")], save=png)
+
+    # Figures 12 and 15 in a second process, the rest here; each PNG encoded while the next is drawn
+    with beside(figures_12_15), PngWriter() as png:
+        figure13(sweep, out / "figure13.png", params.robot.anchors(), subtitle=mode, save=png)
+        figure14(rod_curves, out / "figure14.png", save=png)
+        write_csv(results.to_frame(), out / "map.csv", float_format="%.9g")
+        save_netcdf(results.to_xarray(), out / "map.nc")
+        write_csv(sweep.to_frame(), out / "reference_points.csv", float_format="%.9g")
     columns = {"x_m": "m", "y_m": "m", "z_m": "m", "ctll_N": "N", "error_m": "m", "power_W": "W",
                **{f"tA{i}_N": "N" for i in range(1, 5)}, "converged": "bool", "reason": "text"}
     write_json(out / "map.json", {
