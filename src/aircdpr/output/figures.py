@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import contextlib
 import functools
+import gc
 import os
 import pickle
 import threading
@@ -103,8 +104,10 @@ def beside(task):
         yield
         return
     r, w = os.pipe()
+    gc.freeze()  # the collector of neither process walks (and so copies) the pages they share
     pid = os.fork()
     if pid == 0:  # the child: run the task, send back its exception, never return
+        gc.disable()
         os.close(r)
         status = 0
         try:
@@ -119,6 +122,7 @@ def beside(task):
                 f.write(data)
         finally:
             os._exit(status)
+    gc.unfreeze()
     os.close(w)
     try:
         yield
