@@ -370,6 +370,21 @@ def test_map_figure_with_two_levels_keeps_labels_clear(two_maps, field):
         plt.close(fig)
 
 
+def test_map_figures_drawn_over_one_picture_are_full_draws(two_maps, tmp_path):
+    """figure_maps draws the panels once and each figure's points, colour bar and suptitle over
+    them: the same pixels as a full savefig of each figure (figure_map)."""
+    import numpy as np
+    from PIL import Image
+
+    from aircdpr.output.maps import figure_map, figure_maps
+    rows = [("error_m", "error (m)", "Figure 12\n(mode)"), ("power_W", "power (W)", "Figure 15\n(mode)")]
+    figure_maps(two_maps, [(f, tmp_path / f"over_{f}.png", lab, t) for f, lab, t in rows])
+    for f, lab, t in rows:
+        figure_map(two_maps, f, tmp_path / f"full_{f}.png", lab, t)
+        over, full = (np.asarray(Image.open(tmp_path / f"{k}_{f}.png")) for k in ("over", "full"))
+        assert over.shape == full.shape and (over != full).any(-1).sum() == 0, f
+
+
 def test_figure16_legend_leaves_the_lines_visible():
     """(b)'s legend sits outside the data: no plotted vertex of panel (b) falls inside it."""
     import matplotlib.pyplot as plt

@@ -19,7 +19,7 @@ import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
-__all__ = ["FIGURE_DPI", "PNG_OPTIONS", "STYLE", "styled", "new_figure", "subplots", "finish", "PngWriter", "beside"]
+__all__ = ["FIGURE_DPI", "PNG_OPTIONS", "STYLE", "styled", "new_figure", "subplots", "finish", "savefig_dpi", "PngWriter", "beside"]
 
 FIGURE_DPI = 150  # every PNG; the report shows them at 100 px per inch (9 pt text at 12.5 px)
 # zlib level 1: a 1500 x 1300 px map figure encodes in 26 ms instead of PIL's default level 6's
@@ -63,6 +63,12 @@ def finish(fig, path, save=None, metadata: dict | None = None):
     return None
 
 
+def savefig_dpi(fig) -> float:
+    """The resolution ``fig.savefig`` uses (``savefig.dpi``, or the figure's own)."""
+    dpi = matplotlib.rcParams["savefig.dpi"]
+    return fig.dpi if dpi == "figure" else dpi
+
+
 class PngWriter:
     """Saves figures as PNG with the encoding on a worker thread (Pillow's zlib releases the GIL), so
     that the next figure is drawn, or a table written, meanwhile: the same file as ``fig.savefig``
@@ -75,13 +81,16 @@ class PngWriter:
         return self
 
     def __call__(self, fig, path, metadata: dict | None = None) -> None:
-        from matplotlib.image import imsave
-        dpi = matplotlib.rcParams["savefig.dpi"]
-        dpi = fig.dpi if dpi == "figure" else dpi
-        fig.set_dpi(dpi)  # what savefig does for its draw
+        fig.set_dpi(savefig_dpi(fig))  # what savefig does for its draw
         fig.canvas.draw()
+        self.write(fig, path, metadata)
+
+    def write(self, fig, path, metadata: dict | None = None) -> None:
+        """Encode the figure's canvas as it is drawn now (fully, or by drawing artists over a
+        restored region) into ``path``."""
+        from matplotlib.image import imsave
         rgba = memoryview(np.array(fig.canvas.buffer_rgba()))  # a copy: the figure may be drawn again
-        self._jobs.append(self._pool.submit(imsave, path, rgba, format="png", origin="upper", dpi=dpi,
+        self._jobs.append(self._pool.submit(imsave, path, rgba, format="png", origin="upper", dpi=fig.dpi,
                                             metadata=metadata, pil_kwargs=PNG_OPTIONS))
 
     def __exit__(self, *exc) -> bool:

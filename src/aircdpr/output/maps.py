@@ -3,6 +3,7 @@ Figures 12-15. Handed computed maps, the reference sweep and the rod-load curves
 
 from __future__ import annotations
 
+import contextlib
 from pathlib import Path
 
 import numpy as np
@@ -11,7 +12,7 @@ from matplotlib import colormaps
 from ..files import save_netcdf, write_csv, write_json
 from ..params import Params
 from ..reference import PLATEAU_FRACTION, PLATEAU_FRACTIONS, PLATEAU_RULE, ReferenceSweep
-from .figures import PngWriter, beside, finish, new_figure, styled, subplots
+from .figures import PngWriter, beside, finish, new_figure, savefig_dpi, styled, subplots
 
 __all__ = ["figure_map", "figure_maps", "figure13", "figure14", "write_maps"]
 
@@ -32,7 +33,7 @@ def _pick_levels(results, wanted=(0.0, 500.0, 1000.0, 1500.0)):
 @styled
 def figure_map(results, field: str, path: Path | None, label: str, title: str, n_sections: int = 4):
     """Figures 12 / 15: a field on uniformly spaced z-sections, one 3-D panel per CTLL."""
-    fig, draw = _map_figure(results, n_sections)
+    fig, draw, _ = _map_figure(results, n_sections)
     draw(field, label, title)
     return finish(fig, path)
 
@@ -40,17 +41,39 @@ def figure_map(results, field: str, path: Path | None, label: str, title: str, n
 @styled
 def figure_maps(results, figures, n_sections: int = 4, save=None) -> None:
     """Several figures like :func:`figure_map` of one map (Figures 12 and 15): ``figures`` holds
-    (field, path, label, title) rows. They share the panels' layout, so one figure is built and
-    recoloured for each (axes and ticks are most of a 3-D figure's time). ``save``: a
-    :class:`~aircdpr.output.figures.PngWriter` (default: savefig)."""
-    fig, draw = _map_figure(results, n_sections)
-    for field, path, label, title in figures:
-        draw(field, label, title)
-        finish(fig, path, save)
+    (field, path, label, title) rows. They share the panels, so the figure is drawn once without
+    the points, the colour bar and the suptitle, and each figure is that picture with its own
+    drawn on top (the pixels of a full draw: nothing else lies over the points). ``save``: a
+    :class:`~aircdpr.output.figures.PngWriter` (default: one of its own)."""
+    fig, draw, (scatters, cax, suptitle) = _map_figure(results, n_sections)
+    with contextlib.ExitStack() as stack:
+        png = save if save is not None else stack.enter_context(PngWriter())
+        fig.set_dpi(savefig_dpi(fig))
+        field, _, label, title = figures[0]
+        draw(field, label, title)  # a valid colour scale for the hidden points
+        for sc in scatters:
+            sc.set_alpha(0)  # drawn invisibly: still projected, so its axes place the points
+        cax.set_visible(False)
+        suptitle.set_visible(False)
+        fig.canvas.draw()
+        panels = fig.canvas.copy_from_bbox(fig.bbox)
+        for sc in scatters:
+            sc.set_alpha(None)
+        cax.set_visible(True)
+        suptitle.set_visible(True)
+        for field, path, label, title in figures:
+            draw(field, label, title)
+            fig.canvas.restore_region(panels)
+            for sc in scatters:
+                sc.axes.draw_artist(sc)
+            fig.draw_artist(cax)
+            fig.draw_artist(suptitle)
+            png.write(fig, path)
 
 
 def _map_figure(results, n_sections):
-    """The panels of a map figure, and ``draw(field, label, title)`` that colours them by a field."""
+    """The panels of a map figure, ``draw(field, label, title)`` that colours them by a field, and
+    what that changes: (the panels' scatters, the colour bar's axes, the suptitle)."""
     from matplotlib.ticker import MaxNLocator
     chosen = _pick_levels(results)
     P = chosen[0].P_m
@@ -77,7 +100,9 @@ def _map_figure(results, n_sections):
         ax.set_ylabel("y (m)")
         ax.set_zlabel("z (m)")
         ax.set_title(f"({'abcdefgh'[k]}) CTLL = {r.ctll_N:g} N", pad=0)
-    cbar = fig.colorbar(scatters[0], cax=fig.add_subplot(gs[:, ncol]))
+    cax = fig.add_subplot(gs[:, ncol])
+    cbar = fig.colorbar(scatters[0], cax=cax)
+    suptitle = fig.suptitle("")
 
     def draw(field, label, title):
         vals = np.stack([getattr(r, field) for r in chosen])[:, on]
@@ -85,8 +110,8 @@ def _map_figure(results, n_sections):
             sc.set_array(v)
             sc.set_clim(np.nanmin(vals), np.nanmax(vals))
         cbar.set_label(label)
-        fig.suptitle(title)
-    return fig, draw
+        suptitle.set_text(title)
+    return fig, draw, (tuple(scatters), cax, suptitle)
 
 
 # Figure 13's fixed layout [in] (what tight_layout gave, without its cost of measuring every tick
@@ -219,18 +244,19 @@ def write_maps(params: Params, results, out: Path, sweep: ReferenceSweep, rod_cu
              "reference_points": "reference_points.csv", "figure12": "figure12.png",
              "figure13": "figure13.png", "figure14": "figure14.png", "figure15": "figure15.png"}
     mode = _mode_line(prov)
-    def figures_12_15():
+    def figures_12_14_15():
         with PngWriter() as png:
             figure_maps(results, [
                 ("error_m", out / "figure12.png", "error (m)",
                  f"Figure 12: position error distribution under different CTLL\n({mode})"),
                 ("power_W", out / "figure15.png", "power (W)",
                  f"Figure 15: power consumption distribution under different CTLL\n({mode})")], save=png)
+            figure14(rod_curves, out / "figure14.png", save=png)
 
-    # Figures 12 and 15 in a second process, the rest here; each PNG encoded while the next is drawn
-    with beside(figures_12_15), PngWriter() as png:
+    # Figures 12, 14 and 15 in a second process, Figure 13 and the tables here (about half the time
+    # each); each PNG encoded while the next is drawn
+    with beside(figures_12_14_15), PngWriter() as png:
         figure13(sweep, out / "figure13.png", params.robot.anchors(), subtitle=mode, save=png)
-        figure14(rod_curves, out / "figure14.png", save=png)
         write_csv(results.to_frame(), out / "map.csv", float_format="%.9g")
         save_netcdf(results.to_xarray(), out / "map.nc")
         write_csv(sweep.to_frame(), out / "reference_points.csv", float_format="%.9g")
