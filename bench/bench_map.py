@@ -3,13 +3,13 @@ against a per-point scipy.optimize.root loop, plus where the time goes; and the 
 ``aircdpr map`` (files and figures included) for the 16 levels against the plain evaluation of
 the same 16 maps in the same run (issue 12: at most 1.5x), and ``aircdpr map --ctll 500`` alone.
 
-The files cost what matplotlib costs to draw and encode Figures 12-15: 0.8 s in one process on the
-shared 2-core machine (map.csv and map.nc together 0.15 s), against 1.7-1.9 s for the 16 maps. So
-``aircdpr map`` draws Figures 12 and 15 in a forked child process beside Figures 13-14 and the
-tables, and encodes each PNG on a thread while the next is drawn: with a free core the files add
-0.6 s (measured 2.38 s vs 1.74 s, 1.36x); with both cores busy with other jobs the fork gains
-nothing and the one-process floor of ~1.0 s gives 1.5-1.65x. The CPU-time figures count this
-process only (not the child).
+The files cost what matplotlib costs to draw and encode Figures 12-15: 0.66 s in one process on the
+shared 2-core machine (map.csv and map.nc together 0.15 s), against 1.8-2.0 s for the 16 maps. So
+``aircdpr map`` draws Figures 12, 14 and 15 in a forked child process beside Figure 13 and the
+tables, and encodes each PNG on a thread while the next is drawn: with a free core the files take
+0.58 s instead of 0.85 s (measured 2.53 s vs 1.92 s, 1.32x; 1.32-1.57x over four runs at load
+1.5-1.8); with both cores busy with other jobs the fork gains nothing and the one-process floor of
+~0.85 s gives ~1.45x. The CPU-time figures count this process only (not the child).
 
 Run: python bench/bench_map.py [--json FILE]
 """
