@@ -14,7 +14,8 @@ import pytest
 
 from aircdpr import paper_values
 from aircdpr.cli import main
-from aircdpr.output.html import paper_differences, render_html
+from aircdpr.paper import render_report
+from aircdpr.paper_values import paper_differences
 from aircdpr.params import load_params
 
 _VOID = ("img", "meta", "br", "input")
@@ -253,7 +254,7 @@ def test_report_text_follows_the_parameters(report_dir, tmp_path):
     assert paper_differences(mine) == [("robot.pb_m", 0.9, 0.8)]
     out = tmp_path / "mine"
     shutil.copytree(report_dir, out)
-    p = _parse(render_html(out, mine))
+    p = _parse(render_report(out, mine))
     text = _page_text(p)
     assert "the paper reproduced" not in text
     assert "differs from the paper's (the paper preset) in 1 parameter: robot.pb_m = 0.9 (paper 0.8)" in text
@@ -266,7 +267,7 @@ def test_report_text_follows_the_parameters(report_dir, tmp_path):
     assert others and all("changed" not in r[-1][1] for r in others), rows
     # weights do not change E: it stays the fitted quantity, but the title says the design differs
     weights = load_params("paper").replace(**{"design.weights": [0.5, 0.2, 0.3]})
-    p = _parse(render_html(out, weights))
+    p = _parse(render_report(out, weights))
     assert "in 1 parameter: design.weights" in _page_text(p)
     assert len([s for s in p.classes.get("fit", []) if s.startswith("table4_designs.csv")]) == 4
 
@@ -349,7 +350,7 @@ def test_map_figure_with_two_levels_keeps_labels_clear(two_maps, field):
     the colour bar, and no two tick labels of an axis overlap."""
     import matplotlib.pyplot as plt
     from aircdpr.output.maps import figure_map
-    fig = figure_map(two_maps, field, None, "x", "title")
+    fig = figure_map(two_maps, field, None, "x", "Figure 12: a title\n(and its provenance line, as the real figures have)")
     try:
         panels = [ax for ax in fig.axes if ax.name == "3d"]
         cbar = [ax for ax in fig.axes if ax.name != "3d"]
@@ -367,6 +368,21 @@ def test_map_figure_with_two_levels_keeps_labels_clear(two_maps, field):
             assert not title.overlaps(fig._suptitle.get_window_extent(r))
     finally:
         plt.close(fig)
+
+
+def test_map_figures_drawn_over_one_picture_are_full_draws(two_maps, tmp_path):
+    """figure_maps draws the panels once and each figure's points, colour bar and suptitle over
+    them: the same pixels as a full savefig of each figure (figure_map)."""
+    import numpy as np
+    from PIL import Image
+
+    from aircdpr.output.maps import figure_map, figure_maps
+    rows = [("error_m", "error (m)", "Figure 12\n(mode)"), ("power_W", "power (W)", "Figure 15\n(mode)")]
+    figure_maps(two_maps, [(f, tmp_path / f"over_{f}.png", lab, t) for f, lab, t in rows])
+    for f, lab, t in rows:
+        figure_map(two_maps, f, tmp_path / f"full_{f}.png", lab, t)
+        over, full = (np.asarray(Image.open(tmp_path / f"{k}_{f}.png")) for k in ("over", "full"))
+        assert over.shape == full.shape and (over != full).any(-1).sum() == 0, f
 
 
 def test_figure16_legend_leaves_the_lines_visible():
@@ -538,3 +554,32 @@ def test_figures_apply_their_style_in_a_context_and_leave_the_callers_alone(tmp_
     assert ax.title.get_fontfamily() == ["serif"] and ax.xaxis.get_gridlines()[0].get_visible()
     # 6.4 x 4.2 in at the style's 150 dpi, not the caller's 72
     assert Image.open(tmp_path / "f14.png").size == (960, 630)
+
+
+def test_a_figure_drawn_beside_is_written_and_its_failure_raised_here(tmp_path, monkeypatch):
+    """output.figures.beside: the child's file exists when the block ends, the child's exception
+    (a full disk) is raised in the parent, and a process with other threads runs the task here."""
+    import errno
+    import os
+    import threading
+
+    from aircdpr.output.figures import beside
+
+    def write():
+        (tmp_path / "child.txt").write_text(str(os.getpid()))
+
+    with beside(write):
+        here = os.getpid()
+    child = int((tmp_path / "child.txt").read_text())
+    assert (child != here) == (threading.active_count() == 1 and hasattr(os, "fork"))
+
+    def full():
+        raise OSError(errno.ENOSPC, "No space left on device", str(tmp_path / "figure12.png"))
+    with pytest.raises(OSError) as info:
+        with beside(full):
+            pass
+    assert info.value.errno == errno.ENOSPC and info.value.filename.endswith("figure12.png")
+    monkeypatch.setattr(threading, "active_count", lambda: 2)  # as with a thread running: no fork
+    with beside(write):
+        pass
+    assert int((tmp_path / "child.txt").read_text()) == here

@@ -8,7 +8,7 @@ it, checked before any work; an internal failure exits 1 with one line (``--debu
 from __future__ import annotations
 
 import errno
-import json
+import functools
 import math
 import os
 import re
@@ -25,7 +25,7 @@ import numpy as np
 import typer
 from typer.core import TyperGroup
 
-from .files import staged_output, write_text
+from .files import json_text, staged_output, write_text
 from .params import ParameterError, Params, available_presets, load_params
 from .sweep import SweepError
 
@@ -272,24 +272,9 @@ def _writable_dir(path: Path, name: str) -> None:
         raise UserError(f"{name}: {probe} is not writable")
 
 
-def _finite_json(obj):
-    """numpy -> Python, non-finite floats -> None (JSON has no NaN)."""
-    if isinstance(obj, dict):
-        return {str(k): _finite_json(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [_finite_json(v) for v in obj]
-    if isinstance(obj, np.ndarray):
-        return _finite_json(obj.tolist())
-    if isinstance(obj, np.generic):
-        obj = obj.item()
-    if isinstance(obj, float) and not math.isfinite(obj):
-        return None
-    return obj
-
-
 def _emit(obj) -> None:
-    """Print strict JSON: NaN and inf become null."""
-    typer.echo(json.dumps(_finite_json(obj), indent=2, allow_nan=False))
+    """Print strict JSON: NaN and inf become null (files.json_text, as in every file)."""
+    typer.echo(json_text(obj))
 
 
 MAX_POINTS = 1_000_000  # cable profile: 1e6 points ~ 100 MB of work arrays
@@ -337,7 +322,9 @@ def cable_profile_cmd(
     preset: _preset_opt(_BASE) = None, config: ConfigOpt = None, set_: SetOpt = None,
 ) -> None:
     """Print one cable's profile as JSON (positions [m] relative to the anchor A)."""
-    from .cable import SCALE_MAX, EQ7_LIMIT, cable_env, cable_profile, distributed_load, eq7_indicator, max_tension
+    from .cable import SCALE_MAX, cable_env
+    from .cable_study import checked_profile
+    from .output.cable import profile_record
     _positive(L0, "--L0")
     if L0 > SCALE_MAX:
         raise UserError(f"--L0: must be <= {SCALE_MAX:.0e} m, got {L0:g}")
@@ -351,35 +338,12 @@ def cable_profile_cmd(
         raise UserError(f"--tB: components must be <= {SCALE_MAX:.0e} N, got '{tB}'")
     w = None if wind is None else parse_vector(wind, "--wind")
     params = _params(preset, config, set_, _BASE)
-    env = cable_env(params, w)
-    strength = params.cable.breaking_strength_N
-    with np.errstate(all="ignore"):  # the estimate may overflow to inf: then it is refused
-        t_max = float(max_tension(t, t + distributed_load(t, env) * L0))
-
-    def too_strong(tension: float) -> UserError:
-        return UserError(f"--tB/--L0/--wind: the tension along the cable reaches {tension:.4g} N, above "
-                         f"cable.breaking_strength_N = {strength:.4g} N: the cable would break")
-    if not t_max <= strength:
-        raise too_strong(t_max)
-    prof = cable_profile(t, L0, points, env, model=model)
-    if prof.over_strength:  # the exact model's tension differs slightly from the estimate
-        raise too_strong(float(prof.max_tension_N))
-    eta = float(eq7_indicator(t, np.asarray(L0), env))
-    warning = None
-    if prof.slack or not np.isfinite(eta):
-        warning = ("the tension vanishes along the cable (slack): a cable cannot push, so this profile is "
-                   "not an equilibrium there, and Eq. 7 has no tangent")
-        typer.echo(f"aircdpr: warning: {warning}", err=True)
-    elif model == "closed" and eta > EQ7_LIMIT:
-        warning = (f"closed form outside the range of Eq. 7 (aerodynamic load taken on the t_B direction): "
-                   f"eta = |k_w(t_A) - k_w(t_B)| L0 / |T|min = {eta:.3g} > {EQ7_LIMIT:g}; expect a difference "
-                   f"from --model exact of order min(eta/8, 1) L0 = {min(eta / 8, 1.0) * L0:.3g} m")
-        typer.echo(f"aircdpr: warning: {warning}", err=True)
-    _emit({"model": model, "l_m": prof.l_m, "xyz_m": prof.xyz_m,
-           "tension_N": prof.tension_magnitude_N, "t_A_N": float(np.linalg.norm(prof.t_A_N)),
-           "max_tension_N": float(prof.max_tension_N), "breaking_strength_N": strength,
-           "slack": bool(prof.slack), "eq7_indicator": eta if np.isfinite(eta) else None,
-           "eq7_valid": bool(eta <= EQ7_LIMIT), "eq7_warning": warning})
+    res = checked_profile(t, L0, points, cable_env(params, w), params.cable.breaking_strength_N, model)
+    if not res.success:
+        raise UserError(f"--tB/--L0/--wind: {res.reason}")
+    if res.warning:
+        typer.echo(f"aircdpr: warning: {res.warning}", err=True)
+    _emit(profile_record(res))
 
 
 @cable_app.command("solve", short_help="End force t_B [N] that holds B, as JSON.")
@@ -534,6 +498,7 @@ class _Progress:
         self.bar = None
         if sys.stderr.isatty():
             from tqdm import tqdm
+            tqdm.monitor_interval = 0  # no monitor thread: the map figures fork only a single-threaded process
             self.bar = tqdm(total=total, desc=desc, file=sys.stderr, mininterval=0.2)
 
     def __call__(self, done: int = 1) -> None:
@@ -872,13 +837,19 @@ def capture_cmd(
 
 def main(argv: list[str] | None = None) -> int:
     """Console entry point: runs the app and returns its exit status (see :func:`_run`)."""
-    return typer.main.get_command(app).main(args=argv, prog_name="aircdpr", standalone_mode=False)
+    return _command().main(args=argv, prog_name="aircdpr", standalone_mode=False)
+
+
+@functools.cache
+def _command():
+    """The click command of the app, built once (~50 ms; the app's commands do not change)."""
+    return typer.main.get_command(app)
 
 
 
 def leaf_commands():
     """Every runnable command as (name, click command), e.g. ("cable solve", ...): for docs and tests."""
-    stack = [("", typer.main.get_command(app))]
+    stack = [("", _command())]
     while stack:
         prefix, c = stack.pop()
         subs = getattr(c, "commands", None)
