@@ -10,7 +10,7 @@ import pytest
 
 import aircdpr
 
-SUFFIXES = ("Result", "Solution", "Distribution", "Map", "Cost", "Sweep", "Study")
+SUFFIXES = ("Result", "Solution", "Distribution", "Map", "Cost", "Sweep")
 EXEMPT: set[str] = set()  # every result class has success and reason (MissionResult: every run ended)
 
 
@@ -32,7 +32,7 @@ def test_every_result_class_has_success_and_reason():
     # the ones issue 12 names must be found, or the introspection looks at nothing
     assert {"ForwardResult", "TensionDistribution", "CableSolution", "PointResult", "NewtonResult",
             "WorkspaceMap", "DesignResult", "ApproximationCost", "ReferenceSweep",
-            "HoldingStudy"} <= set(classes)
+            "HoldingResult"} <= set(classes)
     missing = [n for n, c in classes.items() if n not in EXEMPT and not all(
         hasattr(c, a) or a in {f.name for f in dataclasses.fields(c)} for a in ("success", "reason"))]
     assert missing == []

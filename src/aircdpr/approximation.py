@@ -197,11 +197,11 @@ def approximation_cost(params: Params, ctll_levels=None, maps: WorkspaceMap | No
 
     plateaus = []
     for name, wmap, p in (("closed", closed_maps, closed_p), ("exact", exact_maps, exact_p)):
-        for point, d in reference_sweep(p, maps=wmap).items():
-            plateaus.append({"point": point, "cable_model": name, "plateau_ctll_N": d["plateau_ctll_N"],
-                             "plateau_fraction": PLATEAU_FRACTION, "levelled_off": bool(d["levelled_off"]),
-                             "plateau_note": d["plateau_note"],
-                             "error_at_lowest_m": float(d["error_m"][0]), "error_at_highest_m": float(d["error_m"][-1])})
+        for d in reference_sweep(p, maps=wmap).points:
+            plateaus.append({"point": d.name, "cable_model": name, "plateau_ctll_N": d.plateau_ctll_N,
+                             "plateau_fraction": PLATEAU_FRACTION, "levelled_off": bool(d.levelled_off),
+                             "plateau_note": d.plateau_note,
+                             "error_at_lowest_m": float(d.error_m[0]), "error_at_highest_m": float(d.error_m[-1])})
 
     best = closed_run.result.best
     k, m = exact_run.database.index_of(best.center_m, best.ctll_N)

@@ -1,6 +1,6 @@
 """Holding the UAV (issue 14): what the caught UAV's load asks of the robot where it waits.
 
-:func:`holding_study` returns a :class:`HoldingStudy`: the maps at the compared CTLL levels with the
+:func:`holding_study` returns a :class:`HoldingResult`: the maps at the compared CTLL levels with the
 ``[uav]`` load F_P at P and its mass held (the commanded lengths stay the unloaded ones, so the error
 map shows how far the catch moves P), beside the free maps; per level the points that cannot hold it
 (capacity margin < 0) and those whose largest tension exceeds T_max; the two Table 4 designs' numbers;
@@ -21,16 +21,16 @@ from .load import uav_load_N, uav_model
 from .optimizers import Optimization, minimize, optimize
 from .params import Params
 from .statics import robot_model
-from .workspace import (WorkspaceMap, evaluate_points, interception_space, reference_points, workspace_grid,
-                        workspace_map)
+from .reference import reference_sweep
+from .workspace import WorkspaceMap, evaluate_points, interception_space, workspace_grid, workspace_map
 
-__all__ = ["COMPARED_LEVELS_N", "HoldingStudy", "holding_study"]
+__all__ = ["COMPARED_LEVELS_N", "HoldingResult", "holding_study"]
 
 COMPARED_LEVELS_N = (0.0, 500.0, 1000.0, 1500.0)  # the levels of Figure 12
 
 
 @dataclass(frozen=True)
-class HoldingStudy:
+class HoldingResult:
     """The robot holding the ``[uav]`` UAV (see the module docstring).
 
     ``free`` / ``held``: the maps at the compared levels without and with the UAV (load ``uav_load_N``
@@ -109,7 +109,7 @@ class HoldingStudy:
 
 def holding_study(params: Params, maps: WorkspaceMap | None = None, run: Optimization | None = None,
                   compared_levels=COMPARED_LEVELS_N, cache_dir=None, use_cache: bool = True,
-                  progress=None) -> HoldingStudy:
+                  progress=None) -> HoldingResult:
     """Holding the ``[uav]`` UAV (see the module docstring).
 
     ``maps``: the free maps at the analysed levels (``analysis.ctll_levels_N``) when the caller has
@@ -148,25 +148,18 @@ def holding_study(params: Params, maps: WorkspaceMap | None = None, run: Optimiz
                         "all_converged": bool(a.valid.all() and b.valid.all())})
 
     reference = []
-    refs = reference_points(params)
-    P = np.stack(list(refs.values()))
-    for r in maps:  # the reference points are grid points of the maps, or evaluated alone
-        hit = np.all(np.isclose(r.P_m[None, :, :], P[:, None, :], atol=1e-9), -1)
-        if hit.any(1).all():
-            idx = hit.argmax(1)
-            k_min, f1 = r.stiffness_min_N_per_m[idx], r.f1_Hz[idx]
-        else:
-            e = evaluate_points(P, r.ctll_N, params, robot=robot)
-            k_min, f1 = e.stiffness_min_N_per_m, e.f1_Hz
-        h = evaluate_points(P, r.ctll_N, params, robot=robot, held_mass_kg=m)
-        for j, name in enumerate(refs):
-            reference.append({"point": name, "ctll_N": r.ctll_N, "stiffness_min_N_per_m": float(k_min[j]),
-                              "f1_Hz": float(f1[j]), "f1_held_Hz": float(h.f1_Hz[j])})
+    sweep = reference_sweep(params, maps=maps)
+    P = np.stack([d.point_m for d in sweep.points])
+    for k, c in enumerate(sweep.ctll_N):  # f1 with the UAV's mass added, on the same equilibria
+        h = evaluate_points(P, float(c), params, robot=robot, held_mass_kg=m)
+        for j, d in enumerate(sweep.points):
+            reference.append({"point": d.name, "ctll_N": float(c), "stiffness_min_N_per_m": float(d.stiffness_min_N_per_m[k]),
+                              "f1_Hz": float(d.f1_Hz[k]), "f1_held_Hz": float(h.f1_Hz[j])})
 
     if run is None:
         run = optimize(params, "exhaustive", ctll_levels=levels, cache_dir=cache_dir, use_cache=use_cache, maps=maps)
     if not run.result.success:
         raise ValueError(f"exhaustive optimisation found no design: {run.result.reason}")
     constrained = minimize(run.database.require_capacity(), run.objective, "exhaustive")
-    return HoldingStudy(free, held, F, m, float(robot.tension_limit_N), tuple(designs),
+    return HoldingResult(free, held, F, m, float(robot.tension_limit_N), tuple(designs),
                         tuple(reference), run.result.best, constrained.best if constrained.success else None)

@@ -93,6 +93,8 @@ class ReferencePoint:
     plateau_by_fraction: dict         # {fraction: plateau CTLL} for PLATEAU_FRACTIONS
     levelled_off: bool
     plateau_note: str
+    stiffness_min_N_per_m: np.ndarray  # (K,) smallest end-effector stiffness normal to the rod, NaN where failed
+    f1_Hz: np.ndarray                  # (K,) first natural frequency about O on it, NaN where failed
 
 
 @dataclass(frozen=True)
@@ -154,6 +156,7 @@ class ReferenceSweep(Mapping):
             n = p.ctll_N.size
             cols = {"point": [p.name] * n, "ctll_N": p.ctll_N, "error_m": p.error_m,
                     **{f"tA{i + 1}_N": p.t_A_N[:, i] for i in range(4)},
+                    "stiffness_min_N_per_m": p.stiffness_min_N_per_m, "f1_Hz": p.f1_Hz,
                     "converged": p.success.astype(bool), "plateau_ctll_N": np.full(n, p.plateau_ctll_N)}
             cols.update({f"plateau_{100 * f:g}pct_ctll_N": np.full(n, v) for f, v in p.plateau_by_fraction.items()})
             cols.update({f"tau{i + 1}_N": p.tau_N[:, i] for i in range(4)})
@@ -172,6 +175,8 @@ class ReferenceSweep(Mapping):
             "error": (dims, np.stack([p.error_m for p in pts]), {"units": "m"}),
             "t_A": (dims + ("cable",), np.stack([p.t_A_N for p in pts]), {"units": "N"}),
             "tau": (dims + ("cable",), np.stack([p.tau_N for p in pts]), {"units": "N"}),
+            "stiffness_min": (dims, np.stack([p.stiffness_min_N_per_m for p in pts]), {"units": "N m-1"}),
+            "f1": (dims, np.stack([p.f1_Hz for p in pts]), {"units": "Hz"}),
             "converged": (dims, np.stack([p.success for p in pts]).astype(np.int8), {}),
             "reason": (dims, np.stack([p.reason.astype(str) for p in pts]), {}),
             "plateau_ctll": ("point", [p.plateau_ctll_N for p in pts], {"units": "N"}),
@@ -228,5 +233,7 @@ def reference_sweep(params: Params, levels=None, compensated: bool = False, kine
             reason=np.array([str(r.reason[i[j]]) for r, i in res], dtype=object),
             plateau_ctll_N=plateau_ctll(levels, error),
             plateau_by_fraction={f: plateau_ctll(levels, error, f) for f in PLATEAU_FRACTIONS},
-            levelled_off=levelled, plateau_note=note))
+            levelled_off=levelled, plateau_note=note,
+            stiffness_min_N_per_m=np.array([r.stiffness_min_N_per_m[i[j]] for r, i in res]),
+            f1_Hz=np.array([r.f1_Hz[i[j]] for r, i in res])))
     return ReferenceSweep(tuple(points), levels, bool(compensated), res[0][0].kinematics)

@@ -40,7 +40,7 @@ def write_holding_maps(results, out: Path, subtitle: str) -> dict[str, Path]:
 def figure_stiffness_vs_ctll(rows, path: Path | None, uav_mass_kg: float | None = None):
     """(a) smallest stiffness and (b) first frequency (free and with the UAV's mass) vs CTLL at the
     reference points, beside Figure 13. ``rows``: dicts point, ctll_N, stiffness_min_N_per_m, f1_Hz,
-    f1_held_Hz (:attr:`aircdpr.holding.HoldingStudy.reference`)."""
+    f1_held_Hz (:attr:`aircdpr.holding.HoldingResult.reference`)."""
     fig, (a, b) = subplots(1, 2, figsize=(9.0, 3.6), layout="constrained")
     points = list(dict.fromkeys(r["point"] for r in rows))
     for k, name in enumerate(points):
@@ -63,7 +63,7 @@ def figure_stiffness_vs_ctll(rows, path: Path | None, uav_mass_kg: float | None 
 
 
 def write_holding(study, out: Path) -> dict[str, Path]:
-    """Write the files of a :class:`~aircdpr.holding.HoldingStudy` into ``out``."""
+    """Write the files of a :class:`~aircdpr.holding.HoldingResult` into ``out``."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     paths = {k: out / v for k, v in FILES.items()}
