@@ -21,7 +21,7 @@ from .load import uav_load_N, uav_model
 from .optimizers import Optimization, minimize, optimize
 from .params import Params
 from .statics import robot_model
-from .reference import reference_sweep
+from .reference import ReferenceSweep, reference_sweep
 from .workspace import WorkspaceMap, evaluate_points, interception_space, workspace_grid, workspace_map
 
 __all__ = ["COMPARED_LEVELS_N", "HoldingResult", "holding_study"]
@@ -36,8 +36,8 @@ class HoldingResult:
     ``free`` / ``held``: the maps at the compared levels without and with the UAV (load ``uav_load_N``
     at P, mass ``uav_mass_kg`` in the frequencies); ``tension_limit_N`` T_max; ``designs`` rows of
     the Table 4 designs (E free and held, largest tension, smallest stiffness, f1, capacity margin);
-    ``reference`` rows (point, ctll_N, stiffness_min_N_per_m, f1_Hz, f1_held_Hz) at C1-C3 at every
-    analysed level; ``optimum`` the exhaustive optimum, ``constrained`` the one that holds the UAV at
+    ``sweep`` the free maps' :class:`~aircdpr.reference.ReferenceSweep` (C1-C3 at every analysed level,
+    with their stiffness and f1) and ``f1_held_Hz`` {point: (K,)} their f1 with the UAV's mass added; ``optimum`` the exhaustive optimum, ``constrained`` the one that holds the UAV at
     every point of its interception space (None if no design does). ``success``: every point of both
     maps converged (a point that cannot hold the UAV is a result, not a failure: its margin says so).
     """
@@ -48,7 +48,8 @@ class HoldingResult:
     uav_mass_kg: float
     tension_limit_N: float
     designs: tuple[dict, ...]
-    reference: tuple[dict, ...]
+    sweep: ReferenceSweep
+    f1_held_Hz: dict
     optimum: Design
     constrained: Design | None
 
@@ -95,9 +96,16 @@ class HoldingResult:
         import pandas as pd
         return pd.DataFrame(list(self.designs))
 
+    @property
+    def reference(self) -> list[dict]:
+        """Rows (point, ctll_N, stiffness_min_N_per_m, f1_Hz, f1_held_Hz) at the reference points."""
+        return [{"point": d.name, "ctll_N": float(c), "stiffness_min_N_per_m": float(d.stiffness_min_N_per_m[k]),
+                 "f1_Hz": float(d.f1_Hz[k]), "f1_held_Hz": float(self.f1_held_Hz[d.name][k])}
+                for d in self.sweep.points for k, c in enumerate(d.ctll_N)]
+
     def reference_frame(self):
         import pandas as pd
-        return pd.DataFrame(list(self.reference))
+        return pd.DataFrame(self.reference)
 
     def optimum_frame(self):
         import pandas as pd
@@ -147,19 +155,15 @@ def holding_study(params: Params, maps: WorkspaceMap | None = None, run: Optimiz
                         "holds_uav": bool((b.capacity_margin_N >= 0).all()),
                         "all_converged": bool(a.valid.all() and b.valid.all())})
 
-    reference = []
     sweep = reference_sweep(params, maps=maps)
     P = np.stack([d.point_m for d in sweep.points])
-    for k, c in enumerate(sweep.ctll_N):  # f1 with the UAV's mass added, on the same equilibria
-        h = evaluate_points(P, float(c), params, robot=robot, held_mass_kg=m)
-        for j, d in enumerate(sweep.points):
-            reference.append({"point": d.name, "ctll_N": float(c), "stiffness_min_N_per_m": float(d.stiffness_min_N_per_m[k]),
-                              "f1_Hz": float(d.f1_Hz[k]), "f1_held_Hz": float(h.f1_Hz[j])})
+    held_f1 = np.stack([evaluate_points(P, float(c), params, robot=robot, held_mass_kg=m).f1_Hz
+                        for c in sweep.ctll_N])  # (K, points): the same equilibria, the UAV's mass added
+    f1_held = {d.name: held_f1[:, j] for j, d in enumerate(sweep.points)}
 
     if run is None:
         run = optimize(params, "exhaustive", ctll_levels=levels, cache_dir=cache_dir, use_cache=use_cache, maps=maps)
     if not run.result.success:
         raise ValueError(f"exhaustive optimisation found no design: {run.result.reason}")
     constrained = minimize(run.database.require_capacity(), run.objective, "exhaustive")
-    return HoldingResult(free, held, F, m, float(robot.tension_limit_N), tuple(designs),
-                        tuple(reference), run.result.best, constrained.best if constrained.success else None)
+    return HoldingResult(free, held, F, m, float(robot.tension_limit_N), tuple(designs), sweep, f1_held, run.result.best, constrained.best if constrained.success else None)

@@ -14,12 +14,17 @@ from ..params import Params
 from ..reference import PLATEAU_FRACTION, PLATEAU_FRACTIONS, PLATEAU_RULE, ReferenceSweep
 from .figures import PngWriter, beside, finish, new_figure, savefig_dpi, styled, subplots
 
-__all__ = ["figure_map", "figure_maps", "figure13", "figure14", "write_maps"]
+__all__ = ["figure_map", "figure_maps", "holding_figure_rows", "figure_stiffness_vs_ctll", "HOLDING_FIGURES", "figure13", "figure14", "write_maps"]
 
 
 def _mode_line(prov: dict) -> str:
+    load = prov.get("load_N", [0.0, 0.0, 0.0])
+    held = "" if load == [0.0, 0.0, 0.0] else (
+        f"load at P ({', '.join(f'{v:.4g}' for v in load)}) N" if load != "varies" else "load at P varies")
+    if held and prov.get("held_mass_kg"):
+        held += f", {prov['held_mass_kg']:g} kg held"
     return (f"inverse step {prov['inverse_mode']}, {prov['cable_model']} cable model, "
-            f"power kinematics {prov['power_kinematics']}, "
+            f"power kinematics {prov['power_kinematics']}, {held + ', ' if held else ''}"
             f"params {prov['params_sha256'][:12]}")
 
 
@@ -44,10 +49,49 @@ def figure_map(results, field: str, path: Path | None, label: str, title: str, n
     return finish(fig, path)
 
 
+HOLDING_FIGURES = {"figure_stiffness": "figure_stiffness.png", "figure_frequency": "figure_frequency.png",
+                   "figure_capacity": "figure_capacity.png"}
+
+
+def holding_figure_rows(out: Path, subtitle: str) -> list[tuple]:
+    """The :func:`figure_maps` rows of the stiffness, first-frequency and capacity-margin maps on the
+    z-sections of Figure 12 (figure_stiffness.png, figure_frequency.png, figure_capacity.png)."""
+    out = Path(out)
+    return [("stiffness_min_N_per_m", out / HOLDING_FIGURES["figure_stiffness"], "smallest stiffness (N/m)",
+             f"Smallest end-effector stiffness normal to the rod\n({subtitle})"),
+            ("f1_Hz", out / HOLDING_FIGURES["figure_frequency"], "f1 (Hz)",
+             f"First natural frequency of the rod + masses at P about O\n({subtitle})"),
+            ("capacity_margin_N", out / HOLDING_FIGURES["figure_capacity"], "capacity margin (N)",
+             f"Capacity margin, tensions in [CTLL, T_max] (< 0: the load cannot be held)\n({subtitle})",
+             "RdBu", True)]
+
+
+@styled
+def figure_stiffness_vs_ctll(sweep: ReferenceSweep, path: Path | None, f1_held_Hz: dict | None = None,
+                             held_mass_kg: float | None = None, subtitle: str = "", save=None):
+    """Beside Figure 13: (a) the smallest stiffness and (b) the first natural frequency vs CTLL at the
+    reference points of ``sweep``; ``f1_held_Hz`` {point: (K,)} the frequencies with a held mass too."""
+    fig, (a, b) = subplots(1, 2, figsize=(9.0, 3.9), layout="constrained")
+    for k, d in enumerate(sweep.points):
+        color = f"C{k}"
+        a.plot(d.ctll_N, d.stiffness_min_N_per_m, "-o", ms=3, color=color, label=d.name)
+        b.plot(d.ctll_N, d.f1_Hz, "-o", ms=3, color=color, label=d.name)
+        if f1_held_Hz is not None:
+            b.plot(d.ctll_N, f1_held_Hz[d.name], "--", color=color,
+                   label=f"{d.name}, UAV held" + (f" ({held_mass_kg:g} kg)" if held_mass_kg is not None else ""))
+    a.set(xlabel="CTLL (N)", ylabel="smallest stiffness (N/m)", title="(a) stiffness normal to the rod")
+    b.set(xlabel="CTLL (N)", ylabel="f1 (Hz)", title="(b) first natural frequency")
+    a.legend(fontsize=7)
+    b.legend(fontsize=7, ncol=2 if f1_held_Hz is not None else 1)
+    if subtitle:
+        fig.suptitle(f"Stiffness and first frequency at the reference points\n({subtitle})", fontsize=8)
+    return finish(fig, path, save)
+
+
 @styled
 def figure_maps(results, figures, n_sections: int = 4, save=None) -> None:
     """Several figures like :func:`figure_map` of one map (Figures 12 and 15): ``figures`` holds
-    (field, path, label, title) rows. They share the panels, so the figure is drawn once without
+    (field, path, label, title[, cmap[, symmetric]]) rows. They share the panels, so the figure is drawn once without
     the points, the colour bar and the suptitle, and each figure is that picture with its own
     drawn on top (the pixels of a full draw: nothing else lies over the points). ``save``: a
     :class:`~aircdpr.output.figures.PngWriter` (default: one of its own)."""
@@ -55,7 +99,7 @@ def figure_maps(results, figures, n_sections: int = 4, save=None) -> None:
     with contextlib.ExitStack() as stack:
         png = save if save is not None else stack.enter_context(PngWriter())
         fig.set_dpi(savefig_dpi(fig))
-        field, _, label, title = figures[0]
+        field, _, label, title = figures[0][:4]
         draw(field, label, title)  # a valid colour scale for the hidden points
         for sc in scatters:
             sc.set_alpha(0)  # drawn invisibly: still projected, so its axes place the points
@@ -67,8 +111,11 @@ def figure_maps(results, figures, n_sections: int = 4, save=None) -> None:
             sc.set_alpha(None)
         cax.set_visible(True)
         suptitle.set_visible(True)
-        for field, path, label, title in figures:
-            draw(field, label, title)
+        for field, path, label, title, *style in figures:
+            cmap, symmetric = (*style, "jet", False)[:2] if style else ("jet", False)
+            for sc in scatters:
+                sc.set_cmap(cmap)
+            draw(field, label, title, symmetric)
             fig.canvas.restore_region(panels)
             for sc in scatters:
                 sc.axes.draw_artist(sc)
@@ -252,21 +299,25 @@ def write_maps(params: Params, results, out: Path, sweep: ReferenceSweep, rod_cu
                          "mode or power kinematics than the maps")
     names = {"map_csv": "map.csv", "map_json": "map.json", "map_nc": "map.nc",
              "reference_points": "reference_points.csv", "figure12": "figure12.png",
-             "figure13": "figure13.png", "figure14": "figure14.png", "figure15": "figure15.png"}
+             "figure13": "figure13.png", "figure14": "figure14.png", "figure15": "figure15.png",
+             **HOLDING_FIGURES, "figure_stiffness_ctll": "figure_stiffness_ctll.png"}
     mode = _mode_line(prov)
+
     def figures_12_14_15():
         with PngWriter() as png:
             figure_maps(results, [
                 ("error_m", out / "figure12.png", "error (m)",
                  f"Figure 12: position error distribution under different CTLL\n({mode})"),
                 ("power_W", out / "figure15.png", "power (W)",
-                 f"Figure 15: power consumption distribution under different CTLL\n({mode})")], save=png)
+                 f"Figure 15: power consumption distribution under different CTLL\n({mode})"),
+                *holding_figure_rows(out, mode)], save=png)
             figure14(rod_curves, out / "figure14.png", save=png)
 
     # Figures 12, 14 and 15 in a second process, Figure 13 and the tables here (about half the time
     # each); each PNG encoded while the next is drawn
     with beside(figures_12_14_15), PngWriter() as png:
         figure13(sweep, out / "figure13.png", params.robot.anchors(), subtitle=mode, save=png)
+        figure_stiffness_vs_ctll(sweep, out / "figure_stiffness_ctll.png", subtitle=mode, save=png)
         write_csv(results.to_frame(), out / "map.csv", float_format="%.9g")
         save_netcdf(results.to_xarray(), out / "map.nc")
         write_csv(sweep.to_frame(), out / "reference_points.csv", float_format="%.9g")
@@ -278,6 +329,9 @@ def write_maps(params: Params, results, out: Path, sweep: ReferenceSweep, rod_cu
         **prov,
         "files": {v: ("figure 14 depends on the rod fit only" if v == "figure14.png" else "computed as above")
                   for v in names.values() if v != "map.json"},
+        "figures_of_the_stiffness": "figure_stiffness.png (smallest stiffness normal to the rod), figure_frequency.png "
+                                    "(f1), figure_capacity.png (capacity margin, tensions in [CTLL, T_max]) on the "
+                                    "sections of Figure 12; figure_stiffness_ctll.png at C1-C3 vs CTLL",
         "map_csv_columns": columns,
         "plateau_rule": PLATEAU_RULE.format(pct=100 * PLATEAU_FRACTION),
         "plateau_fractions": list(PLATEAU_FRACTIONS),
