@@ -34,7 +34,7 @@ SLOW = {
     "tests/test_statics_exact.py::test_optimize_on_the_exact_model_says_so",  # two optimize runs, ~3 s
     # MoorDyn runs: 20/40/80 segments (~25 s) and a 2.5 s impulse ring-down (~4 s)
     "tests/test_dynamics.py::test_segment_study_shows_the_hold_error_is_moordyns_discretisation",
-    "tests/test_dynamics.py::test_impulse_ring_down_matches_the_linearised_natural_frequencies",
+    "tests/test_dynamics.py::test_impulse_ring_down_matches_the_natural_frequencies_of_the_stiffness_analysis",
     "tests/test_dynamics.py::test_reeling_moves_the_rod_to_the_exact_pose_of_the_new_lengths",
     "tests/test_dynamics.py::test_capture_command_writes_capture_nc_and_capture_json",  # ~1.5 s idle, 2.3 loaded
 }

@@ -1,8 +1,8 @@
 """Capture dynamics on MoorDyn (issue 15, item 1): four MoorDyn cables coupled to our rod.
 
-The truths: the forward statics on the exact cable model (solved here independently of MoorDyn),
-the second-order convergence of MoorDyn's lumped-mass discretisation, and the natural frequencies
-of the linearised equilibrium (finite-difference stiffness and the rod inertia)."""
+The truths: the forward statics on the exact cable model (solved independently of MoorDyn), the
+second-order convergence of MoorDyn's lumped-mass discretisation, and the natural frequencies of the
+stiffness analysis of issue 14 (the forward statics' compliance and :func:`aircdpr.rod.natural_frequencies`)."""
 
 import dataclasses
 import json
@@ -11,13 +11,23 @@ import numpy as np
 import pytest
 
 from aircdpr import dynamics as dyn
-from aircdpr.statics import tension_distribution
+from aircdpr.cable import solve_cable
+from aircdpr.rod import natural_frequencies, rod_frame, rod_inertia_kg_m2, rod_loads
+from aircdpr.statics import forward_statics, tension_distribution
 
 pytest.importorskip("moordyn")
 
 # The hardest hold we know: C1 (front bottom edge) at CTLL 100 N. The rear cables run nearly along
 # the 80 m/s flow and are barely taut (lightly damped, most sag): the largest MoorDyn error.
 C1 = np.array([4.8, 0.0, 2.5])
+
+
+def _exact_pose(L, L0, robot, start_P=None):
+    """The forward statics of one pose on the exact cable model (issue 14's kernel)."""
+    fw = forward_statics(np.array([L]), np.asarray(L0, float)[None], robot,
+                         start_P=None if start_P is None else np.asarray(start_P, float)[None], cable_model="exact")
+    assert fw.success[0], fw.reason[0]
+    return fw
 
 
 @pytest.fixture(scope="module")
@@ -56,13 +66,22 @@ def test_exact_pose_balances_the_moments_and_differs_from_the_closed_model(paper
     model = dyn.capture_model(paper)
     td = tension_distribution(C1[None], 100.0, model.robot)
     L = float(np.linalg.norm(C1))
-    pose = dyn.exact_static_pose(L, td.L0_m[0], model.robot)
-    assert pose.success and pose.residual_Nm < 1e-6
-    assert np.linalg.norm(pose.P_m) == pytest.approx(L, rel=1e-13)
-    from aircdpr.statics import forward_statics
+    pose = _exact_pose(L, td.L0_m[0], model.robot)
+    P = pose.P_m[0]
+    assert np.linalg.norm(P) == pytest.approx(L, rel=1e-13)
+    # the cables solved one by one on the exact model at this B carry the pose's end forces, and
+    # their moment about O balances the rod's in the plane normal to it (Eq. 11)
+    u = P / L
+    B = (L - model.robot.pb_m) * u
+    sol = solve_cable(model.robot.anchors_m, np.broadcast_to(B, (4, 3)), td.L0_m[0], model.robot.cable, model="exact")
+    assert sol.success.all()
+    np.testing.assert_allclose(sol.t_B_N, pose.t_B_N[0], rtol=0, atol=1e-6)  # measured 9e-8 N
+    M = np.cross(B, -sol.t_B_N.sum(0)) + rod_loads(P, model.robot.rod).moment
+    _, _, _, ea, eb = rod_frame(u)
+    assert max(abs(M @ ea), abs(M @ eb)) < 1e-5  # N m, against moments ~1e3 N m; measured 4e-7
     closed = forward_statics(np.array([L]), td.L0_m, model.robot)
     # Eq. 7's closed form is a few mm off here: the hold test could tell the two models apart
-    assert 1e-3 < np.linalg.norm(closed.P_m[0] - pose.P_m) < 1e-2
+    assert 1e-3 < np.linalg.norm(closed.P_m[0] - P) < 1e-2
 
 
 def test_result_as_xarray_carries_units_and_provenance(hold_c1, tmp_path):
@@ -100,8 +119,8 @@ def test_a_blow_up_stops_with_the_time_and_the_reason(paper):
     model = dataclasses.replace(dyn.capture_model(paper, settle_s=0.0), axial_cfl=3.0)  # past RK4's limit
     td = tension_distribution(C1[None], 100.0, model.robot)
     L = float(np.linalg.norm(C1))
-    pose = dyn.exact_static_pose(L, td.L0_m[0], model.robot)
-    r = dyn.simulate(model, td.L0_m[0], L, pose.P_m, 0.3, t_B_N=pose.t_B_N)
+    pose = _exact_pose(L, td.L0_m[0], model.robot)
+    r = dyn.simulate(model, td.L0_m[0], L, pose.P_m[0], 0.3, t_B_N=pose.t_B_N[0])
     assert not r.success and r.reason.startswith("blew up at t = ")
     assert r.time_s[-1] < 0.3 and len(r.time_s) == len(r.P_m)  # stopped there, nothing after
 
@@ -121,8 +140,8 @@ def test_ring_down_frequency_of_a_known_damped_signal():
 
 def test_segment_study_shows_the_hold_error_is_moordyns_discretisation(paper):
     """20 vs 40 vs 80 segments: the deviation from the exact statics falls as N^-2, so it is
-    MoorDyn's discretisation error (measured |dP| 5.1e-6 / 1.3e-6 / 3.2e-7 m, tension 1.0e-3 /
-    2.5e-4 / 6.3e-5)."""
+    MoorDyn's discretisation error (measured |dP| 4.7e-6 / 1.2e-6 / 3.0e-7 m, tension 1.0e-3 /
+    2.6e-4 / 6.5e-5)."""
     dP, dT = {}, {}
     for n in (20, 40, 80):
         r = dyn.run_capture(paper, "hold", C1, 100.0, duration_s=0.6, segments=n, settle_s=0.3)
@@ -137,26 +156,31 @@ def test_segment_study_shows_the_hold_error_is_moordyns_discretisation(paper):
     assert abs(dT[80] - (dT[40] - dT[80]) / 3) < 0.1 * dT[80]
 
 
-def test_impulse_ring_down_matches_the_linearised_natural_frequencies(paper):
+def test_impulse_ring_down_matches_the_natural_frequencies_of_the_stiffness_analysis(paper):
     """An impulse at P (t = 0.2 s here, to keep the run short): P's ring-down frequencies vs the
-    finite-difference stiffness of the exact-model equilibrium and the rod inertia (issue 15: 10 %;
-    measured 0.6 %)."""
+    stiffness analysis of issue 14 (the exact-model forward statics' compliance, by implicit
+    differentiation, and :func:`aircdpr.rod.natural_frequencies` with I_O and the end-effector's
+    mass); issue 15 asks 10 %; measured -0.48 % and -0.45 % (1.986 and 2.573 Hz against 1.996 and
+    2.585 Hz), about the cables' own mass, which the analysis neglects."""
     P = np.array([4.6, 0.0, 3.1])  # the initial design of Table 4, CTLL 1000 N
     p = paper.replace(**{"capture.impulse_time_s": 0.2})
     model = dyn.capture_model(p)
-    td = tension_distribution(P[None], 1000.0, model.robot)
+    L0 = tension_distribution(P[None], 1000.0, model.robot).L0_m[0]
     L = float(np.linalg.norm(P))
-    pose = dyn.exact_static_pose(L, td.L0_m[0], model.robot)
-    K, E = dyn.normal_stiffness(L, td.L0_m[0], pose.P_m, model.robot)
-    # the plane y = 0 is a mirror plane: in-plane and sideways rotations decouple
-    assert abs(K[0, 1]) < 1e-6 * abs(K).max() and abs(K[1, 0]) < 1e-6 * abs(K).max()
-    f_lin = np.sqrt(np.diag(K) / model.inertia(L)) / (2 * np.pi)  # per rotation axis E[j]
-    np.testing.assert_allclose(np.sort(f_lin), dyn.natural_frequencies(K, model.inertia(L)))
+    pose = _exact_pose(L, L0, model.robot)
+    K = pose.compliance.stiffness_N_per_m  # (1, 2, 2) [N/m] in the frame (e_alpha, e_beta)
+    # the plane y = 0 is a mirror plane: in-plane and sideways motions of P decouple
+    assert abs(K[0, 0, 1]) < 1e-6 * abs(K).max() and abs(K[0, 1, 0]) < 1e-6 * abs(K).max()
+    rod = model.robot.rod
+    modes = natural_frequencies(K, rod_inertia_kg_m2(L, rod), rod.end_effector_mass_kg, L)
+    assert modes.success[0]
     r = dyn.run_capture(p, "impulse", P, 1000.0, duration_s=2.2, impulse_Ns=[5.0, 10.0, -5.0], settle_s=0.3)
     assert r.success
-    moves = np.cross(E, pose.P_m / L)  # a rotation about E[j] moves P along E[j] x u
+    # the simulated rod carries the inertia the analysis assumes (rod and end-effector about O)
+    assert r.inertia_kg_m2 == pytest.approx(modes.effective_mass_kg[0] * L ** 2, rel=1e-12)
+    moves = modes.directions[0] @ pose.compliance.frame[0]  # (2, 3) P's motion in each mode
     f_sim = dyn.ring_down_frequencies(r, moves)
-    np.testing.assert_allclose(f_sim, f_lin, rtol=0.02)
+    np.testing.assert_allclose(f_sim, modes.frequencies_Hz[0], rtol=0.01)
     amp = np.abs((r.P_m - r.static_P_m) @ moves.T).max(0)
     assert np.all(amp > 1e-3) and np.all(amp < 0.05)  # both modes rang, and stayed small (linear)
 
@@ -166,7 +190,7 @@ def _initial_design(paper, settle_s=0.3):
     model = dyn.capture_model(paper, settle_s=settle_s)
     L0 = tension_distribution(P[None], 1000.0, model.robot).L0_m[0]
     L = float(np.linalg.norm(P))
-    return model, L0, L, dyn.exact_static_pose(L, L0, model.robot)
+    return model, L0, L, _exact_pose(L, L0, model.robot)
 
 
 def test_winch_steps_do_not_eat_references_to_none(paper):
@@ -177,7 +201,7 @@ def test_winch_steps_do_not_eat_references_to_none(paper):
     model, L0, L, pose = _initial_design(paper, settle_s=0.0)
     w = dyn.winch_move(L0, L0 - 0.003, 0.0, 0.01, 0.5)  # 0.32 s of reeling in
     before = sys.getrefcount(None)
-    r = dyn.simulate(model, L0, L, pose.P_m, 0.2, t_B_N=pose.t_B_N, winch=w)
+    r = dyn.simulate(model, L0, L, pose.P_m[0], 0.2, t_B_N=pose.t_B_N[0], winch=w)
     assert r.success and sys.getrefcount(None) >= before
     np.testing.assert_allclose(r.L0_m, w(r.time_s), rtol=0, atol=1e-12)  # MoorDyn has the commanded lengths
     assert np.all(r.reel_speed_mps[:-1] > 0)  # reeling in, all the way
@@ -201,18 +225,21 @@ def test_winch_move_is_within_its_limits_and_arrives():
 def test_reeling_moves_the_rod_to_the_exact_pose_of_the_new_lengths(paper):
     """Winches shorten the front cables 5 mm and pay out the rear ones 3 mm (one trapezoid,
     0.1-0.8 s); the rod moves 18.9 mm and settles on the exact-model pose of the new lengths
-    (mean over 1-2 s: measured 3.9e-5 m, its ring-down amplitude 1 mm; tensions 1.7e-4)."""
+    (mean over 1-2 s: measured 2.9e-7 m, tensions 6.3e-6). The ring-down left is small (measured
+    0.12 mm) because the trapezoid's two acceleration phases are 0.5 s apart, one period of the
+    in-plane mode (2.0 Hz), and nearly cancel it: at 0.0125 m/s instead it is 2.9 mm."""
     model, L0, L, pose = _initial_design(paper)
     L1 = L0 + np.array([-0.005, -0.005, 0.003, 0.003])
-    target = dyn.exact_static_pose(L, L1, model.robot, start_P=pose.P_m)
+    target = _exact_pose(L, L1, model.robot, start_P=pose.P_m[0])
     w = dyn.winch_move(L0, L1, 0.1, 0.01, 0.05)
-    r = dyn.simulate(model, L0, L, pose.P_m, 2.0, t_B_N=pose.t_B_N, winch=w)
+    r = dyn.simulate(model, L0, L, pose.P_m[0], 2.0, t_B_N=pose.t_B_N[0], winch=w)
     assert r.success
     late = r.time_s >= 1.0
-    assert np.linalg.norm(target.P_m - pose.P_m) > 0.015
-    assert np.linalg.norm(r.P_m[late].mean(0) - target.P_m) < 1e-4
-    rel = np.abs(r.tension_B_N[late].mean(0) / np.linalg.norm(target.t_B_N, axis=1) - 1)
-    assert rel.max() < 5e-4
+    assert np.linalg.norm(target.P_m[0] - pose.P_m[0]) > 0.015
+    assert np.linalg.norm(r.P_m[late].mean(0) - target.P_m[0]) < 1e-6
+    assert np.linalg.norm(r.P_m[late] - target.P_m[0], axis=1).max() < 3e-4
+    rel = np.abs(r.tension_B_N[late].mean(0) / np.linalg.norm(target.t_B_N[0], axis=1) - 1)
+    assert rel.max() < 2e-5
 
 
 def _cli(capsys, *argv):
@@ -235,8 +262,8 @@ def test_capture_command_writes_capture_nc_and_capture_json(capsys, tmp_path, pa
     # the static pose in the file is the exact-model equilibrium, solved again here
     model = dyn.capture_model(paper)
     L0 = tension_distribution(C1[None], 100.0, model.robot).L0_m[0]
-    pose = dyn.exact_static_pose(float(np.linalg.norm(C1)), L0, model.robot)
-    np.testing.assert_allclose(d["static_P_m"], pose.P_m, atol=1e-9)
+    pose = _exact_pose(float(np.linalg.norm(C1)), L0, model.robot)  # from straight down, not from C1
+    np.testing.assert_allclose(d["static_P_m"], pose.P_m[0], atol=1e-9)
     assert d["max_excursion_m"] < 2e-5 and d["settle_time_s"] == 0.0 and d["slack_time_s"] is None
     assert d["min_clearance_m"] == pytest.approx(min(d["final_P_m"][2], d["static_P_m"][2]), abs=2e-5)
     assert d["peak_tension_cable"] in (1, 2) and d["peak_tension_N"] < d["tension_limit_N"]  # front cables pull most

@@ -29,7 +29,12 @@ from the line's end node (``GetLineNodeForce``).
 The rod (slender, axisymmetric, no spin about its axis): angular momentum about O is I omega with
 omega normal to u, so I d(omega)/dt = M - (M . u) u (the joint reacts the axial moment, Eq. 11)
 and du/dt = omega x u. M = B x F_cables + M_w + M_mg: the Appendix A fits quasi-steady at the
-instantaneous pose (:func:`aircdpr.rod.rod_loads`); no aerodynamic damping of the rod's own motion
+instantaneous pose (:func:`aircdpr.rod.rod_loads`); I = I_O + m_ee |OP|^2, the rod's inertia about O
+(:func:`aircdpr.rod.rod_inertia_kg_m2`) and the end-effector's mass ``robot.end_effector_mass_kg`` at
+P, as in :func:`aircdpr.rod.natural_frequencies`. The end-effector's weight is not added: the statics
+(:func:`aircdpr.rod.rod_loads`, the paper's M_mg fit) do not include it, and the dynamics keep to them
+(an assumption: the paper's rod fit is taken as the weight moment of the whole moving assembly), so
+a held rod rests at the forward-statics pose. No aerodynamic damping of the rod's own motion
 (the fits know no rod speed: the damping comes from the cables' drag, which MoorDyn computes from
 the relative velocity). Coupling: symplectic Euler -- omega from the force at the start of the
 step, then u, then MoorDyn is stepped with B moving at the constant velocity that lands it on the
@@ -50,16 +55,13 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-from scipy.optimize import root
 
-from .cable import solve_cable
 from .params import Params, workspace_mask
-from .rod import mu_factor, rod_frame, rod_loads
-from .statics import RobotModel, direction, forward_statics, robot_model, tension_distribution
+from .rod import rod_inertia_kg_m2, rod_loads
+from .statics import RobotModel, forward_statics, robot_model, tension_distribution
 
 __all__ = ["DEPTH_M", "WATER_DEPTH_M", "CaptureModel", "capture_model", "write_moordyn_input", "CaptureResult",
-           "simulate", "ExactPoseResult", "exact_static_pose", "normal_stiffness", "natural_frequencies",
-           "ring_down_frequencies", "run_capture", "moordyn_version", "to_moordyn", "from_moordyn", "winch_move",
+           "simulate", "ring_down_frequencies", "run_capture", "moordyn_version", "to_moordyn", "from_moordyn", "winch_move",
            "capture_steps"]
 
 DEPTH_M = 500.0  # O this far below MoorDyn's water surface: the whole robot stays far under it
@@ -89,8 +91,8 @@ class CaptureModel:
     ``robot`` the statics model (anchors, |PB|, cable environment, rod fits); cable ``diameter_m``,
     ``mass_per_length_kg_m`` (rho_c A, the cable's own), ``EA_N``; air ``air_density_kg_m3``,
     ``airflow_mps`` (3,) body frame, ``drag_normal`` c_n, ``drag_axial`` c_t; ``gravity_mps2`` |g|
-    (along body +z); ``rod_mass_kg`` m; ``rod_inertia_kg_m2`` about O normal to the rod (None: the
-    assumption of :meth:`inertia`); the ``[capture]`` numerics.
+    (along body +z); ``rod_inertia_kg_m2`` the rod's I_O about O normal to it (None: from the
+    ``[robot]`` parameters, see :meth:`inertia`); the ``[capture]`` numerics.
     """
 
     robot: RobotModel
@@ -102,7 +104,6 @@ class CaptureModel:
     drag_normal: float
     drag_axial: float
     gravity_mps2: float
-    rod_mass_kg: float
     rod_inertia_kg_m2: float | None
     segments: int
     coupling_dt_s: float
@@ -120,16 +121,14 @@ class CaptureModel:
         return float(np.sqrt(self.EA_N / self.moordyn_mass_per_length_kg_m))
 
     def inertia(self, rod_length: float) -> float:
-        """Rod moment of inertia about O normal to the rod [kg m^2].
-
-        Given explicitly, or (default) our assumption until the robot's inertia is a parameter:
-        the rod's mass m spread uniformly over [0, 2 mu |OP|], the uniform rod whose centre of
-        gravity is the (A1) fit's mu |OP|, so I = m (2 mu |OP|)^2 / 3.
-        """
-        if self.rod_inertia_kg_m2 is not None:
-            return float(self.rod_inertia_kg_m2)
-        reach = 2.0 * float(mu_factor(np.asarray(rod_length, float), self.robot.rod)) * rod_length
-        return self.rod_mass_kg * reach ** 2 / 3.0
+        """Moment of inertia about O normal to the rod of the rod and the end-effector [kg m^2]:
+        I_O + m_ee |OP|^2, I_O given explicitly or :func:`aircdpr.rod.rod_inertia_kg_m2` (the
+        ``[robot]`` mass, its spread and the (A1) centre of gravity), m_ee the end-effector's mass
+        at P (``robot.end_effector_mass_kg``; its weight is not modelled, see the module's notes)."""
+        rod = self.robot.rod
+        I_O = (float(rod_inertia_kg_m2(np.asarray(rod_length, float), rod)) if self.rod_inertia_kg_m2 is None
+               else float(self.rod_inertia_kg_m2))
+        return I_O + rod.end_effector_mass_kg * rod_length ** 2
 
     def moordyn_dt(self, L0: np.ndarray) -> float:
         """MoorDyn's internal step dtM [s]: ``axial_cfl`` x the shortest segment / axial wave speed."""
@@ -157,8 +156,7 @@ def capture_model(params: Params, segments: int | None = None, rod_inertia_kg_m2
     flow = np.asarray(a.velocity_mps, float)
     flow.setflags(write=False)
     return CaptureModel(robot_model(params), c.diameter_m, c.mass_per_length_kg_m, c.EA, a.density_kg_m3, flow,
-                        a.drag_coefficient, a.friction_coefficient, float(g[2]), params.robot.rod_mass_kg,
-                        None if rod_inertia_kg_m2 is None else float(rod_inertia_kg_m2), int(segments),
+                        a.drag_coefficient, a.friction_coefficient, float(g[2]), None if rod_inertia_kg_m2 is None else float(rod_inertia_kg_m2), int(segments),
                         cap.coupling_dt_s if coupling_dt_s is None else float(coupling_dt_s), cap.axial_cfl,
                         cap.settle_s if settle_s is None else float(settle_s), cap.cable_damping_ratio)
 
@@ -590,98 +588,7 @@ def simulate(model: CaptureModel, L0: np.ndarray, rod_length: float, u0: np.ndar
                          moordyn_version(), time.perf_counter() - wall0, md_time, model.robot.breaking_strength_N)
 
 
-# ------------------------------------------------------------------ statics on the exact cable model
-
-@dataclass(frozen=True)
-class ExactPoseResult:
-    """Forward statics of one pose on the exact cable model (held rod length and L0).
-
-    P_m (3,); t_B_N (4, 3) forces applied to the cables at B; t_A_N (4,) drive-end tensions;
-    residual_Nm the largest normal-moment error; success, reason.
-    """
-
-    P_m: np.ndarray
-    t_B_N: np.ndarray
-    t_A_N: np.ndarray
-    residual_Nm: float
-    success: bool
-    reason: str
-
-
-def _exact_moment(u: np.ndarray, rod_length: float, L0: np.ndarray, robot: RobotModel, t0: np.ndarray | None):
-    """Moment about O on the rod along u with the cables on the exact model: (M (3,), t_B (4,3),
-    CableSolution)."""
-    lever = rod_length - robot.pb_m
-    B = lever * u
-    sol = solve_cable(robot.anchors_m, np.broadcast_to(B, (4, 3)), L0, robot.cable, t_B0=t0, model="exact")
-    M = np.cross(B, -sol.t_B_N.sum(0)) + rod_loads(rod_length * u, robot.rod).moment
-    return M, sol
-
-
-def exact_static_pose(rod_length: float, L0: np.ndarray, robot: RobotModel,
-                      start_P: np.ndarray | None = None, tol_Nm: float = 1e-7) -> ExactPoseResult:
-    """The rod's static pose for rod length ``rod_length`` [m] and cable lengths ``L0`` (4,) [m]
-    on the exact cable model (:func:`aircdpr.cable.solve_cable` with ``model="exact"`` per cable at
-    the trial B; the two normal-moment equations of Eq. 11 solved by scipy's hybrid Powell), started
-    from the closed-model forward statics (or ``start_P``)."""
-    L0 = np.asarray(L0, float).reshape(4)
-    if start_P is None:
-        fw = forward_statics(np.array([rod_length]), L0[None], robot)
-        start_P = fw.P_m[0] if fw.success[0] else np.array([0.0, 0.0, rod_length])
-    u0 = np.asarray(start_P, float) / np.linalg.norm(start_P)
-    a0, b0 = np.arccos(np.clip(u0[0], -1, 1)), np.arctan2(u0[2], u0[1])
-    lever = rod_length - robot.pb_m
-    state = {"t": None, "ok": True, "why": ""}
-
-    def residual(x):
-        u = direction(x[0], x[1])
-        M, sol = _exact_moment(u, rod_length, L0, robot, state["t"])
-        if not sol.success.all():
-            state["ok"], state["why"] = False, "; ".join(f"cable {i + 1}: {r}" for i, r in enumerate(sol.reason) if r)
-            return np.full(2, 1e6)
-        state["ok"], state["t"] = True, sol.t_B_N
-        _, _, _, ea, eb = rod_frame(u)
-        return np.array([M @ ea, M @ eb]) / lever
-
-    r = root(residual, [a0, b0], method="hybr", options={"xtol": 1e-13})
-    u = direction(r.x[0], r.x[1])
-    M, sol = _exact_moment(u, rod_length, L0, robot, state["t"])
-    _, _, _, ea, eb = rod_frame(u)
-    res = float(max(abs(M @ ea), abs(M @ eb)))
-    ok = bool(sol.success.all()) and res <= tol_Nm * max(1.0, float(np.abs(sol.t_B_N).max()) * lever)
-    why = "" if ok else (state["why"] or f"no static pose: normal moment {res:.3g} N m left ({r.message})")
-    return ExactPoseResult(rod_length * u, sol.t_B_N, sol.t_A_N, res, ok, why)
-
-
-def normal_stiffness(rod_length: float, L0: np.ndarray, u0: np.ndarray, robot: RobotModel,
-                     h_rad: float = 1e-6) -> tuple[np.ndarray, np.ndarray]:
-    """Rotational stiffness of the static equilibrium in the plane normal to the rod: K (2, 2)
-    [N m/rad] with M_normal . e_i = -K_ij phi_j for small rotations phi = phi_1 e_1 + phi_2 e_2 of
-    the rod about O, cables quasi-static on the exact model at held L0 (central differences).
-    Returns (K, E) with E (2, 3) the rotation axes (e_alpha, e_beta) of the pose ``u0``: a rotation
-    about E[j] moves P along E[j] x u0 (about e_alpha: sideways, along -e_beta)."""
-    u0 = np.asarray(u0, float) / np.linalg.norm(u0)
-    _, _, _, ea, eb = rod_frame(u0)
-    E = np.stack([ea, eb])
-    _, sol0 = _exact_moment(u0, rod_length, L0, robot, None)
-    K = np.zeros((2, 2))
-    for j in range(2):
-        g = []
-        for s in (1.0, -1.0):
-            u = _rotate(u0, s * h_rad * E[j])
-            M, sol = _exact_moment(u, rod_length, L0, robot, sol0.t_B_N)
-            if not sol.success.all():
-                raise RuntimeError(f"normal_stiffness: a cable has no exact solution near the pose ({sol.reason})")
-            g.append(E @ _normal(M, u))
-        K[:, j] = -(g[0] - g[1]) / (2 * h_rad)
-    return K, E
-
-
-def natural_frequencies(K: np.ndarray, inertia: float) -> np.ndarray:
-    """Natural frequencies [Hz] of I phi'' = -K phi (ascending; NaN for an unstable direction)."""
-    lam = np.sort(np.linalg.eigvals(K / inertia).real)
-    return np.where(lam > 0, np.sqrt(np.abs(lam)) / (2 * np.pi), np.nan)
-
+# ------------------------------------------------------------------ the ring-down
 
 def ring_down_frequencies(result: CaptureResult, E: np.ndarray, after_s: float | None = None) -> np.ndarray:
     """Dominant frequency [Hz] of P's motion along each row of E (k, 3) after the impulse (or after
@@ -728,7 +635,8 @@ def run_capture(params: Params, scenario: str = "hold", point_m=None, ctll_N: fl
     """A scenario at the commanded point ``point_m`` (default: the design's reference centre) and
     CTLL (default ``design.reference_ctll_N``): the winches hold the inverse-statics L0
     (:func:`aircdpr.statics.tension_distribution`), the rod starts at rest at the forward-statics
-    pose on the exact cable model; ``impulse`` strikes P with ``impulse_Ns`` at
+    pose on the exact cable model (:func:`aircdpr.statics.forward_statics` with ``cable_model="exact"``,
+    started from the commanded point), the cables in their exact static shapes; ``impulse`` strikes P with ``impulse_Ns`` at
     ``capture.impulse_time_s``. Bad input raises ValueError naming the option, before any run."""
     if scenario not in SCENARIOS:
         raise ValueError(f"scenario: unknown '{scenario}' ({'|'.join(SCENARIOS)})")
@@ -762,10 +670,11 @@ def run_capture(params: Params, scenario: str = "hold", point_m=None, ctll_N: fl
         raise ValueError(f"point: {list(P)} at ctll {ctll_N} N: {td.reason[0]}")
     L0 = td.L0_m[0]
     rod_length = float(np.linalg.norm(P))
-    pose = exact_static_pose(rod_length, L0, model.robot)
-    if not pose.success:
+    pose = forward_statics(np.array([rod_length]), L0[None], model.robot, start_P=P[None], cable_model="exact")
+    if not pose.success[0]:
         raise ValueError(f"point: {list(P)} at ctll {ctll_N} N has no static pose on the exact cable model: "
-                         f"{pose.reason}")
-    r = simulate(model, L0, rod_length, pose.P_m, duration_s, impulse_Ns, kick_t, scenario, pose.P_m,
-                 np.linalg.norm(pose.t_B_N, axis=1), pose.t_B_N, progress=progress)
+                         f"{pose.reason[0]}")
+    P0, tB0 = pose.P_m[0], pose.t_B_N[0]
+    r = simulate(model, L0, rod_length, P0, duration_s, impulse_Ns, kick_t, scenario, P0,
+                 np.linalg.norm(tB0, axis=1), tB0, progress=progress)
     return dataclasses.replace(r, point_m=P, ctll_N=float(ctll_N))
