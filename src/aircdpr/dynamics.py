@@ -150,15 +150,24 @@ def capture_model(params: Params, segments: int | None = None, rod_inertia_kg_m2
         raise ValueError(f"segments: must be a whole number >= 2, got {segments!r}")
     for name, v, strict in (("rod_inertia_kg_m2", rod_inertia_kg_m2, True), ("coupling_dt_s", coupling_dt_s, True),
                             ("settle_s", settle_s, False)):
-        if v is not None and (isinstance(v, bool) or not np.isfinite(v) or v < 0 or (strict and v == 0)):
-            raise ValueError(f"{name}: must be a finite number {'>' if strict else '>='} 0, got {v!r}")
+        if v is not None:
+            _check_number(name, v, strict)
     c, a = params.cable, params.air
     flow = np.asarray(a.velocity_mps, float)
     flow.setflags(write=False)
     return CaptureModel(robot_model(params), c.diameter_m, c.mass_per_length_kg_m, c.EA, a.density_kg_m3, flow,
-                        a.drag_coefficient, a.friction_coefficient, float(g[2]), None if rod_inertia_kg_m2 is None else float(rod_inertia_kg_m2), int(segments),
+                        a.drag_coefficient, a.friction_coefficient, float(g[2]),
+                        None if rod_inertia_kg_m2 is None else float(rod_inertia_kg_m2), int(segments),
                         cap.coupling_dt_s if coupling_dt_s is None else float(coupling_dt_s), cap.axial_cfl,
                         cap.settle_s if settle_s is None else float(settle_s), cap.cable_damping_ratio)
+
+
+def _check_number(name: str, v, strict: bool = True) -> None:
+    """Refuse (ValueError naming ``name``) anything but a finite number > 0 (``strict``) or >= 0;
+    a bool is not a number."""
+    if isinstance(v, bool) or not isinstance(v, (int, float, np.integer, np.floating)) or not np.isfinite(v) \
+            or v < 0 or (strict and v == 0):
+        raise ValueError(f"{name}: must be a finite number {'>' if strict else '>='} 0, got {v!r}")
 
 
 def _f(x: float) -> str:
@@ -394,9 +403,8 @@ def winch_move(L0_from: np.ndarray, L0_to: np.ndarray, t_start_s: float, speed_m
     ``speed_max_mps`` and ``accel_max_mps2``, shared by all four (they start and stop together,
     each at or below the limits). Returns ``L0(t)`` for times t [s] (scalar -> (4,), (n,) -> (n, 4))."""
     a, b = np.asarray(L0_from, float).reshape(4), np.asarray(L0_to, float).reshape(4)
-    for name, v in (("winch_speed_max_mps", speed_max_mps), ("winch_accel_max_mps2", accel_max_mps2)):
-        if isinstance(v, bool) or not np.isfinite(v) or v <= 0:
-            raise ValueError(f"{name}: must be a finite number > 0, got {v!r}")
+    _check_number("winch_speed_max_mps", speed_max_mps)
+    _check_number("winch_accel_max_mps2", accel_max_mps2)
     d = float(np.abs(b - a).max())
     if d == 0:
         return lambda t: np.broadcast_to(a, np.shape(t) + (4,)).copy()
@@ -465,8 +473,7 @@ def simulate(model: CaptureModel, L0: np.ndarray, rod_length: float, u0: np.ndar
         raise ValueError(f"L0: unstretched lengths must be finite and > 0, got {L0}")
     if not (np.isfinite(rod_length) and rod_length > model.robot.pb_m):
         raise ValueError(f"rod_length: must be finite and longer than |PB| = {model.robot.pb_m} m, got {rod_length}")
-    if isinstance(duration_s, bool) or not np.isfinite(duration_s) or duration_s <= 0:
-        raise ValueError(f"duration_s: must be a finite number > 0, got {duration_s!r}")
+    _check_number("duration_s", duration_s)
     if impulse_Ns is not None:
         impulse_Ns = np.asarray(impulse_Ns, float).reshape(3)
         if not np.all(np.isfinite(impulse_Ns)):
@@ -651,11 +658,9 @@ def run_capture(params: Params, scenario: str = "hold", point_m=None, ctll_N: fl
     if ctll_N is None:
         params.require("design")
         ctll_N = params.design.reference_ctll_N
-    if isinstance(ctll_N, bool) or not np.isfinite(ctll_N) or ctll_N < 0:
-        raise ValueError(f"ctll: must be a finite number >= 0, got {ctll_N!r}")
+    _check_number("ctll", ctll_N, strict=False)
     duration_s = cap.duration_s if duration_s is None else duration_s
-    if isinstance(duration_s, bool) or not np.isfinite(duration_s) or duration_s <= 0:
-        raise ValueError(f"duration: must be a finite number > 0, got {duration_s!r}")
+    _check_number("duration", duration_s)
     kick_t = None
     if scenario == "impulse":
         if impulse_Ns is None:
