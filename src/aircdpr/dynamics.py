@@ -23,8 +23,8 @@ for the axial modes, so dtM = ``axial_cfl`` x segment length / sqrt(EA / m); the
 slowly blows up on barely damped transverse modes, so ``tScheme RK4``; the initial-condition
 solver ignores currents and took seconds per line, so we skip it (``Init_NoIC``), load the exact
 static cable shapes in the airflow as MoorDyn's state (:func:`_load_cable_shapes`) and let the
-lumped model settle by time-stepping with B held (``capture.settle_s``); ``GetPointForce`` stays zero for fixed points, so every end force is read
-from the line's end node (``GetLineNodeForce``).
+lumped model settle by time-stepping with B held (``capture.settle_s``); ``GetPointForce`` stays
+zero for fixed points, so every end force is read from the line's end node (``GetLineNodeForce``).
 
 The rod (slender, axisymmetric, no spin about its axis): angular momentum about O is I omega with
 omega normal to u, so I d(omega)/dt = M - (M . u) u (the joint reacts the axial moment, Eq. 11)
@@ -61,8 +61,8 @@ from .rod import rod_inertia_kg_m2, rod_loads
 from .statics import RobotModel, forward_statics, robot_model, tension_distribution
 
 __all__ = ["DEPTH_M", "WATER_DEPTH_M", "CaptureModel", "capture_model", "write_moordyn_input", "CaptureResult",
-           "simulate", "ring_down_frequencies", "run_capture", "moordyn_version", "to_moordyn", "from_moordyn", "winch_move",
-           "capture_steps"]
+           "simulate", "ring_down_frequencies", "run_capture", "moordyn_version", "to_moordyn", "from_moordyn",
+           "winch_move", "capture_steps"]
 
 DEPTH_M = 500.0  # O this far below MoorDyn's water surface: the whole robot stays far under it
 WATER_DEPTH_M = 1000.0  # and far above its seabed (no contact forces)
@@ -294,8 +294,9 @@ class CaptureResult:
     time_s (n,); P_m (n, 3) end-effector, body frame; tension_A_N, tension_B_N (n, 4) drive-end and
     rod-end tensions (MoorDyn's end-node forces); L0_m (n, 4) unstretched lengths as MoorDyn has
     them; reel_speed_mps (n, 4) commanded reel speed from each sample to the next (reeling in > 0);
-    winch_power_W (n, 4) drive power tension_A x reel speed (Eq. 12); static_P_m (3,) the forward-statics pose on the exact cable model for the same commands
-    (None if not computed); success, reason ('' if the run ended); numerics and provenance.
+    winch_power_W (n, 4) drive power tension_A x reel speed (Eq. 12); static_P_m (3,) the
+    forward-statics pose on the exact cable model for the same commands (None if not computed);
+    success, reason ('' if the run ended); numerics and provenance.
     """
 
     scenario: str
@@ -643,8 +644,9 @@ def run_capture(params: Params, scenario: str = "hold", point_m=None, ctll_N: fl
     CTLL (default ``design.reference_ctll_N``): the winches hold the inverse-statics L0
     (:func:`aircdpr.statics.tension_distribution`), the rod starts at rest at the forward-statics
     pose on the exact cable model (:func:`aircdpr.statics.forward_statics` with ``cable_model="exact"``,
-    started from the commanded point), the cables in their exact static shapes; ``impulse`` strikes P with ``impulse_Ns`` at
-    ``capture.impulse_time_s``. Bad input raises ValueError naming the option, before any run."""
+    started from the commanded point), the cables in their exact static shapes; ``impulse``
+    strikes P with ``impulse_Ns`` at ``capture.impulse_time_s``. Bad input raises ValueError
+    naming the option, before any run."""
     if scenario not in SCENARIOS:
         raise ValueError(f"scenario: unknown '{scenario}' ({'|'.join(SCENARIOS)})")
     model = capture_model(params, segments=segments, rod_inertia_kg_m2=rod_inertia_kg_m2, settle_s=settle_s)
