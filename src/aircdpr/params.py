@@ -240,7 +240,8 @@ class RobotParams(_Model):
         "1 = the widest spread a mass on OP with that centre allows (at O and P), 1/3 = a uniform rod")
     end_effector_mass_kg: StrictFloat = Field(
         ge=0, description="mass at P of the camera, blocking rope and their frame [kg] (not in the paper; "
-        "assumption); used by the natural frequencies")
+        "assumption); its inertia enters the natural frequencies and the capture dynamics, its weight is taken "
+        "as part of the paper's M_mg fit (not added in the statics)")
 
     @model_validator(mode="after")
     def _lengths(self) -> "RobotParams":
