@@ -71,7 +71,10 @@ def figure_stiffness_vs_ctll(sweep: ReferenceSweep, path: Path | None, f1_held_H
                              held_mass_kg: float | None = None, subtitle: str = "", save=None):
     """Beside Figure 13: (a) the smallest stiffness and (b) the first natural frequency vs CTLL at the
     reference points of ``sweep``; ``f1_held_Hz`` {point: (K,)} the frequencies with a held mass too."""
-    fig, (a, b) = subplots(1, 2, figsize=(9.0, 3.9), layout="constrained")
+    fig, (a, b) = subplots(1, 2, figsize=(9.0, 3.9))
+    # a fixed layout [in] (no constrained-layout pass: it measured every tick label)
+    fig.subplots_adjust(left=0.75 / 9.0, right=1 - 0.15 / 9.0, wspace=0.8 / 4.05, bottom=0.5 / 3.9,
+                        top=1 - (0.78 if subtitle else 0.35) / 3.9)
     for k, d in enumerate(sweep.points):
         color = f"C{k}"
         a.plot(d.ctll_N, d.stiffness_min_N_per_m, "-o", ms=3, color=color, label=d.name)
@@ -303,7 +306,7 @@ def write_maps(params: Params, results, out: Path, sweep: ReferenceSweep, rod_cu
              **HOLDING_FIGURES, "figure_stiffness_ctll": "figure_stiffness_ctll.png"}
     mode = _mode_line(prov)
 
-    def figures_12_14_15():
+    def map_figures():
         with PngWriter() as png:
             figure_maps(results, [
                 ("error_m", out / "figure12.png", "error (m)",
@@ -311,13 +314,13 @@ def write_maps(params: Params, results, out: Path, sweep: ReferenceSweep, rod_cu
                 ("power_W", out / "figure15.png", "power (W)",
                  f"Figure 15: power consumption distribution under different CTLL\n({mode})"),
                 *holding_figure_rows(out, mode)], save=png)
-            figure14(rod_curves, out / "figure14.png", save=png)
 
-    # Figures 12, 14 and 15 in a second process, Figure 13 and the tables here (about half the time
-    # each); each PNG encoded while the next is drawn
-    with beside(figures_12_14_15), PngWriter() as png:
+    # the five map figures (one picture) in a second process, Figures 13, 14, the stiffness vs CTLL
+    # and the tables here (about half the time each); each PNG encoded while the next is drawn
+    with beside(map_figures), PngWriter() as png:
         figure13(sweep, out / "figure13.png", params.robot.anchors(), subtitle=mode, save=png)
         figure_stiffness_vs_ctll(sweep, out / "figure_stiffness_ctll.png", subtitle=mode, save=png)
+        figure14(rod_curves, out / "figure14.png", save=png)
         write_csv(results.to_frame(), out / "map.csv", float_format="%.9g")
         save_netcdf(results.to_xarray(), out / "map.nc")
         write_csv(sweep.to_frame(), out / "reference_points.csv", float_format="%.9g")
