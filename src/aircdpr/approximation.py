@@ -22,7 +22,7 @@ from .params import Params
 from .progress import Progress
 from .reference import PLATEAU_FRACTION, reference_sweep
 from .statics import robot_model
-from .workspace import WorkspaceMap, evaluate_points, interception_space, workspace_grid, workspace_map
+from .workspace import MapsStatus, WorkspaceMap, evaluate_points, interception_space, workspace_grid, workspace_map
 
 __all__ = ["COMPARED_LEVELS_N", "LevelDifference", "ApproximationCost", "approximation_cost"]
 
@@ -48,7 +48,7 @@ class LevelDifference:
 
 
 @dataclass(frozen=True)
-class ApproximationCost:
+class ApproximationCost(MapsStatus):
     """The closed-form and the exact cable model compared (see the module docstring).
 
     ``closed`` / ``exact``: the maps at every analysed CTLL level; ``differences`` one
@@ -68,14 +68,8 @@ class ApproximationCost:
     closed_optimum_on_exact: Design
     exact_from_cache: bool
 
-    @property
-    def success(self) -> bool:
-        return bool(self.closed.success and self.exact.success)
-
-    @property
-    def reason(self) -> str:
-        return "; ".join(f"{name} model: {m.reason}" for name, m in (("closed", self.closed), ("exact", self.exact))
-                         if not m.success)
+    def named_maps(self):
+        return (("closed model", self.closed), ("exact model", self.exact))
 
     @property
     def optimum_moves(self) -> bool:

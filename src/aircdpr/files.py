@@ -19,7 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["atomic_write", "write_text", "write_json", "json_text", "jsonable", "write_csv", "csv_text", "save_netcdf", "save_npz",
+__all__ = ["atomic_write", "write_text", "write_json", "json_text", "jsonable", "write_csv", "write_tables", "output_paths", "csv_text", "save_netcdf", "save_npz",
            "staged_output", "clean_staging", "host_tag"]
 
 
@@ -123,6 +123,19 @@ def _csv_field(s: str) -> str:
     """A field quoted as pandas' writer does (QUOTE_MINIMAL, line terminator "\\n": a comma, quote
     or newline; a lone carriage return is not quoted)."""
     return '"' + s.replace('"', '""') + '"' if any(ch in s for ch in ',"\n') else s
+
+
+def output_paths(out, names: dict) -> dict:
+    """{key: out / file name} for ``names`` {key: file name}, the folder ``out`` made if missing."""
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    return {k: out / v for k, v in names.items()}
+
+
+def write_tables(frames) -> None:
+    """Write (frame, path) pairs as CSV files, 9 significant digits, each atomically."""
+    for frame, path in frames:
+        write_csv(frame, path, float_format="%.9g")
 
 
 def save_netcdf(ds, path: Path) -> None:

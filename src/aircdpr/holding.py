@@ -22,7 +22,7 @@ from .optimizers import Optimization, minimize, optimize
 from .params import Params
 from .statics import robot_model
 from .reference import ReferenceSweep, reference_sweep
-from .workspace import WorkspaceMap, evaluate_points, interception_space, workspace_grid, workspace_map
+from .workspace import MapsStatus, WorkspaceMap, evaluate_points, interception_space, workspace_grid, workspace_map
 
 __all__ = ["COMPARED_LEVELS_N", "HoldingResult", "holding_study"]
 
@@ -30,7 +30,7 @@ COMPARED_LEVELS_N = (0.0, 500.0, 1000.0, 1500.0)  # the levels of Figure 12
 
 
 @dataclass(frozen=True)
-class HoldingResult:
+class HoldingResult(MapsStatus):
     """The robot holding the ``[uav]`` UAV (see the module docstring).
 
     ``free`` / ``held``: the maps at the compared levels without and with the UAV (load ``uav_load_N``
@@ -53,14 +53,8 @@ class HoldingResult:
     optimum: Design
     constrained: Design | None
 
-    @property
-    def success(self) -> bool:
-        return bool(self.free.success and self.held.success)
-
-    @property
-    def reason(self) -> str:
-        return "; ".join(f"{name}: {m.reason}" for name, m in (("free", self.free), ("held", self.held))
-                         if not m.success)
+    def named_maps(self):
+        return (("free", self.free), ("held", self.held))
 
     @property
     def optimum_moves(self) -> bool:

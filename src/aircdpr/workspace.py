@@ -29,7 +29,7 @@ from .statics import (Compliance, ForwardResult, RobotModel, TensionDistribution
 
 __all__ = ["workspace_alpha_range_deg", "RodLoadCurves", "rod_load_curves", "workspace_grid", "in_workspace", "interception_offsets", "interception_centers",
            "interception_space", "PointResult", "evaluate_points", "cable_speeds", "drive_power",
-           "workspace_map", "WorkspaceMap", "CABLE_MODELS", "params_sha256", "interception_metrics", "interception_members", "holding_metrics", "reference_points", "ctll_levels_from_step",
+           "workspace_map", "WorkspaceMap", "CABLE_MODELS", "params_sha256", "interception_metrics", "interception_members", "MapsStatus", "holding_metrics", "reference_points", "ctll_levels_from_step",
            "MAX_CTLL_LEVELS"]
 
 MAX_CTLL_LEVELS = 301  # one map is ~0.12 s: 301 levels take ~40 s per design database
@@ -452,6 +452,22 @@ class WorkspaceMap(Sequence):
                     "z": ("point", P[:, 2], {"units": "m"}), "cable": ("cable", [1, 2, 3, 4])},
             attrs=attrs,
         )
+
+
+class MapsStatus:
+    """``success`` and ``reason`` of a result made of several named :class:`WorkspaceMap` (its
+    ``named_maps()`` gives (name, map) pairs): every point of every map converged, else why not."""
+
+    def named_maps(self):  # pragma: no cover - each result says which maps it holds
+        raise NotImplementedError
+
+    @property
+    def success(self) -> bool:
+        return all(m.success for _, m in self.named_maps())
+
+    @property
+    def reason(self) -> str:
+        return "; ".join(f"{name}: {m.reason}" for name, m in self.named_maps() if not m.success)
 
 
 def workspace_map(params: Params, ctll_levels, compensated: bool = False, grid: np.ndarray | None = None,

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from ..files import save_netcdf, write_csv, write_json
+from ..files import output_paths, save_netcdf, write_json, write_tables
 from .maps import figure_map
 
 __all__ = ["FILES", "write_approximation"]
@@ -18,13 +18,9 @@ FILES = {"summary": "approximation.csv", "designs": "approximation_designs.csv",
 
 def write_approximation(cost, out: Path) -> dict[str, Path]:
     """Write the files of an :class:`~aircdpr.approximation.ApproximationCost` into ``out``."""
-    out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
-    paths = {k: out / v for k, v in FILES.items()}
-    write_csv(cost.to_frame(), paths["summary"], float_format="%.9g")
-    write_csv(cost.designs_frame(), paths["designs"], float_format="%.9g")
-    write_csv(cost.plateaus_frame(), paths["plateaus"], float_format="%.9g")
-    write_csv(cost.optimum_frame(), paths["optimum"], float_format="%.9g")
+    paths = output_paths(out, FILES)
+    write_tables([(cost.to_frame(), paths["summary"]), (cost.designs_frame(), paths["designs"]),
+                  (cost.plateaus_frame(), paths["plateaus"]), (cost.optimum_frame(), paths["optimum"])])
     save_netcdf(cost.to_xarray(), paths["maps"])
     sub = "exact - closed; " + ", ".join(f"{k} {v}" for k, v in (
         ("inverse step", cost.closed.provenance()["inverse_mode"]),

@@ -6,7 +6,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from ..files import save_netcdf, write_csv, write_json
+from ..files import output_paths, save_netcdf, write_json, write_tables
 from .maps import HOLDING_FIGURES, figure_maps, figure_stiffness_vs_ctll, holding_figure_rows
 
 __all__ = ["FILES", "write_holding"]
@@ -18,13 +18,9 @@ FILES = {"summary": "holding.csv", "designs": "holding_designs.csv", "reference"
 
 def write_holding(study, out: Path) -> dict[str, Path]:
     """Write the files of a :class:`~aircdpr.holding.HoldingResult` into ``out``."""
-    out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
-    paths = {k: out / v for k, v in FILES.items()}
-    write_csv(study.to_frame(), paths["summary"], float_format="%.9g")
-    write_csv(study.designs_frame(), paths["designs"], float_format="%.9g")
-    write_csv(study.reference_frame(), paths["reference"], float_format="%.9g")
-    write_csv(study.optimum_frame(), paths["optimum"], float_format="%.9g")
+    paths = output_paths(out, FILES)
+    write_tables([(study.to_frame(), paths["summary"]), (study.designs_frame(), paths["designs"]),
+                  (study.reference_frame(), paths["reference"]), (study.optimum_frame(), paths["optimum"])])
     save_netcdf(study.held.to_xarray(), paths["maps"])
     F = ", ".join(f"{v:.4g}" for v in study.uav_load_N)
     figure_maps(study.held, holding_figure_rows(out, f"holding the UAV: F_P = ({F}) N, {study.uav_mass_kg:g} kg "
