@@ -125,3 +125,20 @@ def test_optimize_on_the_exact_model_says_so(tmp_path, capsys):
     assert a["database_key"] != b["database_key"] and not b["database_from_cache"]
     assert a["E_m"] != b["E_m"]
     assert len(list((tmp_path / "c").glob("designdb-*.npz"))) == 2
+
+
+def test_map_on_the_exact_model_writes_the_same_files(tmp_path, capsys):
+    """``aircdpr map --cable-model exact`` writes the files the closed-form map writes, saying which
+    model made them (map.json, map.nc), with the same columns."""
+    import pandas as pd
+    import xarray as xr
+    for model in ("closed", "exact"):
+        assert main(["map", "--ctll", "500", "--cable-model", model, "--out", str(tmp_path / model)]) == 0
+    names = {m: sorted(p.name for p in (tmp_path / m).iterdir()) for m in ("closed", "exact")}
+    assert names["closed"] == names["exact"] and "figure12.png" in names["exact"]
+    for m in ("closed", "exact"):
+        assert json.loads((tmp_path / m / "map.json").read_text())["cable_model"] == m
+        assert xr.open_dataset(tmp_path / m / "map.nc").attrs["cable_model"] == m
+    a, b = (pd.read_csv(tmp_path / m / "map.csv") for m in ("closed", "exact"))
+    assert list(a.columns) == list(b.columns) and b.converged.all()
+    assert 0 < (b.error_m - a.error_m).abs().max() < 0.01  # the Eq. 7 difference at 500 N (measured 8.9 mm)
