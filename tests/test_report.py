@@ -141,6 +141,17 @@ def test_report_writes_every_step_file(report_dir):
     assert run["ctll_levels_N"] == [0.0, 500.0, 1000.0, 1500.0] and run["seeds"] == {"ga": 0, "nsga2": 0}
     assert run["preset_name"] == "my-design" and "numpy" in run["versions"]
     assert not list(report_dir.glob(".staging-*"))
+    # the sections of issues 13 and 14, and the map command's own figures of the free robot beside the
+    # holding section's (distinct names: neither overwrites the other)
+    from aircdpr.output.approximation import FILES as APPROXIMATION
+    from aircdpr.output.holding import FILES as HOLDING
+    from aircdpr.output.maps import HOLDING_FIGURES
+    names = [*APPROXIMATION.values(), *HOLDING.values(), *HOLDING_FIGURES.values(), "figure_stiffness_ctll.png"]
+    assert len(set(names)) == len(names)
+    for f in names:
+        assert (report_dir / f).stat().st_size > 0, f
+    held = json.loads((report_dir / "holding.json").read_text())
+    assert held["files"]["figure_holding_capacity.png"] == "figure_capacity"
     # the paper's design is the built-in config: its optimum is Table 4's
     opt = json.loads((report_dir / "exhaustive" / "optimum.json").read_text())
     assert opt["ctll_N"] == 500.0 and opt["center_m"] == [-3.4, 0.0, 4.3]

@@ -13,7 +13,9 @@ __all__ = ["FILES", "write_holding"]
 
 FILES = {"summary": "holding.csv", "designs": "holding_designs.csv", "reference": "holding_reference.csv",
          "optimum": "holding_optimum.csv", "maps": "holding_maps.nc", "json": "holding.json",
-         **HOLDING_FIGURES, "figure_stiffness_ctll": "figure_stiffness_ctll.png"}
+         # not the names of aircdpr map's figures of the free robot, which the report writes too
+         **{k: v.replace("figure_", "figure_holding_") for k, v in HOLDING_FIGURES.items()},
+         "figure_stiffness_ctll": "figure_holding_stiffness_ctll.png"}
 
 
 def write_holding(study, out: Path) -> dict[str, Path]:
@@ -24,7 +26,7 @@ def write_holding(study, out: Path) -> dict[str, Path]:
     save_netcdf(study.held.to_xarray(), paths["maps"])
     F = ", ".join(f"{v:.4g}" for v in study.uav_load_N)
     figure_maps(study.held, holding_figure_rows(out, f"holding the UAV: F_P = ({F}) N, {study.uav_mass_kg:g} kg "
-                                                      f"at P; T_max {study.tension_limit_N:g} N"))
+                                                      f"at P; T_max {study.tension_limit_N:g} N", FILES))
     figure_stiffness_vs_ctll(study.sweep, paths["figure_stiffness_ctll"], study.f1_held_Hz, study.uav_mass_kg)
     prov = study.held.provenance()
     write_json(paths["json"], {

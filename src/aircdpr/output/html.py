@@ -452,10 +452,11 @@ def _holding_html(out: Path) -> str:
                  + _ours(float(r.stiffness_min_N_per_m), src + "stiffness_min_N_per_m")
                  + _ours(float(r.f1_held_min_Hz), src + "f1_held_min_Hz") + "</tr>")
     h.append("</table>")
-    for f, cap in (("figure_stiffness.png", "Smallest stiffness normal to the rod, holding the UAV"),
-                   ("figure_frequency.png", "First natural frequency, holding the UAV"),
-                   ("figure_capacity.png", "Capacity margin holding the UAV"),
-                   ("figure_stiffness_ctll.png", "Stiffness and first frequency vs CTLL at C1-C3")):
+    for f, cap in (("figure_holding_stiffness.png", "Smallest stiffness normal to the rod, holding the UAV"),
+                   ("figure_holding_frequency.png", "First natural frequency, holding the UAV"),
+                   ("figure_holding_capacity.png", "Capacity margin holding the UAV"),
+                   ("figure_holding_stiffness_ctll.png", "Stiffness and first frequency vs CTLL at C1-C3, "
+                                                         "free and with the UAV's mass")):
         h.append(_img(out, f, cap))
     h.append("<h3>The Table 4 designs holding the UAV</h3><table><tr><th>design</th><th>E free (m)</th>"
              "<th>E held (m)</th><th>largest tension (N)</th><th>smallest stiffness (N/m)</th><th>f1 free / held (Hz)</th>"

@@ -53,15 +53,16 @@ HOLDING_FIGURES = {"figure_stiffness": "figure_stiffness.png", "figure_frequency
                    "figure_capacity": "figure_capacity.png"}
 
 
-def holding_figure_rows(out: Path, subtitle: str) -> list[tuple]:
+def holding_figure_rows(out: Path, subtitle: str, names: dict | None = None) -> list[tuple]:
     """The :func:`figure_maps` rows of the stiffness, first-frequency and capacity-margin maps on the
-    z-sections of Figure 12 (figure_stiffness.png, figure_frequency.png, figure_capacity.png)."""
-    out = Path(out)
-    return [("stiffness_min_N_per_m", out / HOLDING_FIGURES["figure_stiffness"], "smallest stiffness (N/m)",
+    z-sections of Figure 12 (``names`` {figure_stiffness, figure_frequency, figure_capacity: file
+    name}, default :data:`HOLDING_FIGURES`)."""
+    out, names = Path(out), names or HOLDING_FIGURES
+    return [("stiffness_min_N_per_m", out / names["figure_stiffness"], "smallest stiffness (N/m)",
              f"Smallest end-effector stiffness normal to the rod\n({subtitle})"),
-            ("f1_Hz", out / HOLDING_FIGURES["figure_frequency"], "f1 (Hz)",
+            ("f1_Hz", out / names["figure_frequency"], "f1 (Hz)",
              f"First natural frequency of the rod + masses at P about O\n({subtitle})"),
-            ("capacity_margin_N", out / HOLDING_FIGURES["figure_capacity"], "capacity margin (N)",
+            ("capacity_margin_N", out / names["figure_capacity"], "capacity margin (N)",
              f"Capacity margin, tensions in [CTLL, T_max] (< 0: the load cannot be held)\n({subtitle})",
              "RdBu", True)]
 
