@@ -108,6 +108,12 @@ def test_bad_input_is_refused_before_any_simulation(paper, monkeypatch):
         (dict(scenario="wobble"), r"^scenario: unknown"),
         (dict(scenario="impulse"), r"^impulse: "),
         (dict(rod_inertia_kg_m2=0.0), r"^rod_inertia_kg_m2: "),
+        (dict(scenario="catch", uav_mass_kg=-20.0), r"^uav_mass: must be a finite number > 0"),
+        (dict(scenario="catch", closing_speed_mps=0.0), r"^closing_speed: must be a finite number > 0"),
+        (dict(scenario="catch", closing_speed_mps=True), r"^closing_speed: "),
+        # 10 g on a 2e4 N/m rope: sqrt(m / k) = 0.7 ms, the 1 ms step cannot hold it
+        (dict(scenario="catch", uav_mass_kg=0.01), r"^coupling_dt_s: 0.001 s is longer than 0.2 sqrt\(m / k\)"),
+        (dict(scenario="catch", duration_s=0.1), r"^duration: .* before the hook crosses the rope"),
     ]
     for kw, msg in cases:
         args = dict(scenario="hold", point_m=C1, ctll_N=100.0) | kw
@@ -251,7 +257,8 @@ def _cli(capsys, *argv):
 
 def test_capture_command_writes_capture_nc_and_capture_json(capsys, tmp_path, paper):
     out = tmp_path / "cap"
-    code, stdout, err = _cli(capsys, "capture", "--point", "4.8,0,2.5", "--ctll", "100", "--duration", "0.1",
+    code, stdout, err = _cli(capsys, "capture", "--scenario", "hold", "--point", "4.8,0,2.5", "--ctll", "100",
+                             "--duration", "0.1",
                              "--set", "capture.settle_s=0.1", "--out", str(out))
     assert code == 0, err
     d = json.loads((out / "capture.json").read_text())
@@ -278,7 +285,12 @@ def test_capture_command_writes_capture_nc_and_capture_json(capsys, tmp_path, pa
     (["--segments", "1"], "--segments: need at least 2, got 1"),
     (["--duration", "-1"], "--duration: must be a finite number > 0, got -1"),
     (["--point", "0,0,7"], "--point: 0,0,7 is outside the workspace"),
-    (["--scenario", "catch"], "--scenario: unknown 'catch'"),
+    (["--scenario", "move"], "--scenario: unknown 'move'"),
+    (["--uav-mass", "-1"], "--uav-mass: must be a finite number > 0, got -1"),
+    (["--closing-speed", "0"], "--closing-speed: must be a finite number > 0, got 0"),
+    (["--scenario", "hold", "--uav-mass", "20"], "--uav-mass: only with --scenario catch"),
+    (["--uav-mass", "0.01"], "capture.coupling_dt_s: 0.001 s is longer than 0.2 sqrt(m / k)"),
+    (["--duration", "0.1"], "--duration: 0.1 s ends before the hook crosses the rope"),
     (["--scenario", "impulse"], "--impulse: --scenario impulse needs an impulse"),
     (["--impulse", "1,2,3"], "--impulse: only with --scenario impulse"),
     (["--ctll", "-3"], "--ctll: must be a finite number >= 0, got -3"),
@@ -293,6 +305,164 @@ def test_capture_command_refuses_bad_options_before_any_work(capsys, tmp_path, a
 def test_capture_command_that_blows_up_writes_no_file(capsys, tmp_path, monkeypatch):
     real = dyn.capture_model
     monkeypatch.setattr(dyn, "capture_model", lambda *a, **k: dataclasses.replace(real(*a, **k), axial_cfl=3.0))
-    code, _, err = _cli(capsys, "capture", "--duration", "0.1", "--out", str(tmp_path / "cap"))
+    code, _, err = _cli(capsys, "capture", "--scenario", "hold", "--duration", "0.1", "--out", str(tmp_path / "cap"))
     assert code == 1 and "capture: blew up at t = " in err and "no files written" in err
     assert not (tmp_path / "cap").exists()
+
+
+# ------------------------------------------------------------------ the catch (issue 15, item 3)
+
+DESIGN_P = np.array([4.6, 0.0, 3.1])  # Table 4's initial design, CTLL 1000 N
+
+
+def _rope_vectors(r):
+    """The rope's force on the UAV (n, 3) from the recorded tension and the recorded P and hook."""
+    sep = r.uav_position_m - r.P_m
+    d = np.linalg.norm(sep, axis=1, keepdims=True)
+    return -r.rope_force_N[:, None] * np.divide(sep, d, out=np.zeros_like(sep), where=d > 0)
+
+
+@pytest.fixture(scope="module")
+def catch_default(paper):
+    return dyn.run_capture(paper, "catch", DESIGN_P, 1000.0, duration_s=1.2, settle_s=0.3)
+
+
+def test_catch_rope_impulse_balances_the_uavs_momentum_change(catch_default, paper):
+    """Measured from the recorded series alone (trapezoidal impulse, finite-difference velocities):
+    rope impulse + drag and weight impulse = m (v_end - v_approach)."""
+    r = catch_default
+    assert r.success and r.captured and r.capture_reason == ""
+    assert r.engage_time_s == pytest.approx(paper.capture.catch_time_s, abs=r.coupling_dt_s)
+    t, x, m = r.time_s, r.uav_position_m, r.uav_mass_kg
+    v = np.gradient(x, t, axis=0)
+    after = t >= r.engage_time_s
+    F_rope = _rope_vectors(r)
+    v_rel = v - np.asarray(paper.air.velocity_mps)
+    drag = -0.5 * paper.air.density_kg_m3 * paper.uav.drag_area_m2 * np.linalg.norm(v_rel, axis=1)[:, None] * v_rel
+    weight = np.array([0.0, 0.0, m * (1 - paper.uav.lift_fraction) * paper.gravity_mps2[2]])
+    J_rope = np.trapezoid(F_rope[after], t[after], axis=0)
+    J_load = np.trapezoid(drag[after], t[after], axis=0) + weight * (t[-1] - r.engage_time_s)
+    dp = m * (v[-1] - np.array([paper.capture.closing_speed_mps, 0, 0]))
+    assert np.linalg.norm(J_rope) > 100  # the rope did hold the UAV against its drag and weight
+    # issue 15: 1 %; measured 6.2e-4 of |J_rope| = 235 N s (the explicit drag against the trapezoid)
+    assert np.linalg.norm(J_rope + J_load - dp) < 3e-3 * np.linalg.norm(J_rope)
+    # the run's own account agrees with this one
+    np.testing.assert_allclose(r.rope_impulse_Ns, J_rope, atol=0.01 * np.linalg.norm(J_rope))
+    np.testing.assert_allclose(r.uav_momentum_change_Ns, dp, atol=0.01 * np.linalg.norm(J_rope))
+    # the rope pulls only in tension, and only beyond its slack
+    d = np.linalg.norm(r.uav_position_m - r.P_m, axis=1)
+    assert np.all(r.rope_force_N >= 0) and np.all(r.rope_force_N[d < paper.capture.rope_slack_m] == 0)
+    assert np.all(r.rope_force_N[t < r.engage_time_s] == 0)
+
+
+def test_catch_settles_towards_the_pose_holding_the_uavs_load(catch_default, paper):
+    from aircdpr.load import uav_load_N, uav_model
+
+    r = catch_default
+    model = dyn.capture_model(paper)
+    L0 = tension_distribution(DESIGN_P[None], 1000.0, model.robot).L0_m[0]
+    L = float(np.linalg.norm(DESIGN_P))
+    held = forward_statics(np.array([L]), L0[None], model.robot, cable_model="exact", load_N=uav_load_N(uav_model(paper)))
+    assert held.success[0]
+    np.testing.assert_allclose(r.static_P_m, held.P_m[0], atol=1e-9)
+    unloaded = _exact_pose(L, L0, model.robot).P_m[0]
+    np.testing.assert_allclose(r.P_m[0], unloaded, atol=1e-9)  # released before the catch, unloaded
+    # the UAV's drag and weight pull P aft and down: P swings about the held pose (1 s is two of
+    # its periods, barely damped), its mean after the catch 2.7 mm from it, 40 mm from the start
+    mean = r.P_m[r.time_s >= r.engage_time_s].mean(0)
+    assert np.linalg.norm(mean - r.static_P_m) < 0.1 * np.linalg.norm(unloaded - r.static_P_m)
+    assert np.linalg.norm(unloaded - r.static_P_m) > 0.03
+
+
+def test_catch_over_the_tension_limit_is_reported(catch_default, paper):
+    s = catch_default.summary()
+    T_max = paper.tension_limit_N
+    assert s["tension_limit_N"] == T_max
+    assert s["over_tension_limit"] == (s["peak_tension_N"] > T_max)
+    if s["over_tension_limit"]:
+        assert s["tension_reason"].startswith(f"peak tension {s['peak_tension_N']:.1f} N on cable")
+    low = dataclasses.replace(catch_default, tension_limit_N=0.5 * s["peak_tension_N"])
+    assert low.summary()["over_tension_limit"] and "exceeds T_max" in low.summary()["tension_reason"]
+    assert s["peak_rope_force_N"] == pytest.approx(catch_default.rope_force_N.max())
+    assert s["captured"] is True and s["min_clearance_m"] == pytest.approx(catch_default.P_m[:, 2].min())
+
+
+def test_catch_without_air_and_damping_conserves_energy(paper):
+    """No airflow (no M_w, no drag on cables or UAV), no cable, rope or UAV damping: the energy of
+    rod + UAV + rope (kinetic, gravity, rope spring) changes only by the work of the cables at B,
+    which MoorDyn does not expose as an energy (its Python API gives forces and node states only):
+    E(t) - W_B(t) stays constant, to 0.11 % of the largest energy the UAV exchanges (66 J)."""
+    from aircdpr.rod import mu_factor
+
+    p = paper.replace(**{"air.velocity_mps": [0.0, 0.0, 0.0]})
+    model = dataclasses.replace(dyn.capture_model(p, settle_s=0.2), drag_normal=0.0, drag_axial=0.0,
+                                cable_damping_ratio=0.0)
+    catch = dataclasses.replace(dyn.catch_model(p, closing_speed_mps=2.0), rope_damping_N_s_per_m=0.0)
+    L0 = tension_distribution(DESIGN_P[None], 1000.0, model.robot).L0_m[0]
+    L = float(np.linalg.norm(DESIGN_P))
+    pose = _exact_pose(L, L0, model.robot)
+    r = dyn.simulate(model, L0, L, pose.P_m[0], 1.0, t_B_N=pose.t_B_N[0], catch=catch)
+    assert r.success and r.captured
+    t, P, x = r.time_s, r.P_m, r.uav_position_m
+    g = model.gravity_mps2
+    rod = model.robot.rod
+    Pd, xd = np.gradient(P, t, axis=0), np.gradient(x, t, axis=0)
+    E_rod = 0.5 * r.inertia_kg_m2 / L ** 2 * (Pd ** 2).sum(1) - mu_factor(L, rod) * P @ rod.weight_N
+    m = catch.mass_kg
+    after = t >= r.engage_time_s  # before it, thrust and lift hold the UAV in equilibrium
+    E_uav = 0.5 * m * (xd ** 2).sum(1) - m * (1 - catch.lift_fraction) * g * x[:, 2] * after
+    stretch = np.maximum(np.linalg.norm(x - P, axis=1) - catch.rope_slack_m, 0.0)
+    E_rope = 0.5 * catch.rope_stiffness_N_per_m * stretch ** 2 * after  # engaged only after the crossing
+    B = (L - model.robot.pb_m) * P / L
+    F = r.cable_force_B_N
+    W_B = np.concatenate([[0.0], np.cumsum(((F[1:] + F[:-1]) / 2 * np.diff(B, axis=0)).sum(1))])
+    E = (E_rod + E_uav + E_rope - W_B)[1:-1][after[1:-1]]  # central differences need both neighbours
+    moved = max(np.ptp(E_uav[after]), np.ptp(E_rope), 0.5 * m * 2.0 ** 2)
+    assert np.ptp(E_rope) > 5.0 and np.ptp(W_B) > 1.0  # the rope stretched, the cables worked
+    assert np.ptp(E) < 0.005 * moved  # issue 15: 1 %; measured 0.073 J of 66 J, 0.11 %
+    # no drag: the rope's impulse (recorded series, trapezoid) and the weight's are the momentum change
+    J_rope = np.trapezoid(_rope_vectors(r)[after], t[after], axis=0)
+    J_weight = np.array([0, 0, m * (1 - catch.lift_fraction) * g]) * (t[-1] - r.engage_time_s)
+    dp = m * (xd[-1] - [2.0, 0, 0])
+    # issue 15: 1 %; measured 1.5e-3 of |J_rope| = 188 N s: the forces start at the first step after
+    # the crossing, up to one step (0.2 N s of weight) after engage_time_s
+    assert np.linalg.norm(J_rope + J_weight - dp) < 5e-3 * np.linalg.norm(J_rope)
+
+
+@pytest.mark.parametrize("offset, caught, why", [
+    ((0.29, 0.0), True, ""),
+    ((0.31, 0.0), False, "lateral offset 0.31 m from P, outside the hook window +-0.3 m (mission.rope_span_m / 2)"),
+    ((0.0, -0.17), False, "m from P, outside the hook window +-0.15 m (mission.hook_height_m / 2)"),
+])
+def test_a_hook_outside_the_window_is_not_captured(paper, offset, caught, why):
+    r = dyn.run_capture(paper, "catch", DESIGN_P, 1000.0, duration_s=0.3, settle_s=0.0, hook_offset_m=offset)
+    assert r.success and r.captured is caught
+    assert why in r.capture_reason and (r.capture_reason == "") is caught
+    if not caught:
+        assert np.all(r.rope_force_N == 0)
+        assert r.summary()["settle_time_s"] == 0.0  # nothing caught: P stays at the unloaded pose
+        # the UAV flew on past P at the closing speed, in equilibrium
+        np.testing.assert_allclose(np.diff(r.uav_position_m, axis=0) / r.coupling_dt_s,
+                                   np.broadcast_to([1.0, 0, 0], (len(r.time_s) - 1, 3)), atol=1e-9)
+
+
+def test_capture_command_catch_writes_the_rope_and_the_uav(capsys, tmp_path):
+    out = tmp_path / "cap"
+    code, stdout, err = _cli(capsys, "capture", "--duration", "0.4", "--uav-mass", "15", "--closing-speed", "1.5",
+                             "--set", "capture.settle_s=0.1", "--out", str(out))
+    assert code == 0, err
+    d = json.loads((out / "capture.json").read_text())
+    assert d["scenario"] == "catch" and d["captured"] is True and d["uav_mass_kg"] == 15.0
+    for key in ("peak_rope_force_N", "rope_impulse_Ns", "uav_momentum_change_Ns", "peak_tension_N",
+                "peak_tension_cable", "tension_limit_N", "over_tension_limit", "min_tension_N", "slack_time_s",
+                "max_excursion_m", "min_clearance_m", "settle_time_s", "peak_winch_power_W"):
+        assert key in d
+    assert d["parameters"]["capture"]["closing_speed_mps"] == 1.0  # the option overrides, the file records both
+    import xarray as xr
+    with xr.open_dataset(out / "capture.nc", engine="h5netcdf") as ds:
+        assert ds["rope_force_N"].dims == ("time_s",) and ds["uav_position_m"].dims == ("time_s", "axis")
+        assert ds["rope_force_N"].attrs["units"] == "N" and ds.attrs["captured"] == 1
+        assert float(ds["rope_force_N"].max()) == pytest.approx(d["peak_rope_force_N"])
+        v0 = (ds["uav_position_m"].values[1] - ds["uav_position_m"].values[0]) / d["dt_s"]
+        np.testing.assert_allclose(v0, [1.5, 0, 0], atol=1e-9)
+    assert "captured True" in stdout

@@ -751,9 +751,9 @@ MAX_CAPTURE_SEGMENTS = 200  # MoorDyn's cost grows as N^2 (dtM ~ 1/N): 200 segme
 MAX_CAPTURE_DURATION_S = 600.0
 
 
-@app.command("capture", short_help="Capture dynamics on MoorDyn: hold, impulse.")
+@app.command("capture", short_help="Capture dynamics on MoorDyn: catch, hold, impulse.")
 def capture_cmd(
-    scenario: Annotated[str, typer.Option("--scenario", help="hold | impulse (the catch and a move are not built yet).")] = "hold",
+    scenario: Annotated[str, typer.Option("--scenario", help="catch | hold | impulse (a move is not built yet).")] = "catch",
     point: Annotated[Optional[str], typer.Option("--point", help="Commanded end-effector point X,Y,Z [m] (default: the design's centre).")] = None,
     ctll: Annotated[Optional[float], typer.Option("--ctll", help="CTLL [N] (default: the design's).")] = None,
     design_opt: Annotated[str, typer.Option("--design", help="initial | optimal: the Table 4 design giving the default point and CTLL.")] = "initial",
@@ -761,17 +761,20 @@ def capture_cmd(
     segments: Annotated[Optional[int], typer.Option("--segments", help=f"MoorDyn segments per cable, 2 to {MAX_CAPTURE_SEGMENTS} (default capture.segments).")] = None,
     impulse: Annotated[Optional[str], typer.Option("--impulse", help="Impulse at P IX,IY,IZ [N s] at capture.impulse_time_s (--scenario impulse).")] = None,
     compensated: Annotated[bool, typer.Option("--compensated", help="Winch lengths from the load-aware inverse (with M_w + M_mg).")] = False,
+    uav_mass: Annotated[Optional[float], typer.Option("--uav-mass", help="Caught UAV's mass [kg] (--scenario catch; default uav.mass_kg).")] = None,
+    closing_speed: Annotated[Optional[float], typer.Option("--closing-speed", help="UAV's closing speed [m/s] (--scenario catch; default capture.closing_speed_mps).")] = None,
     out: OutOpt = Path("results/capture"),
     preset: _preset_opt(_CAPTURE) = None, config: ConfigOpt = None, set_: SetOpt = None,
 ) -> None:
     """The robot in time on MoorDyn (issue 15): winches hold the inverse-statics lengths and the rod
-    is released at the forward-statics pose of the exact cable model; ``impulse`` strikes P."""
+    is released at the forward-statics pose of the exact cable model; ``impulse`` strikes P;
+    ``catch`` flies the UAV into the blocking rope at P."""
     from . import dynamics as dyn
     from .output.capture import write_capture
     from .params import workspace_mask
     # every option before any work
     if scenario not in dyn.SCENARIOS:
-        raise UserError(f"--scenario: unknown '{scenario}' ({' | '.join(dyn.SCENARIOS)}; catch and move: not built yet)")
+        raise UserError(f"--scenario: unknown '{scenario}' ({' | '.join(dyn.SCENARIOS)}; move: not built yet)")
     if design_opt not in ("initial", "optimal"):
         raise UserError(f"--design: expected initial or optimal, got '{design_opt}'")
     if segments is not None:
@@ -788,12 +791,20 @@ def capture_cmd(
         raise UserError("--impulse: --scenario impulse needs an impulse IX,IY,IZ [N s]")
     if scenario != "impulse" and J is not None:
         raise UserError(f"--impulse: only with --scenario impulse (got --scenario {scenario})")
+    for value, name in ((uav_mass, "--uav-mass"), (closing_speed, "--closing-speed")):
+        if value is not None:
+            if scenario != "catch":
+                raise UserError(f"{name}: only with --scenario catch (got --scenario {scenario})")
+            _positive(value, name)
     params = _params(preset, config, set_, _CAPTURE)
     cap = params.capture
     duration = cap.duration_s if duration is None else duration
     if J is not None and duration <= cap.impulse_time_s:
         raise UserError(f"--duration: {_num(duration)} s ends before the impulse at capture.impulse_time_s = "
                         f"{_num(cap.impulse_time_s)} s")
+    if scenario == "catch" and duration <= cap.catch_time_s:
+        raise UserError(f"--duration: {_num(duration)} s ends before the hook crosses the rope at "
+                        f"capture.catch_time_s = {_num(cap.catch_time_s)} s")
     if P is not None and not workspace_mask(P[None], params.robot, params.workspace)[0]:
         raise UserError(f"--point: {point} is outside the workspace")
     _writable_dir(out, "--out")
@@ -811,11 +822,17 @@ def capture_cmd(
         ctll = float(level) if ctll is None else ctll
     total = dyn.capture_steps(dyn.capture_model(params, segments=segments), duration)
     options = {"point": "--point", "ctll": "--ctll", "duration": "--duration", "segments": "--segments",
-               "impulse": "--impulse"}
+               "impulse": "--impulse", "uav_mass": "--uav-mass", "closing_speed": "--closing-speed",
+               "coupling_dt_s": "capture.coupling_dt_s"}
+    catch = {} if scenario != "catch" else {"uav_mass_kg": uav_mass, "closing_speed_mps": closing_speed}
     try:
+        if catch:  # the rope's step check before the progress bar starts
+            dyn.catch_model(params, uav_mass, closing_speed).check_step(
+                params.capture.coupling_dt_s, dyn.capture_model(params, segments=segments).inertia(
+                    float(np.linalg.norm(P))) / float(np.linalg.norm(P)) ** 2)
         with _progress(total, f"capture ({scenario})") as bar:
             r = dyn.run_capture(params, scenario, P, ctll, duration_s=duration, segments=segments, impulse_Ns=J,
-                                compensated=compensated, progress=bar)
+                                compensated=compensated, progress=bar, **catch)
     except ValueError as exc:
         key, _, rest = str(exc).partition(":")
         if key not in options:
@@ -825,11 +842,18 @@ def capture_cmd(
         print(f"aircdpr: capture: {r.reason}; no files written", file=sys.stderr)
         raise typer.Exit(1)
     summary = r.summary()
+    if summary["over_tension_limit"]:
+        print(f"aircdpr: capture: {summary['tension_reason']}", file=sys.stderr)
+    if r.captured is False:
+        print(f"aircdpr: capture: not captured: {r.capture_reason}", file=sys.stderr)
     with staged_output(out) as stage:
         files = write_capture(r, summary, params.model_dump(mode="json"), stage)
     typer.echo(f"{scenario} at {tuple(np.round(P, 4).tolist())}, CTLL {_num(ctll)} N, {r.segments} segments: "
                f"final P {tuple(np.round(r.P_m[-1], 5).tolist())} (static {tuple(np.round(r.static_P_m, 5).tolist())}), "
-               f"peak tension {summary['peak_tension_N']:.1f} N (cable {summary['peak_tension_cable']}); "
+               f"peak tension {summary['peak_tension_N']:.1f} N (cable {summary['peak_tension_cable']}, "
+               f"T_max {summary['tension_limit_N']:.0f} N)"
+               + ("" if r.captured is None else f", captured {r.captured}, peak rope force "
+                  f"{summary['peak_rope_force_N']:.1f} N") + "; "
                f"{r.time_s[-1]:g} s simulated in {r.wall_time_s:.1f} s")
     for key, path in files.items():
         typer.echo(f"{key:>12s}: {out / path.name}")

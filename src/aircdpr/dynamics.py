@@ -56,18 +56,20 @@ from pathlib import Path
 
 import numpy as np
 
+from .load import uav_load_N, uav_model
 from .params import Params, workspace_mask
 from .rod import rod_inertia_kg_m2, rod_loads
 from .statics import RobotModel, forward_statics, robot_model, tension_distribution
 
 __all__ = ["DEPTH_M", "WATER_DEPTH_M", "CaptureModel", "capture_model", "write_moordyn_input", "CaptureResult",
            "simulate", "ring_down_frequencies", "run_capture", "moordyn_version", "to_moordyn", "from_moordyn",
-           "winch_move", "capture_steps"]
+           "winch_move", "capture_steps", "CatchModel", "catch_model", "ROPE_STEP_FRACTION"]
 
 DEPTH_M = 500.0  # O this far below MoorDyn's water surface: the whole robot stays far under it
 WATER_DEPTH_M = 1000.0  # and far above its seabed (no contact forces)
 _FLIP = np.array([1.0, -1.0, -1.0])  # body (x fwd, z down) <-> MoorDyn (z up), a proper rotation
-SCENARIOS = ("hold", "impulse")
+SCENARIOS = ("catch", "hold", "impulse")
+ROPE_STEP_FRACTION = 0.2  # the coupling step may be at most this fraction of sqrt(m / k) of the rope
 
 
 def moordyn_version() -> str:
@@ -168,6 +170,63 @@ def _check_number(name: str, v, strict: bool = True) -> None:
     if isinstance(v, bool) or not isinstance(v, (int, float, np.integer, np.floating)) or not np.isfinite(v) \
             or v < 0 or (strict and v == 0):
         raise ValueError(f"{name}: must be a finite number {'>' if strict else '>='} 0, got {v!r}")
+
+
+@dataclass(frozen=True)
+class CatchModel:
+    """The catch (issue 15, item 3): a UAV, a point mass at its hook, approaches P from behind at
+    ``closing_speed_mps`` (body +x) in equilibrium in the flow (thrust balances drag, its wing its
+    weight) with its hook ``hook_offset_m`` (lateral y, vertical: P_z - hook_z) off P; it crosses
+    the rope plane x = P_x at ``catch_time_s``. The hook engages only if both offsets at the crossing
+    lie within ``hook_window_m`` (half the rope span, half the hook height: ``[mission]``, as
+    :mod:`aircdpr.mission` decides a capture). Then the thrust is cut and drag
+    -0.5 rho C_D A |v_rel| v_rel (v_rel the velocity relative to the air) and weight
+    m g (1 - lift_fraction) act on it, and the rope: a spring-damper with slack between P and the
+    hook, F = k (d - slack) + c dd/dt along their separation d, only in tension."""
+
+    mass_kg: float
+    lift_fraction: float
+    drag_area_m2: float
+    closing_speed_mps: float
+    rope_stiffness_N_per_m: float
+    rope_damping_N_s_per_m: float
+    rope_slack_m: float
+    hook_window_m: tuple[float, float]
+    hook_offset_m: tuple[float, float]
+    catch_time_s: float
+
+    def check_step(self, dt: float, mass_at_P_kg: float) -> None:
+        """Refuse (ValueError naming ``coupling_dt_s``) a coupling step longer than
+        :data:`ROPE_STEP_FRACTION` sqrt(m / k) of the rope, m the reduced mass of the UAV and the
+        rod's mass at P: the leapfrog is stable up to 2 sqrt(m / k) and its energy error is
+        ~(omega dt)^2 / 8, 0.5 % at this limit."""
+        m = self.mass_kg * mass_at_P_kg / (self.mass_kg + mass_at_P_kg)
+        t = float(np.sqrt(m / self.rope_stiffness_N_per_m))
+        if dt > ROPE_STEP_FRACTION * t:
+            raise ValueError(f"coupling_dt_s: {dt:g} s is longer than {ROPE_STEP_FRACTION:g} sqrt(m / k) = "
+                             f"{ROPE_STEP_FRACTION * t:.3g} s of the blocking rope (UAV mass {self.mass_kg:g} kg, "
+                             f"rope stiffness {self.rope_stiffness_N_per_m:g} N/m, reduced mass {m:.3g} kg): "
+                             "shorten capture.coupling_dt_s, raise the UAV mass or soften the rope")
+
+
+def catch_model(params: Params, uav_mass_kg: float | None = None, closing_speed_mps: float | None = None,
+                hook_offset_m=(0.0, 0.0)) -> CatchModel:
+    """The :class:`CatchModel` of ``params`` (sections uav, mission, capture); ``uav_mass_kg`` and
+    ``closing_speed_mps`` override ``uav.mass_kg`` and ``capture.closing_speed_mps``. Raises
+    ValueError naming the option on bad input."""
+    params.require("uav", "mission", "capture")
+    u, m, cap = params.uav, params.mission, params.capture
+    if uav_mass_kg is not None:
+        _check_number("uav_mass", uav_mass_kg)
+    if closing_speed_mps is not None:
+        _check_number("closing_speed", closing_speed_mps)
+    off = np.asarray(hook_offset_m, float).reshape(2)
+    if not np.all(np.isfinite(off)):
+        raise ValueError(f"hook_offset_m: must be finite, got {list(off)}")
+    return CatchModel(u.mass_kg if uav_mass_kg is None else float(uav_mass_kg), u.lift_fraction, u.drag_area_m2,
+                      cap.closing_speed_mps if closing_speed_mps is None else float(closing_speed_mps),
+                      cap.rope_stiffness_N_per_m, cap.rope_damping_N_s_per_m, cap.rope_slack_m,
+                      (m.rope_span_m / 2, m.hook_height_m / 2), (float(off[0]), float(off[1])), cap.catch_time_s)
 
 
 def _f(x: float) -> str:
@@ -295,8 +354,14 @@ class CaptureResult:
     rod-end tensions (MoorDyn's end-node forces); L0_m (n, 4) unstretched lengths as MoorDyn has
     them; reel_speed_mps (n, 4) commanded reel speed from each sample to the next (reeling in > 0);
     winch_power_W (n, 4) drive power tension_A x reel speed (Eq. 12); static_P_m (3,) the
-    forward-statics pose on the exact cable model for the same commands (None if not computed);
-    success, reason ('' if the run ended); numerics and provenance.
+    forward-statics pose on the exact cable model for the same commands (None if not computed; for a
+    catch, the pose holding the UAV's load if it was captured); success, reason ('' if the run
+    ended); numerics and provenance; ``tension_limit_N`` T_max, ``breaking_strength_N``;
+    cable_force_B_N (n, 3) the four cables' force on B. The catch (None otherwise): rope_force_N (n,)
+    the rope's tension, uav_position_m (n, 3) its hook, ``captured`` and ``capture_reason``
+    (why not), ``engage_time_s``; over the run, on the UAV: ``rope_impulse_Ns`` (3,) the rope's
+    impulse, ``uav_load_impulse_Ns`` (3,) that of its drag and weight after the engagement, and
+    ``uav_momentum_change_Ns`` (3,) m (v_end - v_approach), their sum.
     """
 
     scenario: str
@@ -325,6 +390,30 @@ class CaptureResult:
     tension_limit_N: float = np.inf
     point_m: np.ndarray | None = None
     ctll_N: float | None = None
+    breaking_strength_N: float = np.inf
+    cable_force_B_N: np.ndarray | None = None
+    rope_force_N: np.ndarray | None = None
+    uav_position_m: np.ndarray | None = None
+    uav_mass_kg: float | None = None
+    captured: bool | None = None
+    capture_reason: str = ""
+    engage_time_s: float | None = None
+    rope_impulse_Ns: np.ndarray | None = None
+    uav_load_impulse_Ns: np.ndarray | None = None
+    uav_momentum_change_Ns: np.ndarray | None = None
+
+    def tension_check(self) -> tuple[bool, str]:
+        """(over, reason): whether the peak end tension exceeds T_max (``tension_limit_N``), and
+        where and when ('' if not)."""
+        ends = np.maximum(self.tension_A_N, self.tension_B_N)
+        k, c = np.unravel_index(np.argmax(ends), ends.shape)
+        peak = float(ends[k, c])
+        if not peak > self.tension_limit_N:
+            return False, ""
+        why = "breaking strength" if peak > self.breaking_strength_N else "T_max"
+        return True, (f"peak tension {peak:.1f} N on cable {c + 1} at t = {self.time_s[k]:.4g} s exceeds "
+                      f"T_max = {self.tension_limit_N:.1f} N" + (f" and the {why} {self.breaking_strength_N:.1f} N"
+                                                                  if why == "breaking strength" else ""))
 
     def summary(self, settle_band_m: float = 0.01, slack_N: float = 1.0) -> dict:
         """The run's figures (the keys of capture.json): peak and least end tension (and which
@@ -349,17 +438,27 @@ class CaptureResult:
                "final_P_m": list(map(float, self.P_m[-1])),
                "peak_tension_N": float(ends[k, c]), "peak_tension_cable": int(c) + 1,
                "peak_tension_time_s": float(self.time_s[k]),
-               "tension_limit_N": float(self.tension_limit_N), "broken": bool(ends[k, c] > self.tension_limit_N),
+               "tension_limit_N": float(self.tension_limit_N), "over_tension_limit": self.tension_check()[0],
+               "tension_reason": self.tension_check()[1], "breaking_strength_N": float(self.breaking_strength_N),
+               "broken": bool(ends[k, c] > self.breaking_strength_N),
                "min_tension_N": float(low.min()),
                "slack_time_s": float(self.time_s[slack[0]]) if slack.size else None,
                "min_clearance_m": float(self.P_m[:, 2].min()),
                "peak_winch_power_W": float(self.winch_power_W.sum(1).max()),
                "moordyn_version": self.moordyn_version, "wall_time_s": self.wall_time_s,
-               "moordyn_time_s": self.moordyn_time_s}
+               "moordyn_time_s": self.moordyn_time_s,
+               "max_excursion_m": float(np.linalg.norm(self.P_m - self.P_m[0], axis=1).max()),
+               "captured": self.captured, "capture_reason": self.capture_reason if self.captured is not None else None,
+               "engage_time_s": self.engage_time_s, "uav_mass_kg": self.uav_mass_kg,
+               "peak_rope_force_N": None if self.rope_force_N is None else float(self.rope_force_N.max()),
+               "peak_rope_force_time_s": None if self.rope_force_N is None
+               else float(self.time_s[np.argmax(self.rope_force_N)])}
+        for key in ("rope_impulse_Ns", "uav_load_impulse_Ns", "uav_momentum_change_Ns"):
+            v = getattr(self, key)
+            out[key] = None if v is None else list(map(float, v))
         if self.static_P_m is not None:
             dev = np.linalg.norm(self.P_m - self.static_P_m, axis=1)
             outside = np.nonzero(dev > settle_band_m)[0]
-            out["max_excursion_m"] = float(dev.max())
             out["settle_time_s"] = (0.0 if not outside.size else
                                     None if outside[-1] == len(dev) - 1 else float(self.time_s[outside[-1] + 1]))
         return out
@@ -386,13 +485,27 @@ class CaptureResult:
             "coupling_dt_s": self.coupling_dt_s, "moordyn_dt_s": self.moordyn_dt_s, "settle_s": self.settle_s,
             "moordyn_version": self.moordyn_version, "wall_time_s": self.wall_time_s,
             "moordyn_time_s": self.moordyn_time_s, "tension_limit_N": float(self.tension_limit_N),
-            "cable_engine": "MoorDyn (lumped mass, RK4), air as the fluid; rod: symplectic Euler about O"})
+            "cable_engine": "MoorDyn (lumped mass, RK4), air as the fluid; rod: symplectic Euler about O",
+            "breaking_strength_N": float(self.breaking_strength_N)})
+        if self.cable_force_B_N is not None:
+            ds["cable_force_B_N"] = (("time_s", "axis"), self.cable_force_B_N,
+                                     {"units": "N", "long_name": "the four cables' force on B, body frame"})
+        if self.rope_force_N is not None:
+            ds["rope_force_N"] = ("time_s", self.rope_force_N,
+                                  {"units": "N", "long_name": "blocking rope tension between P and the UAV's hook"})
+            ds["uav_position_m"] = (("time_s", "axis"), self.uav_position_m,
+                                    {"units": "m", "long_name": "the UAV's hook (its point mass), body frame"})
+            ds.attrs.update({"captured": int(bool(self.captured)), "capture_reason": self.capture_reason,
+                             "uav_mass_kg": float(self.uav_mass_kg),
+                             "uav_integrator": "leapfrog (symplectic Euler, velocity first) at the coupling step"})
+            if self.engage_time_s is not None:
+                ds.attrs["engage_time_s"] = float(self.engage_time_s)
         if self.point_m is not None:
             ds.attrs.update({"point_m": list(map(float, self.point_m)), "ctll_N": float(self.ctll_N)})
         if self.impulse_Ns is not None:
             ds.attrs.update({"impulse_Ns": list(map(float, self.impulse_Ns)), "impulse_time_s": self.impulse_time_s})
         if self.static_P_m is not None:
-            ds.attrs["static_P_m"] = list(map(float, self.static_P_m))
+            ds.attrs["static_P_m"] = list(map(float, self.static_P_m))  # the held static pose
             ds.attrs["static_tension_B_N"] = list(map(float, self.static_tension_B_N))
         return ds
 
@@ -456,7 +569,8 @@ def _normal(M: np.ndarray, u: np.ndarray) -> np.ndarray:
 def simulate(model: CaptureModel, L0: np.ndarray, rod_length: float, u0: np.ndarray, duration_s: float,
              impulse_Ns: np.ndarray | None = None, impulse_time_s: float | None = None, scenario: str = "hold",
              static_P_m: np.ndarray | None = None, static_tension_B_N: np.ndarray | None = None,
-             t_B_N: np.ndarray | None = None, winch=None, progress=None) -> CaptureResult:
+             t_B_N: np.ndarray | None = None, winch=None, progress=None,
+             catch: CatchModel | None = None) -> CaptureResult:
     """Coupled simulation: cables of unstretched lengths ``L0`` (4,) [m] held by the winches, a rod
     of length ``rod_length`` [m] released at rest along ``u0`` (3,) after the cables have settled
     for ``model.settle_s`` with B held, for ``duration_s`` [s]; optionally an impulse ``impulse_Ns``
@@ -466,6 +580,12 @@ def simulate(model: CaptureModel, L0: np.ndarray, rod_length: float, u0: np.ndar
     :func:`winch_move`; None: held at ``L0``); each coupling step sets MoorDyn's length and its rate
     (``SetLineUnstretchedLength``/``Vel``), so the length ramps linearly over the step.
     ``progress(n)`` is called after n more coupling steps (settling included: ``capture_steps``).
+    ``catch``: a UAV caught by the blocking rope at P (:class:`CatchModel`); it is integrated with
+    the rod at the coupling step by the same symplectic (leapfrog) scheme -- velocity from the
+    forces at the start of the step, then position -- which keeps the energy of the stiff rope
+    within ~(omega dt)^2 / 8 and its impulse exactly the UAV's momentum change; the rope's force
+    (reversed) acts at P, its moment about O joins the rod's (the axial part goes into the rod and
+    the joint). A step too long for the rope is refused (:meth:`CatchModel.check_step`).
     A run that blows up stops there with success False and the reason."""
     import moordyn
 
@@ -493,6 +613,23 @@ def simulate(model: CaptureModel, L0: np.ndarray, rod_length: float, u0: np.ndar
     lever = rod_length - model.robot.pb_m
     inertia = model.inertia(rod_length)
     rod = model.robot.rod
+    if catch is not None:
+        catch.check_step(dt, inertia / rod_length ** 2)
+        _check_number("catch_time_s", catch.catch_time_s, strict=False)
+        if catch.catch_time_s >= duration_s:
+            raise ValueError(f"duration: {duration_s} s ends before the hook crosses the rope at "
+                             f"capture.catch_time_s = {catch.catch_time_s} s")
+        P0 = rod_length * u
+        x_uav = P0 + np.array([-catch.closing_speed_mps * catch.catch_time_s, catch.hook_offset_m[0],
+                               -catch.hook_offset_m[1]])
+        v_approach = np.array([catch.closing_speed_mps, 0.0, 0.0])
+        v_uav = v_approach.copy()  # v at the half step after the last recorded position (leapfrog)
+        weight = catch.mass_kg * (1.0 - catch.lift_fraction) * np.array([0.0, 0.0, model.gravity_mps2])
+        half_rho_cda = 0.5 * model.air_density_kg_m3 * catch.drag_area_m2
+        engaged, captured, why, t_engage = False, None, "", None
+        rope_J, load_J = np.zeros(3), np.zeros(3)
+        rope_rec = np.full(n + 1, np.nan)
+        uav_rec = np.full((n + 1, 3), np.nan)
     flip = _FLIP
     time_s = np.full(n + 1, np.nan)
     P = np.full((n + 1, 3), np.nan)
@@ -500,6 +637,7 @@ def simulate(model: CaptureModel, L0: np.ndarray, rod_length: float, u0: np.ndar
     tB = np.full((n + 1, 4), np.nan)
     L0_rec = np.full((n + 1, 4), np.nan)
     reel = np.zeros((n + 1, 4))
+    fB_rec = np.full((n + 1, 3), np.nan)
     wall0 = time.perf_counter()
     md_time = 0.0
     success, reason = True, ""
@@ -547,6 +685,23 @@ def simulate(model: CaptureModel, L0: np.ndarray, rod_length: float, u0: np.ndar
             for k in range(n + 1):
                 Pk = rod_length * u
                 time_s[k], P[k], tA[k], tB[k] = k * dt, Pk, ta, np.linalg.norm(fB, axis=1)
+                fB_rec[k] = fB.sum(0)
+                F_rope = np.zeros(3)  # the rope's force on the UAV
+                if catch is not None:
+                    uav_rec[k] = x_uav
+                    if engaged:
+                        r_vec = x_uav - Pk
+                        d = float(np.linalg.norm(r_vec))
+                        tension = 0.0
+                        if d > catch.rope_slack_m:
+                            e = r_vec / d
+                            d_rate = e @ (v_uav - np.cross(omega, Pk))  # separation rate, half-step velocities
+                            tension = max(0.0, catch.rope_stiffness_N_per_m * (d - catch.rope_slack_m)
+                                          + catch.rope_damping_N_s_per_m * d_rate)
+                            F_rope = -tension * e
+                        rope_rec[k] = tension
+                    else:
+                        rope_rec[k] = 0.0
                 L0_rec[k] = [moordyn.GetLineUnstretchedLength(ln) for ln in lines]
                 k_done = k
                 if not (np.all(np.isfinite(fB)) and np.abs(fB).max() < limit):
@@ -557,10 +712,35 @@ def simulate(model: CaptureModel, L0: np.ndarray, rod_length: float, u0: np.ndar
                     break
                 if kick_at is not None and k == kick_at:
                     omega = omega + _normal(np.cross(Pk, impulse_Ns), u) / inertia
-                M = np.cross(lever * u, fB.sum(0)) + rod_loads(Pk, rod).moment
+                M = np.cross(lever * u, fB.sum(0)) + rod_loads(Pk, rod).moment - np.cross(Pk, F_rope)
                 omega = omega + dt * _normal(M, u) / inertia
                 u_new = _rotate(u, omega * dt)
                 u_new /= np.linalg.norm(u_new)
+                if catch is not None:
+                    if engaged:  # thrust cut: drag against the air-relative velocity, weight, the rope
+                        v_rel = v_uav - model.airflow_mps
+                        F_load = weight - half_rho_cda * np.linalg.norm(v_rel) * v_rel
+                        v_uav = v_uav + dt * (F_load + F_rope) / catch.mass_kg
+                        rope_J += dt * F_rope
+                        load_J += dt * F_load
+                    x_new = x_uav + dt * v_uav  # before the engagement: in equilibrium, at the closing speed
+                    P_new = rod_length * u_new
+                    if captured is None and x_uav[0] - Pk[0] < 0 <= x_new[0] - P_new[0]:  # crossing the rope plane
+                        a = (Pk[0] - x_uav[0]) / ((x_new[0] - x_uav[0]) - (P_new[0] - Pk[0]))
+                        hook = x_uav + a * (x_new - x_uav)
+                        rp = Pk + a * (P_new - Pk)
+                        lat, ver = hook[1] - rp[1], rp[2] - hook[2]
+                        t_cross = (k + a) * dt
+                        if abs(lat) <= catch.hook_window_m[0] and abs(ver) <= catch.hook_window_m[1]:
+                            captured, engaged, t_engage = True, True, t_cross
+                        else:
+                            side = ("lateral", lat, catch.hook_window_m[0], "mission.rope_span_m / 2") \
+                                if abs(lat) > catch.hook_window_m[0] else \
+                                ("vertical", ver, catch.hook_window_m[1], "mission.hook_height_m / 2")
+                            captured, why = False, (f"missed: the hook crossed the rope plane at t = {t_cross:.4g} s "
+                                                    f"with a {side[0]} offset {side[1]:.4g} m from P, outside the "
+                                                    f"hook window +-{side[2]:.4g} m ({side[3]})")
+                    x_uav = x_new
                 B_new = to_moordyn(lever * u_new)
                 v = (B_new - B_md) / dt
                 if winch is not None:
@@ -589,11 +769,20 @@ def simulate(model: CaptureModel, L0: np.ndarray, rod_length: float, u0: np.ndar
     if progress is not None and n % _PROGRESS_EVERY:
         progress(n % _PROGRESS_EVERY)
     keep = slice(0, k_done + 1)
+    extra = {"breaking_strength_N": model.robot.breaking_strength_N, "cable_force_B_N": fB_rec[keep]}
+    if catch is not None:
+        if captured is None:
+            captured, why = False, "the hook never reached the rope plane within the run"
+        extra.update(rope_force_N=rope_rec[keep], uav_position_m=uav_rec[keep], uav_mass_kg=catch.mass_kg,
+                     captured=captured, capture_reason=why, engage_time_s=t_engage, rope_impulse_Ns=rope_J,
+                     uav_load_impulse_Ns=load_J,
+                     uav_momentum_change_Ns=catch.mass_kg * (v_uav - v_approach))
     return CaptureResult(scenario, time_s[keep], P[keep], tA[keep], tB[keep], L0_rec[keep], reel[keep],
                          tA[keep] * reel[keep], success, reason,
                          float(rod_length), float(inertia), model.segments, dt, dtm, n_settle * dt, impulse_Ns,
                          None if impulse_Ns is None else float(impulse_time_s), static_P_m, static_tension_B_N,
-                         moordyn_version(), time.perf_counter() - wall0, md_time, model.robot.breaking_strength_N)
+                         moordyn_version(), time.perf_counter() - wall0, md_time, model.robot.breaking_strength_N,
+                         **extra)
 
 
 # ------------------------------------------------------------------ the ring-down
@@ -636,17 +825,22 @@ def ring_down_frequencies(result: CaptureResult, E: np.ndarray, after_s: float |
 
 # ------------------------------------------------------------------ scenarios
 
-def run_capture(params: Params, scenario: str = "hold", point_m=None, ctll_N: float | None = None,
+def run_capture(params: Params, scenario: str = "catch", point_m=None, ctll_N: float | None = None,
                 duration_s: float | None = None, segments: int | None = None, impulse_Ns=None,
                 rod_inertia_kg_m2: float | None = None, compensated: bool = False,
-                settle_s: float | None = None, progress=None) -> CaptureResult:
+                settle_s: float | None = None, progress=None, uav_mass_kg: float | None = None,
+                closing_speed_mps: float | None = None, hook_offset_m=(0.0, 0.0)) -> CaptureResult:
     """A scenario at the commanded point ``point_m`` (default: the design's reference centre) and
     CTLL (default ``design.reference_ctll_N``): the winches hold the inverse-statics L0
     (:func:`aircdpr.statics.tension_distribution`), the rod starts at rest at the forward-statics
     pose on the exact cable model (:func:`aircdpr.statics.forward_statics` with ``cable_model="exact"``,
     started from the commanded point), the cables in their exact static shapes; ``impulse``
-    strikes P with ``impulse_Ns`` at ``capture.impulse_time_s``. Bad input raises ValueError
-    naming the option, before any run."""
+    strikes P with ``impulse_Ns`` at ``capture.impulse_time_s``; ``catch`` flies a UAV
+    (:func:`catch_model`: ``uav_mass_kg``, ``closing_speed_mps``, ``hook_offset_m`` lateral and
+    vertical off P) into the rope at P, and its held static pose (the settle target, ``static_P_m``)
+    is the forward statics with the UAV's load at P (:func:`aircdpr.load.uav_load_N`). The tension
+    limit is T_max (``Params.tension_limit_N``). Bad input raises ValueError naming the option,
+    before any run."""
     if scenario not in SCENARIOS:
         raise ValueError(f"scenario: unknown '{scenario}' ({'|'.join(SCENARIOS)})")
     model = capture_model(params, segments=segments, rod_inertia_kg_m2=rod_inertia_kg_m2, settle_s=settle_s)
@@ -672,6 +866,12 @@ def run_capture(params: Params, scenario: str = "hold", point_m=None, ctll_N: fl
             raise ValueError(f"duration: {duration_s} s ends before the impulse at capture.impulse_time_s = {kick_t} s")
     else:
         impulse_Ns = None
+    catch = None
+    if scenario == "catch":
+        catch = catch_model(params, uav_mass_kg, closing_speed_mps, hook_offset_m)
+        if catch.catch_time_s >= duration_s:
+            raise ValueError(f"duration: {duration_s} s ends before the hook crosses the rope at "
+                             f"capture.catch_time_s = {catch.catch_time_s} s")
     td = tension_distribution(P[None], float(ctll_N), model.robot, compensated=compensated)
     if not td.success[0]:
         raise ValueError(f"point: {list(P)} at ctll {ctll_N} N: {td.reason[0]}")
@@ -682,6 +882,20 @@ def run_capture(params: Params, scenario: str = "hold", point_m=None, ctll_N: fl
         raise ValueError(f"point: {list(P)} at ctll {ctll_N} N has no static pose on the exact cable model: "
                          f"{pose.reason[0]}")
     P0, tB0 = pose.P_m[0], pose.t_B_N[0]
+    held = None
+    if catch is not None:
+        catch.check_step(model.coupling_dt_s, model.inertia(rod_length) / rod_length ** 2)
+        uav = dataclasses.replace(uav_model(params), mass_kg=catch.mass_kg)
+        held = forward_statics(np.array([rod_length]), L0[None], model.robot, start_P=P0[None], cable_model="exact",
+                               load_N=uav_load_N(uav))
+        if not held.success[0]:
+            raise ValueError(f"point: {list(P)} at ctll {ctll_N} N cannot hold the UAV's load on the exact "
+                             f"cable model: {held.reason[0]}")
     r = simulate(model, L0, rod_length, P0, duration_s, impulse_Ns, kick_t, scenario, P0,
-                 np.linalg.norm(tB0, axis=1), tB0, progress=progress)
-    return dataclasses.replace(r, point_m=P, ctll_N=float(ctll_N))
+                 np.linalg.norm(tB0, axis=1), tB0, progress=progress, catch=catch)
+    extra = {}
+    if params.analysis is not None:
+        extra["tension_limit_N"] = float(params.tension_limit_N)
+    if held is not None and r.captured:
+        extra.update(static_P_m=held.P_m[0], static_tension_B_N=np.linalg.norm(held.t_B_N[0], axis=1))
+    return dataclasses.replace(r, point_m=P, ctll_N=float(ctll_N), **extra)

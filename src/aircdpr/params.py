@@ -439,6 +439,12 @@ class CaptureParams(_Model):
     winch_accel_max_mps2: StrictFloat = Field(gt=0, description="reel acceleration limit [m/s^2]")
     rope_stiffness_N_per_m: StrictFloat = Field(gt=0, description="blocking rope stiffness [N/m]")
     rope_damping_N_s_per_m: StrictFloat = Field(ge=0, description="blocking rope damping [N s/m]")
+    rope_slack_m: StrictFloat = Field(ge=0, description="blocking rope slack: hook-to-P distance below which "
+                                      "the rope carries nothing [m]")
+    closing_speed_mps: StrictFloat = Field(gt=0, description="catch: the UAV's speed relative to the carrier, "
+                                           "from behind (+x) [m/s]")
+    catch_time_s: StrictFloat = Field(ge=0, description="catch: when the UAV's hook crosses the rope plane "
+                                      "[s after the release]")
 
 
 # ------------------------------------------------------------------ workspace geometry from the fields
