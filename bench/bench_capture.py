@@ -1,4 +1,4 @@
-"""Capture dynamics on MoorDyn (issue 15): wall time of a 10 s hold at the default segment count
+"""Capture dynamics on MoorDyn (issue 15): wall time of a 10 s catch at the default segment count
 (the default design point and CTLL, cables settled for ``capture.settle_s`` first), and the share
 spent inside MoorDyn's ``Step``; the target is <= 60 s on the project's 2-core machine.
 
@@ -18,7 +18,7 @@ def main() -> None:
     args = parse_args()
     params = load_params("paper")
     t0 = time.perf_counter()
-    r = dynamics.run_capture(params, "hold", duration_s=10.0)
+    r = dynamics.run_capture(params, "catch", duration_s=10.0)
     total = time.perf_counter() - t0
     if not r.success:
         raise RuntimeError(f"the benchmark run failed: {r.reason}")
@@ -28,12 +28,13 @@ def main() -> None:
         "segments per cable": r.segments,
         "coupling step [s]": r.coupling_dt_s,
         "MoorDyn step dtM [s]": r.moordyn_dt_s,
-        "simulated [s] (settle + hold)": float(simulated),
+        "simulated [s] (settle + catch)": float(simulated),
         "wall, run_capture [s]": total,
         "wall, coupled simulation [s]": r.wall_time_s,
         "inside MoorDyn Step [s]": r.moordyn_time_s,
         "share inside MoorDyn [%]": 100 * r.moordyn_time_s / r.wall_time_s,
         "simulated s per wall s": float(simulated / r.wall_time_s),
+        "captured": r.captured,
         "target: wall of a 10 s run <= 60 s": "met" if total <= 60 else "MISSED",
     }
     emit(res, args.json, width=38)

@@ -39,6 +39,16 @@ a held rod rests at the forward-statics pose. No aerodynamic damping of the rod'
 the relative velocity). Coupling: symplectic Euler -- omega from the force at the start of the
 step, then u, then MoorDyn is stepped with B moving at the constant velocity that lands it on the
 new B, which returns the force at the end of the step.
+
+The catch (:class:`CatchModel`, issue 15 item 3): the UAV a point mass at its hook, in equilibrium
+at the closing speed until the hook crosses the rope plane at P within the ``[mission]`` hook
+window; then drag and weight x (1 - lift_fraction) and the blocking rope (spring-damper with slack,
+tension only, between P and the hook) act on it, the rope's force reversed at P on the rod (its
+moment about O; the axial part goes into the rod and the joint). Same scheme and step as the rod
+(a leapfrog: its energy error on the stiff rope is ~(omega dt)^2 / 8, its impulse exactly the
+momentum change); a step longer than :data:`ROPE_STEP_FRACTION` sqrt(m / k) is refused. MoorDyn's
+Python API gives no line energy: the energy check is the rod + UAV + rope energy against the cables'
+work at B (``cable_force_B_N``).
 """
 
 from __future__ import annotations
