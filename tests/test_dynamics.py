@@ -448,8 +448,10 @@ def test_a_hook_outside_the_window_is_not_captured(paper, offset, caught, why):
 
 def test_capture_command_catch_writes_the_rope_and_the_uav(capsys, tmp_path):
     out = tmp_path / "cap"
+    # T_max = 12.9 kN / 20 = 645 N, below the held tensions (~1.4-2.1 kN): the run says so, and still writes
     code, stdout, err = _cli(capsys, "capture", "--duration", "0.4", "--uav-mass", "15", "--closing-speed", "1.5",
-                             "--set", "capture.settle_s=0.1", "--out", str(out))
+                             "--set", "capture.settle_s=0.1", "--set", "analysis.safety_factor=20.0",
+                             "--out", str(out))
     assert code == 0, err
     d = json.loads((out / "capture.json").read_text())
     assert d["scenario"] == "catch" and d["captured"] is True and d["uav_mass_kg"] == 15.0
@@ -457,6 +459,8 @@ def test_capture_command_catch_writes_the_rope_and_the_uav(capsys, tmp_path):
                 "peak_tension_cable", "tension_limit_N", "over_tension_limit", "min_tension_N", "slack_time_s",
                 "max_excursion_m", "min_clearance_m", "settle_time_s", "peak_winch_power_W"):
         assert key in d
+    assert d["tension_limit_N"] == pytest.approx(645.0) and d["over_tension_limit"] is True
+    assert d["tension_reason"].endswith("exceeds T_max = 645.0 N") and f"capture: {d['tension_reason']}" in err
     assert d["parameters"]["capture"]["closing_speed_mps"] == 1.0  # the option overrides, the file records both
     import xarray as xr
     with xr.open_dataset(out / "capture.nc", engine="h5netcdf") as ds:
