@@ -388,10 +388,10 @@ def test_catch_over_the_tension_limit_is_reported(catch_default, paper):
 
 
 def test_catch_without_air_and_damping_conserves_energy(paper):
-    """No airflow (no M_w, no drag on cables or UAV), no cable, rope or UAV damping: the energy of
-    rod + UAV + rope (kinetic, gravity, rope spring) changes only by the work of the cables at B,
-    which MoorDyn does not expose as an energy (its Python API gives forces and node states only):
-    E(t) - W_B(t) stays constant, to 0.11 % of the largest energy the UAV exchanges (66 J)."""
+    """No airflow (no M_w, no drag on cables or UAV), no cable, rope or UAV damping: the total energy
+    (cables from MoorDyn's node states -- kinetic, elastic, gravity net of buoyancy; rod; UAV; rope)
+    is conserved, to 0.11 % of the largest energy the UAV exchanges (66 J; 0.073 J); and, separately,
+    the cables' energy changes by the work they receive at B (0.027 J of 80 J moved)."""
     from aircdpr.rod import mu_factor
 
     p = paper.replace(**{"air.velocity_mps": [0.0, 0.0, 0.0]})
@@ -401,7 +401,7 @@ def test_catch_without_air_and_damping_conserves_energy(paper):
     L0 = tension_distribution(DESIGN_P[None], 1000.0, model.robot).L0_m[0]
     L = float(np.linalg.norm(DESIGN_P))
     pose = _exact_pose(L, L0, model.robot)
-    r = dyn.simulate(model, L0, L, pose.P_m[0], 1.0, t_B_N=pose.t_B_N[0], catch=catch)
+    r = dyn.simulate(model, L0, L, pose.P_m[0], 1.0, t_B_N=pose.t_B_N[0], catch=catch, record_cable_energy=True)
     assert r.success and r.captured
     t, P, x = r.time_s, r.P_m, r.uav_position_m
     g = model.gravity_mps2
@@ -416,10 +416,13 @@ def test_catch_without_air_and_damping_conserves_energy(paper):
     B = (L - model.robot.pb_m) * P / L
     F = r.cable_force_B_N
     W_B = np.concatenate([[0.0], np.cumsum(((F[1:] + F[:-1]) / 2 * np.diff(B, axis=0)).sum(1))])
-    E = (E_rod + E_uav + E_rope - W_B)[1:-1][after[1:-1]]  # central differences need both neighbours
+    inner = slice(1, -1)  # central differences need both neighbours
+    E = (E_rod + E_uav + E_rope + r.cable_energy_J)[inner][after[inner]]
     moved = max(np.ptp(E_uav[after]), np.ptp(E_rope), 0.5 * m * 2.0 ** 2)
-    assert np.ptp(E_rope) > 5.0 and np.ptp(W_B) > 1.0  # the rope stretched, the cables worked
+    assert np.ptp(E_rope) > 5.0 and np.ptp(W_B) > 50.0  # the rope stretched, the cables worked
     assert np.ptp(E) < 0.005 * moved  # issue 15: 1 %; measured 0.073 J of 66 J, 0.11 %
+    # the cables' energy (MoorDyn's states) changes by the work done on them at B (the coupling)
+    assert np.ptp((r.cable_energy_J + W_B)[inner]) < 1e-3 * np.ptp(W_B)  # measured 0.027 J of 80 J
     # no drag: the rope's impulse (recorded series, trapezoid) and the weight's are the momentum change
     J_rope = np.trapezoid(_rope_vectors(r)[after], t[after], axis=0)
     J_weight = np.array([0, 0, m * (1 - catch.lift_fraction) * g]) * (t[-1] - r.engage_time_s)

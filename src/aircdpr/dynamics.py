@@ -46,9 +46,9 @@ window; then drag and weight x (1 - lift_fraction) and the blocking rope (spring
 tension only, between P and the hook) act on it, the rope's force reversed at P on the rod (its
 moment about O; the axial part goes into the rod and the joint). Same scheme and step as the rod
 (a leapfrog: its energy error on the stiff rope is ~(omega dt)^2 / 8, its impulse exactly the
-momentum change); a step longer than :data:`ROPE_STEP_FRACTION` sqrt(m / k) is refused. MoorDyn's
-Python API gives no line energy: the energy check is the rod + UAV + rope energy against the cables'
-work at B (``cable_force_B_N``).
+momentum change); a step longer than :data:`ROPE_STEP_FRACTION` sqrt(m / k) is refused. MoorDyn
+has no energy output: the cables' energy is summed from its node states on request
+(``record_cable_energy``), for the energy check.
 """
 
 from __future__ import annotations
@@ -371,7 +371,8 @@ class CaptureResult:
     the rope's tension, uav_position_m (n, 3) its hook, ``captured`` and ``capture_reason``
     (why not), ``engage_time_s``; over the run, on the UAV: ``rope_impulse_Ns`` (3,) the rope's
     impulse, ``uav_load_impulse_Ns`` (3,) that of its drag and weight after the engagement, and
-    ``uav_momentum_change_Ns`` (3,) m (v_end - v_approach), their sum.
+    ``uav_momentum_change_Ns`` (3,) m (v_end - v_approach), their sum. cable_energy_J (n,) the four
+    cables' energy (``simulate(..., record_cable_energy=True)`` only).
     """
 
     scenario: str
@@ -402,6 +403,7 @@ class CaptureResult:
     ctll_N: float | None = None
     breaking_strength_N: float = np.inf
     cable_force_B_N: np.ndarray | None = None
+    cable_energy_J: np.ndarray | None = None
     rope_force_N: np.ndarray | None = None
     uav_position_m: np.ndarray | None = None
     uav_mass_kg: float | None = None
@@ -563,6 +565,19 @@ def capture_steps(model: CaptureModel, duration_s: float) -> int:
     return int(round(model.settle_s / model.coupling_dt_s)) + int(round(duration_s / model.coupling_dt_s))
 
 
+def _line_energy(moordyn, line, nseg: int, EA: float) -> float:
+    """One MoorDyn line's energy [J]: nodes' kinetic 0.5 v.M v (MoorDyn's node mass matrices), the
+    segments' elastic EA (l - l0)^2 / (2 l0) when stretched (MoorDyn's lines carry no compression)
+    and the nodes' gravity net of buoyancy, -W.r (MoorDyn's node weights; any frame, up to a constant)."""
+    r = np.array([moordyn.GetLineNodePos(line, i) for i in range(nseg + 1)])
+    v = np.array([moordyn.GetLineNodeVel(line, i) for i in range(nseg + 1)])
+    M = np.array([moordyn.GetLineNodeM(line, i) for i in range(nseg + 1)]).reshape(nseg + 1, 3, 3)
+    W = np.array([moordyn.GetLineNodeWeight(line, i) for i in range(nseg + 1)])
+    l0 = moordyn.GetLineUnstretchedLength(line) / nseg
+    stretch = np.maximum(np.linalg.norm(np.diff(r, axis=0), axis=1) - l0, 0.0)
+    return float(0.5 * np.einsum("ni,nij,nj->", v, M, v) + EA / (2 * l0) * (stretch ** 2).sum() - (W * r).sum())
+
+
 def _rotate(v: np.ndarray, axis_angle: np.ndarray) -> np.ndarray:
     """Rodrigues: v (3,) rotated by the rotation vector ``axis_angle`` (3,) [rad]."""
     th = float(np.linalg.norm(axis_angle))
@@ -580,7 +595,7 @@ def simulate(model: CaptureModel, L0: np.ndarray, rod_length: float, u0: np.ndar
              impulse_Ns: np.ndarray | None = None, impulse_time_s: float | None = None, scenario: str = "hold",
              static_P_m: np.ndarray | None = None, static_tension_B_N: np.ndarray | None = None,
              t_B_N: np.ndarray | None = None, winch=None, progress=None,
-             catch: CatchModel | None = None) -> CaptureResult:
+             catch: CatchModel | None = None, record_cable_energy: bool = False) -> CaptureResult:
     """Coupled simulation: cables of unstretched lengths ``L0`` (4,) [m] held by the winches, a rod
     of length ``rod_length`` [m] released at rest along ``u0`` (3,) after the cables have settled
     for ``model.settle_s`` with B held, for ``duration_s`` [s]; optionally an impulse ``impulse_Ns``
@@ -596,7 +611,9 @@ def simulate(model: CaptureModel, L0: np.ndarray, rod_length: float, u0: np.ndar
     within ~(omega dt)^2 / 8 and its impulse exactly the UAV's momentum change; the rope's force
     (reversed) acts at P, its moment about O joins the rod's (the axial part goes into the rod and
     the joint). A step too long for the rope is refused (:meth:`CatchModel.check_step`).
-    A run that blows up stops there with success False and the reason."""
+    ``record_cable_energy``: record the cables' energy each step (``cable_energy_J``: kinetic,
+    elastic and gravity net of buoyancy, from MoorDyn's node states; for checks, it costs ~250 calls
+    a step). A run that blows up stops there with success False and the reason."""
     import moordyn
 
     L0 = np.asarray(L0, float).reshape(4)
@@ -648,6 +665,7 @@ def simulate(model: CaptureModel, L0: np.ndarray, rod_length: float, u0: np.ndar
     L0_rec = np.full((n + 1, 4), np.nan)
     reel = np.zeros((n + 1, 4))
     fB_rec = np.full((n + 1, 3), np.nan)
+    E_cab = np.full(n + 1, np.nan) if record_cable_energy else None
     wall0 = time.perf_counter()
     md_time = 0.0
     success, reason = True, ""
@@ -696,6 +714,8 @@ def simulate(model: CaptureModel, L0: np.ndarray, rod_length: float, u0: np.ndar
                 Pk = rod_length * u
                 time_s[k], P[k], tA[k], tB[k] = k * dt, Pk, ta, np.linalg.norm(fB, axis=1)
                 fB_rec[k] = fB.sum(0)
+                if E_cab is not None:
+                    E_cab[k] = sum(_line_energy(moordyn, ln, nseg, model.EA_N) for ln in lines)
                 F_rope = np.zeros(3)  # the rope's force on the UAV
                 if catch is not None:
                     uav_rec[k] = x_uav
@@ -779,7 +799,8 @@ def simulate(model: CaptureModel, L0: np.ndarray, rod_length: float, u0: np.ndar
     if progress is not None and n % _PROGRESS_EVERY:
         progress(n % _PROGRESS_EVERY)
     keep = slice(0, k_done + 1)
-    extra = {"breaking_strength_N": model.robot.breaking_strength_N, "cable_force_B_N": fB_rec[keep]}
+    extra = {"breaking_strength_N": model.robot.breaking_strength_N, "cable_force_B_N": fB_rec[keep],
+             "cable_energy_J": None if E_cab is None else E_cab[keep]}
     if catch is not None:
         if captured is None:
             captured, why = False, "the hook never reached the rope plane within the run"
