@@ -473,3 +473,31 @@ def test_capture_command_catch_writes_the_rope_and_the_uav(capsys, tmp_path):
         v0 = (ds["uav_position_m"].values[1] - ds["uav_position_m"].values[0]) / d["dt_s"]
         np.testing.assert_allclose(v0, [1.5, 0, 0], atol=1e-9)
     assert "captured True" in stdout
+
+
+def test_catch_on_an_immovable_rod_is_the_closed_form_spring_impact(paper):
+    """No air, no weight, no rope damping, a rod too heavy to move: the UAV runs free over the rope's
+    slack and is thrown back by a linear spring: peak force v sqrt(k m), contact time pi sqrt(m / k),
+    rebound at -v (measured: peak -3.6e-5, contact time 1.3 ms (a step) short of 99.3 ms, rebound
+    1e-4 m/s slow of 2 m/s)."""
+    p = paper.replace(**{"air.velocity_mps": [0.0, 0.0, 0.0]})
+    model = dataclasses.replace(dyn.capture_model(p, settle_s=0.0), drag_normal=0.0, drag_axial=0.0)
+    v = 2.0
+    catch = dataclasses.replace(dyn.catch_model(p, closing_speed_mps=v), rope_damping_N_s_per_m=0.0,
+                                lift_fraction=1.0)
+    L0 = tension_distribution(DESIGN_P[None], 1000.0, model.robot).L0_m[0]
+    L = float(np.linalg.norm(DESIGN_P))
+    pose = _exact_pose(L, L0, model.robot)
+    heavy = dataclasses.replace(model, rod_inertia_kg_m2=1e12)
+    r = dyn.simulate(heavy, L0, L, pose.P_m[0], 0.4, t_B_N=pose.t_B_N[0], catch=catch)
+    assert r.success and r.captured and np.abs(r.P_m - r.P_m[0]).max() < 1e-9
+    k, m, dt = catch.rope_stiffness_N_per_m, catch.mass_kg, r.coupling_dt_s
+    pulling = np.nonzero(r.rope_force_N > 0)[0]
+    first = pulling[: np.argmax(np.diff(pulling) > 1)] if (np.diff(pulling) > 1).any() else pulling
+    # the rope takes hold after the slack has run out at the closing speed
+    assert r.time_s[first[0]] == pytest.approx(r.engage_time_s + catch.rope_slack_m / v, abs=1.5 * dt)
+    assert r.rope_force_N[first].max() == pytest.approx(v * np.sqrt(k * m), rel=2e-4)
+    assert len(first) * dt == pytest.approx(np.pi * np.sqrt(m / k), abs=1.5 * dt)
+    after = r.time_s[first[-1]] + 2 * dt < r.time_s
+    back = np.diff(r.uav_position_m[after][:5], axis=0) / dt
+    np.testing.assert_allclose(back, np.broadcast_to([-v, 0, 0], back.shape), atol=5e-4)
