@@ -33,6 +33,7 @@ SLOW = {
     "tests/test_approximation.py::test_the_cost_in_airflow_is_symmetric_and_as_measured",  # ~8 s
     "tests/test_statics_exact.py::test_optimize_on_the_exact_model_says_so",  # two optimize runs, ~3 s
     "tests/test_statics_exact.py::test_map_on_the_exact_model_writes_the_same_files",  # two map runs, ~4 s
+    "tests/test_holding.py::test_sensitivity_keeps_the_capacity_constraint",  # three databases, ~5 s
     # MoorDyn runs: 20/40/80 segments (~25 s) and a 2.5 s impulse ring-down (~4 s)
     "tests/test_dynamics.py::test_segment_study_shows_the_hold_error_is_moordyns_discretisation",
     "tests/test_dynamics.py::test_impulse_ring_down_matches_the_natural_frequencies_of_the_stiffness_analysis",

@@ -70,3 +70,17 @@ def test_holding_study_of_a_weightless_uav_is_the_free_robot():
     assert list(df.cannot_hold_points) == [int((f.capacity_margin_N < 0).sum()) for f in h.free]
     assert {r["point"] for r in h.reference} == {"C1", "C2", "C3"} and len(h.reference) == 9
     assert all(r["f1_held_Hz"] < r["f1_Hz"] for r in h.reference)
+
+
+def test_sensitivity_keeps_the_capacity_constraint(capsys, tmp_path):
+    """optimize --require-capacity with the sensitivity: the |PB| +-10 % cases also choose designs
+    that hold the (heavy) UAV, checked against their own databases."""
+    args = ["optimize", "--set", "uav.mass_kg=250.0", "--ctll-step", "500", "--require-capacity",
+            "--cache-dir", str(tmp_path / "c"), "--out", str(tmp_path / "o")]
+    assert main(args) == 0
+    rows = json.loads((tmp_path / "o" / "optimum.json").read_text())["sensitivity"]
+    for r in rows:
+        p = load_params("paper", overrides=["uav.mass_kg=250.0", f"robot.pb_m={r['pb_m']!r}"])
+        db = design_database(p, LEVELS, cache_dir=tmp_path / "c")
+        k, m = db.index_of(r["center_m"], r["ctll_N"])
+        assert db.capacity_held_N[k, m] >= 0, r["case"]

@@ -176,3 +176,39 @@ def test_compliance_from_the_newtons_jacobian_is_the_fresh_one(setup, model):
     C, D = f.compliance.compliance_m_per_N, fresh.compliance_m_per_N
     assert f.compliance.success.all() and fresh.success.all()
     assert np.abs(C - D).max() <= 1e-9 * np.abs(D).max()
+
+
+def test_compensated_inverse_balances_the_load(setup):
+    """With --compensated the straight-cable tensions balance the rod loads and F_P about O (Eq. 11,
+    the moment recomputed here from the tensions, the geometry and the load)."""
+    robot, g, L, L0 = setup
+    F = np.array([-145.5, 30.0, 196.0])
+    inv = tension_distribution(g, 500.0, robot, compensated=True, load_N=F)
+    assert inv.feasible.all()
+    B = (L - robot.pb_m)[:, None] * g / L[:, None]
+    e = B[:, None, :] - robot.anchors_m
+    e /= np.linalg.norm(e, axis=-1, keepdims=True)
+    M = np.cross(B[:, None, :], -inv.tau_N[..., None] * e).sum(1) + rod_loads(g, robot.rod).moment + np.cross(g, F)
+    _, _, _, ea, eb = rod_frame(g / L[:, None])
+    assert np.abs((M * ea).sum(-1)).max() < 1e-7 and np.abs((M * eb).sum(-1)).max() < 1e-7
+
+
+def test_a_failed_stiffness_gives_no_frequency_and_says_why(paper, monkeypatch, tmp_path):
+    """A converged point whose forward Jacobian is not finite at the root: no stiffness, no frequency,
+    and the map's reason column says why (never a silent NaN, never a frequency from a stand-in)."""
+    import aircdpr.statics as st
+    from aircdpr.workspace import evaluate_points, workspace_map
+    real = st._compliance
+
+    def broken_first_row(J, *a):
+        J = J.copy()
+        J[0, 0, 0] = np.nan
+        return real(J, *a)
+    monkeypatch.setattr(st, "_compliance", broken_first_row)
+    g = workspace_grid(paper)[:5]
+    r = evaluate_points(g, 500.0, paper)
+    assert r.valid.all() and not r.stiffness.success[0] and r.stiffness.success[1:].all()
+    assert np.isnan(r.f1_Hz[0]) and np.isnan(r.stiffness_min_N_per_m[0]) and np.isfinite(r.f1_Hz[1:]).all()
+    assert "Jacobian" in r.why_missing[0] and all(w == "" for w in r.why_missing[1:])
+    df = workspace_map(paper, [500.0], grid=g).to_frame()
+    assert "Jacobian" in df.reason[0] and np.isnan(df.f1_Hz[0])

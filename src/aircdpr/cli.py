@@ -193,12 +193,24 @@ def _params(preset: str | None, config: Path | None, overrides: list[str] | None
 def _load(text: str, params: Params) -> np.ndarray:
     """--load FX,FY,FZ [N]: finite, and at most what four cables at their breaking strength could
     ever hold (4 x cable.breaking_strength_N); beyond that it is a typo, not a load."""
-    F = parse_vector(text, "--load")
+    return _bounded_load(parse_vector(text, "--load"), params, "--load")
+
+
+def _bounded_load(F: np.ndarray, params: Params, name: str) -> np.ndarray:
     limit = 4.0 * params.cable.breaking_strength_N
     if np.linalg.norm(F) > limit:
-        raise UserError(f"--load: |F| = {np.linalg.norm(F):.4g} N is more than four cables at their breaking "
+        raise UserError(f"{name}: |F| = {np.linalg.norm(F):.4g} N is more than four cables at their breaking "
                         f"strength could hold ({limit:.4g} N, cable.breaking_strength_N)")
     return F
+
+
+def _uav_load(params: Params, name: str) -> tuple[np.ndarray, float]:
+    """The [uav] section's load at P and mass, or a UserError naming ``name`` (no section, an absurd load)."""
+    from .load import uav_load_N, uav_model
+    if params.uav is None:
+        raise UserError(f"{name}: parameter set '{params.name}' has no [uav] section")
+    F = uav_load_N(uav_model(params))
+    return _bounded_load(F, params, f"{name} (uav.mass_kg, uav.drag_area_m2)"), params.uav.mass_kg
 
 
 def _num(x) -> str:
@@ -401,10 +413,7 @@ def map_cmd(
     F = None if load is None else _load(load, params)
     held = 0.0
     if uav:
-        from .load import uav_load_N, uav_model
-        if params.uav is None:
-            raise UserError(f"--uav: parameter set '{params.name}' has no [uav] section")
-        F, held = uav_load_N(uav_model(params)), params.uav.mass_kg
+        F, held = _uav_load(params, "--uav")
     if P is not None:
         if not in_workspace(P, params):
             raise UserError(f"--point: {point} is outside the workspace (Section 3.3 constraints)")
@@ -443,7 +452,7 @@ def optimize_cmd(
     cache_dir: CacheOpt = None,
     no_cache: Annotated[bool, typer.Option("--no-cache", help="Recompute the design database.")] = False,
     cable_model: CableModelOpt = None,
-    require_capacity: Annotated[bool, typer.Option("--require-capacity", help="A design is infeasible when any point of its interception space cannot hold the [uav] UAV within T_max.")] = False,
+    require_capacity: Annotated[bool, typer.Option("--require-capacity", help="A design is infeasible when any point of its interception space cannot hold the [uav] UAV within T_max (capacity margin < 0: no tensions in [CTLL, T_max] balance the rod loads and the UAV's load).")] = False,
     out: OutOpt = Path("results/optimize"),
     preset: _preset_opt(_DESIGN) = None, config: ConfigOpt = None, set_: SetOpt = None,
 ) -> None:
@@ -461,13 +470,13 @@ def optimize_cmd(
     if cache_dir is not None:
         _writable_dir(cache_dir, "--cache-dir")
     kw = {} if generations is None or method == "exhaustive" else {"generations": generations}
+    if require_capacity:
+        _uav_load(params, "--require-capacity")  # before the database: a [uav] section, a sane load
     with _progress(len(levels), "design database") as bar:
         run = optimize(params, "exhaustive", ctll_levels=levels, cache_dir=cache_dir, use_cache=not no_cache,
                        progress=bar)
     db, obj, ex = run.database, run.objective, run.result
     if require_capacity:
-        if params.uav is None:
-            raise UserError(f"--require-capacity: parameter set '{params.name}' has no [uav] section")
         db = db.require_capacity()
         ex = minimize(db, obj, "exhaustive")
     res = ex if method == "exhaustive" else minimize(db, obj, method, seed=seed, **kw)

@@ -245,7 +245,9 @@ def design_database(params: Params, ctll_levels=None, cache_dir: Path | str | No
     for k, c in enumerate(levels):
         res = by_level.get(float(c))
         if (res is None or res.P_m.shape != grid.shape or not np.allclose(res.P_m, grid)
-                or (res.load_N is not None and res.load_N.any())):
+                or (res.load_N is not None and res.load_N.any()) or res.inverse.compensated
+                or res.cable_model != params.analysis.cable_model
+                or res.kinematics != params.analysis.power_kinematics):  # not this database's: evaluate
             res = evaluate_points(grid, float(c), params, robot=robot)
         failed += int((~res.valid).sum())
         E[k], P[k], V[k] = interception_metrics(res, centers, params)

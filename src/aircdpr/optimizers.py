@@ -332,8 +332,8 @@ def sensitivity(params: Params, ctll_levels=None, cache_dir=None, use_cache: boo
     The baseline and the six weight cases share one design database (the weights do not change
     E or P) and one reference design E*, P*; only the two |PB| cases need databases of their own.
     ``database``: the base database if the caller has it already (it must be for ``params`` and
-    ``ctll_levels``). ``progress(1)`` after each of the 9 cases. A case without a valid design is a
-    ValueError naming it.
+    ``ctll_levels``; with ``require_capacity()`` applied, every case keeps the constraint).
+    ``progress(1)`` after each of the 9 cases. A case without a valid design is a ValueError naming it.
     """
     levels = np.unique(np.asarray(params.analysis.ctll_levels_N if ctll_levels is None else ctll_levels, float))
     if database is not None and (database.key != design.database_key(params, levels)):
@@ -358,8 +358,10 @@ def sensitivity(params: Params, ctll_levels=None, cache_dir=None, use_cache: boo
     row("baseline", params, base_db, base_obj)
     for sgn in (-1, 1):
         p = params.replace(**{"robot.pb_m": params.robot.pb_m * (1 + sgn * rel)})
-        row(f"pb_m {'+' if sgn > 0 else '-'}{rel:.0%}", p,
-            design.design_database(p, levels, cache_dir=cache_dir, use_cache=use_cache), design.objective(p))
+        db = design.design_database(p, levels, cache_dir=cache_dir, use_cache=use_cache)
+        # under --require-capacity the perturbed designs must hold the UAV too
+        row(f"pb_m {'+' if sgn > 0 else '-'}{rel:.0%}", p, db.require_capacity() if base_db.capacity_required else db,
+            design.objective(p))
     for i, name in enumerate(("lambda1", "lambda2", "lambda3")):
         for sgn in (-1, 1):
             w = base_w.copy()

@@ -8,7 +8,7 @@ writes no file and draws nothing.
 from __future__ import annotations
 
 from collections.abc import Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -217,7 +217,11 @@ def reference_sweep(params: Params, levels=None, compensated: bool = False, kine
             if hit.any(1).all():
                 res.append((r, hit.argmax(1)))
             else:
-                res.append((evaluate_points(P, r.ctll_N, params, compensated, kinematics, robot), np.arange(len(P))))
+                # off the grid: evaluated alone with the map's own load, held mass and cable model
+                rob = replace(robot, cable_model=r.cable_model)
+                load = None if r.load_N is None else r.load_N[0]
+                res.append((evaluate_points(P, r.ctll_N, params, compensated, kinematics, rob, load_N=load,
+                                            held_mass_kg=r.held_mass_kg), np.arange(len(P))))
     else:
         levels = np.asarray(params.analysis.ctll_levels_N if levels is None else levels, float)
         res = [(evaluate_points(P, c, params, compensated, kinematics, robot), np.arange(len(P))) for c in levels]

@@ -546,7 +546,8 @@ def _compliance(J, alpha, beta, L, robot: RobotModel, ok, reason) -> Compliance:
     dF = np.zeros((n, 14, 3))
     dF[:, 12] = L[:, None] * np.cross(ea, u) / lever[:, None]
     dF[:, 13] = L[:, None] * np.cross(eb, u) / lever[:, None]
-    ok = ok & np.isfinite(J).all((-1, -2))
+    converged = np.asarray(ok, bool)
+    ok = converged & np.isfinite(J).all((-1, -2))
     Js = np.where(ok[:, None, None], J, np.eye(14))
     with np.errstate(all="ignore"):
         try:
@@ -567,7 +568,8 @@ def _compliance(J, alpha, beta, L, robot: RobotModel, ok, reason) -> Compliance:
     _, S, Vt = np.linalg.svd(Cn_safe)
     kmin = 1.0 / S[:, 0]
     weakest = (Vt[:, 0, None, :] @ E)[:, 0]  # the force direction of the largest displacement
-    why = np.where(np.asarray(ok), np.where(good, "", "singular forward Jacobian: no compliance"), reason)
+    why = np.where(converged, np.where(good, "", "singular or non-finite forward Jacobian at the root: no "
+                                                 "compliance"), reason)
     nan = np.nan
     return Compliance(np.where(good[:, None, None], C, nan), E, np.where(good[:, None, None], K, nan),
                       np.where(good, kmin, nan), np.where(good[:, None], weakest, nan), good, why.astype(object))

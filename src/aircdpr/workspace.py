@@ -181,11 +181,22 @@ class PointResult:
     @property
     def f1_Hz(self) -> np.ndarray:
         """(N,) the lower natural frequency of the rod + masses at P about O (NaN where failed)."""
-        return np.where(self.valid & self.modes.success, self.modes.frequencies_Hz[:, 0], np.nan)
+        return np.where(self._modes_ok, self.modes.frequencies_Hz[:, 0], np.nan)
 
     @property
     def f2_Hz(self) -> np.ndarray:
-        return np.where(self.valid & self.modes.success, self.modes.frequencies_Hz[:, 1], np.nan)
+        return np.where(self._modes_ok, self.modes.frequencies_Hz[:, 1], np.nan)
+
+    @property
+    def _modes_ok(self) -> np.ndarray:
+        return self.valid & self.stiffness.success & self.modes.success
+
+    @property
+    def why_missing(self) -> np.ndarray:
+        """(N,) why a value of a point is NaN: the point's ``reason`` (it failed), else the stiffness's
+        (a singular Jacobian), else the modes' (statically unstable, complex eigenvalues); '' if none is."""
+        out = np.where(self.valid & ~self.stiffness.success, self.stiffness.reason, self.reason)
+        return np.where(self.valid & self.stiffness.success & ~self.modes.success, self.modes.reason, out).astype(object)
 
     @property
     def capacity_margin_N(self) -> np.ndarray:
@@ -223,7 +234,7 @@ class PointResult:
                 "stiffness_min_N_per_m": float(self.stiffness_min_N_per_m[i]),
                 "weakest_direction": self.stiffness.weakest_direction[i],
                 "natural_frequencies_Hz": [float(self.f1_Hz[i]), float(self.f2_Hz[i])],
-                "modes_reason": str(self.modes.reason[i]) if self.valid[i] else str(self.reason[i]),
+                "modes_reason": str(self.why_missing[i]),
                 "held_mass_kg": self.held_mass_kg,
                 "capacity_margin_N": float(self.capacity_margin_N[i]),
                 "tension_limit_N": float(self.capacity.tension_bounds_N[1]),
@@ -236,7 +247,7 @@ def _modes_and_capacity(P, ctll: float, stiff: Compliance, robot: RobotModel, lo
     if not np.isfinite(held_mass_kg) or held_mass_kg < 0:
         raise ValueError(f"held_mass_kg: must be a finite mass >= 0, got {held_mass_kg}")
     L = np.linalg.norm(P, axis=-1)
-    modes = natural_frequencies(np.where(stiff.success[:, None, None], stiff.stiffness_N_per_m, np.eye(2)),
+    modes = natural_frequencies(stiff.stiffness_N_per_m,  # NaN where the stiffness failed: no frequency, a reason
                                 rod_inertia_kg_m2(L, robot.rod), robot.rod.end_effector_mass_kg + held_mass_kg, L)
     W, b = required_moment(P, robot, load)
     t_max = robot.tension_limit_N if robot.tension_limit_N is not None else np.inf
@@ -421,7 +432,7 @@ class WorkspaceMap(Sequence):
             d["f1_Hz"], d["f2_Hz"] = r.f1_Hz, r.f2_Hz
             d["capacity_margin_N"] = r.capacity_margin_N
             d["converged"] = r.valid
-            d["reason"] = r.reason
+            d["reason"] = r.why_missing  # also why a stiffness or frequency of a converged point is missing
             rows.append(pd.DataFrame(d))
         return pd.concat(rows, ignore_index=True)
 
