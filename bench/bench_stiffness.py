@@ -49,9 +49,9 @@ def main() -> None:
         for tag, load in (("", None), ("_uav", F)):
             t_map = best_of(lambda: evaluate_points(grid, 500.0, params, robot=robot, load_N=load), repeat=3)
             r = evaluate_points(grid, 500.0, params, robot=robot, load_N=load)
-            F = external_load(load, grid.shape[0])
-            J = jacobian_at_roots(r, robot, F)
-            t_add = best_of(lambda: added_steps(r, robot, F, J), repeat=3)
+            loads = external_load(load, grid.shape[0])
+            J = jacobian_at_roots(r, robot, loads)
+            t_add = best_of(lambda: added_steps(r, robot, loads, J), repeat=3)
             res[f"{model}{tag}_map_s"] = t_map
             res[f"{model}{tag}_stiffness_frequency_capacity_s"] = t_add
             res[f"{model}{tag}_added_share_of_map_without_pct"] = 100 * t_add / (t_map - t_add)

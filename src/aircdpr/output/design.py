@@ -51,7 +51,8 @@ def table4_frame(summary: dict):
         rows.append({"design": name, "ctll_N": ours["ctll_N"], "cx_m": ours["center_m"][0], "cy_m": ours["center_m"][1],
                      "cz_m": ours["center_m"][2], "E_m": ours["E_m"], "P_W": ours["P_W"], "S_m": ours["S_m"],
                      "objective": ours["objective"], "stiffness_N_per_m": ours["stiffness_N_per_m"],
-                     "f1_held_Hz": ours["f1_held_Hz"], "capacity_held_N": ours["capacity_held_N"], "paper_ctll_N": pv["ctll_N"], "paper_cx_m": pv["center_m"][0],
+                     "f1_held_Hz": ours["f1_held_Hz"], "capacity_held_N": ours["capacity_held_N"],
+                     "holds_uav": bool(ours["capacity_held_N"] >= 0), "paper_ctll_N": pv["ctll_N"], "paper_cx_m": pv["center_m"][0],
                      "paper_cy_m": pv["center_m"][1], "paper_cz_m": pv["center_m"][2], "paper_E_m": pv["E_m"],
                      "paper_P_W": pv["P_W"], "paper_S_m": pv["S_m"], "paper_objective": pv["objective"]})
     return pd.DataFrame(rows)
