@@ -39,6 +39,10 @@ SLOW = {
     "tests/test_dynamics.py::test_impulse_ring_down_matches_the_natural_frequencies_of_the_stiffness_analysis",
     "tests/test_dynamics.py::test_reeling_moves_the_rod_to_the_exact_pose_of_the_new_lengths",
     "tests/test_dynamics.py::test_capture_command_writes_capture_nc_and_capture_json",  # ~1.5 s idle, 2.3 loaded
+    # the capture's files: a catch, four figures and the animation page written (~2.5 s), a hold (~1.5 s)
+    "tests/test_capture_output.py::test_capture_figures_are_pngs_of_their_size_and_listed_in_capture_json",
+    "tests/test_capture_output.py::test_animation_page_embeds_the_decimated_run",
+    "tests/test_capture_output.py::test_hold_writes_no_rope_figure",
 }
 
 

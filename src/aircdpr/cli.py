@@ -855,8 +855,9 @@ def capture_cmd(
         print(f"aircdpr: capture: {summary['tension_reason']}", file=sys.stderr)
     if r.captured is False:
         print(f"aircdpr: capture: not captured: {r.capture_reason}", file=sys.stderr)
+    robot = dyn.capture_model(params, segments=segments).robot  # anchors and |PB| for the 3-D figure, the animation
     with staged_output(out) as stage:
-        files = write_capture(r, summary, params.model_dump(mode="json"), stage)
+        files = write_capture(r, summary, params.model_dump(mode="json"), stage, robot.anchors_m, robot.pb_m)
     typer.echo(f"{scenario} at {tuple(np.round(P, 4).tolist())}, CTLL {_num(ctll)} N, {r.segments} segments: "
                f"final P {tuple(np.round(r.P_m[-1], 5).tolist())} (static {tuple(np.round(r.static_P_m, 5).tolist())}), "
                f"peak tension {summary['peak_tension_N']:.1f} N (cable {summary['peak_tension_cable']}, "
@@ -865,7 +866,7 @@ def capture_cmd(
                   f"{summary['peak_rope_force_N']:.1f} N") + "; "
                f"{r.time_s[-1]:g} s simulated in {r.wall_time_s:.1f} s")
     for key, path in files.items():
-        typer.echo(f"{key:>12s}: {out / path.name}")
+        typer.echo(f"{key:>17s}: {out / path.name}")
 
 
 def main(argv: list[str] | None = None) -> int:

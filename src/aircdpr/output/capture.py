@@ -1,20 +1,316 @@
-"""Output of the capture dynamics (issue 15): capture.nc (the time series) and capture.json (the
-run's figures and how they were computed). Handed a :class:`aircdpr.dynamics.CaptureResult` and its
-summary; computes nothing."""
+"""Output of the capture dynamics (issue 15): capture.nc (the time series), the figures (tensions,
+the end-effector's path, the rope force, the cables in 3-D at a few instants), a self-contained
+animation page and capture.json (the run's figures, its files and how they were computed). Handed
+a :class:`aircdpr.dynamics.CaptureResult`, its summary and the robot's anchors; computes nothing
+but the drawing's geometry (B on the rod, the rod's normal plane)."""
 
 from __future__ import annotations
 
+import contextlib
+import html
 from pathlib import Path
 
-from ..files import save_netcdf, write_json
+import numpy as np
 
-__all__ = ["write_capture"]
+from ..files import json_text, save_netcdf, write_json, write_text
+from .figures import PngWriter, finish, new_figure, styled, subplots
+
+__all__ = ["write_capture", "figure_tensions", "figure_path", "figure_rope", "figure_cables", "animation_html",
+           "CAPTURE_FIGURES", "ANIMATION_FRAMES", "frame_indices"]
+
+CAPTURE_FIGURES = {"capture_tensions": "capture_tensions.png", "capture_path": "capture_path.png",
+                   "capture_rope": "capture_rope.png", "capture_cables": "capture_cables.png"}
+ANIMATION_FRAMES = 300  # frames of the animation page (decimated from the coupling steps)
+_CABLE_COLOURS = ("C0", "C1", "C2", "C3")
+_CABLE_STYLES = ("-", "--", "-", "--")  # a symmetric pose puts cable 2 on 1 and 4 on 3: dashed, both show
+_HEX = ("#1f77b4", "#ff7f0e", "#2ca02c", "#d62728")  # matplotlib's C0-C3, for the animation
 
 
-def write_capture(result, summary: dict, parameters: dict, out: Path) -> dict[str, Path]:
-    """capture.nc (``result.to_xarray()``, units in the attributes) and capture.json (``summary``
-    plus the whole parameter tree ``parameters``) in ``out``."""
+def _B(P: np.ndarray, pb_m: float) -> np.ndarray:
+    """B on the rod O-P, |PB| short of P (the rod runs from the joint O at the origin)."""
+    L = np.linalg.norm(P, axis=-1, keepdims=True)
+    return P * (1.0 - pb_m / L)
+
+
+def _normal_plane(P0: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Unit vectors normal to the rod along ``P0``: e_h horizontal, e_v in the rod's vertical plane (up)."""
+    u = P0 / np.linalg.norm(P0)
+    e_h = np.cross([0.0, 0.0, 1.0], u)
+    e_h = e_h / np.linalg.norm(e_h) if np.linalg.norm(e_h) > 1e-12 else np.array([0.0, 1.0, 0.0])
+    return e_h, np.cross(u, e_h)
+
+
+def _subtitle(summary: dict) -> str:
+    P = summary.get("point_m")
+    where = "" if P is None else f" at ({', '.join(f'{v:g}' for v in P)}) m"
+    return (f"{summary['scenario']}{where}, CTLL {summary['ctll_N']:g} N, {summary['segments']} segments, "
+            f"MoorDyn {summary['moordyn_version']}")
+
+
+def _mark_engage(ax, summary: dict) -> None:
+    if summary.get("engage_time_s") is not None:
+        ax.axvline(summary["engage_time_s"], color="0.4", ls=":", lw=0.9, label="hook engages")
+
+
+@styled
+def figure_tensions(result, summary: dict, path: Path | None, save=None):
+    """Drive-end tension of the four cables vs time, with the CTLL and T_max (``tension_limit_N``)."""
+    fig, ax = subplots(figsize=(6.5, 3.6), layout="constrained")
+    for c in range(4):
+        ax.plot(result.time_s, result.tension_A_N[:, c], color=_CABLE_COLOURS[c], ls=_CABLE_STYLES[c], lw=1.0,
+                label=f"cable {c + 1}")
+    ax.axhline(summary["ctll_N"], color="k", ls="--", lw=0.9, label=f"CTLL {summary['ctll_N']:g} N")
+    if np.isfinite(summary["tension_limit_N"]):
+        ax.axhline(summary["tension_limit_N"], color="r", ls="-.", lw=0.9,
+                   label=f"T_max {summary['tension_limit_N']:g} N")
+    _mark_engage(ax, summary)
+    ax.set(xlabel="time after the release (s)", ylabel="drive-end tension (N)", ylim=(0, None),
+           title=f"Cable tensions at the winches\n({_subtitle(summary)})")
+    ax.legend(fontsize=7, ncol=3, loc="best")
+    return finish(fig, path, save)
+
+
+@styled
+def figure_path(result, summary: dict, path: Path | None, save=None):
+    """The end-effector's path: (a) P's displacement from its release pose in the rod's normal plane
+    (the held static pose marked), (b) x, y, z of P minus the release pose vs time [mm]."""
+    fig, (a, b) = subplots(1, 2, figsize=(9.0, 3.8), layout="constrained")
+    P0 = result.P_m[0]
+    d = (result.P_m - P0) * 1e3
+    e_h, e_v = _normal_plane(P0)
+    a.plot(d @ e_h, d @ e_v, lw=0.8, color="C0")
+    a.plot(0, 0, "ko", ms=4, label="release (t = 0)")
+    a.plot(*(d[-1] @ np.c_[e_h, e_v]), "s", color="C0", ms=4, label=f"end (t = {result.time_s[-1]:g} s)")
+    if result.static_P_m is not None:
+        s = (np.asarray(result.static_P_m) - P0) * 1e3
+        a.plot(s @ e_h, s @ e_v, "r+", ms=9, mew=1.5, label="held static pose")
+    a.set(xlabel="horizontal, normal to the rod (mm)", ylabel="up, normal to the rod (mm)",
+          title="(a) P in the rod's normal plane")
+    a.set_aspect("equal", adjustable="datalim")
+    a.legend(fontsize=7)
+    for k, name in enumerate("xyz"):
+        b.plot(result.time_s, d[:, k], lw=1.0, label=f"{name} - {name}(0)")
+    _mark_engage(b, summary)
+    b.set(xlabel="time after the release (s)", ylabel="displacement of P (mm)", title="(b) P vs time")
+    b.legend(fontsize=7)
+    fig.suptitle(f"End-effector path ({_subtitle(summary)})", fontsize=8)
+    return finish(fig, path, save)
+
+
+@styled
+def figure_rope(result, summary: dict, path: Path | None, save=None):
+    """The blocking rope's tension between P and the UAV's hook vs time (a catch only)."""
+    fig, ax = subplots(figsize=(6.5, 3.3), layout="constrained")
+    ax.plot(result.time_s, result.rope_force_N, color="C4", lw=1.0, label="rope force")
+    _mark_engage(ax, summary)
+    peak = summary.get("peak_rope_force_N")
+    if peak is not None:
+        ax.plot(summary["peak_rope_force_time_s"], peak, "v", color="C3", ms=5, label=f"peak {peak:.4g} N")
+    cap = {True: "captured", False: "not captured", None: ""}[summary.get("captured")]
+    ax.set(xlabel="time after the release (s)", ylabel="rope force (N)", ylim=(0, None),
+           title=f"Blocking rope force, UAV {summary.get('uav_mass_kg') or 0:g} kg, {cap}\n({_subtitle(summary)})")
+    ax.legend(fontsize=7)
+    return finish(fig, path, save)
+
+
+def cable_instants(result, summary: dict) -> list[tuple[str, int]]:
+    """(label, sample index) of the instants the 3-D figure shows: the release, the engagement, the
+    peak rope force or tension, the end."""
+    t = result.time_s
+    picks = [("release", 0)]
+    if summary.get("engage_time_s") is not None:
+        picks.append(("hook engages", int(np.searchsorted(t, summary["engage_time_s"]))))
+    if summary.get("peak_rope_force_time_s") is not None:
+        picks.append(("peak rope force", int(np.searchsorted(t, summary["peak_rope_force_time_s"]))))
+    else:
+        picks.append(("peak tension", int(np.searchsorted(t, summary["peak_tension_time_s"]))))
+    picks.append(("end", len(t) - 1))
+    seen, out = set(), []
+    for label, k in picks:
+        k = min(k, len(t) - 1)
+        if k not in seen:
+            seen.add(k)
+            out.append((label, k))
+    return out
+
+
+@styled
+def figure_cables(result, summary: dict, anchors_m: np.ndarray, pb_m: float, path: Path | None, save=None):
+    """The robot in 3-D at a few instants (:func:`cable_instants`): the rod O-P, the cables as the
+    straight chords A_i-B (the result keeps no cable node positions), the UAV's hook and the rope."""
+    picks = cable_instants(result, summary)
+    rows = 1 if len(picks) < 3 else 2
+    cols = -(-len(picks) // rows)
+    fig = new_figure(figsize=(3.6 * cols, 3.3 * rows + 0.5), layout="constrained")
+    A = np.asarray(anchors_m, float)
+    uav = result.uav_position_m
+    every = np.vstack([A, [[0.0, 0.0, 0.0]], result.P_m[[k for _, k in picks]]]
+                      + ([uav[[k for _, k in picks]]] if uav is not None else []))
+    lo, hi = every.min(0), every.max(0)
+    mid, half = (lo + hi) / 2, (hi - lo).max() / 2 * 1.05
+    P0 = result.P_m[0]
+    for j, (label, k) in enumerate(picks):
+        ax = fig.add_subplot(rows, cols, j + 1, projection="3d")
+        P = result.P_m[k]
+        B = _B(P, pb_m)
+        for c in range(4):
+            ax.plot(*np.c_[A[c], B], color=_CABLE_COLOURS[c], ls=_CABLE_STYLES[c], lw=1.0,
+                    label=f"cable {c + 1}" if j == 0 else None)
+        ax.plot(*np.c_[[0, 0, 0], P], color="k", lw=2.0)
+        ax.scatter(*A.T, color="0.3", s=8, marker="^")
+        if uav is not None:
+            ax.plot(*np.c_[P, uav[k]], color="C4", lw=1.0)
+            ax.scatter(*uav[k], color="C4", s=14)
+        ax.set(xlim=(mid[0] - half, mid[0] + half), ylim=(mid[1] - half, mid[1] + half),
+               zlim=(mid[2] - half, mid[2] + half), xlabel="x (m)", ylabel="y (m)", zlabel="z (m)")
+        ax.tick_params(labelsize=6, pad=0)
+        ax.view_init(elev=18, azim=-60)
+        moved = np.linalg.norm(P - P0) * 1e3
+        ax.set_title(f"{label}, t = {result.time_s[k]:.3g} s, |P - P(0)| = {moved:.3g} mm", fontsize=8)
+        if j == 0:
+            ax.legend(fontsize=6, loc="upper left")
+    fig.suptitle(f"Rod, cables as straight chords A_i-B (no node positions kept), UAV and rope\n"
+                 f"({_subtitle(summary)})", fontsize=8)
+    return finish(fig, path, save)
+
+
+def frame_indices(n: int, frames: int = ANIMATION_FRAMES) -> np.ndarray:
+    """The samples the animation shows: ``frames`` evenly spread over ``n`` (the first and last included)."""
+    return np.unique(np.linspace(0, n - 1, min(frames, n)).round().astype(int))
+
+
+_PLAYER_JS = r"""
+const D = JSON.parse(document.getElementById('capture-data').textContent);
+const N = D.time_s.length, NS = 'http://www.w3.org/2000/svg';
+function el(parent, tag, attrs) { const e = document.createElementNS(NS, tag);
+  for (const k in attrs) e.setAttribute(k, attrs[k]); parent.appendChild(e); return e; }
+// two views of the robot (side: x-z, looking along -y; front: y-z, looking along +x) and P magnified
+function view(svg, ix, bounds) {
+  const [lo0, hi0, lo1, hi1] = bounds, W = 380, H = 300, pad = 20;
+  const s = Math.min((W - 2 * pad) / (hi0 - lo0 || 1), (H - 2 * pad) / (hi1 - lo1 || 1));
+  return p => [pad + (p[ix[0]] - lo0) * s * ix[2], H - pad - (p[ix[1]] - lo1) * s];
+}
+function box(pts, i, j) { let a = [1e9, -1e9, 1e9, -1e9];
+  for (const p of pts) { if (p === null) continue; a = [Math.min(a[0], p[i]), Math.max(a[1], p[i]),
+    Math.min(a[2], p[j]), Math.max(a[3], p[j])]; } return a; }
+const all = D.anchors_m.concat([[0, 0, 0]], D.P_m, D.uav_position_m ? D.uav_position_m.filter(p => p) : []);
+const scenes = [];
+for (const [id, i, j] of [['side', 0, 2], ['front', 1, 2]]) {
+  const svg = document.getElementById(id), b = box(all, i, j), f = view(svg, [i, j, 1], b);
+  const cables = D.anchors_m.map((a, c) => el(svg, 'line', {stroke: D.colours[c], 'stroke-width': 1.5}));
+  D.anchors_m.forEach(a => { const q = f(a); el(svg, 'circle', {cx: q[0], cy: q[1], r: 3, fill: '#555'}); });
+  const o = f([0, 0, 0]); el(svg, 'circle', {cx: o[0], cy: o[1], r: 3, fill: '#000'});
+  const rod = el(svg, 'line', {stroke: '#000', 'stroke-width': 3});
+  const rope = el(svg, 'line', {stroke: '#9467bd', 'stroke-width': 1.5});
+  const uav = el(svg, 'circle', {r: 5, fill: '#9467bd'});
+  scenes.push({f, cables, rod, rope, uav});
+}
+const mag = document.getElementById('mag'), e = D.normal_plane, P0 = D.P_m[0];
+const dn = D.P_m.map(p => { const d = [0, 1, 2].map(k => (p[k] - P0[k]) * 1e3);
+  return [d[0] * e[0][0] + d[1] * e[0][1] + d[2] * e[0][2], d[0] * e[1][0] + d[1] * e[1][1] + d[2] * e[1][2]]; });
+let r = 1e-9; for (const d of dn) r = Math.max(r, Math.abs(d[0]), Math.abs(d[1]));
+const g = d => [150 + d[0] / r * 130, 150 - d[1] / r * 130];
+el(mag, 'polyline', {points: dn.map(d => g(d).join(',')).join(' '), fill: 'none', stroke: '#1f77b4', 'stroke-width': 1});
+el(mag, 'line', {x1: 150, y1: 10, x2: 150, y2: 290, stroke: '#bbb'}); el(mag, 'line', {x1: 10, y1: 150, x2: 290, y2: 150, stroke: '#bbb'});
+el(mag, 'text', {x: 8, y: 296, 'font-size': 11}).textContent = 'half width ' + r.toPrecision(3) + ' mm';
+const dot = el(mag, 'circle', {r: 4, fill: '#d62728'});
+const slider = document.getElementById('t'), label = document.getElementById('label');
+slider.max = N - 1;
+function show(k) {
+  const P = D.P_m[k], B = D.B_m[k], U = D.uav_position_m ? D.uav_position_m[k] : null;
+  for (const s of scenes) {
+    const p = s.f(P), b = s.f(B), o = s.f([0, 0, 0]);
+    s.cables.forEach((ln, c) => { const a = s.f(D.anchors_m[c]);
+      ln.setAttribute('x1', a[0]); ln.setAttribute('y1', a[1]); ln.setAttribute('x2', b[0]); ln.setAttribute('y2', b[1]); });
+    s.rod.setAttribute('x1', o[0]); s.rod.setAttribute('y1', o[1]); s.rod.setAttribute('x2', p[0]); s.rod.setAttribute('y2', p[1]);
+    if (U) { const u = s.f(U); s.uav.setAttribute('cx', u[0]); s.uav.setAttribute('cy', u[1]);
+      s.rope.setAttribute('x1', p[0]); s.rope.setAttribute('y1', p[1]); s.rope.setAttribute('x2', u[0]); s.rope.setAttribute('y2', u[1]); }
+    else { s.uav.setAttribute('r', 0); }
+  }
+  const q = g(dn[k]); dot.setAttribute('cx', q[0]); dot.setAttribute('cy', q[1]);
+  const T = D.tension_A_N[k].map(v => v.toFixed(0)).join(', ');
+  const F = D.rope_force_N ? ', rope ' + (D.rope_force_N[k] === null ? 'n/a' : D.rope_force_N[k].toFixed(1)) + ' N' : '';
+  label.textContent = 't = ' + D.time_s[k].toFixed(3) + ' s; |P - P(0)| = ' + Math.hypot(...dn[k]).toFixed(2) +
+    ' mm; drive-end tensions ' + T + ' N' + F;
+}
+let timer = null;
+document.getElementById('play').onclick = function () {
+  if (timer) { clearInterval(timer); timer = null; this.textContent = 'play'; return; }
+  if (+slider.value >= N - 1) slider.value = 0;
+  this.textContent = 'pause';
+  timer = setInterval(() => { if (+slider.value >= N - 1) { clearInterval(timer); timer = null;
+    document.getElementById('play').textContent = 'play'; return; } slider.value = +slider.value + 1; show(+slider.value); },
+    1000 * D.playback_s / N);
+};
+slider.oninput = () => show(+slider.value);
+show(0);
+"""
+
+
+def animation_data(result, summary: dict, anchors_m: np.ndarray, pb_m: float, frames: int = ANIMATION_FRAMES) -> dict:
+    """What the animation page embeds: the decimated series (:func:`frame_indices`) and the scene."""
+    k = frame_indices(len(result.time_s), frames)
+    P = result.P_m[k]
+    e_h, e_v = _normal_plane(result.P_m[0])
+    data = {"time_s": result.time_s[k], "P_m": P, "B_m": _B(P, pb_m), "tension_A_N": result.tension_A_N[k],
+            "anchors_m": np.asarray(anchors_m, float), "normal_plane": [e_h, e_v], "colours": list(_HEX),
+            "sample_index": k, "playback_s": float(min(20.0, max(5.0, result.time_s[-1]))),
+            "rope_force_N": None if result.rope_force_N is None else result.rope_force_N[k],
+            "uav_position_m": None if result.uav_position_m is None else result.uav_position_m[k]}
+    return data
+
+
+def animation_html(result, summary: dict, anchors_m: np.ndarray, pb_m: float, frames: int = ANIMATION_FRAMES) -> str:
+    """A self-contained page (no network) that plays the run: the data inline as JSON, a small SVG
+    player with a time slider and a play button; the cables as straight chords A_i-B."""
+    data = json_text(animation_data(result, summary, anchors_m, pb_m, frames), indent=None).replace("</", "<\\/")
+    title = html.escape(f"The catch, in time: {_subtitle(summary)}")
+    return ("<!DOCTYPE html><html lang='en'><head><meta charset='utf-8'><title>" + title + "</title>"
+            "<style>body{font-family:Georgia,serif;margin:1em}svg{border:1px solid #ccc;margin:2px;background:#fff}"
+            "figcaption{font-size:0.85em;color:#444}#label{font-family:monospace;font-size:0.85em}</style></head><body>"
+            f"<h3>{title}</h3><div><svg id='side' width='380' height='300'></svg>"
+            "<svg id='front' width='380' height='300'></svg><svg id='mag' width='300' height='300'></svg></div>"
+            "<div><button id='play'>play</button> <input id='t' type='range' min='0' value='0' step='1' style='width:60%'>"
+            " <span id='label'></span></div>"
+            "<p><small>Left: side view (x right, z up; the flow along +x); middle: front view (y right, z up); "
+            "right: P's displacement from its release pose in the rod's normal plane (horizontal right, up), "
+            "magnified. Black: the rod O-P; coloured: cables 1-4 as straight chords A_i-B (the simulation keeps "
+            "no cable node positions); purple: the UAV's hook and the blocking rope. "
+            f"{len(frame_indices(len(result.time_s), frames))} frames of {len(result.time_s)} coupling steps; "
+            "the data are in the page (script #capture-data).</small></p>"
+            f"<script type='application/json' id='capture-data'>{data}</script><script>{_PLAYER_JS}</script>"
+            "</body></html>")
+
+
+def write_capture(result, summary: dict, parameters: dict, out: Path, anchors_m=None, pb_m: float | None = None,
+                  figures: bool = True) -> dict[str, Path]:
+    """capture.nc (``result.to_xarray()``, units in the attributes), the figures
+    (:data:`CAPTURE_FIGURES`; capture_rope.png only for a catch), capture_animation.html and
+    capture.json (``summary``, its ``files`` and the whole parameter tree ``parameters``) in ``out``.
+    The 3-D figure and the animation need the robot's ``anchors_m`` (4, 3) and ``pb_m`` |PB|;
+    ``figures=False`` writes only the two data files."""
     out = Path(out)
     save_netcdf(result.to_xarray(), out / "capture.nc")
-    write_json(out / "capture.json", {**summary, "parameters": parameters})
-    return {"capture_nc": out / "capture.nc", "capture_json": out / "capture.json"}
+    files = {"capture_nc": out / "capture.nc"}
+    if figures:
+        with contextlib.ExitStack() as stack:
+            png = stack.enter_context(PngWriter())
+            names = dict(CAPTURE_FIGURES)
+            figure_tensions(result, summary, out / names["capture_tensions"], save=png)
+            figure_path(result, summary, out / names["capture_path"], save=png)
+            if result.rope_force_N is not None:
+                figure_rope(result, summary, out / names["capture_rope"], save=png)
+            else:
+                names.pop("capture_rope")
+            if anchors_m is not None:
+                figure_cables(result, summary, anchors_m, pb_m, out / names["capture_cables"], save=png)
+            else:
+                names.pop("capture_cables")
+            files.update({k: out / v for k, v in names.items()})
+        if anchors_m is not None:
+            write_text(out / "capture_animation.html", animation_html(result, summary, anchors_m, pb_m))
+            files["capture_animation"] = out / "capture_animation.html"
+    files["capture_json"] = out / "capture.json"
+    write_json(out / "capture.json", {**summary, "files": {k: p.name for k, p in files.items()},
+                                      "parameters": parameters})
+    return files

@@ -1,0 +1,129 @@
+"""The capture's output wing (issue 15 item 4): the figures, the animation page and capture.json's files."""
+
+import json
+from html.parser import HTMLParser
+
+import numpy as np
+import pytest
+
+from aircdpr.dynamics import run_capture
+from aircdpr.output.capture import ANIMATION_FRAMES, CAPTURE_FIGURES, animation_html, figure_tensions, write_capture
+from aircdpr.output.figures import FIGURE_DPI
+from aircdpr.statics import robot_model
+
+POINT, CTLL = (4.6, 0.0, 3.1), 1000.0  # Table 4's initial design
+
+
+@pytest.fixture(scope="module")
+def catch(paper):
+    r = run_capture(paper, "catch", POINT, CTLL, duration_s=0.3)  # the hook engages at 0.2 s
+    assert r.success, r.reason
+    return r
+
+
+@pytest.fixture(scope="module")
+def written(catch, paper, tmp_path_factory):
+    out = tmp_path_factory.mktemp("capture")
+    robot = robot_model(paper)
+    files = write_capture(catch, catch.summary(), paper.model_dump(mode="json"), out, robot.anchors_m, robot.pb_m)
+    return out, files
+
+
+def _png_size(path):
+    raw = path.read_bytes()
+    assert raw[:8] == b"\x89PNG\r\n\x1a\n", f"{path.name} is not a PNG"
+    return int.from_bytes(raw[16:20], "big"), int.from_bytes(raw[20:24], "big")
+
+
+# figure sizes [in] as drawn (capture_cables: the 2 x 2 grid of four instants)
+SIZES_IN = {"capture_tensions": (6.5, 3.6), "capture_path": (9.0, 3.8), "capture_rope": (6.5, 3.3),
+            "capture_cables": (7.2, 7.1)}
+
+
+def test_capture_figures_are_pngs_of_their_size_and_listed_in_capture_json(written):
+    out, files = written
+    for key, name in CAPTURE_FIGURES.items():
+        w, h = _png_size(out / name)
+        assert (w, h) == tuple(round(s * FIGURE_DPI) for s in SIZES_IN[key]), key
+        assert files[key] == out / name
+    listed = json.loads((out / "capture.json").read_text())["files"]
+    assert set(listed) == set(files) and all((out / v).exists() for v in listed.values())
+    assert listed["capture_animation"] == "capture_animation.html"
+
+
+def test_tension_figure_draws_the_ctll_and_t_max(catch):
+    s = catch.summary()
+    fig = figure_tensions(catch, s, None)
+    ax = fig.axes[0]
+    flat = {round(float(line.get_ydata()[0]), 6) for line in ax.get_lines()
+            if len(set(np.atleast_1d(line.get_ydata()))) == 1 and len(line.get_ydata()) == 2}
+    assert {CTLL, s["tension_limit_N"]} <= flat
+    drawn = [line for line in ax.get_lines() if line.get_label().startswith("cable ")]
+    assert len(drawn) == 4
+    for c, line in enumerate(drawn):  # the drive-end tensions as recorded
+        np.testing.assert_array_equal(line.get_ydata(), catch.tension_A_N[:, c])
+
+
+class _Page(HTMLParser):
+    def __init__(self):
+        super().__init__()
+        self.ids, self.data, self._in = set(), None, False
+
+    def handle_starttag(self, tag, attrs):
+        a = dict(attrs)
+        if "id" in a:
+            self.ids.add(a["id"])
+        self._in = tag == "script" and a.get("id") == "capture-data"
+
+    def handle_endtag(self, tag):
+        self._in = False
+
+    def handle_data(self, data):
+        if self._in:
+            self.data = (self.data or "") + data
+
+
+def test_animation_page_embeds_the_decimated_run(written, catch, paper):
+    out, _ = written
+    text = (out / "capture_animation.html").read_text()
+    assert "http://" not in text.replace("http://www.w3.org/2000/svg", "") and "https://" not in text  # offline
+    page = _Page()
+    page.feed(text)
+    page.close()
+    assert {"side", "front", "mag", "play", "t", "capture-data"} <= page.ids
+    d = json.loads(page.data)
+    n = len(catch.time_s)
+    assert len(d["time_s"]) == len(d["P_m"]) == len(d["B_m"]) == len(d["uav_position_m"]) == min(ANIMATION_FRAMES, n)
+    k = np.array(d["sample_index"])
+    assert k[0] == 0 and k[-1] == n - 1 and np.all(np.diff(k) > 0)
+    # the first and last frames are the run's first and last samples, exactly (JSON keeps a float's digits)
+    np.testing.assert_array_equal(d["P_m"][0], catch.P_m[0])
+    np.testing.assert_array_equal(d["P_m"][-1], catch.P_m[-1])
+    assert d["time_s"][0] == catch.time_s[0] and d["time_s"][-1] == catch.time_s[-1]
+    np.testing.assert_array_equal(np.array(d["P_m"]), catch.P_m[k])
+    np.testing.assert_array_equal(np.array(d["rope_force_N"]), catch.rope_force_N[k])
+    # B lies on the rod O-P, |PB| short of P
+    P, B = np.array(d["P_m"]), np.array(d["B_m"])
+    np.testing.assert_allclose(np.linalg.norm(P - B, axis=1), robot_model(paper).pb_m, rtol=0, atol=1e-12)
+    assert np.allclose(np.cross(P, B), 0.0, atol=1e-12)
+
+
+def test_animation_decimates_a_long_run(catch, paper):
+    robot = robot_model(paper)
+    page = _Page()
+    page.feed(animation_html(catch, catch.summary(), robot.anchors_m, robot.pb_m, frames=37))
+    d = json.loads(page.data)
+    assert len(d["time_s"]) == 37 and d["sample_index"][-1] == len(catch.time_s) - 1
+
+
+def test_hold_writes_no_rope_figure(paper, tmp_path):
+    r = run_capture(paper, "hold", POINT, CTLL, duration_s=0.05)
+    assert r.success, r.reason
+    robot = robot_model(paper)
+    files = write_capture(r, r.summary(), {}, tmp_path, robot.anchors_m, robot.pb_m)
+    assert "capture_rope" not in files and not (tmp_path / "capture_rope.png").exists()
+    assert {"capture_tensions", "capture_path", "capture_cables", "capture_animation"} <= set(files)
+    page = _Page()
+    page.feed((tmp_path / "capture_animation.html").read_text())
+    d = json.loads(page.data)
+    assert d["uav_position_m"] is None and d["rope_force_N"] is None
