@@ -24,6 +24,7 @@ SLOW = {
     "tests/test_report.py::test_report_says_whether_the_optimum_is_firm",
     "tests/test_report.py::test_table4_errors_are_flagged_as_a_fit",
     "tests/test_report.py::test_report_text_follows_the_parameters",
+    "tests/test_report.py::test_report_catch_section_reads_capture_json",
     # whole-command runs (3-4 s each idle) whose parts the default suite tests directly
     "tests/test_workspace.py::test_map_files_say_how_they_were_computed_and_figure13_follows",
     "tests/test_design.py::test_optimize_cli_outputs",

@@ -127,3 +127,14 @@ def test_hold_writes_no_rope_figure(paper, tmp_path):
     page.feed((tmp_path / "capture_animation.html").read_text())
     d = json.loads(page.data)
     assert d["uav_position_m"] is None and d["rope_force_N"] is None
+
+
+def test_report_catch_that_cannot_start_writes_only_a_failed_capture_json(paper, tmp_path):
+    from aircdpr.paper import catch_in_time
+    from aircdpr.paper_values import TABLE4
+    s = catch_in_time(paper, tmp_path / "capture", 0.1)  # ends before the hook reaches the rope
+    assert s["success"] is False and "ends before the hook crosses the rope" in s["reason"]
+    assert sorted(f.name for f in (tmp_path / "capture").iterdir()) == ["capture.json"]
+    c = json.loads((tmp_path / "capture" / "capture.json").read_text())
+    assert c["success"] is False and c["reason"] == s["reason"] and c["files"] == {"capture_json": "capture.json"}
+    assert c["point_m"] == TABLE4["optimal"]["center_m"] and c["ctll_N"] == TABLE4["optimal"]["ctll_N"]

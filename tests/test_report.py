@@ -152,6 +152,12 @@ def test_report_writes_every_step_file(report_dir):
         assert (report_dir / f).stat().st_size > 0, f
     held = json.loads((report_dir / "holding.json").read_text())
     assert held["files"]["figure_holding_capacity.png"] == "figure_capacity"
+    # "The catch, in time": the capture files in capture/, as capture.json lists them
+    from aircdpr.output.capture import CAPTURE_FIGURES
+    cap = json.loads((report_dir / "capture" / "capture.json").read_text())
+    assert set(cap["files"]) == {"capture_nc", "capture_json", "capture_animation", *CAPTURE_FIGURES}
+    for name in cap["files"].values():
+        assert (report_dir / "capture" / name).stat().st_size > 0, name
     # the paper's design is the built-in config: its optimum is Table 4's
     opt = json.loads((report_dir / "exhaustive" / "optimum.json").read_text())
     assert opt["ctll_N"] == 500.0 and opt["center_m"] == [-3.4, 0.0, 4.3]
@@ -594,3 +600,47 @@ def test_a_figure_drawn_beside_is_written_and_its_failure_raised_here(tmp_path, 
     with beside(write):
         pass
     assert int((tmp_path / "child.txt").read_text()) == here
+
+
+def test_report_catch_section_reads_capture_json(report_dir, tmp_path):
+    """"The catch, in time": the default catch at Table 4's optimal design; every number of its table
+    is capture.json's (the page-wide check resolves them), a null is said in words, the figures and
+    the animation are embedded; without capture/capture.json the section is left out, and a catch
+    that could not run is stated with its reason."""
+    from aircdpr.paper import catch_in_time
+    cap = json.loads((report_dir / "capture" / "capture.json").read_text())
+    assert cap["success"] and cap["captured"] and cap["scenario"] == "catch"
+    assert cap["point_m"] == paper_values.TABLE4["optimal"]["center_m"]
+    assert cap["ctll_N"] == paper_values.TABLE4["optimal"]["ctll_N"]
+    text = (report_dir / "report.html").read_text()
+    section = text[text.index("<h2>The catch, in time</h2>"):]
+    section = section[:section.index("<h2>", 5)]
+    p = _Collect()
+    p.feed(section)
+    cited = {s.split("#")[1] for s, _, _ in p.cells if s.startswith("capture/capture.json#")}
+    wanted = {"peak_rope_force_N", "peak_tension_N", "tension_limit_N", "min_tension_N", "slack_time_s",
+              "max_excursion_m", "min_clearance_m", "settle_time_s", "peak_winch_power_W", "engage_time_s"}
+    assert cited == {k for k in wanted if cap[k] is not None}
+    for source, value, _ in p.cells:
+        assert float(value) == cap[source.split("#")[1]]
+    if cap["slack_time_s"] is None:
+        assert "<td class='txt'>never</td>" in section
+    assert {img["data-file"] for img in p.imgs} == {f"capture/{cap['files'][k]}" for k in
+                                                    ("capture_tensions", "capture_path", "capture_rope", "capture_cables")}
+    frame = re.search(r'<iframe [^>]*srcdoc="([^"]*)"', section).group(1)
+    import html as _html
+    assert _html.unescape(frame) == (report_dir / "capture" / "capture_animation.html").read_text()
+    assert 'href="capture/capture_animation.html"' in section
+    # without the capture files (no [capture] or [uav]) the page has no such section
+    copy = tmp_path / "results"
+    shutil.copytree(report_dir, copy)
+    shutil.rmtree(copy / "capture")
+    params = load_params("paper")
+    render_report(copy, params)
+    assert "The catch, in time" not in (copy / "report.html").read_text()
+    # a catch that cannot start: the section says why
+    summary = catch_in_time(params, copy / "capture", 0.1)  # ends before the hook reaches the rope
+    render_report(copy, params)
+    page = (copy / "report.html").read_text()
+    assert "The catch, in time" in page and "did not run to its end" in page
+    assert summary["reason"] in page.replace("&#x27;", "'")

@@ -1,8 +1,8 @@
 """The main job: reproduce the whole paper into one self-contained HTML report.
 
 :func:`run_report` runs the analyses (the cable study, the maps, the reference-point sweep, the
-three optimisers, the Table 4 designs and the |PB| scan) and hands each result to the output wing
-(:mod:`aircdpr.output`), which writes every CSV / PNG / NetCDF file under the output folder; then
+three optimisers, the catch in time on MoorDyn, the Table 4 designs and the |PB| scan) and hands
+each result to the output wing (:mod:`aircdpr.output`), which writes every CSV / PNG / NetCDF file under the output folder; then
 :func:`aircdpr.output.html.render_html` renders ``report.html`` *from those files*.
 """
 
@@ -17,7 +17,8 @@ from pathlib import Path
 
 import pandas as pd
 
-from . import __version__
+from . import __version__, paper_values
+from . import dynamics
 from .approximation import approximation_cost
 from .cable_study import reproduce
 from .design import pb_fit, table4_designs
@@ -25,6 +26,7 @@ from .files import write_csv, write_json
 from .holding import holding_study
 from .optimizers import firmness, minimize, optimize, sensitivity
 from .output.approximation import write_approximation
+from .output.capture import write_capture
 from .output.cable import write_cable
 from .output.holding import write_holding
 from .output.design import write_optimum
@@ -37,7 +39,7 @@ from .reference import reference_sweep
 from .statics import robot_model
 from .workspace import WorkspaceMap, rod_load_curves, workspace_grid, workspace_map
 
-__all__ = ["run_report", "render_report", "ReportSteps", "reproduce_cable"]
+__all__ = ["run_report", "render_report", "ReportSteps", "reproduce_cable", "catch_in_time"]
 
 def reproduce_cable(params: Params, out: Path) -> dict[str, Path]:
     """The cable study (:func:`aircdpr.cable_study.reproduce`) and its files (Tables 1-2, Figures 10-11)."""
@@ -56,7 +58,36 @@ class ReportSteps:
     sensitivity: bool = True
     cache_dir: Path | None = None
     use_cache: bool = True
+    capture_duration_s: float = 10.0  # the catch of "The catch, in time" (~11 s of the report's wall time)
     timings: dict = field(default_factory=dict)
+
+
+def catch_in_time(params: Params, out: Path, duration_s: float, progress: ProgressSteps | None = None) -> dict:
+    """The default catch at Table 4's optimal design (its centre and CTLL; the UAV and the rope of
+    ``[uav]`` and ``[capture]``) for ``duration_s``, written into ``out`` (:func:`write_capture`).
+    A catch that cannot start (ValueError: e.g. the point outside this run's workspace) or blows up
+    writes only capture.json, with ``success`` false and the reason. Returns the summary."""
+    design = paper_values.TABLE4["optimal"]
+    out.mkdir(parents=True, exist_ok=True)
+    progress = progress or _no_progress
+    try:
+        model = dynamics.capture_model(params)
+        bar = progress("the catch, in time (MoorDyn)", dynamics.capture_steps(model, duration_s))
+        r = dynamics.run_capture(params, "catch", design["center_m"], design["ctll_N"], duration_s=duration_s,
+                                 progress=bar)
+    except ValueError as exc:
+        r, reason = None, str(exc)
+    else:
+        reason = r.reason
+    if r is None or not r.success:
+        summary = {"scenario": "catch", "success": False, "reason": reason, "point_m": design["center_m"],
+                   "ctll_N": design["ctll_N"], "duration_s": duration_s}
+        write_json(out / "capture.json", {**summary, "files": {"capture_json": "capture.json"},
+                                          "parameters": params.model_dump(mode="json")})
+        return summary
+    summary = r.summary()
+    write_capture(r, summary, params.model_dump(mode="json"), out, model.robot.anchors_m, model.robot.pb_m)
+    return summary
 
 
 def _no_progress(_name: str, _total: int) -> Progress:
@@ -128,6 +159,10 @@ def run_report(params: Params, out: Path, steps: ReportSteps | None = None, prog
         held = holding_study(p, maps=maps, run=run, progress=progress("maps holding the UAV", 4))
         write_holding(held, out)
         timings["holding the UAV"] = time.perf_counter() - t0
+    if p.capture is not None and p.uav is not None:
+        t0 = time.perf_counter()
+        catch_in_time(p, out / "capture", steps.capture_duration_s, progress)
+        timings["the catch, in time (MoorDyn)"] = time.perf_counter() - t0
     write_csv(table4_designs(p, robot), out / "table4_designs.csv")
     step("|PB| fit to Table 4's E", lambda: write_csv(pb_fit(p), out / "pb_fit.csv"))
     timings["total"] = time.perf_counter() - t_start

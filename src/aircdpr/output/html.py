@@ -136,6 +136,7 @@ def render_html(out: Path, params: Params, differences, firmness) -> Path:
          f"<title>aircdpr report</title><style>{_CSS}</style></head><body>",
          *_title_section(run), *_cable_section(run), *_maps_section(run),
          *_optimisation_section(run, firmness), _approximation_html(out), _holding_html(out),
+         _capture_html(out),
          *_interpretations_section(run), *_parameters_section(run)]
     path = out / "report.html"
     write_text(path, "\n".join(h))
@@ -484,4 +485,76 @@ def _holding_html(out: Path) -> str:
                    f"(lowest margin {_fmt(opt['capacity_held_N'])} N): the capacity constraint does not move it.")
     h.append(f"</table><h3>The optimum under the capacity constraint</h3><p>{verdict} (files holding_*.csv, "
              "holding_maps.nc, holding.json; <code>aircdpr optimize --require-capacity</code>).</p>")
+    return "".join(h)
+
+
+# the rows of "The catch, in time": capture.json key, what it is, unit, what a null means
+_CAPTURE_ROWS = (
+    ("peak_rope_force_N", "peak blocking-rope force", "N", None),
+    ("peak_tension_N", "peak cable tension (either end)", "N", None),
+    ("tension_limit_N", "T_max", "N", None),
+    ("min_tension_N", "least cable tension (either end)", "N", None),
+    ("slack_time_s", "first time a cable goes slack (an end below 1 N)", "s", "never"),
+    ("max_excursion_m", "largest distance of P from its release pose", "m", None),
+    ("min_clearance_m", "closest approach of P to the platform plane z = 0", "m", None),
+    ("settle_time_s", "settle time (P within 1 cm of the static pose holding the UAV from then on)", "s",
+     "not within the run"),
+    ("peak_winch_power_W", "peak total winch power", "W", None),
+    ("engage_time_s", "the hook engages the rope at", "s", "never"),
+)
+
+
+def _capture_html(out: Path) -> str:
+    """The section "The catch, in time", from capture/capture.json and its figures ('' when the run
+    had no [capture] or [uav] section)."""
+    sub = out / "capture"
+    if not (sub / "capture.json").exists():
+        return ""
+    c = json.loads((sub / "capture.json").read_text())
+    where = f"({', '.join(f'{v:g}' for v in c['point_m'])})"
+    h = ["<h2>The catch, in time</h2>"]
+    if not c["success"]:
+        return h[0] + (f"<p class='note'>The catch at Table 4's optimal design (CTLL {c['ctll_N']:g} N at {where}) "
+                       f"did not run to its end: {html.escape(c['reason'])} (capture/capture.json).</p>")
+    src = "capture/capture.json#"
+    par = c["parameters"]
+    h.append(f"<p>The default catch of <code>aircdpr capture</code> at Table 4's optimal design (CTLL "
+             f"{c['ctll_N']:g} N at {where} m), simulated for {c['duration_s']:g} s after the rod's release: four "
+             f"MoorDyn {c['moordyn_version']} cables of {c['segments']} segments in the airflow, the rod about O, "
+             f"the winches holding the inverse-statics lengths; a {c['uav_mass_kg']:g} kg UAV closing at "
+             f"{par['capture']['closing_speed_mps']:g} m/s hooks the blocking rope at P (a spring-damper with slack, "
+             f"{par['capture']['rope_stiffness_N_per_m']:g} N/m), its thrust cut. "
+             f"{'Captured' if c['captured'] else '<b>Not captured</b>: ' + html.escape(c['capture_reason'] or '')}"
+             f"{'.' if c['captured'] else ''} "
+             + (f"<b>{html.escape(c['tension_reason'])}.</b>" if c["over_tension_limit"] else
+                f"The peak tension stays under T_max (a margin of {c['tension_limit_N'] / c['peak_tension_N']:.2f}x).")
+             + f" Wall time {c['wall_time_s']:.1f} s, {c['moordyn_time_s'] / c['wall_time_s']:.0%} in MoorDyn.</p>")
+    h.append("<table><tr><th>quantity</th><th>value</th><th>unit</th></tr>")
+    for key, label, unit, null in _CAPTURE_ROWS:
+        v = c.get(key)
+        cell = (f"<td class='txt'>{null}</td>" if v is None else
+                _ours(float(v), src + key))
+        extra = ""
+        if key == "peak_tension_N":
+            extra = f" (cable {c['peak_tension_cable']}, t = {c['peak_tension_time_s']:.3g} s)"
+        elif key == "peak_rope_force_N" and v is not None:
+            extra = f" (t = {c['peak_rope_force_time_s']:.3g} s)"
+        h.append(f"<tr><td class='txt'>{label}{extra}</td>{cell}<td class='txt'>{unit}</td></tr>")
+    h.append("</table>")
+    figs = c["files"]
+    for key, cap in (("capture_tensions", "Drive-end cable tensions during the catch, with the CTLL and T_max"),
+                     ("capture_path", "The end-effector's path: in the rod's normal plane, and vs time"),
+                     ("capture_rope", "The blocking rope's force on the UAV's hook"),
+                     ("capture_cables", "The rod, the cables (straight chords A_i-B: the simulation keeps no cable "
+                                        "node positions), the UAV and the rope at four instants")):
+        if key in figs:
+            h.append(_img(sub, figs[key], cap, prefix="capture/"))
+    if "capture_animation" in figs:
+        page = (sub / figs["capture_animation"]).read_text()
+        name = html.escape("capture/" + figs["capture_animation"])
+        h.append(f"<figure><iframe title='The catch, animated' srcdoc=\"{html.escape(page, quote=True)}\" "
+                 "style='width:100%;height:470px;border:1px solid #bbb'></iframe><figcaption>The catch, animated "
+                 f"(play, or drag the slider; also as its own page: <a href=\"{name}\">{name}</a>)</figcaption></figure>")
+    h.append("<p>Files: capture/capture.nc (the time series), capture/capture.json (these numbers, the parameters), "
+             "the figures and the animation (<code>aircdpr capture --design optimal</code> writes the same).</p>")
     return "".join(h)
