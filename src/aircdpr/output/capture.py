@@ -195,8 +195,11 @@ function box(pts, i, j) { let a = [1e9, -1e9, 1e9, -1e9];
     Math.min(a[2], p[j]), Math.max(a[3], p[j])]; } return a; }
 const all = D.anchors_m.concat([[0, 0, 0]], D.P_m, D.uav_position_m ? D.uav_position_m.filter(p => p) : []);
 const scenes = [];
-for (const [id, i, j] of [['side', 0, 2], ['front', 1, 2]]) {
+for (const [id, i, j, name] of [['side', 0, 2, 'side: x right, z up'], ['front', 1, 2, 'front: y right, z up']]) {
   const svg = document.getElementById(id), b = box(all, i, j), f = view(svg, [i, j, 1], b);
+  const z0 = f([0, 0, 0])[1];  // the platform plane z = 0
+  el(svg, 'line', {x1: 0, y1: z0, x2: 380, y2: z0, stroke: '#999', 'stroke-dasharray': '4 3'});
+  el(svg, 'text', {x: 6, y: 14, 'font-size': 11}).textContent = name;
   const cables = D.anchors_m.map((a, c) => el(svg, 'line', {stroke: D.colours[c], 'stroke-width': 1.5}));
   D.anchors_m.forEach(a => { const q = f(a); el(svg, 'circle', {cx: q[0], cy: q[1], r: 3, fill: '#555'}); });
   const o = f([0, 0, 0]); el(svg, 'circle', {cx: o[0], cy: o[1], r: 3, fill: '#000'});
@@ -210,8 +213,9 @@ const dn = D.P_m.map(p => { const d = [0, 1, 2].map(k => (p[k] - P0[k]) * 1e3);
   return [d[0] * e[0][0] + d[1] * e[0][1] + d[2] * e[0][2], d[0] * e[1][0] + d[1] * e[1][1] + d[2] * e[1][2]]; });
 let r = 1e-9; for (const d of dn) r = Math.max(r, Math.abs(d[0]), Math.abs(d[1]));
 const g = d => [150 + d[0] / r * 130, 150 - d[1] / r * 130];
-el(mag, 'polyline', {points: dn.map(d => g(d).join(',')).join(' '), fill: 'none', stroke: '#1f77b4', 'stroke-width': 1});
 el(mag, 'line', {x1: 150, y1: 10, x2: 150, y2: 290, stroke: '#bbb'}); el(mag, 'line', {x1: 10, y1: 150, x2: 290, y2: 150, stroke: '#bbb'});
+el(mag, 'polyline', {points: dn.map(d => g(d).join(',')).join(' '), fill: 'none', stroke: '#1f77b4', 'stroke-width': 1});
+el(mag, 'text', {x: 6, y: 14, 'font-size': 11}).textContent = 'P - P(0) normal to the rod (mm)';
 el(mag, 'text', {x: 8, y: 296, 'font-size': 11}).textContent = 'half width ' + r.toPrecision(3) + ' mm';
 const dot = el(mag, 'circle', {r: 4, fill: '#d62728'});
 const slider = document.getElementById('t'), label = document.getElementById('label');

@@ -553,7 +553,7 @@ def _capture_html(out: Path) -> str:
         page = (sub / figs["capture_animation"]).read_text()
         name = html.escape("capture/" + figs["capture_animation"])
         h.append(f"<figure><iframe title='The catch, animated' srcdoc=\"{html.escape(page, quote=True)}\" "
-                 "style='width:100%;height:470px;border:1px solid #bbb'></iframe><figcaption>The catch, animated "
+                 "style='width:100%;height:540px;border:1px solid #bbb'></iframe><figcaption>The catch, animated "
                  f"(play, or drag the slider; also as its own page: <a href=\"{name}\">{name}</a>)</figcaption></figure>")
     h.append("<p>Files: capture/capture.nc (the time series), capture/capture.json (these numbers, the parameters), "
              "the figures and the animation (<code>aircdpr capture --design optimal</code> writes the same).</p>")
