@@ -620,9 +620,14 @@ def test_report_catch_section_reads_capture_json(report_dir, tmp_path):
     cited = {s.split("#")[1] for s, _, _ in p.cells if s.startswith("capture/capture.json#")}
     wanted = {"peak_rope_force_N", "peak_tension_N", "tension_limit_N", "min_tension_N", "slack_time_s",
               "max_excursion_m", "min_clearance_m", "settle_time_s", "peak_winch_power_W", "engage_time_s"}
-    assert cited == {k for k in wanted if cap[k] is not None}
+    impulses = {"rope_impulse_Ns.0", "uav_load_impulse_Ns.0", "uav_momentum_change_Ns.0"}
+    assert cited == {k for k in wanted if cap[k] is not None} | impulses
     for source, value, _ in p.cells:
-        assert float(value) == cap[source.split("#")[1]]
+        key, _, index = source.split("#")[1].partition(".")
+        assert float(value) == (cap[key][int(index)] if index else cap[key])
+    # the rope's impulse and the drag and weight's add up to the UAV's momentum change (to 1 %, issue 15)
+    assert cap["rope_impulse_Ns"][0] + cap["uav_load_impulse_Ns"][0] == pytest.approx(
+        cap["uav_momentum_change_Ns"][0], rel=0.01)
     if cap["slack_time_s"] is None:
         assert "<td class='txt'>never</td>" in section
     assert {img["data-file"] for img in p.imgs} == {f"capture/{cap['files'][k]}" for k in

@@ -33,11 +33,14 @@ def _B(P: np.ndarray, pb_m: float) -> np.ndarray:
 
 
 def _normal_plane(P0: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Unit vectors normal to the rod along ``P0``: e_h horizontal, e_v in the rod's vertical plane (up)."""
+    """Unit vectors normal to the rod along ``P0`` in the body frame (z down): e_h horizontal (towards
+    +y where it has a y part), e_v in the rod's vertical plane, pointing up (towards -z)."""
     u = P0 / np.linalg.norm(P0)
     e_h = np.cross([0.0, 0.0, 1.0], u)
     e_h = e_h / np.linalg.norm(e_h) if np.linalg.norm(e_h) > 1e-12 else np.array([0.0, 1.0, 0.0])
-    return e_h, np.cross(u, e_h)
+    e_h = -e_h if e_h[1] < 0 else e_h
+    e_v = np.cross(u, e_h)
+    return e_h, (-e_v if e_v[2] > 0 else e_v)
 
 
 def _subtitle(summary: dict) -> str:
@@ -84,12 +87,12 @@ def figure_path(result, summary: dict, path: Path | None, save=None):
     if result.static_P_m is not None:
         s = (np.asarray(result.static_P_m) - P0) * 1e3
         a.plot(s @ e_h, s @ e_v, "r+", ms=9, mew=1.5, label="held static pose")
-    a.set(xlabel="horizontal, normal to the rod (mm)", ylabel="up, normal to the rod (mm)",
+    a.set(xlabel="sideways (+y), normal to the rod (mm)", ylabel="up (-z), normal to the rod (mm)",
           title="(a) P in the rod's normal plane")
     a.set_aspect("equal", adjustable="datalim")
     a.legend(fontsize=7)
     for k, name in enumerate("xyz"):
-        b.plot(result.time_s, d[:, k], lw=1.0, label=f"{name} - {name}(0)")
+        b.plot(result.time_s, d[:, k], lw=1.0, label=f"{name} - {name}(0)" + (" (down)" if name == "z" else ""))
     _mark_engage(b, summary)
     b.set(xlabel="time after the release (s)", ylabel="displacement of P (mm)", title="(b) P vs time")
     b.legend(fontsize=7)
@@ -162,8 +165,11 @@ def figure_cables(result, summary: dict, anchors_m: np.ndarray, pb_m: float, pat
             ax.plot(*np.c_[P, uav[k]], color="C4", lw=1.0)
             ax.scatter(*uav[k], color="C4", s=14)
         ax.set(xlim=(mid[0] - half, mid[0] + half), ylim=(mid[1] - half, mid[1] + half),
-               zlim=(mid[2] - half, mid[2] + half), xlabel="x (m)", ylabel="y (m)", zlabel="z (m)")
+               zlim=(mid[2] - half, mid[2] + half), xlabel="x (m, forward)", ylabel="y (m)",
+               zlabel="z (m, down)")
+        ax.invert_zaxis()  # the body frame's z points down: the robot hangs below the carrier
         ax.tick_params(labelsize=6, pad=0)
+        ax.set_box_aspect(None, zoom=0.85)  # room for the z label inside the panel
         ax.view_init(elev=18, azim=-60)
         moved = np.linalg.norm(P - P0) * 1e3
         ax.set_title(f"{label}, t = {result.time_s[k]:.3g} s, |P - P(0)| = {moved:.3g} mm", fontsize=8)
@@ -184,22 +190,23 @@ const D = JSON.parse(document.getElementById('capture-data').textContent);
 const N = D.time_s.length, NS = 'http://www.w3.org/2000/svg';
 function el(parent, tag, attrs) { const e = document.createElementNS(NS, tag);
   for (const k in attrs) e.setAttribute(k, attrs[k]); parent.appendChild(e); return e; }
-// two views of the robot (side: x-z, looking along -y; front: y-z, looking along +x) and P magnified
+// two views of the robot in the body frame, z down on the screen (side: x-z, looking along -y; rear:
+// y-z, looking forward along +x) and P magnified
 function view(svg, ix, bounds) {
   const [lo0, hi0, lo1, hi1] = bounds, W = 380, H = 300, pad = 20;
   const s = Math.min((W - 2 * pad) / (hi0 - lo0 || 1), (H - 2 * pad) / (hi1 - lo1 || 1));
-  return p => [pad + (p[ix[0]] - lo0) * s * ix[2], H - pad - (p[ix[1]] - lo1) * s];
+  return p => [pad + (p[ix[0]] - lo0) * s, pad + (p[ix[1]] - lo1) * s];
 }
 function box(pts, i, j) { let a = [1e9, -1e9, 1e9, -1e9];
   for (const p of pts) { if (p === null) continue; a = [Math.min(a[0], p[i]), Math.max(a[1], p[i]),
     Math.min(a[2], p[j]), Math.max(a[3], p[j])]; } return a; }
 const all = D.anchors_m.concat([[0, 0, 0]], D.P_m, D.uav_position_m ? D.uav_position_m.filter(p => p) : []);
 const scenes = [];
-for (const [id, i, j, name] of [['side', 0, 2, 'side: x right, z up'], ['front', 1, 2, 'front: y right, z up']]) {
-  const svg = document.getElementById(id), b = box(all, i, j), f = view(svg, [i, j, 1], b);
+for (const [id, i, j, name] of [['side', 0, 2, 'side: x forward right, z down'], ['front', 1, 2, 'rear: y right, z down']]) {
+  const svg = document.getElementById(id), b = box(all, i, j), f = view(svg, [i, j], b);
   const z0 = f([0, 0, 0])[1];  // the platform plane z = 0
   el(svg, 'line', {x1: 0, y1: z0, x2: 380, y2: z0, stroke: '#999', 'stroke-dasharray': '4 3'});
-  el(svg, 'text', {x: 6, y: 14, 'font-size': 11}).textContent = name;
+  el(svg, 'text', {x: 6, y: 294, 'font-size': 11}).textContent = name;
   const cables = D.anchors_m.map((a, c) => el(svg, 'line', {stroke: D.colours[c], 'stroke-width': 1.5}));
   D.anchors_m.forEach(a => { const q = f(a); el(svg, 'circle', {cx: q[0], cy: q[1], r: 3, fill: '#555'}); });
   const o = f([0, 0, 0]); el(svg, 'circle', {cx: o[0], cy: o[1], r: 3, fill: '#000'});
@@ -276,8 +283,10 @@ def animation_html(result, summary: dict, anchors_m: np.ndarray, pb_m: float, fr
             "<svg id='front' width='380' height='300'></svg><svg id='mag' width='300' height='300'></svg></div>"
             "<div><button id='play'>play</button> <input id='t' type='range' min='0' value='0' step='1' style='width:60%'>"
             " <span id='label'></span></div>"
-            "<p><small>Left: side view (x right, z up; the flow along +x); middle: front view (y right, z up); "
-            "right: P's displacement from its release pose in the rod's normal plane (horizontal right, up), "
+            "<p><small>Body frame, z down (the robot hangs below the carrier; dashed: the platform plane z = 0). "
+            "Left: side view (x forward to the right, z down; the airflow along -x); middle: rear view, looking "
+            "forward (y right, z down); right: P's displacement from its release pose in the rod's normal plane "
+            "(sideways +y to the right, up), "
             "magnified. Black: the rod O-P; coloured: cables 1-4 as straight chords A_i-B (the simulation keeps "
             "no cable node positions); purple: the UAV's hook and the blocking rope. "
             f"{len(frame_indices(len(result.time_s), frames))} frames of {len(result.time_s)} coupling steps; "

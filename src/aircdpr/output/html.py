@@ -501,6 +501,9 @@ _CAPTURE_ROWS = (
      "not within the run"),
     ("peak_winch_power_W", "peak total winch power", "W", None),
     ("engage_time_s", "the hook engages the rope at", "s", "never"),
+    ("rope_impulse_Ns.0", "the rope's impulse on the UAV, along x", "N s", None),
+    ("uav_load_impulse_Ns.0", "the impulse of its drag and weight after the engagement, along x", "N s", None),
+    ("uav_momentum_change_Ns.0", "the UAV's momentum change m (v_end - v_approach), along x (their sum)", "N s", None),
 )
 
 
@@ -531,7 +534,8 @@ def _capture_html(out: Path) -> str:
              + f" Wall time {c['wall_time_s']:.1f} s, {c['moordyn_time_s'] / c['wall_time_s']:.0%} in MoorDyn.</p>")
     h.append("<table><tr><th>quantity</th><th>value</th><th>unit</th></tr>")
     for key, label, unit, null in _CAPTURE_ROWS:
-        v = c.get(key)
+        name, _, index = key.partition(".")
+        v = c.get(name) if not index or c.get(name) is None else c[name][int(index)]
         cell = (f"<td class='txt'>{null}</td>" if v is None else
                 _ours(float(v), src + key))
         extra = ""
