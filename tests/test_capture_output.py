@@ -1,6 +1,8 @@
 """The capture's output wing (issue 15 item 4): the figures, the animation page and capture.json's files."""
 
 import json
+import shutil
+import subprocess
 from html.parser import HTMLParser
 
 import numpy as np
@@ -105,6 +107,12 @@ def test_animation_page_embeds_the_decimated_run(written, catch, paper):
     # B lies on the rod O-P, |PB| short of P
     P, B = np.array(d["P_m"]), np.array(d["B_m"])
     np.testing.assert_allclose(np.linalg.norm(P - B, axis=1), robot_model(paper).pb_m, rtol=0, atol=1e-12)
+    # the magnified panel's axes: normal to the rod, e_h horizontal, e_v up (the body frame's z is down)
+    e_h, e_v = np.array(d["normal_plane"])
+    u = catch.P_m[0] / np.linalg.norm(catch.P_m[0])
+    np.testing.assert_allclose([e_h @ u, e_v @ u, e_h @ e_v, e_h[2]], 0.0, atol=1e-15)
+    np.testing.assert_allclose([e_h @ e_h, e_v @ e_v], 1.0, rtol=1e-15)
+    assert e_v[2] < 0
     assert np.allclose(np.cross(P, B), 0.0, atol=1e-12)
 
 
@@ -138,3 +146,42 @@ def test_report_catch_that_cannot_start_writes_only_a_failed_capture_json(paper,
     c = json.loads((tmp_path / "capture" / "capture.json").read_text())
     assert c["success"] is False and c["reason"] == s["reason"] and c["files"] == {"capture_json": "capture.json"}
     assert c["point_m"] == TABLE4["optimal"]["center_m"] and c["ctll_N"] == TABLE4["optimal"]["ctll_N"]
+
+
+# a minimal DOM for the player: elements record their attributes; the slider and the play button
+# are driven as a reader would
+_NODE_DOM = r"""
+const fs = require('fs');
+const page = fs.readFileSync(process.argv[1], 'utf8');
+const data = page.match(/<script type='application\/json' id='capture-data'>([\s\S]*?)<\/script>/)[1];
+const player = page.match(/<script>([\s\S]*?)<\/script>/)[1];
+const els = {}; let bad = 0;
+function mk() { return {attrs: {}, children: [], textContent: '', value: 0,
+  setAttribute(k, v) { if (typeof v === 'number' && !isFinite(v)) bad++; this.attrs[k] = v; },
+  appendChild(c) { this.children.push(c); }}; }
+global.document = {getElementById(id) { if (!els[id]) { els[id] = mk(); if (id === 'capture-data') els[id].textContent = data; }
+  return els[id]; }, createElementNS() { return mk(); }};
+const timers = []; global.setInterval = f => { timers.push(f); return 1; }; global.clearInterval = () => {};
+eval(player);
+const N = JSON.parse(data).time_s.length, labels = [];
+for (let k = 0; k < N; k++) { els.t.value = k; els.t.oninput(); labels.push(els.label.textContent); }
+els.t.value = 0; els.play.onclick.call(els.play);
+for (let i = 0; i < N + 1; i++) timers[0]();
+console.log(JSON.stringify({bad, first: labels[0], last: labels[N - 1], played_to: +els.t.value, button: els.play.textContent,
+  rod: els.side.children.filter(c => c.attrs['stroke-width'] === 3).map(c => c.attrs)}));
+"""
+
+
+@pytest.mark.skipif(shutil.which("node") is None, reason="node (to run the player's JavaScript) not installed")
+def test_animation_player_runs_every_frame_and_plays_to_the_end(catch, paper, tmp_path):
+    robot = robot_model(paper)
+    page = tmp_path / "capture_animation.html"
+    page.write_text(animation_html(catch, catch.summary(), robot.anchors_m, robot.pb_m, frames=40))
+    run = subprocess.run(["node", "-e", _NODE_DOM, str(page)], capture_output=True, text=True, timeout=60)
+    assert run.returncode == 0, run.stderr
+    r = json.loads(run.stdout)
+    assert r["bad"] == 0  # every coordinate drawn is a finite number
+    assert r["first"].startswith("t = 0.000 s; |P - P(0)| = 0.00 mm")
+    assert r["last"].startswith(f"t = {catch.time_s[-1]:.3f} s")
+    assert r["played_to"] == 39 and r["button"] == "play"  # played to the last frame, then stopped
+    assert len(r["rod"]) == 1
