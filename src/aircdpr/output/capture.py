@@ -175,7 +175,8 @@ def figure_cables(result, summary: dict, anchors_m: np.ndarray, pb_m: float, pat
         ax.set_title(f"{label}, t = {result.time_s[k]:.3g} s, |P - P(0)| = {moved:.3g} mm", fontsize=8)
         if j == 0:
             ax.legend(fontsize=6, loc="upper left")
-    fig.suptitle(f"Rod, cables as straight chords A_i-B (no node positions kept), UAV and rope\n"
+    fig.suptitle("Rod, cables as straight chords A_i-B (no node positions kept)"
+                 + (", UAV and rope" if uav is not None else "") + "\n"
                  f"({_subtitle(summary)})", fontsize=8)
     return finish(fig, path, save)
 
