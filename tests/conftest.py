@@ -24,6 +24,7 @@ SLOW = {
     "tests/test_report.py::test_report_says_whether_the_optimum_is_firm",
     "tests/test_report.py::test_table4_errors_are_flagged_as_a_fit",
     "tests/test_report.py::test_report_text_follows_the_parameters",
+    "tests/test_report.py::test_report_catch_section_reads_capture_json",
     # whole-command runs (3-4 s each idle) whose parts the default suite tests directly
     "tests/test_workspace.py::test_map_files_say_how_they_were_computed_and_figure13_follows",
     "tests/test_design.py::test_optimize_cli_outputs",
@@ -39,6 +40,10 @@ SLOW = {
     "tests/test_dynamics.py::test_impulse_ring_down_matches_the_natural_frequencies_of_the_stiffness_analysis",
     "tests/test_dynamics.py::test_reeling_moves_the_rod_to_the_exact_pose_of_the_new_lengths",
     "tests/test_dynamics.py::test_capture_command_writes_capture_nc_and_capture_json",  # ~1.5 s idle, 2.3 loaded
+    # the capture's files: a catch, four figures and the animation page written (~2.5 s), a hold (~1.5 s)
+    "tests/test_capture_output.py::test_capture_figures_are_pngs_of_their_size_and_listed_in_capture_json",
+    "tests/test_capture_output.py::test_animation_page_embeds_the_decimated_run",
+    "tests/test_capture_output.py::test_hold_writes_no_rope_figure",
 }
 
 
