@@ -39,6 +39,8 @@ SLOW = {
     "tests/test_dynamics.py::test_impulse_ring_down_matches_the_natural_frequencies_of_the_stiffness_analysis",
     "tests/test_dynamics.py::test_reeling_moves_the_rod_to_the_exact_pose_of_the_new_lengths",
     "tests/test_dynamics.py::test_capture_command_writes_capture_nc_and_capture_json",  # ~1.5 s idle, 2.3 loaded
+    "tests/test_dynamics.py::test_slow_move_ends_at_the_exact_pose_of_the_final_commands",  # ~1.7 s idle
+    "tests/test_dynamics.py::test_telescopic_extension_settles_at_the_exact_pose_of_the_new_length",  # ~1.2 s idle
 }
 
 

@@ -285,7 +285,18 @@ def test_capture_command_writes_capture_nc_and_capture_json(capsys, tmp_path, pa
     (["--segments", "1"], "--segments: need at least 2, got 1"),
     (["--duration", "-1"], "--duration: must be a finite number > 0, got -1"),
     (["--point", "0,0,7"], "--point: 0,0,7 is outside the workspace"),
-    (["--scenario", "move"], "--scenario: unknown 'move'"),
+    (["--scenario", "dance"], "--scenario: unknown 'dance'"),
+    (["--scenario", "move", "--speed", "0.1"], "--to: --scenario move needs --to X,Y,Z and --speed V"),
+    (["--scenario", "move", "--to", "4.6,0,3.2"], "--speed: --scenario move needs --to X,Y,Z and --speed V"),
+    (["--scenario", "move", "--to", "4.6,0,3.2", "--speed", "0"], "--speed: must be a finite number > 0, got 0"),
+    (["--scenario", "move", "--to", "0,0,7", "--speed", "0.1"], "--to: 0,0,7 is outside the workspace"),
+    (["--scenario", "move", "--point", "1,0,3", "--to", "-1,0,3", "--speed", "0.1", "--duration", "30"],
+     "--to: the straight path from [1.0, 0.0, 3.0] to [-1.0, 0.0, 3.0] leaves the workspace at [0.85"),
+    (["--scenario", "move", "--to", "4.6,0,3.2", "--speed", "0.01", "--duration", "5"],
+     "--duration: 5 s ends before the move arrives (11 s at 0.01 m/s"),
+    (["--scenario", "move", "--to", "4.6,0,3.2", "--speed", "0.1", "--feedback-gain", "-1"],
+     "--feedback-gain: must be a finite number >= 0, got -1"),
+    (["--to", "4.6,0,3.2"], "--to: only with --scenario move"),
     (["--uav-mass", "-1"], "--uav-mass: must be a finite number > 0, got -1"),
     (["--closing-speed", "0"], "--closing-speed: must be a finite number > 0, got 0"),
     (["--scenario", "hold", "--uav-mass", "20"], "--uav-mass: only with --scenario catch"),
@@ -501,3 +512,136 @@ def test_catch_on_an_immovable_rod_is_the_closed_form_spring_impact(paper):
     after = r.time_s[first[-1]] + 2 * dt < r.time_s
     back = np.diff(r.uav_position_m[after][:5], axis=0) / dt
     np.testing.assert_allclose(back, np.broadcast_to([-v, 0, 0], back.shape), atol=5e-4)
+
+
+# ------------------------------------------------------------------ the telescopic rod, control, the move (items 1, 2, 4)
+
+def test_telescopic_rod_follows_its_command_at_the_rate_limit(paper):
+    """A 2 cm step of the commanded |OP| at rod_speed_max_mps = 0.05 m/s: the length ramps at
+    exactly 0.05 m/s (0.4 s) and stays; P stays on the rod, |P| = |OP|; B = (|OP| - |PB|) u moves
+    MoorDyn's coupled point radially (the cables' end force changes)."""
+    model, L0, L, pose = _initial_design(paper, settle_s=0.1)
+    model = dataclasses.replace(model, rod_speed_max_mps=0.05, segments=4)
+    r = dyn.simulate(model, L0, L, pose.P_m[0], 0.5, t_B_N=pose.t_B_N[0],
+                     rod_length_command=lambda t: np.full(np.shape(t), L + 0.02))
+    assert r.success
+    rate = np.diff(r.rod_length_series_m) / r.coupling_dt_s
+    moving = r.time_s[:-1] < 0.4 - 1e-9
+    np.testing.assert_allclose(rate[moving], 0.05, rtol=1e-9)
+    np.testing.assert_allclose(r.rod_length_series_m[r.time_s >= 0.4 + 1e-9], L + 0.02, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(np.linalg.norm(r.P_m, axis=1), r.rod_length_series_m, rtol=1e-12)
+    assert np.linalg.norm(r.cable_force_B_N[-1] - r.cable_force_B_N[0]) > 10.0  # the cables felt B move out
+    with pytest.raises(ValueError, match="^rod_length_command: "):
+        dyn.simulate(model, L0, L, pose.P_m[0], 0.5, rod_length_command=lambda t: np.full(np.shape(t), 0.1))
+
+
+def test_telescopic_extension_settles_at_the_exact_pose_of_the_new_length(paper):
+    """|OP| extended 2 cm in 1 s along a smooth command (raised-cosine speed) with the winches held:
+    the rod swings 4 cm and settles on the forward-statics pose of the exact cable model for the new
+    length (2-2.5 s: measured 1.8e-4 m at most, a 2 Hz ring-down still decaying; the rod-end tensions
+    to 3.5e-4; a command with an acceleration step, a half-sine speed, leaves 2.3 mm)."""
+    model, L0, L, pose = _initial_design(paper)
+    model = dataclasses.replace(model, segments=10)
+    cmd = lambda t: L + 0.02 * (np.minimum(t, 1.0) - np.sin(2 * np.pi * np.minimum(t, 1.0)) / (2 * np.pi))  # noqa: E731
+    r = dyn.simulate(model, L0, L, pose.P_m[0], 2.5, t_B_N=pose.t_B_N[0], rod_length_command=cmd)
+    assert r.success and r.rod_length_series_m[-1] == pytest.approx(L + 0.02, abs=1e-12)
+    target = _exact_pose(L + 0.02, L0, model.robot, start_P=pose.P_m[0])
+    assert np.linalg.norm(target.P_m[0] - pose.P_m[0]) > 0.04
+    late = r.time_s >= 2.0
+    assert np.linalg.norm(r.P_m[late] - target.P_m[0], axis=1).max() < 2.5e-4
+    rel = np.abs(r.tension_B_N[late] / np.linalg.norm(target.t_B_N[0], axis=1) - 1)
+    assert rel.max() < 1e-3
+
+
+def test_straight_path_is_the_closed_form_raised_cosine():
+    p, T = dyn.straight_path([0, 0, 0], [1, 0, 0], 0.1, 1e-3, 12000, 1.0)
+    assert T == pytest.approx(11.0)  # D / V + one ramp
+    v = np.diff(p[:, 0]) / 1e-3
+    assert v.max() == pytest.approx(0.1, rel=1e-9)
+    assert np.abs(np.diff(v) / 1e-3).max() == pytest.approx(np.pi * 0.1 / 2, rel=1e-4)  # V pi / (2 T_ramp)
+    assert p[500, 0] == pytest.approx(0.05 * (0.5 - 1 / np.pi), abs=1e-12)  # mid-ramp distance
+    np.testing.assert_allclose(p[11000:], np.broadcast_to([1, 0, 0], (1001, 3)), atol=1e-12)
+    q, Tq = dyn.straight_path([0, 0, 0], [0, 0.05, 0], 0.1, 1e-3, 3000, 1.0)  # too short to cruise
+    assert Tq == pytest.approx(2.0) and np.diff(q[:, 1]).max() / 1e-3 == pytest.approx(0.05, rel=1e-5)
+
+
+def test_winch_controller_feeds_forward_the_inverse_and_keeps_the_winch_limits(paper):
+    robot = dyn.capture_model(paper).robot
+    path, _ = dyn.straight_path(DESIGN_P, DESIGN_P + [0, 0.3, 0.3], 0.2, 1e-3, 8000, 0.5)  # 2.6 s, then held
+    ff = tension_distribution(path, 1000.0, robot).L0_m
+    ctl = dyn.WinchController(robot, path, 1000.0, 1e-3, 1.0, 2.0)
+    L = np.array([ctl.step(k, path[k])[0] for k in range(8000)])
+    np.testing.assert_allclose(L, ff[1:], rtol=0, atol=1e-9)  # within the limits: the feed-forward exactly
+    slow = dyn.WinchController(robot, path, 1000.0, 1e-3, 0.05, 0.5)  # too slow for the path: it lags
+    L = np.array([slow.step(k, path[k])[0] for k in range(8000)])
+    v = np.diff(np.vstack([ff[0], L]), axis=0) / 1e-3
+    assert np.abs(v).max() <= 0.05 * (1 + 1e-12) and np.abs(np.diff(v, axis=0) / 1e-3).max() <= 0.5 * (1 + 1e-6)
+    assert np.abs(L[-1] - ff[-1]).max() < 1e-9  # and arrives (0.20 m at 0.05 m/s: 4.0 s, by 8 s)
+    # the catch-up brakes as if the reference stood still; it still decelerates here: a small overshoot
+    assert (L - ff.max(0)).max() < 4e-5 and (ff.min(0) - L).max() < 1e-9  # measured 2.6e-5 m, once
+    with pytest.raises(ValueError, match="^path: the inverse statics fails"):
+        dyn.WinchController(robot, [[4.6, 0, 3.1], [-6.0, -6.0, 0.0]], 1000.0, 1e-3, 1.0, 2.0)  # P_z = 0: no balance
+
+
+def test_slow_move_ends_at_the_exact_pose_of_the_final_commands(paper):
+    """A quasi-static move of 2.8 cm at 0.02 m/s (1 s raised-cosine ramps): the end-effector ends
+    on the forward statics (exact cable model) of the final commands, |OP| and L0 read from the run:
+    measured 7.4e-5 m at most over the last 0.5 s at 10 segments, 7.1e-5 at 20 (so not MoorDyn's
+    discretisation, 1.1e-5 m in the hold: the ramps' ring-down, still decaying); tensions to
+    3.6e-4. The feed-forward's own error is the inverse's: 0.12 m from the commanded point (the
+    paper's inverse knows no rod loads; --compensated: 1.3 cm)."""
+    to = DESIGN_P + [0.0, 0.02, 0.02]
+    r = dyn.run_capture(paper, "move", DESIGN_P, 1000.0, duration_s=3.5, segments=10, settle_s=0.3, to_m=to,
+                        speed_mps=0.02)
+    assert r.success
+    assert np.abs(r.reel_speed_mps).max() < paper.capture.winch_speed_max_mps
+    np.testing.assert_allclose(r.reel_speed_mps[:-1], -np.diff(r.L0_m, axis=0) / r.coupling_dt_s, atol=1e-9)
+    np.testing.assert_allclose(r.rod_length_series_m[-1], np.linalg.norm(to), rtol=1e-12)
+    robot = dyn.capture_model(paper).robot
+    fw = _exact_pose(r.rod_length_series_m[-1], r.L0_m[-1], robot, start_P=to)
+    late = r.time_s >= 3.0
+    assert np.linalg.norm(r.P_m[late] - fw.P_m[0], axis=1).max() < 1e-4
+    assert np.abs(r.tension_B_N[-1] / np.linalg.norm(fw.t_B_N[0], axis=1) - 1).max() < 1e-3
+    np.testing.assert_allclose(r.static_P_m, fw.P_m[0], atol=1e-9)  # the file's static pose is the same one
+    s = r.summary()
+    err = np.linalg.norm(r.P_m - r.P_command_m, axis=1)
+    assert s["tracking_error_final_m"] == err[-1] and 0.11 < err[-1] < 0.13  # the uncompensated inverse's error
+    assert s["reach_time_s"] is None  # never within 1 cm of --to: the static error, reported as such
+    np.testing.assert_allclose(r.P_command_m[-1], to, atol=1e-12)
+
+
+def test_a_move_faster_than_the_winches_keeps_their_limits():
+    """The reel speed limit 0.005 m/s, below the feed-forward's 0.0148 m/s: the recorded reel
+    speeds (MoorDyn's lengths read back) never exceed it nor the acceleration limit."""
+    from aircdpr.params import load_params
+    params = load_params("paper", overrides={"capture.winch_speed_max_mps": 0.005, "capture.move_ramp_s": 0.2})
+    r = dyn.run_capture(params, "move", DESIGN_P, 1000.0, duration_s=0.8, segments=4, settle_s=0.05,
+                        to_m=DESIGN_P + [0.0, 0.005, 0.005], speed_mps=0.02)
+    assert r.success
+    v = -np.diff(r.L0_m, axis=0) / r.coupling_dt_s
+    assert 0.005 * (1 - 1e-6) < np.abs(v).max() <= 0.005 * (1 + 1e-6)  # the limit bites and holds
+    assert np.abs(np.diff(v, axis=0)).max() / r.coupling_dt_s <= params.capture.winch_accel_max_mps2 * (1 + 1e-3)
+
+
+def test_capture_command_move_writes_the_tracking_figures(capsys, tmp_path):
+    out = tmp_path / "cap"
+    code, stdout, err = _cli(capsys, "capture", "--scenario", "move", "--point", "4.6,0,3.1", "--to", "4.6,0,3.095",
+                             "--speed", "0.05", "--ctll", "1000", "--compensated", "--feedback-gain", "1",
+                             "--duration", "0.4", "--segments", "4", "--set", "capture.settle_s=0.05",
+                             "--set", "capture.move_ramp_s=0.05", "--out", str(out))
+    assert code == 0, err
+    d = json.loads((out / "capture.json").read_text())
+    assert d["scenario"] == "move" and d["move_to_m"] == [4.6, 0.0, 3.095] and d["feedback_gain"] == 1.0
+    assert d["compensated"] is True and d["move_speed_mps"] == 0.05
+    import xarray as xr
+    with xr.open_dataset(out / "capture.nc", engine="h5netcdf") as ds:
+        err_t = np.linalg.norm(ds["P_m"].values - ds["P_command_m"].values, axis=1)
+        assert d["tracking_error_max_m"] == pytest.approx(err_t.max(), rel=1e-12)
+        assert d["tracking_error_final_m"] == pytest.approx(err_t[-1], rel=1e-12)
+        np.testing.assert_allclose(ds["P_command_m"].values[-1], [4.6, 0.0, 3.095], atol=1e-12)
+        power = (ds["tension_A_N"] * ds["reel_speed_mps"]).sum("cable").values
+        assert d["peak_winch_power_W"] == pytest.approx(power.max(), rel=1e-12) and power.max() > 0  # reeling in
+        rate = np.diff(ds["rod_length_series_m"].values) / d["dt_s"]  # the feedback corrects |OP| too
+        assert 0 < np.abs(rate).max() <= 0.5 * (1 + 1e-9) and d["final_rod_length_m"] == ds["rod_length_series_m"].values[-1]
+    assert d["reach_time_s"] is None or 0 <= d["reach_time_s"] <= 0.4
+    assert "tracking error max" in stdout

@@ -760,9 +760,9 @@ MAX_CAPTURE_SEGMENTS = 200  # MoorDyn's cost grows as N^2 (dtM ~ 1/N): 200 segme
 MAX_CAPTURE_DURATION_S = 600.0
 
 
-@app.command("capture", short_help="Capture dynamics on MoorDyn: catch, hold, impulse.")
+@app.command("capture", short_help="Capture dynamics on MoorDyn: catch, hold, impulse, move.")
 def capture_cmd(
-    scenario: Annotated[str, typer.Option("--scenario", help="catch | hold | impulse (a move is not built yet).")] = "catch",
+    scenario: Annotated[str, typer.Option("--scenario", help="catch | hold | impulse | move.")] = "catch",
     point: Annotated[Optional[str], typer.Option("--point", help="Commanded end-effector point X,Y,Z [m] (default: the design's centre).")] = None,
     ctll: Annotated[Optional[float], typer.Option("--ctll", help="CTLL [N] (default: the design's).")] = None,
     design_opt: Annotated[str, typer.Option("--design", help="initial | optimal: the Table 4 design giving the default point and CTLL.")] = "initial",
@@ -772,18 +772,22 @@ def capture_cmd(
     compensated: Annotated[bool, typer.Option("--compensated", help="Winch lengths from the load-aware inverse (with M_w + M_mg).")] = False,
     uav_mass: Annotated[Optional[float], typer.Option("--uav-mass", help="Caught UAV's mass [kg] (--scenario catch; default uav.mass_kg).")] = None,
     closing_speed: Annotated[Optional[float], typer.Option("--closing-speed", help="UAV's closing speed [m/s] (--scenario catch; default capture.closing_speed_mps).")] = None,
+    to: Annotated[Optional[str], typer.Option("--to", help="Move target X,Y,Z [m]: the end-effector travels the straight line from --point (--scenario move).")] = None,
+    speed: Annotated[Optional[float], typer.Option("--speed", help="Move speed along the line [m/s] (--scenario move).")] = None,
+    feedback_gain: Annotated[Optional[float], typer.Option("--feedback-gain", help="Proportional path correction P_cmd + g (P_cmd - P) (--scenario move; default capture.feedback_gain, 0 = feed-forward).")] = None,
     out: OutOpt = Path("results/capture"),
     preset: _preset_opt(_CAPTURE) = None, config: ConfigOpt = None, set_: SetOpt = None,
 ) -> None:
     """The robot in time on MoorDyn (issue 15): winches hold the inverse-statics lengths and the rod
     is released at the forward-statics pose of the exact cable model; ``impulse`` strikes P;
-    ``catch`` flies the UAV into the blocking rope at P."""
+    ``catch`` flies the UAV into the blocking rope at P; ``move`` drives P from --point to --to at
+    --speed (feed-forward of the inverse-statics lengths, winch-limited)."""
     from . import dynamics as dyn
     from .output.capture import write_capture
     from .params import workspace_mask
     # every option before any work
     if scenario not in dyn.SCENARIOS:
-        raise UserError(f"--scenario: unknown '{scenario}' ({' | '.join(dyn.SCENARIOS)}; move: not built yet)")
+        raise UserError(f"--scenario: unknown '{scenario}' ({' | '.join(dyn.SCENARIOS)})")
     if design_opt not in ("initial", "optimal"):
         raise UserError(f"--design: expected initial or optimal, got '{design_opt}'")
     if segments is not None:
@@ -805,6 +809,16 @@ def capture_cmd(
             if scenario != "catch":
                 raise UserError(f"{name}: only with --scenario catch (got --scenario {scenario})")
             _positive(value, name)
+    T = None if to is None else parse_vector(to, "--to")
+    for value, name in ((T, "--to"), (speed, "--speed"), (feedback_gain, "--feedback-gain")):
+        if value is not None and scenario != "move":
+            raise UserError(f"{name}: only with --scenario move (got --scenario {scenario})")
+    if scenario == "move":
+        if T is None or speed is None:
+            raise UserError(f"{'--to' if T is None else '--speed'}: --scenario move needs --to X,Y,Z and --speed V")
+        _positive(speed, "--speed")
+        if feedback_gain is not None:
+            _nonnegative(feedback_gain, "--feedback-gain")
     params = _params(preset, config, set_, _CAPTURE)
     cap = params.capture
     duration = cap.duration_s if duration is None else duration
@@ -816,6 +830,8 @@ def capture_cmd(
                         f"capture.catch_time_s = {_num(cap.catch_time_s)} s")
     if P is not None and not workspace_mask(P[None], params.robot, params.workspace)[0]:
         raise UserError(f"--point: {point} is outside the workspace")
+    if T is not None and not workspace_mask(T[None], params.robot, params.workspace)[0]:
+        raise UserError(f"--to: {to} is outside the workspace")
     _writable_dir(out, "--out")
     if P is None or ctll is None:
         if design_opt == "optimal":
@@ -832,16 +848,20 @@ def capture_cmd(
     total = dyn.capture_steps(dyn.capture_model(params, segments=segments), duration)
     options = {"point": "--point", "ctll": "--ctll", "duration": "--duration", "segments": "--segments",
                "impulse": "--impulse", "uav_mass": "--uav-mass", "closing_speed": "--closing-speed",
-               "coupling_dt_s": "capture.coupling_dt_s"}
+               "coupling_dt_s": "capture.coupling_dt_s", "to": "--to", "speed": "--speed",
+               "feedback_gain": "--feedback-gain"}
     catch = {} if scenario != "catch" else {"uav_mass_kg": uav_mass, "closing_speed_mps": closing_speed}
+    move = {} if scenario != "move" else {"to_m": T, "speed_mps": speed, "feedback_gain": feedback_gain}
     try:
         if catch:  # the rope's step check before the progress bar starts
             dyn.catch_model(params, uav_mass, closing_speed).check_step(
                 params.capture.coupling_dt_s, dyn.capture_model(params, segments=segments).inertia(
                     float(np.linalg.norm(P))) / float(np.linalg.norm(P)) ** 2)
+        if move:  # the whole move's check (path, workspace, inverse) before the progress bar starts
+            dyn.move_controller(params, P, T, speed, ctll, duration, feedback_gain, compensated)
         with _progress(total, f"capture ({scenario})") as bar:
             r = dyn.run_capture(params, scenario, P, ctll, duration_s=duration, segments=segments, impulse_Ns=J,
-                                compensated=compensated, progress=bar, **catch)
+                                compensated=compensated, progress=bar, **catch, **move)
     except ValueError as exc:
         key, _, rest = str(exc).partition(":")
         if key not in options:
@@ -862,7 +882,9 @@ def capture_cmd(
                f"peak tension {summary['peak_tension_N']:.1f} N (cable {summary['peak_tension_cable']}, "
                f"T_max {summary['tension_limit_N']:.0f} N)"
                + ("" if r.captured is None else f", captured {r.captured}, peak rope force "
-                  f"{summary['peak_rope_force_N']:.1f} N") + "; "
+                  f"{summary['peak_rope_force_N']:.1f} N")
+               + ("" if r.P_command_m is None else f", tracking error max {summary['tracking_error_max_m']:.4g} m "
+                  f"final {summary['tracking_error_final_m']:.4g} m") + "; "
                f"{r.time_s[-1]:g} s simulated in {r.wall_time_s:.1f} s")
     for key, path in files.items():
         typer.echo(f"{key:>12s}: {out / path.name}")

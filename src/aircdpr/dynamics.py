@@ -73,12 +73,13 @@ from .statics import RobotModel, forward_statics, robot_model, tension_distribut
 
 __all__ = ["DEPTH_M", "WATER_DEPTH_M", "CaptureModel", "capture_model", "write_moordyn_input", "CaptureResult",
            "simulate", "ring_down_frequencies", "run_capture", "moordyn_version", "to_moordyn", "from_moordyn",
-           "winch_move", "capture_steps", "CatchModel", "catch_model", "ROPE_STEP_FRACTION"]
+           "winch_move", "capture_steps", "CatchModel", "catch_model", "ROPE_STEP_FRACTION", "WinchController",
+           "straight_path", "SCENARIOS"]
 
 DEPTH_M = 500.0  # O this far below MoorDyn's water surface: the whole robot stays far under it
 WATER_DEPTH_M = 1000.0  # and far above its seabed (no contact forces)
 _FLIP = np.array([1.0, -1.0, -1.0])  # body (x fwd, z down) <-> MoorDyn (z up), a proper rotation
-SCENARIOS = ("catch", "hold", "impulse")
+SCENARIOS = ("catch", "hold", "impulse", "move")
 ROPE_STEP_FRACTION = 0.2  # the coupling step may be at most this fraction of sqrt(m / k) of the rope
 
 
@@ -104,7 +105,8 @@ class CaptureModel:
     ``mass_per_length_kg_m`` (rho_c A, the cable's own), ``EA_N``; air ``air_density_kg_m3``,
     ``airflow_mps`` (3,) body frame, ``drag_normal`` c_n, ``drag_axial`` c_t; ``gravity_mps2`` |g|
     (along body +z); ``rod_inertia_kg_m2`` the rod's I_O about O normal to it (None: from the
-    ``[robot]`` parameters, see :meth:`inertia`); the ``[capture]`` numerics.
+    ``[robot]`` parameters, see :meth:`inertia`); the ``[capture]`` numerics; ``rod_speed_max_mps``
+    the telescopic rod's rate limit (``capture.rod_speed_max_mps``).
     """
 
     robot: RobotModel
@@ -122,6 +124,7 @@ class CaptureModel:
     axial_cfl: float
     settle_s: float
     cable_damping_ratio: float
+    rod_speed_max_mps: float = np.inf
 
     @property
     def moordyn_mass_per_length_kg_m(self) -> float:
@@ -171,7 +174,8 @@ def capture_model(params: Params, segments: int | None = None, rod_inertia_kg_m2
                         a.drag_coefficient, a.friction_coefficient, float(g[2]),
                         None if rod_inertia_kg_m2 is None else float(rod_inertia_kg_m2), int(segments),
                         cap.coupling_dt_s if coupling_dt_s is None else float(coupling_dt_s), cap.axial_cfl,
-                        cap.settle_s if settle_s is None else float(settle_s), cap.cable_damping_ratio)
+                        cap.settle_s if settle_s is None else float(settle_s), cap.cable_damping_ratio,
+                        cap.rod_speed_max_mps)
 
 
 def _check_number(name: str, v, strict: bool = True) -> None:
@@ -372,7 +376,9 @@ class CaptureResult:
     (why not), ``engage_time_s``; over the run, on the UAV: ``rope_impulse_Ns`` (3,) the rope's
     impulse, ``uav_load_impulse_Ns`` (3,) that of its drag and weight after the engagement, and
     ``uav_momentum_change_Ns`` (3,) m (v_end - v_approach), their sum. cable_energy_J (n,) the four
-    cables' energy (``simulate(..., record_cable_energy=True)`` only).
+    cables' energy (``simulate(..., record_cable_energy=True)`` only). rod_length_series_m (n,) the
+    telescopic rod's length |OP|. The move (None otherwise): P_command_m (n, 3) the commanded path,
+    ``move_to_m`` its end, ``move_speed_mps``, ``feedback_gain``, ``compensated`` (the inverse used).
     """
 
     scenario: str
@@ -413,6 +419,12 @@ class CaptureResult:
     rope_impulse_Ns: np.ndarray | None = None
     uav_load_impulse_Ns: np.ndarray | None = None
     uav_momentum_change_Ns: np.ndarray | None = None
+    rod_length_series_m: np.ndarray | None = None
+    P_command_m: np.ndarray | None = None
+    move_to_m: np.ndarray | None = None
+    move_speed_mps: float | None = None
+    feedback_gain: float | None = None
+    compensated: bool | None = None
 
     def tension_check(self) -> tuple[bool, str]:
         """(over, reason): whether the peak end tension exceeds T_max (``tension_limit_N``), and
@@ -469,11 +481,23 @@ class CaptureResult:
             v = getattr(self, key)
             out[key] = None if v is None else list(map(float, v))
         if self.static_P_m is not None:
-            dev = np.linalg.norm(self.P_m - self.static_P_m, axis=1)
-            outside = np.nonzero(dev > settle_band_m)[0]
-            out["settle_time_s"] = (0.0 if not outside.size else
-                                    None if outside[-1] == len(dev) - 1 else float(self.time_s[outside[-1] + 1]))
+            out["settle_time_s"] = self._stays_within(self.static_P_m, settle_band_m)
+        if self.P_command_m is not None:
+            err = np.linalg.norm(self.P_m - self.P_command_m, axis=1)
+            out.update(move_to_m=list(map(float, self.move_to_m)), move_speed_mps=self.move_speed_mps,
+                       feedback_gain=self.feedback_gain, compensated=self.compensated,
+                       tracking_error_max_m=float(err.max()), tracking_error_final_m=float(err[-1]),
+                       reach_time_s=self._stays_within(self.move_to_m, settle_band_m),
+                       peak_reel_speed_mps=float(np.abs(self.reel_speed_mps).max()))
+        if self.rod_length_series_m is not None:
+            out["final_rod_length_m"] = float(self.rod_length_series_m[-1])
         return out
+
+    def _stays_within(self, target: np.ndarray, band_m: float) -> float | None:
+        """The time after which P stays within ``band_m`` of ``target`` (None: it does not by the end)."""
+        outside = np.nonzero(np.linalg.norm(self.P_m - target, axis=1) > band_m)[0]
+        return 0.0 if not outside.size else None if outside[-1] == len(self.P_m) - 1 \
+            else float(self.time_s[outside[-1] + 1])
 
     def to_xarray(self):
         """The run as an :class:`xarray.Dataset` (units and provenance in the attributes)."""
@@ -502,6 +526,16 @@ class CaptureResult:
         if self.cable_force_B_N is not None:
             ds["cable_force_B_N"] = (("time_s", "axis"), self.cable_force_B_N,
                                      {"units": "N", "long_name": "the four cables' force on B, body frame"})
+        if self.rod_length_series_m is not None:
+            ds["rod_length_series_m"] = ("time_s", self.rod_length_series_m,
+                                         {"units": "m", "long_name": "telescopic rod length |OP|"})
+        if self.P_command_m is not None:
+            ds["P_command_m"] = (("time_s", "axis"), self.P_command_m,
+                                 {"units": "m", "long_name": "commanded end-effector path, body frame"})
+            ds.attrs.update({"move_to_m": list(map(float, self.move_to_m)), "move_speed_mps": self.move_speed_mps,
+                             "feedback_gain": self.feedback_gain, "compensated": int(self.compensated),
+                             "controller": "feed-forward of the inverse-statics L0 along the path, winch speed and "
+                                           "acceleration limits; proportional path correction"})
         if self.rope_force_N is not None:
             ds["rope_force_N"] = ("time_s", self.rope_force_N,
                                   {"units": "N", "long_name": "blocking rope tension between P and the UAV's hook"})
@@ -553,6 +587,136 @@ def winch_move(L0_from: np.ndarray, L0_to: np.ndarray, t_start_s: float, speed_m
     return L0
 
 
+def straight_path(start_m, end_m, speed_mps: float, dt_s: float, n: int, ramp_s: float = 0.0):
+    """The commanded path (n + 1, 3) [m] at the times k dt_s and its travel time [s]: from
+    ``start_m`` along the straight line to ``end_m`` at ``speed_mps``, then held there. The speed
+    rises from 0 and falls back to 0 along a raised cosine over ``ramp_s`` each (0: a step); a move
+    shorter than speed x ramp has no cruise and a lower peak speed, D / ramp. A smooth start and
+    stop hardly excite the rod's modes (a speed step V leaves a ring-down of ~V / omega)."""
+    a, b = np.asarray(start_m, float).reshape(3), np.asarray(end_m, float).reshape(3)
+    _check_number("speed", speed_mps)
+    _check_number("move_ramp_s", ramp_s, strict=False)
+    D = float(np.linalg.norm(b - a))
+    t = dt_s * np.arange(n + 1)
+    if D == 0:
+        return np.broadcast_to(a, (n + 1, 3)).copy(), 0.0
+    Tr = float(ramp_s)
+    V = float(speed_mps) if D >= speed_mps * Tr else D / Tr
+    T = D / V + Tr
+
+    def ramp(x):  # distance after x of a raised-cosine ramp from 0 to V, x in [0, Tr]
+        return 0.5 * V * (x - Tr / np.pi * np.sin(np.pi * x / Tr)) if Tr > 0 else 0.0 * x
+
+    tc = np.clip(t, 0.0, T)
+    dist = (ramp(np.minimum(tc, Tr)) + V * np.clip(tc - Tr, 0.0, T - 2 * Tr)
+            + np.where(tc > T - Tr, 0.5 * V * Tr - ramp(np.clip(T - tc, 0.0, Tr)), 0.0))
+    return a + np.minimum(dist / D, 1.0)[:, None] * (b - a), T
+
+
+class WinchController:
+    """Feed-forward of the commanded unstretched lengths along a commanded path, with optional
+    proportional feedback, within the winch limits (issue 15, item 2).
+
+    ``path_m`` (n + 1, 3) the commanded end-effector path P_c at the coupling steps k dt_s; the
+    feed-forward L0_ff(t_k) is the inverse statics at P_c (:func:`aircdpr.statics.tension_distribution`
+    at ``ctll_N``, the same inverse as the maps; ``compensated`` for the load-aware one), the rod's
+    commanded length |P_c|. Feedback (``gain`` g >= 0, dimensionless; 0 = pure feed-forward) is a
+    correction of the commanded path: the winches and the rod are commanded to P_c + g (P_c - P), P
+    measured at the start of the step, i.e. lengths L0_ff + (dL0/dP) g (P_c - P) (the inverse's
+    Jacobian, by central differences along the path) and rod length |P_c + g (P_c - P)| (kept within
+    ``rod_length_limits_m``). Each cable's length then passes the winch limits: its reel speed is the
+    feed-forward rate plus a catch-up min(|e| / dt, sqrt(2 a |e|)) towards the command (e the
+    remaining error; the square root is the speed that brakes to a stop on it at ``accel_max_mps2``),
+    its change per step clipped to ``accel_max_mps2`` dt and the speed to ``speed_max_mps`` (a
+    cable that lagged behind a reference still decelerating may overshoot slightly: measured 2.6e-5 m
+    after a 0.2 m lag at 0.05 m/s, tests/test_dynamics.py). Stateful:
+    one controller per run; :meth:`step` advances it. Raises ValueError naming ``path`` where the
+    inverse has no solution."""
+
+    def __init__(self, robot: RobotModel, path_m: np.ndarray, ctll_N: float, dt_s: float, speed_max_mps: float,
+                 accel_max_mps2: float, gain: float = 0.0, compensated: bool = False,
+                 rod_length_limits_m: tuple[float, float] = (0.0, np.inf)):
+        _check_number("winch_speed_max_mps", speed_max_mps)
+        _check_number("winch_accel_max_mps2", accel_max_mps2)
+        _check_number("feedback_gain", gain, strict=False)
+        self.path_m = np.asarray(path_m, float)
+        td = tension_distribution(self.path_m, float(ctll_N), robot, compensated=compensated)
+        if not td.success.all():
+            k = int(np.argmin(td.success))
+            raise ValueError(f"path: the inverse statics fails at {list(np.round(self.path_m[k], 6))} "
+                             f"(t = {k * dt_s:g} s): {td.reason[k]}")
+        self.L0_ff_m = td.L0_m
+        self.jacobian = None
+        if gain > 0:  # dL0/dP (n + 1, 4, 3), central differences of the same inverse
+            h = 1e-5
+            cols = []
+            for e in np.eye(3):
+                hi = tension_distribution(self.path_m + h * e, float(ctll_N), robot, compensated=compensated)
+                lo = tension_distribution(self.path_m - h * e, float(ctll_N), robot, compensated=compensated)
+                if not (hi.success.all() and lo.success.all()):
+                    raise ValueError("path: the inverse statics fails within 1e-5 m of the path (feedback's Jacobian)")
+                cols.append((hi.L0_m - lo.L0_m) / (2 * h))
+            self.jacobian = np.stack(cols, axis=-1)
+        self.dt_s, self.speed_max_mps, self.accel_max_mps2 = float(dt_s), float(speed_max_mps), float(accel_max_mps2)
+        self.gain, self.rod_length_limits_m = float(gain), rod_length_limits_m
+        self.L0_m = self.L0_ff_m[0].copy()  # the winches' lengths now
+        self.reel_mps = np.zeros(4)  # their rates (paying out > 0)
+        self.L0_min_m = self.L0_ff_m.min(0) - (0.0 if gain == 0 else 0.01)
+
+    def step(self, k: int, P_m: np.ndarray) -> tuple[np.ndarray, float]:
+        """The lengths (4,) and the rod's commanded length at t_(k+1), P_m (3,) measured at t_k."""
+        dt, a = self.dt_s, self.accel_max_mps2
+        ff = self.L0_ff_m[k + 1]
+        target, aim = ff, self.path_m[k + 1]
+        if self.gain > 0:
+            corr = self.gain * (self.path_m[k] - np.asarray(P_m, float))
+            target, aim = ff + self.jacobian[k + 1] @ corr, aim + corr
+        v_ff = (ff - self.L0_ff_m[k]) / dt
+        e = target - (self.L0_m + v_ff * dt)
+        v = v_ff + np.sign(e) * np.minimum(np.abs(e) / dt, np.sqrt(2 * a * np.abs(e)))
+        v = np.clip(v, self.reel_mps - a * dt, self.reel_mps + a * dt)
+        v = np.clip(v, -self.speed_max_mps, self.speed_max_mps)
+        self.reel_mps = v
+        self.L0_m = self.L0_m + v * dt
+        lo, hi = self.rod_length_limits_m
+        return self.L0_m.copy(), float(np.clip(np.linalg.norm(aim), lo, hi))
+
+
+def move_controller(params: Params, point_m, to_m, speed_mps, ctll_N: float, duration_s: float,
+                    feedback_gain: float | None = None, compensated: bool = False,
+                    coupling_dt_s: float | None = None) -> WinchController:
+    """The :class:`WinchController` of a move from ``point_m`` to ``to_m`` at ``speed_mps`` over
+    ``duration_s`` (the ``[capture]`` winch limits and ``feedback_gain`` unless given). Cheap (no
+    simulation): the whole check of a move's input. Raises ValueError naming ``to``, ``speed``,
+    ``duration`` or ``feedback_gain``: no target, a speed <= 0, a run that ends before the arrival,
+    a path leaving the workspace or where the inverse statics has no solution."""
+    cap = params.capture
+    if to_m is None or speed_mps is None:
+        raise ValueError("to: the move scenario needs a target --to X,Y,Z and a --speed")
+    _check_number("speed", speed_mps)
+    gain = cap.feedback_gain if feedback_gain is None else feedback_gain
+    _check_number("feedback_gain", gain, strict=False)
+    dt = cap.coupling_dt_s if coupling_dt_s is None else coupling_dt_s
+    P, to = np.asarray(point_m, float).reshape(3), np.asarray(to_m, float).reshape(3)
+    path, travel_s = straight_path(P, to, float(speed_mps), dt, int(round(duration_s / dt)), cap.move_ramp_s)
+    if travel_s >= duration_s:
+        raise ValueError(f"duration: {duration_s:g} s ends before the move arrives ({travel_s:.4g} s at "
+                         f"{speed_mps} m/s with capture.move_ramp_s = {cap.move_ramp_s} s ramps)")
+    if params.workspace is not None:
+        out = ~workspace_mask(path, params.robot, params.workspace)
+        if out.any():
+            raise ValueError(f"to: the straight path from {list(P)} to {list(to)} leaves the workspace at "
+                             f"{list(np.round(path[np.argmax(out)], 4))}")
+    try:
+        return WinchController(robot_model(params), path, float(ctll_N), dt, cap.winch_speed_max_mps,
+                               cap.winch_accel_max_mps2, gain, compensated,
+                               (params.robot.rod_length_min_m, params.robot.rod_length_max_m))
+    except ValueError as exc:
+        if not str(exc).startswith("path:"):
+            raise
+        raise ValueError(f"to: {str(exc).partition(':')[2].strip()}") from None
+
+
 _PROGRESS_EVERY = 100  # coupling steps between progress calls
 
 
@@ -595,7 +759,8 @@ def simulate(model: CaptureModel, L0: np.ndarray, rod_length: float, u0: np.ndar
              impulse_Ns: np.ndarray | None = None, impulse_time_s: float | None = None, scenario: str = "hold",
              static_P_m: np.ndarray | None = None, static_tension_B_N: np.ndarray | None = None,
              t_B_N: np.ndarray | None = None, winch=None, progress=None,
-             catch: CatchModel | None = None, record_cable_energy: bool = False) -> CaptureResult:
+             catch: CatchModel | None = None, record_cable_energy: bool = False, rod_length_command=None,
+             controller: "WinchController | None" = None) -> CaptureResult:
     """Coupled simulation: cables of unstretched lengths ``L0`` (4,) [m] held by the winches, a rod
     of length ``rod_length`` [m] released at rest along ``u0`` (3,) after the cables have settled
     for ``model.settle_s`` with B held, for ``duration_s`` [s]; optionally an impulse ``impulse_Ns``
@@ -613,7 +778,14 @@ def simulate(model: CaptureModel, L0: np.ndarray, rod_length: float, u0: np.ndar
     the joint). A step too long for the rope is refused (:meth:`CatchModel.check_step`).
     ``record_cable_energy``: record the cables' energy each step (``cable_energy_J``: kinetic,
     elastic and gravity net of buoyancy, from MoorDyn's node states; for checks, it costs ~250 calls
-    a step). A run that blows up stops there with success False and the reason."""
+    a step). ``rod_length_command``: the commanded rod length |OP|(t) [m] after the release, called once
+    with the array of the steps' end times (None: held at ``rod_length``); the telescopic drive follows it kinematically, its rate clipped to
+    ``model.rod_speed_max_mps``, so B = (|OP| - |PB|) u and MoorDyn's coupled point move radially
+    too; the rod's angular momentum I omega is carried across the change of I(|OP|) (the drive's
+    radial force goes into the joint). ``controller``: a :class:`WinchController` giving each
+    step's winch lengths and rod length from the measured P (instead of ``winch`` and
+    ``rod_length_command``); its commanded path is recorded (``P_command_m``). A run that blows up
+    stops there with success False and the reason."""
     import moordyn
 
     L0 = np.asarray(L0, float).reshape(4)
@@ -630,15 +802,31 @@ def simulate(model: CaptureModel, L0: np.ndarray, rod_length: float, u0: np.ndar
             raise ValueError(f"impulse_time_s: must lie in [0, duration_s = {duration_s}) s, got {impulse_time_s}")
     if winch is not None and np.abs(np.asarray(winch(0.0), float) - L0).max() > 1e-9 * L0.max():
         raise ValueError(f"winch: its lengths at t = 0, {np.asarray(winch(0.0))}, are not L0 = {L0}")
+    if controller is not None and (winch is not None or rod_length_command is not None):
+        raise ValueError("controller: gives the winch and rod lengths itself (no winch or rod_length_command)")
+    if controller is not None and np.abs(controller.L0_m - L0).max() > 1e-9 * L0.max():
+        raise ValueError(f"controller: its lengths at t = 0, {controller.L0_m}, are not L0 = {L0}")
     u = np.asarray(u0, float) / np.linalg.norm(u0)
     dt = model.coupling_dt_s
-    dtm = model.moordyn_dt(L0)
+    # the shortest segment over the run sets MoorDyn's step (winches reel cables in)
+    dtm = model.moordyn_dt(L0 if controller is None else np.minimum(L0, controller.L0_min_m))
     if dtm > dt:
         dtm = dt  # MoorDyn never steps past a coupling step anyway
     n_settle = int(round(model.settle_s / dt))
     n = int(round(duration_s / dt))
+    rod_length = float(rod_length)
     lever = rod_length - model.robot.pb_m
-    inertia = model.inertia(rod_length)
+    inertia = inertia0 = model.inertia(rod_length)
+    rod_limit = model.rod_speed_max_mps * dt  # the telescopic drive's largest change per step
+    rod_rec = np.full(n + 1, np.nan)
+    rod_cmds = None
+    if rod_length_command is not None:  # the commands at the ends of the steps, checked before the run
+        rod_cmds = np.broadcast_to(np.asarray(rod_length_command(np.arange(1, n + 1) * dt), float), (n,))
+        bad = ~(np.isfinite(rod_cmds) & (rod_cmds > model.robot.pb_m))
+        if bad.any():
+            raise ValueError(f"rod_length_command: {rod_cmds[bad][0]!r} m at t = {(np.argmax(bad) + 1) * dt:g} s "
+                             f"is not a finite length longer than |PB| = {model.robot.pb_m} m")
+    P_cmd = None if controller is None else np.full((n + 1, 3), np.nan)
     rod = model.robot.rod
     if catch is not None:
         catch.check_step(dt, inertia / rod_length ** 2)
@@ -713,6 +901,9 @@ def simulate(model: CaptureModel, L0: np.ndarray, rod_length: float, u0: np.ndar
             for k in range(n + 1):
                 Pk = rod_length * u
                 time_s[k], P[k], tA[k], tB[k] = k * dt, Pk, ta, np.linalg.norm(fB, axis=1)
+                rod_rec[k] = rod_length
+                if controller is not None:
+                    P_cmd[k] = controller.path_m[k]
                 fB_rec[k] = fB.sum(0)
                 if E_cab is not None:
                     E_cab[k] = sum(_line_energy(moordyn, ln, nseg, model.EA_N) for ln in lines)
@@ -743,7 +934,18 @@ def simulate(model: CaptureModel, L0: np.ndarray, rod_length: float, u0: np.ndar
                 if kick_at is not None and k == kick_at:
                     omega = omega + _normal(np.cross(Pk, impulse_Ns), u) / inertia
                 M = np.cross(lever * u, fB.sum(0)) + rod_loads(Pk, rod).moment - np.cross(Pk, F_rope)
-                omega = omega + dt * _normal(M, u) / inertia
+                rod_new = rod_length
+                if controller is not None:
+                    La = controller.L0_m.copy()
+                    Lb, rod_cmd = controller.step(k, Pk)
+                else:
+                    rod_cmd = None if rod_cmds is None else rod_cmds[k]
+                    if winch is not None:
+                        La, Lb = np.asarray(winch(k * dt), float), np.asarray(winch((k + 1) * dt), float)
+                if rod_cmd is not None:  # the telescopic drive, rate-limited
+                    rod_new = rod_length + float(np.clip(rod_cmd - rod_length, -rod_limit, rod_limit))
+                inertia_new = inertia if rod_new == rod_length else model.inertia(rod_new)
+                omega = (inertia * omega + dt * _normal(M, u)) / inertia_new  # angular momentum about O
                 u_new = _rotate(u, omega * dt)
                 u_new /= np.linalg.norm(u_new)
                 if catch is not None:
@@ -754,7 +956,7 @@ def simulate(model: CaptureModel, L0: np.ndarray, rod_length: float, u0: np.ndar
                         rope_J += dt * F_rope
                         load_J += dt * F_load
                     x_new = x_uav + dt * v_uav  # before the engagement: in equilibrium, at the closing speed
-                    P_new = rod_length * u_new
+                    P_new = rod_new * u_new
                     if captured is None and x_uav[0] - Pk[0] < 0 <= x_new[0] - P_new[0]:  # crossing the rope plane
                         a = (Pk[0] - x_uav[0]) / ((x_new[0] - x_uav[0]) - (P_new[0] - Pk[0]))
                         hook = x_uav + a * (x_new - x_uav)
@@ -771,10 +973,10 @@ def simulate(model: CaptureModel, L0: np.ndarray, rod_length: float, u0: np.ndar
                                                     f"with a {side[0]} offset {side[1]:.4g} m from P, outside the "
                                                     f"hook window +-{side[2]:.4g} m ({side[3]})")
                     x_uav = x_new
-                B_new = to_moordyn(lever * u_new)
+                lever_new = rod_new - model.robot.pb_m
+                B_new = to_moordyn(lever_new * u_new)
                 v = (B_new - B_md) / dt
-                if winch is not None:
-                    La, Lb = np.asarray(winch(k * dt), float), np.asarray(winch((k + 1) * dt), float)
+                if winch is not None or controller is not None:
                     reel[k] = -(Lb - La) / dt  # reeling in (cable shortening) is positive
                     for ln, L, rate in zip(lines, La, (Lb - La) / dt):
                         _md_call(moordyn.SetLineUnstretchedLength, ln, float(L))
@@ -789,6 +991,7 @@ def simulate(model: CaptureModel, L0: np.ndarray, rod_length: float, u0: np.ndar
                 md_time += time.perf_counter() - t0
                 t_md += dt
                 u, B_md = u_new, B_new
+                rod_length, lever, inertia = rod_new, lever_new, inertia_new
                 fB, ta = ends()
                 if progress is not None and (k + 1) % _PROGRESS_EVERY == 0:
                     progress(_PROGRESS_EVERY)
@@ -800,7 +1003,8 @@ def simulate(model: CaptureModel, L0: np.ndarray, rod_length: float, u0: np.ndar
         progress(n % _PROGRESS_EVERY)
     keep = slice(0, k_done + 1)
     extra = {"breaking_strength_N": model.robot.breaking_strength_N, "cable_force_B_N": fB_rec[keep],
-             "cable_energy_J": None if E_cab is None else E_cab[keep]}
+             "cable_energy_J": None if E_cab is None else E_cab[keep], "rod_length_series_m": rod_rec[keep],
+             "P_command_m": None if P_cmd is None else P_cmd[keep]}
     if catch is not None:
         if captured is None:
             captured, why = False, "the hook never reached the rope plane within the run"
@@ -810,7 +1014,7 @@ def simulate(model: CaptureModel, L0: np.ndarray, rod_length: float, u0: np.ndar
                      uav_momentum_change_Ns=catch.mass_kg * (v_uav - v_approach))
     return CaptureResult(scenario, time_s[keep], P[keep], tA[keep], tB[keep], L0_rec[keep], reel[keep],
                          tA[keep] * reel[keep], success, reason,
-                         float(rod_length), float(inertia), model.segments, dt, dtm, n_settle * dt, impulse_Ns,
+                         float(rod_rec[0]), float(inertia0), model.segments, dt, dtm, n_settle * dt, impulse_Ns,
                          None if impulse_Ns is None else float(impulse_time_s), static_P_m, static_tension_B_N,
                          moordyn_version(), time.perf_counter() - wall0, md_time, model.robot.breaking_strength_N,
                          **extra)
@@ -860,7 +1064,8 @@ def run_capture(params: Params, scenario: str = "catch", point_m=None, ctll_N: f
                 duration_s: float | None = None, segments: int | None = None, impulse_Ns=None,
                 rod_inertia_kg_m2: float | None = None, compensated: bool = False,
                 settle_s: float | None = None, progress=None, uav_mass_kg: float | None = None,
-                closing_speed_mps: float | None = None, hook_offset_m=(0.0, 0.0)) -> CaptureResult:
+                closing_speed_mps: float | None = None, hook_offset_m=(0.0, 0.0), to_m=None,
+                speed_mps: float | None = None, feedback_gain: float | None = None) -> CaptureResult:
     """A scenario at the commanded point ``point_m`` (default: the design's reference centre) and
     CTLL (default ``design.reference_ctll_N``): the winches hold the inverse-statics L0
     (:func:`aircdpr.statics.tension_distribution`), the rod starts at rest at the forward-statics
@@ -870,8 +1075,13 @@ def run_capture(params: Params, scenario: str = "catch", point_m=None, ctll_N: f
     (:func:`catch_model`: ``uav_mass_kg``, ``closing_speed_mps``, ``hook_offset_m`` lateral and
     vertical off P) into the rope at P, and its held static pose (the settle target, ``static_P_m``)
     is the forward statics with the UAV's load at P (:func:`aircdpr.load.uav_load_N`). The tension
-    limit is T_max (``Params.tension_limit_N``). Bad input raises ValueError naming the option,
-    before any run."""
+    limit is T_max (``Params.tension_limit_N``). ``move`` commands the straight path from the point
+    to ``to_m`` at ``speed_mps`` (:func:`straight_path`; every point of it in the workspace) through
+    a :class:`WinchController` (the winch limits of ``[capture]``, ``feedback_gain`` default
+    ``capture.feedback_gain``, ``compensated``), the rod's length following |P_c| at
+    ``capture.rod_speed_max_mps``; its ``static_P_m`` is the forward statics (exact cable model) of
+    the final feed-forward commands, L0_ff(to) and |to|. Bad input raises ValueError naming the
+    option, before any run."""
     if scenario not in SCENARIOS:
         raise ValueError(f"scenario: unknown '{scenario}' ({'|'.join(SCENARIOS)})")
     model = capture_model(params, segments=segments, rod_inertia_kg_m2=rod_inertia_kg_m2, settle_s=settle_s)
@@ -897,6 +1107,13 @@ def run_capture(params: Params, scenario: str = "catch", point_m=None, ctll_N: f
             raise ValueError(f"duration: {duration_s} s ends before the impulse at capture.impulse_time_s = {kick_t} s")
     else:
         impulse_Ns = None
+    controller = None
+    if scenario == "move":
+        controller = move_controller(params, P, to_m, speed_mps, float(ctll_N), duration_s, feedback_gain,
+                                     compensated, model.coupling_dt_s)
+        to, gain = controller.path_m[-1], controller.gain
+    elif to_m is not None or speed_mps is not None:
+        raise ValueError(f"to: --to and --speed only with the move scenario (got {scenario})")
     catch = None
     if scenario == "catch":
         catch = catch_model(params, uav_mass_kg, closing_speed_mps, hook_offset_m)
@@ -922,9 +1139,19 @@ def run_capture(params: Params, scenario: str = "catch", point_m=None, ctll_N: f
         if not held.success[0]:
             raise ValueError(f"point: {list(P)} at ctll {ctll_N} N cannot hold the UAV's load on the exact "
                              f"cable model: {held.reason[0]}")
+    if controller is not None:
+        to_L0 = controller.L0_ff_m[-1]
+        held = forward_statics(np.array([float(np.linalg.norm(to))]), to_L0[None], model.robot, start_P=to[None],
+                               cable_model="exact")
+        if not held.success[0]:
+            raise ValueError(f"to: {list(to)} at ctll {ctll_N} N has no static pose on the exact cable model: "
+                             f"{held.reason[0]}")
     r = simulate(model, L0, rod_length, P0, duration_s, impulse_Ns, kick_t, scenario, P0,
-                 np.linalg.norm(tB0, axis=1), tB0, progress=progress, catch=catch)
+                 np.linalg.norm(tB0, axis=1), tB0, progress=progress, catch=catch, controller=controller)
     extra = {}
+    if controller is not None:
+        extra.update(static_P_m=held.P_m[0], static_tension_B_N=np.linalg.norm(held.t_B_N[0], axis=1), move_to_m=to,
+                     move_speed_mps=float(speed_mps), feedback_gain=float(gain), compensated=bool(compensated))
     if params.analysis is not None:
         extra["tension_limit_N"] = float(params.tension_limit_N)
     if held is not None and r.captured:

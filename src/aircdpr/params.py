@@ -445,6 +445,12 @@ class CaptureParams(_Model):
                                            "from behind (+x) [m/s]")
     catch_time_s: StrictFloat = Field(ge=0, description="catch: when the UAV's hook crosses the rope plane "
                                       "[s after the release]")
+    rod_speed_max_mps: StrictFloat = Field(0.5, gt=0, description="telescopic rod: the rate limit of its length "
+                                           "|OP| following the command [m/s]")
+    move_ramp_s: StrictFloat = Field(1.0, ge=0, description="move: the path's speed rises from 0 to the move's "
+                                     "speed (and falls back) along a raised cosine over this time [s]")
+    feedback_gain: StrictFloat = Field(0.0, ge=0, description="move: proportional feedback on the end-effector "
+                                       "error, a correction of the commanded path (0: pure feed-forward)")
 
 
 # ------------------------------------------------------------------ workspace geometry from the fields
