@@ -645,3 +645,30 @@ def test_capture_command_move_writes_the_tracking_figures(capsys, tmp_path):
         assert 0 < np.abs(rate).max() <= 0.5 * (1 + 1e-9) and d["final_rod_length_m"] == ds["rod_length_series_m"].values[-1]
     assert d["reach_time_s"] is None or 0 <= d["reach_time_s"] <= 0.4
     assert "tracking error max" in stdout
+
+
+def test_feedback_divides_the_static_error_by_one_plus_the_gain(paper):
+    """A hold-like move (1 mm) on the load-aware inverse: the exact-model pose of the feed-forward
+    lengths (``static_P_m``, the forward statics) is e0 = 12.5 mm off the command (its approximate
+    cable model). Feedback g = 1 (T_d = 0.1 s) leaves e0 / (1 + g), the closed loop's static error,
+    the plant's static response to the corrected lengths being the correction (checked here on the
+    forward statics): measured 6.2758 mm against e0 / 2 = 6.2752 mm (1.1e-4), settled to 0.1 mm by
+    0.62 s and to 1.0e-5 m over 1-1.5 s (without feedback P rings 1.4 mm peak to peak)."""
+    from aircdpr.params import load_params
+    params = load_params("paper", overrides={"capture.move_ramp_s": 0.1})
+    P, to = DESIGN_P, DESIGN_P + [0, 0, 0.001]
+    r = dyn.run_capture(params, "move", P, 1000.0, duration_s=1.5, segments=6, settle_s=0.2, to_m=to,
+                        speed_mps=0.01, compensated=True, feedback_gain=1.0)
+    e1 = np.linalg.norm(r.P_command_m - r.P_m, axis=1)
+    e0 = np.linalg.norm(r.static_P_m - to)
+    assert r.summary()["feedback_gain"] == 1.0 and 0.012 < e0 < 0.013
+    assert e1[-1] == pytest.approx(e0 / 2, rel=1e-3)
+    assert np.ptp(e1[r.time_s >= 1.0]) < 3e-5  # settled, no ring-down left
+    # the static truth behind it: lengths L0 + J d move the exact-model pose by d (measured to 3e-5 m of 1 cm)
+    robot = dyn.capture_model(paper).robot
+    c = dyn.WinchController(robot, np.array([P, P]), 1000.0, 1e-3, 1.0, 2.0, gain=1.0, compensated=True)
+    L = float(np.linalg.norm(P))
+    base = _exact_pose(L, c.L0_ff_m[0], robot, start_P=P)
+    d = np.array([0.0, 0.01, 0.0])
+    moved = _exact_pose(L, c.L0_ff_m[0] + c.jacobian[0] @ d, robot, start_P=P)
+    assert np.linalg.norm(moved.P_m[0] - base.P_m[0] - d) < 1e-4

@@ -774,7 +774,7 @@ def capture_cmd(
     closing_speed: Annotated[Optional[float], typer.Option("--closing-speed", help="UAV's closing speed [m/s] (--scenario catch; default capture.closing_speed_mps).")] = None,
     to: Annotated[Optional[str], typer.Option("--to", help="Move target X,Y,Z [m]: the end-effector travels the straight line from --point (--scenario move).")] = None,
     speed: Annotated[Optional[float], typer.Option("--speed", help="Move speed along the line [m/s] (--scenario move).")] = None,
-    feedback_gain: Annotated[Optional[float], typer.Option("--feedback-gain", help="Proportional path correction P_cmd + g (P_cmd - P) (--scenario move; default capture.feedback_gain, 0 = feed-forward).")] = None,
+    feedback_gain: Annotated[Optional[float], typer.Option("--feedback-gain", help="Feedback gain g: the path corrected to P_cmd + g (e + T_d de/dt), e = P_cmd - P normal to the rod, T_d = capture.feedback_damping_s (--scenario move; default capture.feedback_gain, 0 = feed-forward).")] = None,
     out: OutOpt = Path("results/capture"),
     preset: _preset_opt(_CAPTURE) = None, config: ConfigOpt = None, set_: SetOpt = None,
 ) -> None:

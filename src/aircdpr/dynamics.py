@@ -621,10 +621,16 @@ class WinchController:
     feed-forward L0_ff(t_k) is the inverse statics at P_c (:func:`aircdpr.statics.tension_distribution`
     at ``ctll_N``, the same inverse as the maps; ``compensated`` for the load-aware one), the rod's
     commanded length |P_c|. Feedback (``gain`` g >= 0, dimensionless; 0 = pure feed-forward) is a
-    correction of the commanded path: the winches and the rod are commanded to P_c + g (P_c - P), P
-    measured at the start of the step, i.e. lengths L0_ff + (dL0/dP) g (P_c - P) (the inverse's
-    Jacobian, by central differences along the path) and rod length |P_c + g (P_c - P)| (kept within
-    ``rod_length_limits_m``). Each cable's length then passes the winch limits: its reel speed is the
+    correction of the commanded path: the winches are commanded to P_c + g (e + T_d de/dt)_n, e = P_c - P
+    with P measured at the start of the step (de/dt by a backward difference), T_d = ``damping_s`` and
+    n the part normal to the rod, i.e. lengths L0_ff + (dL0/dP) g (e + T_d de/dt)_n (the inverse's
+    Jacobian, by central differences along the path). The derivative term is needed: the rod's 2 Hz mode
+    is barely damped (a step of the lengths rings on at 0.9 of its amplitude after 8 s, measured), so a
+    proportional term alone only shifts its frequency and the loop's lag makes it grow; measured at
+    the initial design, T_d = 0.1 s: g = 1 halves the static error and settles in ~0.7 s, g = 3 is
+    unstable (the cables' own modes). The rod's length stays |P_c|
+    (kept within ``rod_length_limits_m``): it is commanded kinematically, so its radial error is only
+    its rate limit's lag, and feeding that back would make a discrete loop of eigenvalue -g. Each cable's length then passes the winch limits: its reel speed is the
     feed-forward rate plus a catch-up min(|e| / dt, sqrt(2 a |e|)) towards the command (e the
     remaining error; the square root is the speed that brakes to a stop on it at ``accel_max_mps2``),
     its change per step clipped to ``accel_max_mps2`` dt and the speed to ``speed_max_mps`` (a
@@ -635,10 +641,12 @@ class WinchController:
 
     def __init__(self, robot: RobotModel, path_m: np.ndarray, ctll_N: float, dt_s: float, speed_max_mps: float,
                  accel_max_mps2: float, gain: float = 0.0, compensated: bool = False,
-                 rod_length_limits_m: tuple[float, float] = (0.0, np.inf)):
+                 rod_length_limits_m: tuple[float, float] = (0.0, np.inf), damping_s: float = 0.0):
         _check_number("winch_speed_max_mps", speed_max_mps)
         _check_number("winch_accel_max_mps2", accel_max_mps2)
         _check_number("feedback_gain", gain, strict=False)
+        _check_number("feedback_damping_s", damping_s, strict=False)
+        self.damping_s, self._P_prev = float(damping_s), None
         self.path_m = np.asarray(path_m, float)
         td = tension_distribution(self.path_m, float(ctll_N), robot, compensated=compensated)
         if not td.success.all():
@@ -668,9 +676,16 @@ class WinchController:
         dt, a = self.dt_s, self.accel_max_mps2
         ff = self.L0_ff_m[k + 1]
         target, aim = ff, self.path_m[k + 1]
-        if self.gain > 0:
-            corr = self.gain * (self.path_m[k] - np.asarray(P_m, float))
-            target, aim = ff + self.jacobian[k + 1] @ corr, aim + corr
+        if self.gain > 0:  # normal to the rod only: its length is commanded exactly (kinematic)
+            P_m = np.asarray(P_m, float)
+            err = self.path_m[k] - P_m
+            if self.damping_s > 0 and self._P_prev is not None and k > 0:  # + T_d d(err)/dt, backward difference
+                err = err + self.damping_s * ((self.path_m[k] - self.path_m[k - 1]) - (P_m - self._P_prev)) / dt
+            self._P_prev = P_m
+            corr = self.gain * err
+            u = aim / np.linalg.norm(aim)
+            corr = corr - (corr @ u) * u
+            target = ff + self.jacobian[k + 1] @ corr
         v_ff = (ff - self.L0_ff_m[k]) / dt
         e = target - (self.L0_m + v_ff * dt)
         v = v_ff + np.sign(e) * np.minimum(np.abs(e) / dt, np.sqrt(2 * a * np.abs(e)))
@@ -710,7 +725,7 @@ def move_controller(params: Params, point_m, to_m, speed_mps, ctll_N: float, dur
     try:
         return WinchController(robot_model(params), path, float(ctll_N), dt, cap.winch_speed_max_mps,
                                cap.winch_accel_max_mps2, gain, compensated,
-                               (params.robot.rod_length_min_m, params.robot.rod_length_max_m))
+                               (params.robot.rod_length_min_m, params.robot.rod_length_max_m), cap.feedback_damping_s)
     except ValueError as exc:
         if not str(exc).startswith("path:"):
             raise

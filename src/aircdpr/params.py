@@ -451,6 +451,8 @@ class CaptureParams(_Model):
                                      "speed (and falls back) along a raised cosine over this time [s]")
     feedback_gain: StrictFloat = Field(0.0, ge=0, description="move: proportional feedback on the end-effector "
                                        "error, a correction of the commanded path (0: pure feed-forward)")
+    feedback_damping_s: StrictFloat = Field(0.1, ge=0, description="move: the feedback's derivative time T_d: "
+                                            "g (e + T_d de/dt) (the rod's 2 Hz mode is barely damped) [s]")
 
 
 # ------------------------------------------------------------------ workspace geometry from the fields
