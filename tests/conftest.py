@@ -41,6 +41,7 @@ SLOW = {
     "tests/test_dynamics.py::test_capture_command_writes_capture_nc_and_capture_json",  # ~1.5 s idle, 2.3 loaded
     "tests/test_dynamics.py::test_slow_move_ends_at_the_exact_pose_of_the_final_commands",  # ~1.7 s idle
     "tests/test_dynamics.py::test_telescopic_extension_settles_at_the_exact_pose_of_the_new_length",  # ~1.2 s idle
+    "tests/test_dynamics.py::test_a_sweep_with_a_capture_table_runs_a_catch_per_case_on_dask",  # ~3.3 s idle
 }
 
 

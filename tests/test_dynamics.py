@@ -672,3 +672,66 @@ def test_feedback_divides_the_static_error_by_one_plus_the_gain(paper):
     d = np.array([0.0, 0.01, 0.0])
     moved = _exact_pose(L, c.L0_ff_m[0] + c.jacobian[0] @ d, robot, start_P=P)
     assert np.linalg.norm(moved.P_m[0] - base.P_m[0] - d) < 1e-4
+
+
+# ------------------------------------------------------------------ sweeps of the catch (issue 15, item 5)
+
+CAPTURE_SWEEP = '''preset = "paper"
+[vary]
+"uav.mass_kg" = [10.0, 30.0]
+[fixed]
+"analysis.power_kinematics" = "b_with_p"
+[compute]
+ctll_step_N = 500.0
+[capture]
+duration_s = 0.5
+segments = 4
+settle_s = 0.05
+'''
+
+
+def test_a_sweep_with_a_capture_table_runs_a_catch_per_case_on_dask(tmp_path, paper):
+    """Two UAV masses, a 0.5 s catch each on an in-process Dask cluster: sweep.nc's capture
+    metrics are those of the same catch run directly, and the heavier UAV pulls the rope harder."""
+    from distributed import Client, LocalCluster
+
+    from aircdpr.params import load_params
+    from aircdpr.sweep import CAPTURE_METRICS, collect, load_sweep, run_sweep
+    f = tmp_path / "cap.toml"
+    f.write_text(CAPTURE_SWEEP)
+    spec = load_sweep(f)
+    cluster = LocalCluster(n_workers=1, threads_per_worker=1, processes=False, dashboard_address="127.0.0.1:0",
+                           scheduler_kwargs={"dashboard": False})
+    client = Client(cluster, set_as_default=False)
+    try:
+        stats = run_sweep(spec, tmp_path / "o", client=client)
+    finally:
+        client.close()
+        cluster.close()
+    assert stats["computed"] == 2 and stats["failed"] == 0
+    results, ds = collect(spec, tmp_path / "o")
+    assert set(CAPTURE_METRICS) <= set(ds.data_vars) and ds["peak_rope_force_N"].attrs["units"] == "N"
+    assert ds["captured"].values.tolist() == [1.0, 1.0]
+    direct = dyn.run_capture(load_params("paper", overrides={"uav.mass_kg": 30.0}), "catch",
+                             paper.design.reference_center_m, paper.design.reference_ctll_N, duration_s=0.5,
+                             segments=4, settle_s=0.05).summary()
+    heavy = ds.sel(uav_mass_kg=30.0)
+    for k in ("peak_rope_force_N", "peak_tension_N", "max_excursion_m"):
+        assert float(heavy[k]) == pytest.approx(direct[k], rel=1e-12)
+    assert float(heavy["peak_rope_force_N"]) > float(ds.sel(uav_mass_kg=10.0)["peak_rope_force_N"])
+    assert results[1]["result"]["capture_ctll_N"] == paper.design.reference_ctll_N
+
+
+@pytest.mark.parametrize("table, needle", [
+    ("duration_s = 0.1", "capture.duration_s: 0.1 s ends before the hook crosses the rope"),
+    ("segments = 1", "capture.segments: must be a whole number >= 2, got 1"),
+    ('at = "somewhere"', "capture.at: expected reference or optimum"),
+    ("duration = 1.0", "capture.duration: unknown key"),
+    ("duration_s = true", "capture.duration_s: must be a number, got true"),
+])
+def test_a_bad_capture_table_is_refused_before_work(tmp_path, table, needle):
+    from aircdpr.sweep import SweepError, load_sweep
+    f = tmp_path / "bad.toml"
+    f.write_text(CAPTURE_SWEEP.split("[capture]")[0] + "[capture]\n" + table + "\n")
+    with pytest.raises(SweepError, match=needle.replace("(", r"\(").replace(".", r"\.")):
+        load_sweep(f)

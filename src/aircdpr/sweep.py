@@ -2,7 +2,8 @@
 
 A sweep file (TOML) names a base (``preset`` or ``config``), the parameters to ``vary`` (lists or
 ranges), ``fixed`` overrides for every case, and what to ``compute`` per case: the design database
-and its exhaustive optimum (always), optionally the mission success rate at that optimum.
+and its exhaustive optimum (always), optionally the mission success rate at that optimum and, with a
+``[capture]`` table, a catch on MoorDyn (:func:`aircdpr.dynamics.run_capture`) per case.
 ``aircdpr sweep --example`` prints a commented example.
 
 Special swept keys, besides any dotted parameter key (``robot.pb_m``, ``robot.span_x_m``, ...):
@@ -54,7 +55,8 @@ from .params import ParameterError, Params, load_params, read_toml
 from .progress import Progress
 
 __all__ = ["SweepSpec", "load_sweep", "isa_density", "case_params", "case_identity", "evaluate_case",
-           "run_sweep", "run_serial", "collect", "EXAMPLE", "SweepError", "SchedulerError", "MAX_CASES"]
+           "run_sweep", "run_serial", "collect", "EXAMPLE", "SweepError", "SchedulerError", "MAX_CASES",
+           "CAPTURE_METRICS"]
 
 CASE_FORMAT = "aircdpr-sweep-case/2"
 MAX_CASES = 1_000_000  # a sweep file asking for more is a typo, not a plan
@@ -88,9 +90,18 @@ ctll_step_N = 500.0         # CTLL levels 0, 500, ... of the design database (re
 mission = false             # also the mission success rate at each case's optimum
 mission_runs = 200
 mission_seed = 0
+
+# [capture]                 # also a catch on MoorDyn per case (vary e.g. "uav.mass_kg",
+# duration_s = 0.5          # "capture.closing_speed_mps", "design.reference_ctll_N"): sweep.nc gains
+# segments = 20             # captured, peak_rope_force_N, peak_tension_N, settle_time_s, ...
+# at = "reference"          # the design's reference centre and CTLL, or "optimum": the case's optimum
 '''
 
-_TOP_KEYS = {"preset", "config", "vary", "fixed", "compute"}
+_TOP_KEYS = {"preset", "config", "vary", "fixed", "compute", "capture"}
+# the catch's figures a case records with a [capture] table (capture.json's names) and their units
+CAPTURE_METRICS = {"captured": "1", "peak_rope_force_N": "N", "peak_tension_N": "N", "over_tension_limit": "1",
+                   "settle_time_s": "s", "slack_time_s": "s", "max_excursion_m": "m", "min_clearance_m": "m",
+                   "peak_winch_power_W": "W"}
 SPECIAL = {"air.speed_mps", "altitude_m"}
 
 
@@ -108,6 +119,19 @@ class _Compute(BaseModel):
     mission: StrictBool = False
     mission_runs: StrictInt = 200
     mission_seed: StrictInt = 0
+
+
+class _Capture(BaseModel):
+    """[capture]: a catch per case (its UAV, rope and numerics from the case's parameters, so
+    ``uav.mass_kg``, ``capture.closing_speed_mps``, ``design.reference_ctll_N`` ... can be swept).
+    ``at``: ``reference`` (the case's ``design.reference_center_m`` and ``reference_ctll_N``) or
+    ``optimum`` (its exhaustive optimum's centre and CTLL)."""
+
+    model_config = ConfigDict(extra="forbid", strict=True)
+    duration_s: Union[StrictFloat, StrictInt] = 0.5  # float first: `true` is refused as "a number"
+    segments: Optional[StrictInt] = None
+    settle_s: Optional[Union[StrictFloat, StrictInt]] = None
+    at: str = "reference"
 
 
 class _Range(BaseModel):
@@ -242,6 +266,8 @@ def ctll_levels(params: Params, compute: dict[str, Any]) -> list[float]:
 def _resolved_compute(params: Params, compute: dict[str, Any]) -> dict[str, Any]:
     """What a case computes, resolved: the levels themselves; mission settings only if it runs."""
     out = {"ctll_levels_N": ctll_levels(params, compute), "mission": bool(compute["mission"])}
+    if compute.get("capture") is not None:
+        out["capture"] = compute["capture"]
     if compute["mission"]:
         out.update(mission_runs=int(compute["mission_runs"]), mission_seed=int(compute["mission_seed"]))
     return out
@@ -285,6 +311,20 @@ def load_sweep(path: str | Path) -> SweepSpec:
     if c.mission_seed < 0:
         raise SweepError(f"{path}: compute.mission_seed: must be a whole number >= 0, got {c.mission_seed}")
     compute = c.model_dump()
+    capture = None
+    if "capture" in tree:
+        if not isinstance(tree["capture"], dict):
+            raise SweepError(f"{path}: [capture] must be a table")
+        capture = _strict(_Capture, tree["capture"], f"{path}: capture").model_dump()
+        if capture["at"] not in ("reference", "optimum"):
+            raise SweepError(f"{path}: capture.at: expected reference or optimum, got {json.dumps(capture['at'])}")
+        if not (math.isfinite(capture["duration_s"]) and capture["duration_s"] > 0):
+            raise SweepError(f"{path}: capture.duration_s: must be a finite number > 0, got {capture['duration_s']}")
+        if capture["segments"] is not None and capture["segments"] < 2:
+            raise SweepError(f"{path}: capture.segments: must be a whole number >= 2, got {capture['segments']}")
+        if capture["settle_s"] is not None and not (math.isfinite(capture["settle_s"]) and capture["settle_s"] >= 0):
+            raise SweepError(f"{path}: capture.settle_s: must be a finite number >= 0, got {capture['settle_s']}")
+    compute["capture"] = capture
     fixed = tree.get("fixed", {})
     if not isinstance(fixed, dict):
         raise SweepError(f"{path}: [fixed] must be a table of dotted keys")
@@ -314,11 +354,44 @@ def load_sweep(path: str | Path) -> SweepSpec:
             if compute["mission"]:
                 p.require("mission")
             check_weights(p.design.weights)
+            if capture is not None:
+                _check_capture(p, capture)
         except (ParameterError, ValueError) as exc:
             raise SweepError(f"{path}: case {json.dumps(case)}: {exc}") from None
         cases.append(case)
         identities.append(case_identity(p, compute))
     return SweepSpec(spec.source, spec.preset, spec.config, axes, fixed, compute, cases, identities)
+
+
+def _check_capture(params: Params, capture: dict[str, Any]) -> None:
+    """Refuse (ValueError naming the key) a case whose catch cannot run, before any work: the
+    sections, the duration against ``capture.catch_time_s``, the rope's step at the reference point."""
+    from . import dynamics as dyn
+    params.require("uav", "mission", "capture")
+    catch = dyn.catch_model(params)
+    if catch.catch_time_s >= capture["duration_s"]:
+        raise ValueError(f"capture.duration_s: {capture['duration_s']} s ends before the hook crosses the rope at "
+                         f"capture.catch_time_s = {catch.catch_time_s} s")
+    model = dyn.capture_model(params, segments=capture["segments"], settle_s=capture["settle_s"])
+    if capture["at"] == "reference":
+        L = float(np.linalg.norm(params.design.reference_center_m))
+        catch.check_step(model.coupling_dt_s, model.inertia(L) / L ** 2)
+
+
+def _catch(params: Params, capture: dict[str, Any], point_m, ctll_N: float) -> dict:
+    """The catch's figures (:data:`CAPTURE_METRICS`) at ``point_m`` and ``ctll_N``; a run that
+    blows up is the case's error."""
+    from . import dynamics as dyn
+    r = dyn.run_capture(params, "catch", point_m, float(ctll_N), duration_s=float(capture["duration_s"]),
+                        segments=capture["segments"], settle_s=capture["settle_s"])
+    if not r.success:
+        raise ValueError(f"capture: {r.reason}")
+    s = r.summary()
+    out = {k: (np.nan if s[k] is None else float(s[k])) for k in CAPTURE_METRICS}
+    out.update(capture_reason=s["capture_reason"] or "", capture_tension_reason=s["tension_reason"],
+               capture_point_m=[float(x) for x in np.asarray(point_m, float)], capture_ctll_N=float(ctll_N),
+               moordyn_version=s["moordyn_version"])
+    return out
 
 
 def evaluate_case(params: Params, compute: dict[str, Any]) -> dict:
@@ -338,6 +411,13 @@ def evaluate_case(params: Params, compute: dict[str, Any]) -> dict:
         mc = mission.monte_carlo(d, mission.scenario_from_params(params), int(compute["mission_runs"]),
                                  int(compute["mission_seed"]))
         out["mission_success_rate"] = mc.success_rate
+    capture = compute.get("capture")
+    if capture is not None:
+        if capture["at"] == "optimum":
+            point, ctll = res.center_m, res.ctll_N
+        else:
+            point, ctll = params.design.reference_center_m, params.design.reference_ctll_N
+        out.update(_catch(params, capture, point, ctll))
     return out
 
 
@@ -595,7 +675,9 @@ def collect(spec: SweepSpec, out: Path, evaluate: Callable = evaluate_case):
     names = list(Design.COLUMNS)  # the optimum's record, as evaluate_case stores it
     if spec.compute["mission"]:
         names.append("mission_success_rate")
-    units = {**Design.UNITS, "mission_success_rate": "1"}
+    if spec.compute.get("capture") is not None:
+        names += list(CAPTURE_METRICS)
+    units = {**Design.UNITS, "mission_success_rate": "1", **CAPTURE_METRICS}
     dims = [k.replace(".", "_") for k in spec.axes]
     data = {}
     for n in names:
