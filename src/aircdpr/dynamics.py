@@ -49,6 +49,14 @@ moment about O; the axial part goes into the rod and the joint). Same scheme and
 momentum change); a step longer than :data:`ROPE_STEP_FRACTION` sqrt(m / k) is refused. MoorDyn
 has no energy output: the cables' energy is summed from its node states on request
 (``record_cable_energy``), for the energy check.
+
+The telescopic rod and the control (issue 15, items 1, 2 and the move): the rod's length |OP|
+follows a command at most at ``capture.rod_speed_max_mps``, kinematically (the drive's radial force
+goes into the joint), so B = (|OP| - |PB|) u moves radially and MoorDyn's coupled point with it; the
+angular momentum I(|OP|) omega is carried across the change of inertia. A :class:`WinchController`
+feeds forward the inverse-statics lengths along a commanded path (:func:`straight_path`), within
+the winch speed and acceleration limits, with an optional PD correction of the path normal to the
+rod (``capture.feedback_gain``, ``feedback_damping_s``).
 """
 
 from __future__ import annotations
@@ -369,7 +377,8 @@ class CaptureResult:
     them; reel_speed_mps (n, 4) commanded reel speed from each sample to the next (reeling in > 0);
     winch_power_W (n, 4) drive power tension_A x reel speed (Eq. 12); static_P_m (3,) the
     forward-statics pose on the exact cable model for the same commands (None if not computed; for a
-    catch, the pose holding the UAV's load if it was captured); success, reason ('' if the run
+    catch, the pose holding the UAV's load if it was captured; for a move, that of the final
+    feed-forward commands); success, reason ('' if the run
     ended); numerics and provenance; ``tension_limit_N`` T_max, ``breaking_strength_N``;
     cable_force_B_N (n, 3) the four cables' force on B. The catch (None otherwise): rope_force_N (n,)
     the rope's tension, uav_position_m (n, 3) its hook, ``captured`` and ``capture_reason``
