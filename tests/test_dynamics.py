@@ -586,9 +586,9 @@ def test_winch_controller_feeds_forward_the_inverse_and_keeps_the_winch_limits(p
 def test_slow_move_ends_at_the_exact_pose_of_the_final_commands(paper):
     """A quasi-static move of 2.8 cm at 0.02 m/s (1 s raised-cosine ramps): the end-effector ends
     on the forward statics (exact cable model) of the final commands, |OP| and L0 read from the run:
-    measured 7.4e-5 m at most over the last 0.5 s at 10 segments, 7.1e-5 at 20 (so not MoorDyn's
-    discretisation, 1.1e-5 m in the hold: the ramps' ring-down, still decaying); tensions to
-    3.6e-4. The feed-forward's own error is the inverse's: 0.12 m from the commanded point (the
+    measured 7.4e-5 m at most over the last 0.5 s at 10 segments, 7.1e-5 at 20, 7.0e-5 at 40 (so not
+    MoorDyn's discretisation, 1.1e-5 m in the hold at 20: the ramps' ring-down, still decaying);
+    tensions to 3.6e-4 (3.5e-4 at 20 and 40). The feed-forward's own error is the inverse's: 0.12 m from the commanded point (the
     paper's inverse knows no rod loads; --compensated: 1.3 cm)."""
     to = DESIGN_P + [0.0, 0.02, 0.02]
     r = dyn.run_capture(paper, "move", DESIGN_P, 1000.0, duration_s=3.5, segments=10, settle_s=0.3, to_m=to,
