@@ -44,6 +44,9 @@ SLOW = {
     "tests/test_capture_output.py::test_capture_figures_are_pngs_of_their_size_and_listed_in_capture_json",
     "tests/test_capture_output.py::test_animation_page_embeds_the_decimated_run",
     "tests/test_capture_output.py::test_hold_writes_no_rope_figure",
+    "tests/test_dynamics.py::test_slow_move_ends_at_the_exact_pose_of_the_final_commands",  # ~1.7 s idle
+    "tests/test_dynamics.py::test_telescopic_extension_settles_at_the_exact_pose_of_the_new_length",  # ~1.2 s idle
+    "tests/test_dynamics.py::test_a_sweep_with_a_capture_table_runs_a_catch_per_case_on_dask",  # ~3.3 s idle
 }
 
 
