@@ -735,3 +735,22 @@ def test_a_bad_capture_table_is_refused_before_work(tmp_path, table, needle):
     f.write_text(CAPTURE_SWEEP.split("[capture]")[0] + "[capture]\n" + table + "\n")
     with pytest.raises(SweepError, match=needle.replace("(", r"\(").replace(".", r"\.")):
         load_sweep(f)
+
+
+def test_cable_node_snapshots_run_from_the_anchors_to_b(hold_c1, paper):
+    """The kept cable shapes (MoorDyn's nodes, mapped to the body frame): node 0 on each anchor A_i,
+    the last node on B = (|OP| - |PB|) P/|P| at that sample, the segments as long as the cable's
+    stretched length / segments on average, and the snapshots spread over the whole run."""
+    r = hold_c1
+    k = r.node_sample_index
+    assert k[0] == 0 and k[-1] == len(r.time_s) - 1 and len(k) == min(dyn.NODE_SNAPSHOTS, len(r.time_s))
+    nodes = r.cable_nodes_m
+    np.testing.assert_allclose(nodes[:, :, 0, :], np.broadcast_to(paper.robot.anchors(), nodes[:, :, 0, :].shape),
+                               atol=1e-9)
+    P = r.P_m[k]
+    B = (np.linalg.norm(P, axis=-1, keepdims=True) - paper.robot.pb_m) * P / np.linalg.norm(P, axis=-1, keepdims=True)
+    np.testing.assert_allclose(nodes[:, :, -1, :], np.broadcast_to(B[:, None, :], nodes[:, :, -1, :].shape), atol=1e-9)
+    seg = np.linalg.norm(np.diff(nodes, axis=2), axis=-1).sum(-1)  # (snapshots, 4) the cables' stretched length
+    EA = paper.cable.EA
+    assert np.all(seg > r.L0_m[k]) and np.all(seg < r.L0_m[k] * (1 + 2 * r.tension_A_N[k].max() / EA))
+    assert r.nodes_at(len(r.time_s) // 2).shape == (4, r.segments + 1, 3)

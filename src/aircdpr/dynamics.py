@@ -79,7 +79,7 @@ from .params import Params, workspace_mask
 from .rod import rod_inertia_kg_m2, rod_loads
 from .statics import RobotModel, forward_statics, robot_model, tension_distribution
 
-__all__ = ["DEPTH_M", "WATER_DEPTH_M", "CaptureModel", "capture_model", "write_moordyn_input", "CaptureResult",
+__all__ = ["NODE_SNAPSHOTS", "node_snapshot_indices", "DEPTH_M", "WATER_DEPTH_M", "CaptureModel", "capture_model", "write_moordyn_input", "CaptureResult",
            "simulate", "ring_down_frequencies", "run_capture", "moordyn_version", "to_moordyn", "from_moordyn",
            "winch_move", "capture_steps", "CatchModel", "catch_model", "ROPE_STEP_FRACTION", "WinchController",
            "straight_path", "SCENARIOS"]
@@ -388,6 +388,9 @@ class CaptureResult:
     cables' energy (``simulate(..., record_cable_energy=True)`` only). rod_length_series_m (n,) the
     telescopic rod's length |OP|. The move (None otherwise): P_command_m (n, 3) the commanded path,
     ``move_to_m`` its end, ``move_speed_mps``, ``feedback_gain``, ``compensated`` (the inverse used).
+    cable_nodes_m (m, 4, segments + 1, 3) MoorDyn's node positions of the four cables (body frame,
+    from A to B) at the samples ``node_sample_index`` (m,): :data:`NODE_SNAPSHOTS` evenly spread over
+    the run (the frames of the animation), for drawing the cables' real shape.
     """
 
     scenario: str
@@ -434,6 +437,15 @@ class CaptureResult:
     move_speed_mps: float | None = None
     feedback_gain: float | None = None
     compensated: bool | None = None
+    node_sample_index: np.ndarray | None = None
+    cable_nodes_m: np.ndarray | None = None
+
+    def nodes_at(self, k: int) -> np.ndarray | None:
+        """(4, segments + 1, 3) the cables' node positions [m, body frame] at the snapshot nearest to
+        sample ``k`` (None when none were kept), from the drive end A (node 0) to B."""
+        if self.cable_nodes_m is None or len(self.node_sample_index) == 0:
+            return None
+        return self.cable_nodes_m[int(np.argmin(np.abs(self.node_sample_index - k)))]
 
     def tension_check(self) -> tuple[bool, str]:
         """(over, reason): whether the peak end tension exceeds T_max (``tension_limit_N``), and
@@ -538,6 +550,12 @@ class CaptureResult:
         if self.rod_length_series_m is not None:
             ds["rod_length_series_m"] = ("time_s", self.rod_length_series_m,
                                          {"units": "m", "long_name": "telescopic rod length |OP|"})
+        if self.cable_nodes_m is not None:
+            ds = ds.assign_coords(snapshot_time_s=("snapshot", self.time_s[self.node_sample_index],
+                                                   {"units": "s", "long_name": "time of a cable-shape snapshot"}))
+            ds["cable_nodes_m"] = (("snapshot", "cable", "node", "axis"), self.cable_nodes_m,
+                                   {"units": "m", "long_name": "MoorDyn's cable node positions, body frame, "
+                                                               "node 0 at the drive end A"})
         if self.P_command_m is not None:
             ds["P_command_m"] = (("time_s", "axis"), self.P_command_m,
                                  {"units": "m", "long_name": "commanded end-effector path, body frame"})
@@ -748,6 +766,15 @@ class _Blowup(Exception):
     """MoorDyn failed before the rod was released."""
 
 
+NODE_SNAPSHOTS = 300  # cable shapes kept per run (the animation's frames: output.capture.ANIMATION_FRAMES)
+
+
+def node_snapshot_indices(n: int, snapshots: int = NODE_SNAPSHOTS) -> np.ndarray:
+    """The samples of an n-sample run at which the cables' node positions are kept: ``snapshots``
+    evenly spread, the first and last included."""
+    return np.unique(np.linspace(0, n - 1, min(snapshots, n)).round().astype(int))
+
+
 def capture_steps(model: CaptureModel, duration_s: float) -> int:
     """Coupling steps of a run (settling included): the ``progress`` total of :func:`simulate`."""
     return int(round(model.settle_s / model.coupling_dt_s)) + int(round(duration_s / model.coupling_dt_s))
@@ -877,6 +904,9 @@ def simulate(model: CaptureModel, L0: np.ndarray, rod_length: float, u0: np.ndar
     L0_rec = np.full((n + 1, 4), np.nan)
     reel = np.zeros((n + 1, 4))
     fB_rec = np.full((n + 1, 3), np.nan)
+    snap_at = node_snapshot_indices(n + 1)
+    nodes_rec = np.full((snap_at.size, 4, model.segments + 1, 3), np.nan)
+    snap_of = {int(k): j for j, k in enumerate(snap_at)}
     E_cab = np.full(n + 1, np.nan) if record_cable_energy else None
     wall0 = time.perf_counter()
     md_time = 0.0
@@ -929,6 +959,9 @@ def simulate(model: CaptureModel, L0: np.ndarray, rod_length: float, u0: np.ndar
                 if controller is not None:
                     P_cmd[k] = controller.path_m[k]
                 fB_rec[k] = fB.sum(0)
+                if k in snap_of:  # the cables' shape, for the figures and the animation
+                    nodes_rec[snap_of[k]] = [[from_moordyn(moordyn.GetLineNodePos(ln, i)) for i in range(nseg + 1)]
+                                             for ln in lines]
                 if E_cab is not None:
                     E_cab[k] = sum(_line_energy(moordyn, ln, nseg, model.EA_N) for ln in lines)
                 F_rope = np.zeros(3)  # the rope's force on the UAV
@@ -1028,7 +1061,8 @@ def simulate(model: CaptureModel, L0: np.ndarray, rod_length: float, u0: np.ndar
     keep = slice(0, k_done + 1)
     extra = {"breaking_strength_N": model.robot.breaking_strength_N, "cable_force_B_N": fB_rec[keep],
              "cable_energy_J": None if E_cab is None else E_cab[keep], "rod_length_series_m": rod_rec[keep],
-             "P_command_m": None if P_cmd is None else P_cmd[keep]}
+             "P_command_m": None if P_cmd is None else P_cmd[keep],
+             "node_sample_index": snap_at[snap_at <= k_done], "cable_nodes_m": nodes_rec[snap_at <= k_done]}
     if catch is not None:
         if captured is None:
             captured, why = False, "the hook never reached the rope plane within the run"

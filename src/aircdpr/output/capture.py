@@ -139,8 +139,9 @@ def cable_instants(result, summary: dict) -> list[tuple[str, int]]:
 
 @styled
 def figure_cables(result, summary: dict, anchors_m: np.ndarray, pb_m: float, path: Path | None, save=None):
-    """The robot in 3-D at a few instants (:func:`cable_instants`): the rod O-P, the cables as the
-    straight chords A_i-B (the result keeps no cable node positions), the UAV's hook and the rope."""
+    """The robot in 3-D at a few instants (:func:`cable_instants`): the rod O-P, the cables (MoorDyn's
+    nodes at the nearest kept snapshot; the straight chords A_i-B if the result kept none), the UAV's
+    hook and the rope."""
     picks = cable_instants(result, summary)
     rows = 1 if len(picks) < 3 else 2
     cols = -(-len(picks) // rows)
@@ -156,8 +157,10 @@ def figure_cables(result, summary: dict, anchors_m: np.ndarray, pb_m: float, pat
         ax = fig.add_subplot(rows, cols, j + 1, projection="3d")
         P = result.P_m[k]
         B = _B(P, pb_m)
+        nodes = result.nodes_at(k)
         for c in range(4):
-            ax.plot(*np.c_[A[c], B], color=_CABLE_COLOURS[c], ls=_CABLE_STYLES[c], lw=1.0,
+            line = np.c_[A[c], B] if nodes is None else nodes[c].T
+            ax.plot(*line, color=_CABLE_COLOURS[c], ls=_CABLE_STYLES[c], lw=1.0,
                     label=f"cable {c + 1}" if j == 0 else None)
         ax.plot(*np.c_[[0, 0, 0], P], color="k", lw=2.0)
         ax.scatter(*A.T, color="0.3", s=8, marker="^")
@@ -175,7 +178,8 @@ def figure_cables(result, summary: dict, anchors_m: np.ndarray, pb_m: float, pat
         ax.set_title(f"{label}, t = {result.time_s[k]:.3g} s, |P - P(0)| = {moved:.3g} mm", fontsize=8)
         if j == 0:
             ax.legend(fontsize=6, loc="upper left")
-    fig.suptitle("Rod, cables as straight chords A_i-B (no node positions kept)"
+    fig.suptitle(("Rod, cables (MoorDyn's nodes)" if result.cable_nodes_m is not None else
+                  "Rod, cables as straight chords A_i-B (no node positions kept)")
                  + (", UAV and rope" if uav is not None else "") + "\n"
                  f"({_subtitle(summary)})", fontsize=8)
     return finish(fig, path, save)
@@ -208,7 +212,7 @@ for (const [id, i, j, name] of [['side', 0, 2, 'side: x forward right, z down'],
   const z0 = f([0, 0, 0])[1];  // the platform plane z = 0
   el(svg, 'line', {x1: 0, y1: z0, x2: 380, y2: z0, stroke: '#999', 'stroke-dasharray': '4 3'});
   el(svg, 'text', {x: 6, y: 294, 'font-size': 11}).textContent = name;
-  const cables = D.anchors_m.map((a, c) => el(svg, 'line', {stroke: D.colours[c], 'stroke-width': 1.5}));
+  const cables = D.anchors_m.map((a, c) => el(svg, 'polyline', {stroke: D.colours[c], 'stroke-width': 1.5, fill: 'none'}));
   D.anchors_m.forEach(a => { const q = f(a); el(svg, 'circle', {cx: q[0], cy: q[1], r: 3, fill: '#555'}); });
   const o = f([0, 0, 0]); el(svg, 'circle', {cx: o[0], cy: o[1], r: 3, fill: '#000'});
   const rod = el(svg, 'line', {stroke: '#000', 'stroke-width': 3});
@@ -232,8 +236,8 @@ function show(k) {
   const P = D.P_m[k], B = D.B_m[k], U = D.uav_position_m ? D.uav_position_m[k] : null;
   for (const s of scenes) {
     const p = s.f(P), b = s.f(B), o = s.f([0, 0, 0]);
-    s.cables.forEach((ln, c) => { const a = s.f(D.anchors_m[c]);
-      ln.setAttribute('x1', a[0]); ln.setAttribute('y1', a[1]); ln.setAttribute('x2', b[0]); ln.setAttribute('y2', b[1]); });
+    s.cables.forEach((ln, c) => { const pts = D.cable_nodes_m ? D.cable_nodes_m[k][c] : [D.anchors_m[c], B];
+      ln.setAttribute('points', pts.map(q => s.f(q).join(',')).join(' ')); });
     s.rod.setAttribute('x1', o[0]); s.rod.setAttribute('y1', o[1]); s.rod.setAttribute('x2', p[0]); s.rod.setAttribute('y2', p[1]);
     if (U) { const u = s.f(U); s.uav.setAttribute('cx', u[0]); s.uav.setAttribute('cy', u[1]);
       s.rope.setAttribute('x1', p[0]); s.rope.setAttribute('y1', p[1]); s.rope.setAttribute('x2', u[0]); s.rope.setAttribute('y2', u[1]); }
@@ -268,13 +272,16 @@ def animation_data(result, summary: dict, anchors_m: np.ndarray, pb_m: float, fr
             "anchors_m": np.asarray(anchors_m, float), "normal_plane": [e_h, e_v], "colours": list(_HEX),
             "sample_index": k, "playback_s": float(min(20.0, max(5.0, result.time_s[-1]))),
             "rope_force_N": None if result.rope_force_N is None else result.rope_force_N[k],
-            "uav_position_m": None if result.uav_position_m is None else result.uav_position_m[k]}
+            "uav_position_m": None if result.uav_position_m is None else result.uav_position_m[k],
+            # the cables' shape at each frame: MoorDyn's nodes at the nearest snapshot (None: chords)
+            "cable_nodes_m": None if result.cable_nodes_m is None else np.stack([result.nodes_at(i) for i in k])}
     return data
 
 
 def animation_html(result, summary: dict, anchors_m: np.ndarray, pb_m: float, frames: int = ANIMATION_FRAMES) -> str:
     """A self-contained page (no network) that plays the run: the data inline as JSON, a small SVG
-    player with a time slider and a play button; the cables as straight chords A_i-B."""
+    player with a time slider and a play button; the cables as MoorDyn's nodes (straight chords A_i-B
+    if the result kept no node positions)."""
     data = json_text(animation_data(result, summary, anchors_m, pb_m, frames), indent=None).replace("</", "<\\/")
     title = html.escape(f"The catch, in time: {_subtitle(summary)}")
     return ("<!DOCTYPE html><html lang='en'><head><meta charset='utf-8'><title>" + title + "</title>"
@@ -288,8 +295,10 @@ def animation_html(result, summary: dict, anchors_m: np.ndarray, pb_m: float, fr
             "Left: side view (x forward to the right, z down; the airflow along -x); middle: rear view, looking "
             "forward (y right, z down); right: P's displacement from its release pose in the rod's normal plane "
             "(sideways +y to the right, up), "
-            "magnified. Black: the rod O-P; coloured: cables 1-4 as straight chords A_i-B (the simulation keeps "
-            "no cable node positions); purple: the UAV's hook and the blocking rope. "
+            "magnified. Black: the rod O-P; coloured: cables 1-4 "
+            + ("(MoorDyn's nodes at the nearest of the kept snapshots)" if result.cable_nodes_m is not None else
+               "as straight chords A_i-B (the simulation kept no cable node positions)")
+            + "; purple: the UAV's hook and the blocking rope. "
             f"{len(frame_indices(len(result.time_s), frames))} frames of {len(result.time_s)} coupling steps; "
             "the data are in the page (script #capture-data).</small></p>"
             f"<script type='application/json' id='capture-data'>{data}</script><script>{_PLAYER_JS}</script>"
