@@ -47,6 +47,7 @@ SLOW = {
     "tests/test_dynamics.py::test_slow_move_ends_at_the_exact_pose_of_the_final_commands",  # ~1.7 s idle
     "tests/test_dynamics.py::test_telescopic_extension_settles_at_the_exact_pose_of_the_new_length",  # ~1.2 s idle
     "tests/test_dynamics.py::test_a_sweep_with_a_capture_table_runs_a_catch_per_case_on_dask",  # ~3.3 s idle
+    "tests/test_dynamics.py::test_track_command_is_deterministic_in_its_seed",  # two tracks written, ~4 s idle
 }
 
 

@@ -735,3 +735,81 @@ def test_a_bad_capture_table_is_refused_before_work(tmp_path, table, needle):
     f.write_text(CAPTURE_SWEEP.split("[capture]")[0] + "[capture]\n" + table + "\n")
     with pytest.raises(SweepError, match=needle.replace("(", r"\(").replace(".", r"\.")):
         load_sweep(f)
+
+
+# ------------------------------------------------------------------ track: the mission tracker's command (item 2)
+
+SHORT_MISSION = {"mission.start_distance_m": 2.0}  # the UAV starts 2 m behind: a path of ~1.8 s, not ~30 s
+
+
+def test_track_winches_feed_forward_the_inverse_statics_of_the_missions_command(paper):
+    from aircdpr import mission as ms
+    # winch acceleration raised so that no limit bites: the lengths are then the feed-forward itself
+    p = paper.replace(**SHORT_MISSION, **{"capture.winch_accel_max_mps2": 100.0})
+    design = ms.recovery_design(p, DESIGN_P, 1000.0, "initial")
+    scenario = ms.scenario_from_params(p)
+    # the truth from the mission's own recorded trace (run_seeds(0, 1)[0] is `mission --seed 0`'s recorded run)
+    rec = ms.simulate_runs(design, scenario, ms.run_seeds(0, 1), record=True)
+    t = np.concatenate([[0.0], rec.trace.t_s])
+    cmd = np.concatenate([DESIGN_P[None], rec.trace.commanded_m[:, 0]])
+    first = int(np.argmax(np.any(cmd != DESIGN_P, axis=1)))  # the first frame the command has moved
+    t0, t_cross = t[first - 1], rec.capture_time_s[0]
+    path = ms.commanded_path(design, scenario, 0)
+    assert path.success and path.outcome == rec.outcome[0] and path.run_seed == ms.run_seeds(0, 1)[0]
+    assert path.start_time_s == t0 and path.duration_s == pytest.approx(t_cross - t0, abs=1e-12)
+    r = dyn.run_capture(p, "track", DESIGN_P, 1000.0, duration_s=2.0, segments=4, settle_s=0.1,
+                        path=(path.t_s, path.P_m))
+    assert r.success, r.reason
+    tm = np.minimum(r.time_s + t0, t_cross)  # the command after the settle, held from the crossing on
+    P_cmd = np.stack([np.interp(tm, t, cmd[:, i]) for i in range(3)], axis=-1)
+    np.testing.assert_allclose(r.P_command_m, P_cmd, rtol=0, atol=1e-12)
+    assert np.ptp(P_cmd, axis=0).max() > 0.1  # the tracker really moved the command
+    td = tension_distribution(P_cmd, 1000.0, dyn.capture_model(p, segments=4).robot)
+    assert td.success.all()
+    np.testing.assert_allclose(r.L0_m, td.L0_m, rtol=0, atol=1e-9)
+    assert np.ptp(r.L0_m, axis=0).max() > 0.05
+    v = np.diff(r.L0_m, axis=0) / r.coupling_dt_s  # no winch limit was hit
+    assert np.abs(v).max() < p.capture.winch_speed_max_mps
+    assert np.abs(np.diff(v, axis=0)).max() / r.coupling_dt_s < 100.0
+    s = r.summary()
+    err = np.linalg.norm(r.P_m - P_cmd, axis=1)
+    assert s["tracking_error_max_m"] == err.max() and s["tracking_error_final_m"] == err[-1]
+
+
+def test_track_command_is_deterministic_in_its_seed(capsys, tmp_path):
+    import xarray as xr
+    runs = []
+    for name in ("a", "b"):
+        code, stdout, err = _cli(capsys, "capture", "--scenario", "track", "--seed", "3", "--duration", "2",
+                                 "--segments", "4", "--set", "mission.start_distance_m=2.0",
+                                 "--set", "capture.settle_s=0.05", "--out", str(tmp_path / name))
+        assert code == 0, err
+        d = json.loads((tmp_path / name / "capture.json").read_text())
+        with xr.open_dataset(tmp_path / name / "capture.nc", engine="h5netcdf") as ds:
+            runs.append((d, ds["P_m"].values.copy(), ds["L0_m"].values.copy()))
+    (a, Pa, La), (b, Pb, Lb) = runs
+    np.testing.assert_array_equal(Pa, Pb)
+    np.testing.assert_array_equal(La, Lb)
+    skip = {"wall_time_s", "moordyn_time_s", "files", "parameters"}
+    assert {k: v for k, v in a.items() if k not in skip} == {k: v for k, v in b.items() if k not in skip}
+    assert a["mission_seed"] == 3 and a["mission_outcome"] in ("captured", "missed_lateral", "missed_vertical",
+                                                                "outside_interception_space", "not_acquired")
+    assert 0 < a["mission_path_duration_s"] <= 2 and a["scenario"] == "track"
+    from aircdpr import mission as ms
+    assert a["mission_run_seed"] == int(ms.run_seeds(3, 1)[0])
+    assert f"mission --seed 3 ({a['mission_outcome']}" in stdout
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["--seed", "-1"], "--seed: must be a whole number from 0 to 9223372036854775807, got -1"),
+    (["--seed", "1.5"], "Invalid value for '--seed'"),
+    (["--seed", "true"], "Invalid value for '--seed'"),
+    (["--scenario", "hold", "--seed", "1"], "--seed: only with --scenario track (got --scenario hold)"),
+    (["--duration", "1"], "--duration: 1 s is shorter than the mission's commanded path (1.73 s, --seed 0)"),
+    (["--point", "4.6,0,2.5"], "--seed: the commanded path leaves the workspace at [4.6, 0.002"),
+])
+def test_track_command_refuses_bad_input_before_any_run(capsys, tmp_path, argv, message):
+    code, _, err = _cli(capsys, "capture", "--scenario", "track", *argv, "--set", "mission.start_distance_m=2.0",
+                        "--segments", "4", "--out", str(tmp_path / "cap"))
+    assert code == 2 and err.startswith(f"aircdpr: error: {message}") and err.count("\n") == 1, err
+    assert not (tmp_path / "cap").exists()

@@ -760,9 +760,9 @@ MAX_CAPTURE_SEGMENTS = 200  # MoorDyn's cost grows as N^2 (dtM ~ 1/N): 200 segme
 MAX_CAPTURE_DURATION_S = 600.0
 
 
-@app.command("capture", short_help="Capture dynamics on MoorDyn: catch, hold, impulse, move.")
+@app.command("capture", short_help="Capture dynamics on MoorDyn: catch, hold, impulse, move, track.")
 def capture_cmd(
-    scenario: Annotated[str, typer.Option("--scenario", help="catch | hold | impulse | move.")] = "catch",
+    scenario: Annotated[str, typer.Option("--scenario", help="catch | hold | impulse | move | track.")] = "catch",
     point: Annotated[Optional[str], typer.Option("--point", help="Commanded end-effector point X,Y,Z [m] (default: the design's centre).")] = None,
     ctll: Annotated[Optional[float], typer.Option("--ctll", help="CTLL [N] (default: the design's).")] = None,
     design_opt: Annotated[str, typer.Option("--design", help="initial | optimal: the Table 4 design giving the default point and CTLL.")] = "initial",
@@ -774,14 +774,16 @@ def capture_cmd(
     closing_speed: Annotated[Optional[float], typer.Option("--closing-speed", help="UAV's closing speed [m/s] (--scenario catch; default capture.closing_speed_mps).")] = None,
     to: Annotated[Optional[str], typer.Option("--to", help="Move target X,Y,Z [m]: the end-effector travels the straight line from --point (--scenario move).")] = None,
     speed: Annotated[Optional[float], typer.Option("--speed", help="Move speed along the line [m/s] (--scenario move).")] = None,
-    feedback_gain: Annotated[Optional[float], typer.Option("--feedback-gain", help="Feedback gain g: the path corrected to P_cmd + g (e + T_d de/dt), e = P_cmd - P normal to the rod, T_d = capture.feedback_damping_s (--scenario move; default capture.feedback_gain, 0 = feed-forward).")] = None,
+    feedback_gain: Annotated[Optional[float], typer.Option("--feedback-gain", help="Feedback gain g: the path corrected to P_cmd + g (e + T_d de/dt), e = P_cmd - P normal to the rod, T_d = capture.feedback_damping_s (--scenario move or track; default capture.feedback_gain, 0 = feed-forward).")] = None,
+    seed: Annotated[Optional[int], typer.Option("--seed", help="Mission seed, 0 to 2^63-1: --scenario track flies the commanded path of the run `aircdpr mission --seed S` records, at the capture's design (default 0).")] = None,
     out: OutOpt = Path("results/capture"),
     preset: _preset_opt(_CAPTURE) = None, config: ConfigOpt = None, set_: SetOpt = None,
 ) -> None:
     """The robot in time on MoorDyn (issue 15): winches hold the inverse-statics lengths and the rod
     is released at the forward-statics pose of the exact cable model; ``impulse`` strikes P;
     ``catch`` flies the UAV into the blocking rope at P; ``move`` drives P from --point to --to at
-    --speed (feed-forward of the inverse-statics lengths, winch-limited)."""
+    --speed (feed-forward of the inverse-statics lengths, winch-limited); ``track`` drives P along
+    the commanded path of one mission run (--seed) through the same controller."""
     from . import dynamics as dyn
     from .output.capture import write_capture
     from .params import workspace_mask
@@ -810,17 +812,26 @@ def capture_cmd(
                 raise UserError(f"{name}: only with --scenario catch (got --scenario {scenario})")
             _positive(value, name)
     T = None if to is None else parse_vector(to, "--to")
-    for value, name in ((T, "--to"), (speed, "--speed"), (feedback_gain, "--feedback-gain")):
+    for value, name in ((T, "--to"), (speed, "--speed")):
         if value is not None and scenario != "move":
             raise UserError(f"{name}: only with --scenario move (got --scenario {scenario})")
+    if feedback_gain is not None and scenario not in ("move", "track"):
+        raise UserError(f"--feedback-gain: only with --scenario move or track (got --scenario {scenario})")
+    if seed is not None and scenario != "track":
+        raise UserError(f"--seed: only with --scenario track (got --scenario {scenario})")
+    if scenario == "track":
+        seed = _seed(0 if seed is None else seed, hi=2**63 - 1)
+        if feedback_gain is not None:
+            _nonnegative(feedback_gain, "--feedback-gain")
     if scenario == "move":
         if T is None or speed is None:
             raise UserError(f"{'--to' if T is None else '--speed'}: --scenario move needs --to X,Y,Z and --speed V")
         _positive(speed, "--speed")
         if feedback_gain is not None:
             _nonnegative(feedback_gain, "--feedback-gain")
-    params = _params(preset, config, set_, _CAPTURE)
+    params = _params(preset, config, set_, _CAPTURE + (("mission",) if scenario == "track" else ()))
     cap = params.capture
+    duration_given = duration is not None
     duration = cap.duration_s if duration is None else duration
     if J is not None and duration <= cap.impulse_time_s:
         raise UserError(f"--duration: {_num(duration)} s ends before the impulse at capture.impulse_time_s = "
@@ -845,11 +856,29 @@ def capture_cmd(
             centre, level = params.design.reference_center_m, params.design.reference_ctll_N
         P = np.asarray(centre, float) if P is None else P
         ctll = float(level) if ctll is None else ctll
+    track = {}
+    if scenario == "track":  # one recorded mission run at the capture's design: its tracker's command
+        from . import mission as ms
+        try:
+            flown = ms.recovery_design(params, P, ctll, design_opt if point is None else "custom")
+        except ValueError as exc:
+            if point is None and ctll is None:
+                raise  # the preset's own design: not the user's option
+            raise UserError(f"{'--point' if point is not None else '--ctll'}: {exc}") from None
+        mission_path = ms.commanded_path(flown, ms.scenario_from_params(params), seed)
+        if not mission_path.success:
+            print(f"aircdpr: capture: the mission's commanded path (--seed {seed}): {mission_path.reason}; "
+                  "no files written", file=sys.stderr)
+            raise typer.Exit(1)
+        if duration < mission_path.duration_s:
+            raise UserError(f"--duration: {_num(duration)} s{'' if duration_given else ' (capture.duration_s)'} "
+                            f"is shorter than the mission's commanded path ({mission_path.duration_s:.4g} s, --seed {seed})")
+        track = {"path": (mission_path.t_s, mission_path.P_m), "feedback_gain": feedback_gain}
     total = dyn.capture_steps(dyn.capture_model(params, segments=segments), duration)
     options = {"point": "--point", "ctll": "--ctll", "duration": "--duration", "segments": "--segments",
                "impulse": "--impulse", "uav_mass": "--uav-mass", "closing_speed": "--closing-speed",
                "coupling_dt_s": "capture.coupling_dt_s", "to": "--to", "speed": "--speed",
-               "feedback_gain": "--feedback-gain"}
+               "feedback_gain": "--feedback-gain", "path": "--seed"}
     catch = {} if scenario != "catch" else {"uav_mass_kg": uav_mass, "closing_speed_mps": closing_speed}
     move = {} if scenario != "move" else {"to_m": T, "speed_mps": speed, "feedback_gain": feedback_gain}
     try:
@@ -859,9 +888,11 @@ def capture_cmd(
                     float(np.linalg.norm(P))) / float(np.linalg.norm(P)) ** 2)
         if move:  # the whole move's check (path, workspace, inverse) before the progress bar starts
             dyn.move_controller(params, P, T, speed, ctll, duration, feedback_gain, compensated)
+        if track:  # the same for the mission's path (the workspace, the inverse along it)
+            dyn.track_controller(params, P, *track["path"], ctll, duration, feedback_gain, compensated)
         with _progress(total, f"capture ({scenario})") as bar:
             r = dyn.run_capture(params, scenario, P, ctll, duration_s=duration, segments=segments, impulse_Ns=J,
-                                compensated=compensated, progress=bar, **catch, **move)
+                                compensated=compensated, progress=bar, **catch, **move, **track)
     except ValueError as exc:
         key, _, rest = str(exc).partition(":")
         if key not in options:
@@ -871,6 +902,11 @@ def capture_cmd(
         print(f"aircdpr: capture: {r.reason}; no files written", file=sys.stderr)
         raise typer.Exit(1)
     summary = r.summary()
+    if track:  # the mission run the path came from (its seeds), and the path's span in mission time
+        summary.update(mission_seed=seed, mission_run_seed=mission_path.run_seed,
+                       mission_outcome=mission_path.outcome, mission_path_duration_s=mission_path.duration_s,
+                       mission_path_start_s=mission_path.start_time_s,
+                       mission_crossing_time_s=mission_path.crossing_time_s)
     if summary["over_tension_limit"]:
         print(f"aircdpr: capture: {summary['tension_reason']}", file=sys.stderr)
     if r.captured is False:
@@ -884,6 +920,8 @@ def capture_cmd(
                f"T_max {summary['tension_limit_N']:.0f} N)"
                + ("" if r.captured is None else f", captured {r.captured}, peak rope force "
                   f"{summary['peak_rope_force_N']:.1f} N")
+               + ("" if not track else f", mission --seed {seed} ({mission_path.outcome}, "
+                  f"path {mission_path.duration_s:.4g} s)")
                + ("" if r.P_command_m is None else f", tracking error max {summary['tracking_error_max_m']:.4g} m "
                   f"final {summary['tracking_error_final_m']:.4g} m") + "; "
                f"{r.time_s[-1]:g} s simulated in {r.wall_time_s:.1f} s")

@@ -82,12 +82,12 @@ from .statics import RobotModel, forward_statics, robot_model, tension_distribut
 __all__ = ["DEPTH_M", "WATER_DEPTH_M", "CaptureModel", "capture_model", "write_moordyn_input", "CaptureResult",
            "simulate", "ring_down_frequencies", "run_capture", "moordyn_version", "to_moordyn", "from_moordyn",
            "winch_move", "capture_steps", "CatchModel", "catch_model", "ROPE_STEP_FRACTION", "WinchController",
-           "straight_path", "SCENARIOS"]
+           "straight_path", "SCENARIOS", "sampled_path", "track_controller"]
 
 DEPTH_M = 500.0  # O this far below MoorDyn's water surface: the whole robot stays far under it
 WATER_DEPTH_M = 1000.0  # and far above its seabed (no contact forces)
 _FLIP = np.array([1.0, -1.0, -1.0])  # body (x fwd, z down) <-> MoorDyn (z up), a proper rotation
-SCENARIOS = ("catch", "hold", "impulse", "move")
+SCENARIOS = ("catch", "hold", "impulse", "move", "track")
 ROPE_STEP_FRACTION = 0.2  # the coupling step may be at most this fraction of sqrt(m / k) of the rope
 
 
@@ -1089,7 +1089,7 @@ def run_capture(params: Params, scenario: str = "catch", point_m=None, ctll_N: f
                 rod_inertia_kg_m2: float | None = None, compensated: bool = False,
                 settle_s: float | None = None, progress=None, uav_mass_kg: float | None = None,
                 closing_speed_mps: float | None = None, hook_offset_m=(0.0, 0.0), to_m=None,
-                speed_mps: float | None = None, feedback_gain: float | None = None) -> CaptureResult:
+                speed_mps: float | None = None, feedback_gain: float | None = None, path=None) -> CaptureResult:
     """A scenario at the commanded point ``point_m`` (default: the design's reference centre) and
     CTLL (default ``design.reference_ctll_N``): the winches hold the inverse-statics L0
     (:func:`aircdpr.statics.tension_distribution`), the rod starts at rest at the forward-statics
@@ -1104,8 +1104,11 @@ def run_capture(params: Params, scenario: str = "catch", point_m=None, ctll_N: f
     a :class:`WinchController` (the winch limits of ``[capture]``, ``feedback_gain`` default
     ``capture.feedback_gain``, ``compensated``), the rod's length following |P_c| at
     ``capture.rod_speed_max_mps``; its ``static_P_m`` is the forward statics (exact cable model) of
-    the final feed-forward commands, L0_ff(to) and |to|. Bad input raises ValueError naming the
-    option, before any run."""
+    the final feed-forward commands, L0_ff(to) and |to|. ``track`` flies ``path`` = (t_s (m,), P_m
+    (m, 3)), a time-stamped commanded path from the point (e.g. a mission run's tracker command,
+    :func:`aircdpr.mission.commanded_path`), through the same controller (:func:`track_controller`);
+    ``move_to_m`` is then the path's end and ``move_speed_mps`` its peak speed. Bad input raises
+    ValueError naming the option, before any run."""
     if scenario not in SCENARIOS:
         raise ValueError(f"scenario: unknown '{scenario}' ({'|'.join(SCENARIOS)})")
     model = capture_model(params, segments=segments, rod_inertia_kg_m2=rod_inertia_kg_m2, settle_s=settle_s)
@@ -1138,6 +1141,17 @@ def run_capture(params: Params, scenario: str = "catch", point_m=None, ctll_N: f
         to, gain = controller.path_m[-1], controller.gain
     elif to_m is not None or speed_mps is not None:
         raise ValueError(f"to: --to and --speed only with the move scenario (got {scenario})")
+    if scenario == "track":
+        if path is None:
+            raise ValueError("path: the track scenario needs a commanded path (t_s, P_m)")
+        controller = track_controller(params, P, path[0], path[1], float(ctll_N), duration_s, feedback_gain,
+                                      compensated, model.coupling_dt_s)
+        to, gain = controller.path_m[-1], controller.gain
+        t_path, P_path = np.asarray(path[0], float), np.asarray(path[1], float)
+        speed_mps = 0.0 if t_path.size < 2 else float(
+            (np.linalg.norm(np.diff(P_path, axis=0), axis=1) / np.diff(t_path)).max())
+    elif path is not None:
+        raise ValueError(f"path: a commanded path only with the track scenario (got {scenario})")
     catch = None
     if scenario == "catch":
         catch = catch_model(params, uav_mass_kg, closing_speed_mps, hook_offset_m)
@@ -1181,3 +1195,50 @@ def run_capture(params: Params, scenario: str = "catch", point_m=None, ctll_N: f
     if held is not None and r.captured:
         extra.update(static_P_m=held.P_m[0], static_tension_B_N=np.linalg.norm(held.t_B_N[0], axis=1))
     return dataclasses.replace(r, point_m=P, ctll_N=float(ctll_N), **extra)
+
+
+def sampled_path(t_s, path_m, dt_s: float, n: int) -> np.ndarray:
+    """A time-stamped path ``path_m`` (m, 3) [m] at times ``t_s`` (m,) [s] (from 0, increasing)
+    sampled at the coupling steps k dt_s, k = 0..n: linear in time between the stamps (the mission's
+    command moves at constant speed between its frames), held at its last point after the end."""
+    t, p = np.asarray(t_s, float), np.asarray(path_m, float)
+    tk = dt_s * np.arange(n + 1)
+    return np.stack([np.interp(tk, t, p[:, i]) for i in range(3)], axis=-1)
+
+
+def track_controller(params: Params, point_m, path_t_s, path_m, ctll_N: float, duration_s: float,
+                     feedback_gain: float | None = None, compensated: bool = False,
+                     coupling_dt_s: float | None = None) -> WinchController:
+    """The :class:`WinchController` of the ``track`` scenario: the commanded path ``path_m`` (m, 3)
+    [m] at times ``path_t_s`` (m,) [s] after the release (e.g. a mission's tracker command,
+    :func:`aircdpr.mission.commanded_path`), sampled by :func:`sampled_path` (the ``[capture]``
+    winch limits and ``feedback_gain`` unless given). Cheap (no simulation): the whole check of a
+    track's input. Raises ValueError naming ``path`` (not finite, times not increasing from 0, not
+    starting at ``point_m``, leaving the workspace, no inverse statics) or ``duration`` (shorter
+    than the path)."""
+    cap = params.capture
+    t, p = np.asarray(path_t_s, float), np.asarray(path_m, float)
+    if t.ndim != 1 or not t.size or p.shape != (t.size, 3):
+        raise ValueError(f"path: times (m,) and points (m, 3) expected, got {t.shape} and {p.shape}")
+    if not (np.isfinite(t).all() and np.isfinite(p).all()):
+        raise ValueError("path: the commanded path has non-finite times or points")
+    if t[0] != 0 or np.any(np.diff(t) <= 0):
+        raise ValueError("path: its times must start at 0 s and increase")
+    P = np.asarray(point_m, float).reshape(3)
+    if np.abs(p[0] - P).max() > 1e-9:
+        raise ValueError(f"path: it starts at {list(p[0])}, not at the point {list(P)}")
+    if t[-1] > duration_s:
+        raise ValueError(f"duration: {duration_s:g} s is shorter than the commanded path ({t[-1]:.4g} s)")
+    gain = cap.feedback_gain if feedback_gain is None else feedback_gain
+    _check_number("feedback_gain", gain, strict=False)
+    dt = cap.coupling_dt_s if coupling_dt_s is None else coupling_dt_s
+    path = sampled_path(t, p, dt, int(round(duration_s / dt)))
+    if params.workspace is not None:
+        out = ~workspace_mask(path, params.robot, params.workspace)
+        if out.any():
+            raise ValueError(f"path: the commanded path leaves the workspace at {list(np.round(path[np.argmax(out)], 6))} "
+                             f"(t = {np.argmax(out) * dt:.4g} s)")
+    return WinchController(robot_model(params), path, float(ctll_N), dt, cap.winch_speed_max_mps,
+                           cap.winch_accel_max_mps2, gain, compensated,
+                           (params.robot.rod_length_min_m, params.robot.rod_length_max_m), cap.feedback_damping_s)
+

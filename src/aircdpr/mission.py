@@ -459,3 +459,59 @@ def design_from_params(params: Params, which: str | np.ndarray | tuple, ctll: fl
         c, k, label = tuple(np.asarray(which, float)), params.design.reference_ctll_N, "custom"
     return recovery_design(params, c, k if ctll is None else ctll, label)
 
+
+
+@dataclass(frozen=True)
+class CommandedPathResult:
+    """One recorded mission run's commanded end-effector path (:func:`commanded_path`), as the
+    capture's ``track`` scenario flies it: ``t_s`` (m,) [s] from the last frame before the command
+    first moves (t = 0, the command still at the design's centre) to the crossing of the rope plane,
+    ``P_m`` (m, 3) [m] the command there (its value at the crossing interpolated between frames, as
+    the mission interpolates the crossing); ``start_time_s`` the mission time of t = 0. ``seed`` the
+    master seed (that of ``aircdpr mission --seed``), ``run_seed`` the run's own (run_seeds(seed, 1)).
+    A command that never moves gives a path of one point (duration 0). ``success`` False (with the
+    reason, and no path) if a frame of the command up to the crossing is NaN."""
+
+    seed: int
+    run_seed: int
+    outcome: str
+    t_s: np.ndarray
+    P_m: np.ndarray
+    start_time_s: float
+    crossing_time_s: float
+    success: bool
+    reason: str
+
+    @property
+    def duration_s(self) -> float:
+        return float(self.t_s[-1]) if self.t_s.size else 0.0
+
+
+def commanded_path(design: RecoveryDesign, scenario: Scenario, seed: int) -> CommandedPathResult:
+    """The commanded path of the run ``aircdpr mission --seed seed`` records (its first run:
+    ``simulate_runs(design, scenario, run_seeds(seed, 1), record=True)``)."""
+    seeds = run_seeds(seed, 1)
+    r = simulate_runs(design, scenario, seeds, record=True)
+    t = np.concatenate([[0.0], r.trace.t_s])  # the command starts at the centre at t = 0 (not recorded)
+    cmd = np.concatenate([design.center_m[None], r.trace.commanded_m[:, 0]])
+    t_cross = float(r.capture_time_s[0])
+    upto = int(np.searchsorted(t, t_cross, side="right"))  # frames at or before the crossing, then the next
+    seen = cmd[:min(upto + 1, len(t))]
+    base = dict(seed=int(seed), run_seed=int(seeds[0]), outcome=str(r.outcome[0]), crossing_time_s=t_cross)
+    bad = ~np.isfinite(seen).all(1)
+    if bad.any():  # the tracker's command is never NaN today; if it becomes so, say where, do not bridge it
+        return CommandedPathResult(t_s=np.empty(0), P_m=np.empty((0, 3)), start_time_s=np.nan, success=False,
+                                   reason=f"{int(bad.sum())} frames of the command are NaN, the first at "
+                                          f"t = {t[np.argmax(bad)]:.4g} s", **base)
+    P_cross = np.array([np.interp(t_cross, t, cmd[:, i]) for i in range(3)])
+    moved = np.nonzero(np.any(seen[:upto] != design.center_m, axis=1))[0]
+    k0 = int(moved[0]) - 1 if moved.size else upto - 1  # the last still frame
+    if not moved.size:  # never moved: the path is the centre, held
+        return CommandedPathResult(t_s=np.zeros(1), P_m=design.center_m[None].copy(), start_time_s=t_cross,
+                                   success=True, reason="", **base)
+    keep = slice(k0, upto)
+    ts = np.concatenate([t[keep], [t_cross]])
+    Ps = np.concatenate([cmd[keep], P_cross[None]])
+    if ts[-1] <= ts[-2]:  # the crossing on a frame: no zero-length last interval
+        ts, Ps = ts[:-1], Ps[:-1]
+    return CommandedPathResult(t_s=ts - ts[0], P_m=Ps, start_time_s=float(ts[0]), success=True, reason="", **base)
