@@ -766,7 +766,7 @@ def test_track_winches_feed_forward_the_inverse_statics_of_the_missions_command(
     assert np.ptp(P_cmd, axis=0).max() > 0.1  # the tracker really moved the command
     td = tension_distribution(P_cmd, 1000.0, dyn.capture_model(p, segments=4).robot)
     assert td.success.all()
-    np.testing.assert_allclose(r.L0_m, td.L0_m, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(r.L0_m, td.L0_m, rtol=0, atol=1e-12)  # measured: 0 (round-off at most)
     assert np.ptp(r.L0_m, axis=0).max() > 0.05
     v = np.diff(r.L0_m, axis=0) / r.coupling_dt_s  # no winch limit was hit
     assert np.abs(v).max() < p.capture.winch_speed_max_mps
