@@ -76,12 +76,12 @@ import numpy as np
 
 from .load import uav_load_N, uav_model
 from .params import Params, workspace_mask
-from .rod import rod_inertia_kg_m2, rod_loads
+from .rod import natural_frequencies, rod_inertia_kg_m2, rod_loads
 from .statics import RobotModel, forward_statics, robot_model, tension_distribution
 
 __all__ = ["NODE_SNAPSHOTS", "node_snapshot_indices", "DEPTH_M", "WATER_DEPTH_M", "CaptureModel", "capture_model", "write_moordyn_input", "CaptureResult",
            "simulate", "ring_down_frequencies", "run_capture", "moordyn_version", "to_moordyn", "from_moordyn",
-           "winch_move", "capture_steps", "CatchModel", "catch_model", "ROPE_STEP_FRACTION", "WinchController",
+           "winch_move", "capture_steps", "CatchModel", "catch_model", "ROPE_STEP_FRACTION", "WinchController", "check_rod_step", "ROD_STEP_FRACTION",
            "straight_path", "SCENARIOS", "sampled_path", "track_controller"]
 
 DEPTH_M = 500.0  # O this far below MoorDyn's water surface: the whole robot stays far under it
@@ -229,6 +229,26 @@ class CatchModel:
                              f"{ROPE_STEP_FRACTION * t:.3g} s of the blocking rope (UAV mass {self.mass_kg:g} kg, "
                              f"rope stiffness {self.rope_stiffness_N_per_m:g} N/m, reduced mass {m:.3g} kg): "
                              "shorten capture.coupling_dt_s, raise the UAV mass or soften the rope")
+
+
+ROD_STEP_FRACTION = 0.02  # coupling steps per period of the rod's fastest mode: at least 1 / 0.02 = 50
+
+
+def check_rod_step(model: "CaptureModel", pose, rod_length: float) -> None:
+    """Refuse (ValueError naming ``coupling_dt_s``) a coupling step longer than
+    :data:`ROD_STEP_FRACTION` of the period of the rod's faster natural mode at the static ``pose`` (a
+    ForwardResult of one point, with its compliance; :func:`aircdpr.rod.natural_frequencies`): the
+    symplectic Euler coupling is stable up to omega dt = 2 and its phase error is ~(omega dt)^2 / 24."""
+    c = pose.compliance
+    if c is None or not c.success[0]:
+        return  # no stiffness at the pose: nothing to check against (the run itself says if it blows up)
+    L = np.array([rod_length])
+    modes = natural_frequencies(c.stiffness_N_per_m[:1], model.inertia(rod_length), 0.0, L)  # the simulated inertia
+    f = modes.frequencies_Hz[0]
+    if modes.success[0] and model.coupling_dt_s > ROD_STEP_FRACTION / f.max():
+        raise ValueError(f"coupling_dt_s: {model.coupling_dt_s:g} s is longer than {ROD_STEP_FRACTION:g} of the period "
+                         f"of the rod's faster mode ({f.max():.3g} Hz at this pose): at most "
+                         f"{ROD_STEP_FRACTION / f.max():.3g} s; shorten capture.coupling_dt_s")
 
 
 def catch_model(params: Params, uav_mass_kg: float | None = None, closing_speed_mps: float | None = None,
@@ -1202,6 +1222,7 @@ def run_capture(params: Params, scenario: str = "catch", point_m=None, ctll_N: f
         raise ValueError(f"point: {list(P)} at ctll {ctll_N} N has no static pose on the exact cable model: "
                          f"{pose.reason[0]}")
     P0, tB0 = pose.P_m[0], pose.t_B_N[0]
+    check_rod_step(model, pose, rod_length)
     held = None
     if catch is not None:
         catch.check_step(model.coupling_dt_s, model.inertia(rod_length) / rod_length ** 2)
