@@ -35,6 +35,12 @@ SLOW = {
     "tests/test_statics_exact.py::test_optimize_on_the_exact_model_says_so",  # two optimize runs, ~3 s
     "tests/test_statics_exact.py::test_map_on_the_exact_model_writes_the_same_files",  # two map runs, ~4 s
     "tests/test_holding.py::test_sensitivity_keeps_the_capacity_constraint",  # three databases, ~5 s
+    # 1.7-2.8 s each: the default suite stays well under 90 s (CI runs them)
+    "tests/test_design.py::test_exact_power_kinematics_keep_the_optimum",
+    "tests/test_sensitivity.py::test_sensitivity_builds_only_the_pb_databases",
+    "tests/test_report.py::test_readme_optimisation_table_is_what_the_code_computes",
+    "tests/test_mission.py::test_small_hook_window_lowers_success",
+    "tests/test_fuzz.py::test_bad_paths_are_refused",
     # MoorDyn runs: 20/40/80 segments (~25 s) and a 2.5 s impulse ring-down (~4 s)
     "tests/test_dynamics.py::test_segment_study_shows_the_hold_error_is_moordyns_discretisation",
     "tests/test_dynamics.py::test_impulse_ring_down_matches_the_natural_frequencies_of_the_stiffness_analysis",
