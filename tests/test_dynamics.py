@@ -306,6 +306,9 @@ def test_capture_command_writes_capture_nc_and_capture_json(capsys, tmp_path, pa
     (["--impulse", "1,2,3"], "--impulse: only with --scenario impulse"),
     (["--ctll", "-3"], "--ctll: must be a finite number >= 0, got -3"),
     (["--scenario", "impulse", "--impulse", "1,2,3", "--duration", "0.5"], "--duration: 0.5 s ends before the impulse"),
+    # beyond 1/50 of the rod's faster period at the pose (about 2.6 Hz at the initial design)
+    (["--scenario", "hold", "--set", "capture.coupling_dt_s=0.02"],
+     "capture.coupling_dt_s: 0.02 s is longer than 0.02 of the period of the rod's faster mode"),
 ])
 def test_capture_command_refuses_bad_options_before_any_work(capsys, tmp_path, argv, message):
     code, _, err = _cli(capsys, "capture", *argv, "--out", str(tmp_path / "cap"))
@@ -833,13 +836,3 @@ def test_track_command_refuses_bad_input_before_any_run(capsys, tmp_path, argv, 
     assert code == 2 and err.startswith(f"aircdpr: error: {message}") and err.count("\n") == 1, err
     assert not (tmp_path / "cap").exists()
 
-
-def test_a_coupling_step_the_rod_cannot_hold_is_refused_before_the_run(tmp_path, capsys):
-    """capture.coupling_dt_s beyond 1/50 of the rod's faster period at the pose (about 2.6 Hz at the
-    initial design): exit 2 naming the key, before MoorDyn starts, no files."""
-    from aircdpr.cli import main
-    assert main(["capture", "--scenario", "hold", "--set", "capture.coupling_dt_s=0.02",
-                 "--out", str(tmp_path / "c")]) == 2
-    err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 1 and "capture.coupling_dt_s" in err[0] and "Hz" in err[0]
-    assert not (tmp_path / "c").exists()

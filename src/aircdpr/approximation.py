@@ -16,17 +16,16 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import paper_values
-from .design import Design, objective_table
+from .design import Design, objective_table, table4_row
 from .optimizers import Optimization, optimize
 from .params import Params
 from .progress import Progress
 from .reference import PLATEAU_FRACTION, reference_sweep
 from .statics import robot_model
-from .workspace import MapsStatus, WorkspaceMap, evaluate_points, interception_space, workspace_grid, workspace_map
+from .workspace import FIGURE12_LEVELS_N, MapsStatus, WorkspaceMap, compared_levels, evaluate_points, interception_space, workspace_grid, workspace_map
 
-__all__ = ["COMPARED_LEVELS_N", "LevelDifference", "ApproximationCost", "approximation_cost"]
+__all__ = ["LevelDifference", "ApproximationCost", "approximation_cost"]
 
-COMPARED_LEVELS_N = (0.0, 500.0, 1000.0, 1500.0)  # the difference maps (the levels of Figures 12 and 15)
 
 
 @dataclass(frozen=True)
@@ -128,17 +127,14 @@ class ApproximationCost(MapsStatus):
                    "params_sha256": self.closed.provenance()["params_sha256"]})
 
 
-def _with_model(params: Params, model: str) -> Params:
-    return params.replace(**{"analysis.cable_model": model})
-
-
 def approximation_cost(params: Params, ctll_levels=None, maps: WorkspaceMap | None = None,
                        run: Optimization | None = None, cache_dir=None, use_cache: bool = True,
-                       compared_levels=COMPARED_LEVELS_N, progress: Progress | None = None) -> ApproximationCost:
+                       compared=FIGURE12_LEVELS_N, progress: Progress | None = None) -> ApproximationCost:
     """Compare the closed-form and the exact cable model (see the module docstring).
 
     ``ctll_levels`` the analysed levels (default ``analysis.ctll_levels_N``): the design database
-    and the plateaus use all of them, the difference maps those of ``compared_levels`` among them.
+    and the plateaus use all of them, the difference maps those of ``compared`` among them
+    (:func:`aircdpr.workspace.compared_levels`).
     ``maps`` / ``run``: the maps and exhaustive optimisation of ``params``' own cable model
     (``analysis.cable_model``) when the caller has them (the report); the other model's, and these
     if not given, are computed. Each design database is cached (its key includes the cable model).
@@ -167,16 +163,12 @@ def approximation_cost(params: Params, ctll_levels=None, maps: WorkspaceMap | No
     by_c = {r.ctll_N: r for r in closed_maps}
     by_e = {r.ctll_N: r for r in exact_maps}
     differences = []
-    for c in (float(x) for x in compared_levels):
-        if c not in by_c:
-            continue
+    for c in compared_levels(levels, compared):
         a, b = by_c[c], by_e[c]
         ok = a.valid & b.valid
         differences.append(LevelDifference(
             c, grid, np.where(ok, b.error_m - a.error_m, np.nan), np.where(ok, b.power_W - a.power_W, np.nan),
             np.where(ok, np.linalg.norm(b.forward.P_m - a.forward.P_m, axis=-1), np.nan)))
-    if not differences:
-        raise ValueError(f"compared_levels: none of {list(compared_levels)} is an analysed CTLL level ({levels})")
 
     designs = []
     robots = {"closed": robot_model(closed_p), "exact": robot_model(exact_p)}
@@ -184,8 +176,7 @@ def approximation_cost(params: Params, ctll_levels=None, maps: WorkspaceMap | No
         pts = interception_space(pv["center_m"], params)
         for name, robot in robots.items():
             r = evaluate_points(pts, pv["ctll_N"], params, robot=robot)
-            designs.append({"design": label, "cable_model": name, "ctll_N": pv["ctll_N"],
-                            "cx_m": pv["center_m"][0], "cy_m": pv["center_m"][1], "cz_m": pv["center_m"][2],
+            designs.append({"design": label, "cable_model": name, **table4_row(label),
                             "E_m": float(r.error_m.mean()), "P_W": float(r.power_W.mean()),
                             "all_converged": bool(r.valid.all()), "power_kinematics": r.kinematics})
 

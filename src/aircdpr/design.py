@@ -321,6 +321,13 @@ _E_DIGITS = 3
 PB_SCAN_M = np.round(np.arange(0.70, 0.90 + 1e-9, 0.005), 3)  # the |PB| scan of pb_fit [m]
 
 
+def table4_row(label: str) -> dict:
+    """The columns that name a Table 4 design in a table: design, ctll_N, cx_m, cy_m, cz_m."""
+    pv = paper_values.TABLE4[label]
+    c = pv["center_m"]
+    return {"design": label, "ctll_N": pv["ctll_N"], "cx_m": c[0], "cy_m": c[1], "cz_m": c[2]}
+
+
 def table4_designs(params: Params, robot=None):
     """E and P of both Table 4 designs under both power definitions (table4_designs.csv), a
     DataFrame with ``all_converged`` per row (``robot``: the model of ``params`` if built)."""
@@ -331,8 +338,7 @@ def table4_designs(params: Params, robot=None):
         pts = interception_space(pv["center_m"], params)
         for kin in ("exact", "b_with_p"):
             r = evaluate_points(pts, pv["ctll_N"], params, kinematics=kin, robot=robot)
-            designs.append({"design": label, "power_kinematics": kin, "ctll_N": pv["ctll_N"],
-                            "cx_m": pv["center_m"][0], "cy_m": pv["center_m"][1], "cz_m": pv["center_m"][2],
+            designs.append({"design": label, "power_kinematics": kin, **table4_row(label),
                             "E_m": float(r.error_m.mean()), "P_W": float(r.power_W.mean()),
                             "all_converged": bool(r.valid.all())})
     return pd.DataFrame(designs)

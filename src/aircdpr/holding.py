@@ -16,17 +16,16 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import paper_values
-from .design import Design
+from .design import Design, table4_row
 from .load import uav_load_N, uav_model
 from .optimizers import Optimization, minimize, optimize
 from .params import Params
 from .statics import robot_model
 from .reference import ReferenceSweep, reference_sweep
-from .workspace import MapsStatus, WorkspaceMap, evaluate_points, interception_space, workspace_grid, workspace_map
+from .workspace import FIGURE12_LEVELS_N, MapsStatus, WorkspaceMap, compared_levels, evaluate_points, interception_space, workspace_grid, workspace_map
 
-__all__ = ["COMPARED_LEVELS_N", "HoldingResult", "holding_study"]
+__all__ = ["HoldingResult", "holding_study"]
 
-COMPARED_LEVELS_N = (0.0, 500.0, 1000.0, 1500.0)  # the levels of Figure 12
 
 
 @dataclass(frozen=True)
@@ -110,7 +109,7 @@ class HoldingResult(MapsStatus):
 
 
 def holding_study(params: Params, maps: WorkspaceMap | None = None, run: Optimization | None = None,
-                  compared_levels=COMPARED_LEVELS_N, cache_dir=None, use_cache: bool = True,
+                  compared=FIGURE12_LEVELS_N, cache_dir=None, use_cache: bool = True,
                   progress=None) -> HoldingResult:
     """Holding the ``[uav]`` UAV (see the module docstring).
 
@@ -127,9 +126,7 @@ def holding_study(params: Params, maps: WorkspaceMap | None = None, run: Optimiz
     if maps.load_N != [0.0, 0.0, 0.0]:
         raise ValueError("maps: expected the free maps (no external load)")
     F, m = uav_load_N(uav_model(params)), float(params.uav.mass_kg)
-    compared = [c for c in (float(x) for x in compared_levels) if c in maps.ctll_levels_N]
-    if not compared:
-        raise ValueError(f"compared_levels: none of {list(compared_levels)} is an analysed CTLL level ({levels})")
+    compared = compared_levels(maps.ctll_levels_N, compared)
     by = {r.ctll_N: r for r in maps}
     free = WorkspaceMap.of([by[c] for c in compared], params)
     held = workspace_map(params, compared, grid=grid, robot=robot, load_N=F, held_mass_kg=m, progress=progress)
@@ -139,8 +136,7 @@ def holding_study(params: Params, maps: WorkspaceMap | None = None, run: Optimiz
         pts = interception_space(pv["center_m"], params)
         a = evaluate_points(pts, pv["ctll_N"], params, robot=robot)
         b = evaluate_points(pts, pv["ctll_N"], params, robot=robot, load_N=F, held_mass_kg=m)
-        designs.append({"design": label, "ctll_N": pv["ctll_N"], "cx_m": pv["center_m"][0], "cy_m": pv["center_m"][1],
-                        "cz_m": pv["center_m"][2], "E_free_m": float(a.error_m.mean()), "E_held_m": float(b.error_m.mean()),
+        designs.append({**table4_row(label), "E_free_m": float(a.error_m.mean()), "E_held_m": float(b.error_m.mean()),
                         "error_held_max_m": float(b.error_m.max()), "tension_max_N": float(np.nanmax(b.tension_max_N)),
                         "tension_limit_N": robot.tension_limit_N,
                         "stiffness_min_N_per_m": float(np.nanmin(a.stiffness_min_N_per_m)),

@@ -30,7 +30,20 @@ from .statics import (Compliance, ForwardResult, RobotModel, TensionDistribution
 __all__ = ["workspace_alpha_range_deg", "RodLoadCurves", "rod_load_curves", "workspace_grid", "in_workspace", "interception_offsets", "interception_centers",
            "interception_space", "PointResult", "evaluate_points", "cable_speeds", "drive_power",
            "workspace_map", "WorkspaceMap", "CABLE_MODELS", "params_sha256", "interception_metrics", "interception_members", "MapsStatus", "holding_metrics", "reference_points", "ctll_levels_from_step",
-           "MAX_CTLL_LEVELS"]
+           "MAX_CTLL_LEVELS", "FIGURE12_LEVELS_N", "compared_levels"]
+
+FIGURE12_LEVELS_N = (0.0, 500.0, 1000.0, 1500.0)  # the CTLL levels of Figures 12 and 15 (and the comparisons)
+
+
+def compared_levels(analysed, wanted=FIGURE12_LEVELS_N) -> list[float]:
+    """The levels of ``wanted`` among the ``analysed`` ones, in ``wanted``'s order; ValueError naming
+    ``compared_levels`` if there is none."""
+    have = {float(c) for c in analysed}
+    out = [c for c in (float(x) for x in wanted) if c in have]
+    if not out:
+        raise ValueError(f"compared_levels: none of {list(wanted)} is an analysed CTLL level ({sorted(have)})")
+    return out
+
 
 MAX_CTLL_LEVELS = 301  # one map is ~0.12 s: 301 levels take ~40 s per design database
 

@@ -412,7 +412,7 @@ def _approximation_html(out: Path) -> str:
     a, b, c = meta["optimum"]["closed"], meta["optimum"]["exact"], meta["closed_optimum_on_exact"]
 
     def where(d):
-        return f"CTLL {d['ctll_N']:g} N at ({', '.join(f'{v:g}' for v in d['center_m'])})"
+        return _design_txt(d["ctll_N"], d["center_m"])
     verdict = ("<b>The exhaustive optimum moves</b> on the exact model" if meta["optimum_moves"] else
                "The exhaustive optimum does not move on the exact model")
     h.append(f"</table><h3>The optimum on both models</h3><p>{verdict}: closed form {where(a)}, OBJ "
@@ -474,7 +474,7 @@ def _holding_html(out: Path) -> str:
     opt, con = meta["optimum"], meta["constrained_optimum"]
 
     def where(d):
-        return f"CTLL {d['ctll_N']:g} N at ({', '.join(f'{v:g}' for v in d['center_m'])}), OBJ {_fmt(d['objective'])}"
+        return f"{_design_txt(d['ctll_N'], d['center_m'])}, OBJ {_fmt(d['objective'])}"
     if con is None:
         verdict = "<b>No design holds the UAV at every point of its interception space.</b>"
     elif meta["optimum_moves_under_the_capacity_constraint"]:

@@ -12,6 +12,7 @@ from matplotlib import colormaps
 from ..files import save_netcdf, write_csv, write_json
 from ..params import Params
 from ..reference import PLATEAU_FRACTION, PLATEAU_FRACTIONS, PLATEAU_RULE, ReferenceSweep
+from ..workspace import FIGURE12_LEVELS_N
 from .figures import PngWriter, beside, finish, new_figure, savefig_dpi, styled, subplots
 
 __all__ = ["figure_map", "figure_maps", "holding_figure_rows", "figure_stiffness_vs_ctll", "HOLDING_FIGURES", "figure13", "figure14", "write_maps"]
@@ -28,7 +29,7 @@ def _mode_line(prov: dict) -> str:
             f"params {prov['params_sha256'][:12]}")
 
 
-def _pick_levels(results, wanted=(0.0, 500.0, 1000.0, 1500.0)):
+def _pick_levels(results, wanted=FIGURE12_LEVELS_N):
     by = {r.ctll_N: r for r in results}
     chosen = [by[c] for c in wanted if c in by]
     if len(chosen) < min(4, len(results)):
