@@ -35,6 +35,7 @@ SLOW = {
     "tests/test_statics_exact.py::test_optimize_on_the_exact_model_says_so",  # two optimize runs, ~3 s
     "tests/test_statics_exact.py::test_map_on_the_exact_model_writes_the_same_files",  # two map runs, ~4 s
     "tests/test_holding.py::test_sensitivity_keeps_the_capacity_constraint",  # three databases, ~5 s
+    "tests/test_optimize_constraints.py::test_nsga2_command_of_the_issue_holds_the_uav",  # NSGA-II 20 x 250, ~3 s
     # 1.7-2.8 s each: the default suite stays well under 90 s (CI runs them)
     "tests/test_design.py::test_exact_power_kinematics_keep_the_optimum",
     "tests/test_sensitivity.py::test_sensitivity_builds_only_the_pb_databases",

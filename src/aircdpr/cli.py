@@ -458,7 +458,7 @@ def optimize_cmd(
 ) -> None:
     """Design optimisation of Section 5: Table 4, Figure 16, the exact optimum, a Pareto front."""
     from .optimizers import minimize, optimize, sensitivity as sensitivity_rows
-    from .output.design import write_optimum
+    from .output.design import result_lines, write_optimum
     if method not in ("exhaustive", "ga", "nsga2"):
         raise UserError(f"--method: expected exhaustive, ga or nsga2, got '{method}'")
     _seed(seed)
@@ -474,14 +474,11 @@ def optimize_cmd(
         _uav_load(params, "--require-capacity")  # before the database: a [uav] section, a sane load
     with _progress(len(levels), "design database") as bar:
         run = optimize(params, "exhaustive", ctll_levels=levels, cache_dir=cache_dir, use_cache=not no_cache,
-                       progress=bar)
+                       progress=bar, require_capacity=require_capacity)
     db, obj, ex = run.database, run.objective, run.result
-    if require_capacity:
-        db = db.require_capacity()
-        ex = minimize(db, obj, "exhaustive")
     res = ex if method == "exhaustive" else minimize(db, obj, method, seed=seed, **kw)
-    if not res.success:
-        print(f"aircdpr: {method}: {res.reason}", file=sys.stderr)
+    if not res.success:  # a result, not bad input
+        print(f"aircdpr: {method}: {res.reason}; no files written", file=sys.stderr)
         raise typer.Exit(1)
     rows = None
     if sensitivity:
@@ -490,8 +487,8 @@ def optimize_cmd(
                                     database=db)
     with staged_output(out) as stage:
         files = write_optimum(res, db, obj, stage, rows, ex)
-    typer.echo(f"{method}: CTLL {res.ctll_N:g} N, centre {tuple(np.round(res.center_m, 3).tolist())}, OBJ {res.objective:.4f}, "
-               f"E {res.E_m:.4f} m, P {res.P_W:.1f} W, S {res.S_m:g} m")
+    for line in result_lines(res):
+        typer.echo(line)
     for key, path in files.items():
         typer.echo(f"{key:>10s}: {out / path.name}")
 

@@ -122,12 +122,23 @@ class DesignDatabase:
     capacity_held_N: np.ndarray | None = None  # (K, M)
     uav_held: bool = True
     capacity_required: bool = False
+    unconstrained_valid: np.ndarray | None = None  # (K, M) ``valid`` before ``require_capacity()``
 
     def require_capacity(self) -> "DesignDatabase":
         """The database with every design whose interception space cannot hold the UAV within T_max
-        (``capacity_held_N`` < 0, or unknown) made invalid: every optimiser then avoids it."""
+        (``capacity_held_N`` < 0, or unknown) made invalid: every optimiser then avoids it. The
+        validity before the constraint stays in ``unconstrained_valid`` (what it dropped, and the
+        optimum without it)."""
+        if self.capacity_required:
+            return self
         ok = np.isfinite(self.capacity_held_N) & (self.capacity_held_N >= 0)
-        return replace(self, valid=self.valid & ok, capacity_required=True)
+        return replace(self, valid=self.valid & ok, capacity_required=True, unconstrained_valid=self.valid)
+
+    def without_constraint(self) -> "DesignDatabase":
+        """The database as it was before ``require_capacity()`` (itself when no constraint was applied)."""
+        if not self.capacity_required:
+            return self
+        return replace(self, valid=self.unconstrained_valid, capacity_required=False, unconstrained_valid=None)
 
     def index_of(self, center, ctll) -> tuple[int, int]:
         """(ctll index, centre index) of a design in the database, or ValueError."""

@@ -26,9 +26,23 @@ from .params import Params
 from .progress import Progress
 
 __all__ = ["Firmness", "firmness", "DesignResult", "Optimization", "METHODS", "minimize", "optimize", "exhaustive", "genetic",
-           "nsga2", "sensitivity"]
+           "nsga2", "sensitivity", "capacity_constraint", "CAPACITY_CONSTRAINT"]
 
 _NO_VALID = "no valid design: every interception space has a point where the statics fail"
+CAPACITY_CONSTRAINT = ("capacity_held_N >= 0 at every point of the interception space (the [uav] UAV held with "
+                       "tensions in [CTLL, T_max])")
+
+
+def _no_valid(db: DesignDatabase) -> str:
+    """Why a database has no valid design: the statics, or the capacity constraint."""
+    if db.capacity_required and db.unconstrained_valid.any():
+        n = int(db.unconstrained_valid.sum())
+        cap = db.capacity_held_N[db.unconstrained_valid]
+        cap = cap[np.isfinite(cap)]
+        best = f"the largest capacity margin among them is {cap.max():.4g} N" if cap.size else "their margins are unknown"
+        return (f"no feasible design: the capacity constraint ({CAPACITY_CONSTRAINT}) drops all {n} designs whose "
+                f"statics hold ({best})")
+    return _NO_VALID
 # column order of the tables (ranking.csv, ga_history.csv, pareto.csv)
 _HISTORY_COLUMNS = ["generation", "best_objective", "mean_objective", "ctll_N", "cx_m", "cy_m", "cz_m",
                     "evaluations"]
@@ -95,7 +109,7 @@ def exhaustive(db: DesignDatabase, obj: Objective, top_k: int = 20) -> DesignRes
     ranking = tuple(db.design(k, m, table[k, m]) for k, m in zip(*np.unravel_index(order, table.shape))
                     if np.isfinite(table[k, m]))  # sorted: the invalid ones (+inf) are the tail
     if not ranking:
-        return _failure("exhaustive", None, _NO_VALID, evaluated=0)
+        return _failure("exhaustive", None, _no_valid(db), evaluated=0)
     top = np.array([d.objective for d in ranking[:10]])
     info = {"evaluated": int(np.isfinite(table).sum()), "top10_spread": float(top.max() - top.min()),
             "top10_spread_pct": float(100 * (top.max() - top.min()) / top.min())}
@@ -122,14 +136,37 @@ class _Lattice:
         return X[:, 3], m
 
 
-def _pymoo_problem(lat: _Lattice, evaluate, n_obj: int):
-    """The pymoo adapter: a design is 4 integers; infeasible (G > 0) when it is no centre of the
-    database or its interception space has a failed point."""
+def _constraints(db: DesignDatabase) -> np.ndarray:
+    """pymoo's inequality constraints G (K, M, 2) of every design, feasible when both are <= 0.
+
+    G[..., 0], the statics: -1 when every point of its interception space has a solution, else +1.
+    G[..., 1], the capacity constraint when the database requires it (``require_capacity``):
+    -capacity_held_N over the database's largest |capacity_held_N|, in [-1, 1] (+1 when unknown),
+    so that pymoo's constraint-domination (violation = the sum of the positive parts) leads the
+    search from the designs that cannot hold the UAV towards those that can, and a failed statics
+    weighs as much as the largest capacity deficit; -1 everywhere without the constraint (then the
+    violation is the statics' alone). Feasible (both <= 0) is exactly ``db.valid``."""
+    statics_ok = db.unconstrained_valid if db.capacity_required else db.valid
+    G = np.empty(db.valid.shape + (2,))
+    G[..., 0] = np.where(statics_ok, -1.0, 1.0)
+    G[..., 1] = -1.0
+    if db.capacity_required:
+        cap = db.capacity_held_N
+        known = np.isfinite(cap)
+        scale = float(np.abs(cap[known]).max()) if known.any() else 0.0
+        with np.errstate(invalid="ignore", divide="ignore"):
+            G[..., 1] = np.where(known, -cap / (scale or 1.0), 1.0)  # scale 0: every known margin is 0, feasible
+    return G
+
+
+def _pymoo_problem(lat: _Lattice, evaluate, n_obj: int, G_table: np.ndarray):
+    """The pymoo adapter: a design is 4 integers; infeasible (some G > 0) when it is no centre of
+    the database, has no finite score, or violates ``G_table`` (``_constraints``)."""
     from pymoo.core.problem import Problem
 
     class DesignProblem(Problem):
         def __init__(self):
-            super().__init__(n_var=4, n_obj=n_obj, n_ieq_constr=1, xl=np.zeros(4),
+            super().__init__(n_var=4, n_obj=n_obj, n_ieq_constr=G_table.shape[-1], xl=np.zeros(4),
                              xu=np.array(lat.shape, float) - 1, vtype=int)
 
         def _evaluate(self, X, out, *args, **kwargs):
@@ -139,8 +176,11 @@ def _pymoo_problem(lat: _Lattice, evaluate, n_obj: int):
             F[ok] = evaluate(k[ok], m[ok])
             bad = ~np.isfinite(F).all(1)
             F[bad] = 1e9
+            G = np.ones((X.shape[0], G_table.shape[-1]))  # no centre: every constraint violated
+            G[ok] = G_table[k[ok], m[ok]]
+            G[bad, 0] = 1.0  # no finite score: infeasible
             out["F"] = F
-            out["G"] = np.where(ok & ~bad, -1.0, 1.0)[:, None]  # infeasible: no valid interception space
+            out["G"] = G
 
     return DesignProblem()
 
@@ -183,6 +223,27 @@ def _found(lat: _Lattice, X, table: np.ndarray):
     return (k, m) if (m >= 0).all() and np.isfinite(table[k, m]).all() else None
 
 
+def _reaches(value, optimum) -> bool:
+    """An OBJ equals the exhaustive optimum's (the GA history's hit and ``matches_exhaustive``)."""
+    return bool(np.isclose(value, optimum))
+
+
+def _versus_exhaustive(db: DesignDatabase, table: np.ndarray, k: int, m: int) -> dict:
+    """How the chosen design (k, m) compares with the exhaustive optimum of the same database and
+    objective (an argmin over ``table``): ``exhaustive_optimum`` (its Design record),
+    ``matches_exhaustive`` (same OBJ) and ``gap_to_exhaustive_pct`` (how much worse the choice is)."""
+    ko, mo = np.unravel_index(np.argmin(table), table.shape)
+    best = float(table[ko, mo])
+    return {"exhaustive_optimum": db.design(ko, mo, best).to_dict(split_center=False),
+            "matches_exhaustive": _reaches(table[k, m], best),
+            "gap_to_exhaustive_pct": float(100 * (table[k, m] - best) / best)}
+
+
+def _feasible_count(table: np.ndarray) -> str:
+    n = int(np.isfinite(table).sum())
+    return f"{n} of the database's {table.size} designs are feasible"
+
+
 def genetic(db: DesignDatabase, obj: Objective, seed: int = 0, pop_size: int = 50, elites: int = 5,
             crossover_fraction: float = 0.8, generations: int = 30, step: float | None = None) -> DesignResult:
     """The paper's genetic algorithm on the discrete design space (pymoo GA).
@@ -204,9 +265,12 @@ def genetic(db: DesignDatabase, obj: Objective, seed: int = 0, pop_size: int = 5
     settings = {"pop_size": pop_size, "elites": elites, "crossover_fraction": crossover_fraction,
                 "generations": generations}
     if not np.isfinite(table).any():
-        return _failure("ga", int(seed), _NO_VALID, settings=settings, evaluations=0)
+        return _failure("ga", int(seed), _no_valid(db), settings=settings, evaluations=0)
     lat = _Lattice(db, step or _step(db))
-    problem = _pymoo_problem(lat, lambda k, m: table[k, m][:, None], 1)
+    # the fitness of a design the constraints rule out is its OBJ without them: the constraints
+    # (G) make it infeasible, and among infeasible designs of equal violation the better OBJ wins
+    score = objective_table(db.without_constraint(), obj)
+    problem = _pymoo_problem(lat, lambda k, m: score[k, m][:, None], 1, _constraints(db))
     algo = GA(pop_size=pop_size, n_offsprings=pop_size - elites, sampling=IntegerRandomSampling(),
               crossover=SBX(prob=crossover_fraction, eta=3.0, vtype=float, repair=RoundingRepair()),
               mutation=PM(eta=3.0, vtype=float, repair=RoundingRepair()),
@@ -219,28 +283,33 @@ def genetic(db: DesignDatabase, obj: Objective, seed: int = 0, pop_size: int = 5
         k, m = lat.decode(algorithm.pop.get("X")[best:best + 1])
         c = db.centers_m[m[0]] if m[0] >= 0 else np.full(3, np.nan)
         feas = np.ravel(cv) <= 0
-        history.append({"generation": int(algorithm.n_gen), "best_objective": float(F[best, 0]),
+        history.append({"generation": int(algorithm.n_gen),
+                        "best_objective": float(F[best, 0]) if feas[best] else float("nan"),
                         "mean_objective": float(F[feas, 0].mean()) if feas.any() else float("nan"),
                         "ctll_N": float(db.ctll_N[k[0]]), "cx_m": float(c[0]), "cy_m": float(c[1]),
                         "cz_m": float(c[2]), "evaluations": int(algorithm.evaluator.n_eval)})
 
     res = pymoo_minimize(problem, algo, ("n_gen", generations), seed=int(seed), callback=record, verbose=False)
-    opt = np.unravel_index(np.argmin(table), table.shape)
-    hit = [h["generation"] for h in history if np.isclose(h["best_objective"], table[opt])]
+    best = float(table.min())
+    hit = [h["generation"] for h in history if _reaches(h["best_objective"], best)]
     info = {"settings": settings, "evaluations": int(res.algorithm.evaluator.n_eval),
             "reached_exhaustive_optimum_at_generation": hit[0] if hit else None}
     found = _found(lat, res.X, table)
     if found is None:
-        return DesignResult("ga", int(seed), None, False, f"no feasible design found in {generations} generations",
-                            history=tuple(history), info=info)
+        return DesignResult("ga", int(seed), None, False, f"no feasible design found in {generations} generations "
+                            f"({_feasible_count(table)})", history=tuple(history), info=info)
     k, m = int(found[0][0]), int(found[1][0])
+    info.update(_versus_exhaustive(db, table, k, m))
     return DesignResult("ga", int(seed), db.design(k, m, table[k, m]), history=tuple(history), info=info)
 
 
 def nsga2(db: DesignDatabase, obj: Objective, seed: int = 0, pop_size: int = 250,
           generations: int = 100) -> DesignResult:
     """Pareto front of (E, P, -S) by NSGA-II (pymoo), and the TOPSIS choice on it with the
-    objective's weights. The size of the exact front of the whole discrete space is in ``info``."""
+    objective's weights. The constraints (the statics, and the capacity when the database requires
+    it) are pymoo's (``_constraints``): the front and the choice hold feasible designs only. The size
+    of the exact front of the whole discrete space and how the choice compares with the exhaustive
+    (weighted-sum) optimum are in ``info``."""
     from pymoo.algorithms.moo.nsga2 import NSGA2
     from pymoo.operators.crossover.sbx import SBX
     from pymoo.operators.mutation.pm import PM
@@ -250,23 +319,24 @@ def nsga2(db: DesignDatabase, obj: Objective, seed: int = 0, pop_size: int = 250
 
     table = objective_table(db, obj)
     if not np.isfinite(table).any():
-        return _failure("nsga2", int(seed), _NO_VALID, generations=generations, pop_size=pop_size)
+        return _failure("nsga2", int(seed), _no_valid(db), generations=generations, pop_size=pop_size)
     lat = _Lattice(db, _step(db))
     S = db.centers_m[:, 2]
 
     def evaluate(k, m):
         return np.stack([db.E_m[k, m], db.P_W[k, m], -S[m]], -1)
 
-    problem = _pymoo_problem(lat, evaluate, 3)
+    problem = _pymoo_problem(lat, evaluate, 3, _constraints(db))
     algo = NSGA2(pop_size=pop_size, sampling=IntegerRandomSampling(),
                  crossover=SBX(prob=0.9, eta=3.0, vtype=float, repair=RoundingRepair()),
                  mutation=PM(eta=3.0, vtype=float, repair=RoundingRepair()), eliminate_duplicates=True)
     res = pymoo_minimize(problem, algo, ("n_gen", generations), seed=int(seed), verbose=False)
-    if res.X is None:
-        return _failure("nsga2", int(seed), f"no feasible design found in {generations} generations",
-                        generations=generations, pop_size=pop_size)
-    k, m = lat.decode(np.atleast_2d(res.X))
-    keep = (m >= 0)
+    k, m = lat.decode(np.atleast_2d(res.X)) if res.X is not None else (np.zeros(0, int), np.zeros(0, int))
+    keep = m >= 0
+    keep[keep] = np.isfinite(table[k[keep], m[keep]])  # feasible only: pymoo's answer, checked
+    if not keep.any():
+        return _failure("nsga2", int(seed), f"no feasible design found in {generations} generations "
+                        f"({_feasible_count(table)})", generations=generations, pop_size=pop_size)
     uniq = np.unique(np.stack([k[keep], m[keep]], 1), axis=0)
     k, m = uniq[:, 0], uniq[:, 1]
     F = evaluate(k, m)
@@ -277,7 +347,8 @@ def nsga2(db: DesignDatabase, obj: Objective, seed: int = 0, pop_size: int = 250
     exact_front = pareto_mask(np.stack([db.E_m[valid], db.P_W[valid], -S[valid[1]]], 1))
     info = {"front_size": len(front), "exact_front_size": int(exact_front.sum()),
             "evaluations": int(res.algorithm.evaluator.n_eval), "generations": generations,
-            "pop_size": pop_size, "topsis_weights": list(obj.weights)}
+            "pop_size": pop_size, "topsis_weights": list(obj.weights),
+            **_versus_exhaustive(db, table, int(k[choice]), int(m[choice]))}
     return DesignResult("nsga2", int(seed), front[choice], pareto=front,
                         topsis_closeness=tuple(float(c) for c in closeness), info=info)
 
@@ -301,7 +372,34 @@ def minimize(database: DesignDatabase, objective: Objective, method: str, seed: 
         raise ValueError(f"{method}: unknown option(s) {', '.join(unknown)} (it takes: {', '.join(takes)})")
     if "seed" in takes:
         options["seed"] = seed
-    return fn(database, objective, **options)
+    res = fn(database, objective, **options)
+    if database.capacity_required:
+        res = dataclasses.replace(res, info={**res.info, "constraint": capacity_constraint(database, objective)})
+    return res
+
+
+def capacity_constraint(db: DesignDatabase, obj: Objective) -> dict:
+    """What the capacity constraint (``DesignDatabase.require_capacity``) does to the problem:
+    ``constraint`` (its statement), ``designs`` (all K x M), ``valid_without`` (designs whose statics
+    hold), ``dropped`` (of those, the ones that cannot hold the UAV), ``feasible``, and whether it
+    moves the optimum, judged by the exhaustive optima of the same database and objective with and
+    without it (``compared_with``; an argmin each, whatever the method): ``unconstrained_optimum``,
+    ``constrained_optimum`` (Design records; None without a feasible design), ``moves_optimum``
+    (None then) and ``objective_cost_pct`` (how much worse the constrained optimum's OBJ is)."""
+    if not db.capacity_required:
+        raise ValueError("database: no capacity constraint applied (DesignDatabase.require_capacity)")
+    free, held = (exhaustive(d, obj, top_k=1) for d in (db.without_constraint(), db))
+    a = free.best if free.success else None
+    b = held.best if held.success else None
+    moves = None if a is None or b is None else (a.ctll_N, a.center_m) != (b.ctll_N, b.center_m)
+    return {"constraint": CAPACITY_CONSTRAINT, "designs": int(db.valid.size),
+            "valid_without": int(db.unconstrained_valid.sum()),
+            "dropped": int((db.unconstrained_valid & ~db.valid).sum()), "feasible": int(db.valid.sum()),
+            "compared_with": "the exhaustive optima of the same database and objective with and without the constraint",
+            "unconstrained_optimum": None if a is None else a.to_dict(split_center=False),
+            "constrained_optimum": None if b is None else b.to_dict(split_center=False),
+            "moves_optimum": moves,
+            "objective_cost_pct": None if moves is None else float(100 * (b.objective - a.objective) / a.objective)}
 
 
 @dataclass(frozen=True)
@@ -314,13 +412,20 @@ class Optimization:
 
 
 def optimize(params: Params, method: str = "exhaustive", seed: int = 0, ctll_levels=None, cache_dir=None,
-             use_cache: bool = True, progress: Progress | None = None, maps=None, **options) -> Optimization:
+             use_cache: bool = True, progress: Progress | None = None, maps=None, require_capacity: bool = False,
+             **options) -> Optimization:
     """The whole chain: build or load the design database (``design.design_database``, with its
-    cache, ``progress`` and ``maps``), the objective, then ``minimize(database, objective, method)``."""
+    cache, ``progress`` and ``maps``), the objective, then ``minimize(database, objective, method)``.
+    ``require_capacity``: the database's designs that cannot hold the ``[uav]`` UAV are infeasible
+    (``DesignDatabase.require_capacity``; the result's ``info["constraint"]`` says what that did)."""
     if method not in METHODS:  # before the database, which takes seconds
         raise ValueError(f"method: unknown '{method}' ({'|'.join(METHODS)})")
+    if require_capacity and params.uav is None:
+        raise ValueError(f"require_capacity: parameter set '{params.name}' has no [uav] section")
     db = design.design_database(params, ctll_levels, cache_dir=cache_dir, use_cache=use_cache, progress=progress,
                                 maps=maps)
+    if require_capacity:
+        db = db.require_capacity()
     obj = design.objective(params)
     return Optimization(minimize(db, obj, method, seed=seed, **options), db, obj)
 

@@ -10,7 +10,41 @@ import numpy as np
 from ..files import write_csv, write_json
 from .figures import finish, styled, subplots
 
-__all__ = ["design_summary", "table4_frame", "figure16", "figure_pareto", "write_optimum"]
+__all__ = ["design_summary", "table4_frame", "figure16", "figure_pareto", "write_optimum", "result_lines"]
+
+# how the chosen design compares with the exhaustive optimum (GA, NSGA-II: optimizers._versus_exhaustive)
+_VERSUS_EXHAUSTIVE = ("exhaustive_optimum", "matches_exhaustive", "gap_to_exhaustive_pct")
+
+
+def _design_text(d: dict) -> str:
+    """A design record (``Design.to_dict(split_center=False)``) as a reader writes it."""
+    return f"CTLL {d['ctll_N']:g} N, centre {tuple(round(c, 3) for c in d['center_m'])}, OBJ {d['objective']:.4f}"
+
+
+def result_lines(res) -> list[str]:
+    """What ``optimize`` prints for a successful result: the design; with the capacity constraint
+    what it dropped and whether it moved the (exhaustive) optimum; for GA and NSGA-II whether the
+    choice is the exhaustive optimum of the same database."""
+    b = res.best
+    lines = [f"{res.method}: {_design_text(b.to_dict(split_center=False))}, E {b.E_m:.4f} m, P {b.P_W:.1f} W, "
+             f"S {b.S_m:g} m"]
+    c = res.info.get("constraint")
+    if c is not None:
+        lines.append(f"constraint: {c['constraint']}: dropped {c['dropped']} of the {c['valid_without']} designs "
+                     f"whose statics hold ({c['designs']} designs, {c['feasible']} feasible)")
+        if c["moves_optimum"]:
+            lines.append(f"constraint: moves the exhaustive optimum from {_design_text(c['unconstrained_optimum'])} "
+                         f"to {_design_text(c['constrained_optimum'])} (OBJ {c['objective_cost_pct']:+.3g} %)")
+        elif c["moves_optimum"] is False:
+            lines.append(f"constraint: does not move the exhaustive optimum ({_design_text(c['constrained_optimum'])})")
+    if "matches_exhaustive" in res.info:
+        e = res.info["exhaustive_optimum"]
+        how = " (TOPSIS on the front, not the weighted sum OBJ)" if res.method == "nsga2" else ""
+        lines.append(f"{res.method}: matches the exhaustive optimum (OBJ {e['objective']:.4f})"
+                     if res.info["matches_exhaustive"] else
+                     f"{res.method}: misses the exhaustive optimum {_design_text(e)}: OBJ "
+                     f"{res.info['gap_to_exhaustive_pct']:+.3g} %{how}")
+    return lines
 
 
 
@@ -24,11 +58,15 @@ def design_summary(res, obj, db) -> dict:
                      1.0 if k is None else float(objective_table(db, obj)[k, m]), obj.E_ref, obj.P_ref, obj.S_ref,
                      *((nan, nan, nan) if k is None else
                        (float(db.stiffness_N_per_m[k, m]), float(db.f1_held_Hz[k, m]), float(db.capacity_held_N[k, m]))))
+    info = dict(res.info)
+    versus = {key: info.pop(key) for key in _VERSUS_EXHAUSTIVE if key in info}
+    constraint = info.pop("constraint", None)
     return {
-        "method": res.method, "seed": res.seed, **res.best.to_dict(split_center=False),
+        "method": res.method, "seed": res.seed, **res.best.to_dict(split_center=False), **versus,
         "initial": initial.to_dict(split_center=False),
         "improvement_pct": {"E": 100 * (1 - res.E_m / obj.E_ref), "P": 100 * (1 - res.P_W / obj.P_ref)},
         "safety_gain_m": res.S_m - obj.S_ref, "weights": list(obj.weights),
+        "constraint": constraint,
         "holding": {"uav_held": db.uav_held, "capacity_required": db.capacity_required,
                     "holds_uav": bool(res.best.capacity_held_N >= 0),
                     "initial_holds_uav": bool(initial.capacity_held_N >= 0),
@@ -38,7 +76,7 @@ def design_summary(res, obj, db) -> dict:
                             "[CTLL, T_max] (< 0: some point cannot hold it)"},
         "ctll_levels_N": db.ctll_N.tolist(), "cable_model": db.cable_model, "database_key": db.key,
         "database_from_cache": db.from_cache,
-        "info": res.info,
+        "info": info,
     }
 
 
