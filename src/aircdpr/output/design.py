@@ -39,11 +39,11 @@ def result_lines(res) -> list[str]:
             lines.append(f"constraint: does not move the exhaustive optimum ({_design_text(c['constrained_optimum'])})")
     if "matches_exhaustive" in res.info:
         e = res.info["exhaustive_optimum"]
-        how = " (TOPSIS on the front, not the weighted sum OBJ)" if res.method == "nsga2" else ""
+        what = "the TOPSIS choice (not a minimum of OBJ)" if res.method == "nsga2" else "its choice"
         lines.append(f"{res.method}: matches the exhaustive optimum (OBJ {e['objective']:.4f})"
                      if res.info["matches_exhaustive"] else
-                     f"{res.method}: misses the exhaustive optimum {_design_text(e)}: OBJ "
-                     f"{res.info['gap_to_exhaustive_pct']:+.3g} %{how}")
+                     f"{res.method}: misses the exhaustive optimum ({_design_text(e)}): the OBJ of {what} is "
+                     f"{res.info['gap_to_exhaustive_pct']:.3g} % higher")
     return lines
 
 
