@@ -109,7 +109,7 @@ def _cli(args, capsys) -> tuple[dict, list[str]]:
 def test_constrained_run_says_what_the_constraint_dropped_and_moved(heavy, tmp_path, capsys):
     """The dropped count against a count of the database's own capacity column; the optimum
     without the constraint against a plain run's; the optimum with it against the design chosen."""
-    _, db, _ = heavy
+    p, db, _ = heavy
     base = ["optimize", *STEP, "--set", "uav.mass_kg=1000"]
     plain, _ = _cli([*base, "--out", str(tmp_path / "free")], capsys)
     d, lines = _cli([*base, "--require-capacity", "--out", str(tmp_path / "held")], capsys)
@@ -117,11 +117,16 @@ def test_constrained_run_says_what_the_constraint_dropped_and_moved(heavy, tmp_p
     c = d["constraint"]
     assert c["dropped"] == cannot == 860 and c["valid_without"] == int(db.valid.sum()) == 864
     assert c["designs"] == db.valid.size and c["feasible"] == 4
+    # the split itself, by the load-aware inverse step: the 4 kept hold the UAV, 20 of the dropped do not
+    kept, dropped = np.argwhere(db.require_capacity().valid), np.argwhere(~db.require_capacity().valid)
+    for k, m in [*kept, *dropped[np.random.default_rng(0).choice(len(dropped), 20, replace=False)]]:
+        assert _holds(p, db.ctll_N[k], db.centers_m[m]) == bool(db.require_capacity().valid[k, m])
     assert plain["constraint"] is None
     assert (c["unconstrained_optimum"]["ctll_N"], c["unconstrained_optimum"]["center_m"]) == \
         (plain["ctll_N"], plain["center_m"])
     assert (c["constrained_optimum"]["ctll_N"], c["constrained_optimum"]["center_m"]) == (d["ctll_N"], d["center_m"])
     assert c["moves_optimum"] is True
+    # the same two OBJ values: only rounding (~1e-16 of a 24 % cost) separates the two ways of writing it
     assert c["objective_cost_pct"] == pytest.approx(100 * (d["objective"] / plain["objective"] - 1), rel=1e-12)
     said = [ln for ln in lines if ln.startswith("constraint:")]
     assert len(said) == 2 and f"dropped {cannot} of the 864 designs" in said[0] and "capacity_held_N >= 0" in said[0]
@@ -150,6 +155,7 @@ def test_ga_that_misses_the_exhaustive_optimum_says_so(heavy, tmp_path, capsys):
                          "--out", str(tmp_path / "g1")], capsys)
     assert short["matches_exhaustive"] is False and short["objective"] > best.objective
     assert short["exhaustive_optimum"] == best.to_dict(split_center=False)
+    # the same two OBJ values: only rounding (~1e-16 of a 6 % gap) separates the two ways of writing it
     assert short["gap_to_exhaustive_pct"] == pytest.approx(100 * (short["objective"] / best.objective - 1), rel=1e-12)
     assert any(ln.startswith("ga: misses the exhaustive optimum") and f"OBJ {best.objective:.4f}" in ln for ln in lines)
     full = minimize(db, obj, "ga", seed=0, generations=30)
