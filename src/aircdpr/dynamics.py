@@ -795,9 +795,16 @@ def node_snapshot_indices(n: int, snapshots: int = NODE_SNAPSHOTS) -> np.ndarray
     return np.unique(np.linspace(0, n - 1, min(snapshots, n)).round().astype(int))
 
 
+def _settle_steps(model: CaptureModel) -> int:
+    """Coupling steps the cables settle with B held before the release: ``settle_s`` / dt, and at
+    least one, since MoorDyn computes the end forces (which the rod feels in its first step) only in
+    a step: before it they read zero."""
+    return max(1, int(round(model.settle_s / model.coupling_dt_s)))
+
+
 def capture_steps(model: CaptureModel, duration_s: float) -> int:
     """Coupling steps of a run (settling included): the ``progress`` total of :func:`simulate`."""
-    return int(round(model.settle_s / model.coupling_dt_s)) + int(round(duration_s / model.coupling_dt_s))
+    return _settle_steps(model) + int(round(duration_s / model.coupling_dt_s))
 
 
 def _line_energy(moordyn, line, nseg: int, EA: float) -> float:
@@ -883,7 +890,7 @@ def simulate(model: CaptureModel, L0: np.ndarray, rod_length: float, u0: np.ndar
     dtm = model.moordyn_dt(L0 if controller is None else np.minimum(L0, controller.L0_min_m))
     if dtm > dt:
         dtm = dt  # MoorDyn never steps past a coupling step anyway
-    n_settle = int(round(model.settle_s / dt))
+    n_settle = _settle_steps(model)
     n = int(round(duration_s / dt))
     rod_length = float(rod_length)
     lever = rod_length - model.robot.pb_m
