@@ -568,13 +568,48 @@ def test_straight_path_is_the_closed_form_raised_cosine():
     assert Tq == pytest.approx(2.0) and np.diff(q[:, 1]).max() / 1e-3 == pytest.approx(0.05, rel=1e-5)
 
 
+def straight_cable_inverse(P, ctll: float, robot) -> np.ndarray:
+    """The paper's inverse statics (Eq. 11 without the rod's loads) at points P (n, 3), solved here:
+    straight cables from B = (|P| - |PB|) P / |P| to the anchors, the tensions tau >= CTLL of least
+    norm whose moment about O normal to the rod vanishes (scipy's SLSQP finds which tensions sit at
+    the CTLL; the others are then solved exactly on that face, and the optimality conditions are
+    checked: multipliers >= 0 on the tensions at the CTLL), and L0 = |A_i B| / (1 + tau / EA).
+    Returns L0 (n, 4) [m], exact to round-off."""
+    from scipy.optimize import minimize
+    assert robot.ctll_upper_N is None and ctll > 0
+    out = []
+    for p in np.atleast_2d(np.asarray(P, float)):
+        L = np.linalg.norm(p)
+        B = (L - robot.pb_m) * p / L
+        d = robot.anchors_m - B
+        chord = np.linalg.norm(d, axis=1)
+        normal = np.linalg.svd(p[None])[2][1:]  # two orthonormal directions normal to the rod
+        A = normal @ np.cross(B, d / chord[:, None]).T  # (2, 4) the moment of a unit tension, B pulled to A_i
+        As = A / np.abs(A).max()
+        res = minimize(lambda x: x @ x, np.full(4, 2.0), jac=lambda x: 2 * x, method="SLSQP", bounds=[(1.0, None)] * 4,
+                       constraints=[{"type": "eq", "fun": lambda x: As @ x, "jac": lambda x: As}], options={"ftol": 1e-12})
+        assert res.success, res.message
+        free = res.x > 1.0 + 1e-6  # in units of the CTLL
+        tau = np.full(4, float(ctll))
+        tau[free] = np.linalg.lstsq(A[:, free], -A[:, ~free] @ tau[~free], rcond=None)[0]
+        lam = np.linalg.lstsq(A[:, free].T, tau[free], rcond=None)[0]  # tau = A^T lam + mu, mu >= 0 at the CTLL
+        assert np.all(tau >= ctll) and np.abs(A @ tau).max() < 1e-9 * ctll * np.abs(A).max()
+        assert np.allclose(A[:, free].T @ lam, tau[free], rtol=1e-12) and np.all(A[:, ~free].T @ lam <= ctll * (1 + 1e-12))
+        out.append(chord / (1.0 + tau / robot.cable.EA))
+    return np.array(out)
+
+
 def test_winch_controller_feeds_forward_the_inverse_and_keeps_the_winch_limits(paper):
     robot = dyn.capture_model(paper).robot
     path, _ = dyn.straight_path(DESIGN_P, DESIGN_P + [0, 0.3, 0.3], 0.2, 1e-3, 8000, 0.5)  # 2.6 s, then held
-    ff = tension_distribution(path, 1000.0, robot).L0_m
     ctl = dyn.WinchController(robot, path, 1000.0, 1e-3, 1.0, 2.0)
+    ff = ctl.L0_ff_m
     L = np.array([ctl.step(k, path[k])[0] for k in range(8000)])
     np.testing.assert_allclose(L, ff[1:], rtol=0, atol=1e-9)  # within the limits: the feed-forward exactly
+    # and the feed-forward is the inverse statics of the path, solved independently (every 0.4 s):
+    # round-off only (measured 3e-15 m; 1e-12 m is 4e-8 N of tension at EA / |A_i B|)
+    np.testing.assert_allclose(np.vstack([ff[:1], L])[::400], straight_cable_inverse(path[::400], 1000.0, robot),
+                               rtol=0, atol=1e-12)
     slow = dyn.WinchController(robot, path, 1000.0, 1e-3, 0.05, 0.5)  # too slow for the path: it lags
     L = np.array([slow.step(k, path[k])[0] for k in range(8000)])
     v = np.diff(np.vstack([ff[0], L]), axis=0) / 1e-3
@@ -786,9 +821,10 @@ def test_track_winches_feed_forward_the_inverse_statics_of_the_missions_command(
     P_cmd = np.stack([np.interp(tm, t, cmd[:, i]) for i in range(3)], axis=-1)
     np.testing.assert_allclose(r.P_command_m, P_cmd, rtol=0, atol=1e-12)
     assert np.ptp(P_cmd, axis=0).max() > 0.1  # the tracker really moved the command
-    td = tension_distribution(P_cmd, 1000.0, dyn.capture_model(p, segments=4).robot)
-    assert td.success.all()
-    np.testing.assert_allclose(r.L0_m, td.L0_m, rtol=0, atol=1e-12)  # measured: 0 (round-off at most)
+    # the winches' lengths (read back from MoorDyn) are the inverse statics of the command, solved
+    # independently here every 0.1 s: round-off only (measured 3e-15 m)
+    robot = dyn.capture_model(p, segments=4).robot
+    np.testing.assert_allclose(r.L0_m[::100], straight_cable_inverse(P_cmd[::100], 1000.0, robot), rtol=0, atol=1e-12)
     assert np.ptp(r.L0_m, axis=0).max() > 0.05
     v = np.diff(r.L0_m, axis=0) / r.coupling_dt_s  # no winch limit was hit
     assert np.abs(v).max() < p.capture.winch_speed_max_mps
