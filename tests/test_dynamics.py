@@ -169,7 +169,7 @@ def test_impulse_ring_down_matches_the_natural_frequencies_of_the_stiffness_anal
     mass); issue 15 asks 10 %; measured -0.48 % and -0.45 % (1.986 and 2.573 Hz against 1.996 and
     2.585 Hz), about the cables' own mass, which the analysis neglects."""
     P = np.array([4.6, 0.0, 3.1])  # the initial design of Table 4, CTLL 1000 N
-    p = paper.replace(**{"capture.impulse_time_s": 0.2})
+    p = paper.replace(**{"capture.impulse_time_s": 0.2})  # J = (5, 10, -5) N s below
     model = dyn.capture_model(p)
     L0 = tension_distribution(P[None], 1000.0, model.robot).L0_m[0]
     L = float(np.linalg.norm(P))
@@ -187,8 +187,20 @@ def test_impulse_ring_down_matches_the_natural_frequencies_of_the_stiffness_anal
     moves = modes.directions[0] @ pose.compliance.frame[0]  # (2, 3) P's motion in each mode
     f_sim = dyn.ring_down_frequencies(r, moves)
     np.testing.assert_allclose(f_sim, modes.frequencies_Hz[0], rtol=0.01)
-    amp = np.abs((r.P_m - r.static_P_m) @ moves.T).max(0)
-    assert np.all(amp > 1e-3) and np.all(amp < 0.05)  # both modes rang, and stayed small (linear)
+    # P's swing in each mode is what the impulse gives an undamped oscillator, (J . d_k) / (m_eff w_k)
+    # (P's velocity after it is J_n / m_eff; d_k the mode's direction), less two effects measured in
+    # the run: the damping over the first quarter period (sqrt of the first half period's decay) and
+    # the cables' mass (the frequency's deficit: with it m_eff w falls as w). Measured -0.60 % and
+    # -0.65 % against bands of 0.98 % and 0.71 % (a doubled impulse: +100 %)
+    x = (r.P_m - r.static_P_m) @ moves.T
+    amp = np.abs(x).max(0)
+    undamped = np.abs(moves @ np.array([5.0, 10.0, -5.0])) / (modes.effective_mass_kg[0] * 2 * np.pi * modes.frequencies_Hz[0])
+    after = r.time_s - r.impulse_time_s
+    for k in range(2):
+        half = 0.5 / f_sim[k]
+        first, second = (np.abs(x[(after > a) & (after <= a + half), k]).max() for a in (0.0, half))
+        band = (1 - np.sqrt(second / first)) + abs(f_sim[k] / modes.frequencies_Hz[0][k] - 1)
+        assert amp[k] == first and amp[k] / undamped[k] == pytest.approx(1.0, abs=band)
 
 
 def _initial_design(paper, settle_s=0.3):
