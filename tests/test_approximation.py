@@ -40,8 +40,8 @@ def test_the_cost_is_exact_minus_closed_and_the_exact_error_is_larger_on_average
     assert d.ctll_N == closed.ctll_N == exact.ctll_N == 1500.0 and len(d.P_m) == 305
     ok = closed.valid & exact.valid
     assert ok.all()
-    np.testing.assert_array_equal(d.d_error_m, exact.error_m - closed.error_m)
     assert np.mean(d.d_error_m) == pytest.approx(2.048e-4, abs=_one_flip(d.d_error_m))
+    np.testing.assert_array_equal(d.d_error_m, exact.error_m - closed.error_m)
 
 
 def test_without_airflow_the_approximation_costs_nothing(tmp_path):

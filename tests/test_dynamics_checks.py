@@ -59,8 +59,6 @@ def test_an_impulse_gives_p_the_velocity_j_over_the_effective_mass(paper):
     r = dyn.simulate(model, L0, L, pose.P_m[0], 0.005, impulse_Ns=J, impulse_time_s=0.0, t_B_N=pose.t_B_N[0])
     assert r.success
     I = lumped_inertia(model.robot.rod, L)
-    # the simulated rod carries this inertia (both are sums of the same terms: round-off only)
-    assert r.inertia_kg_m2 == pytest.approx(I, rel=1e-12)
     dt, P0 = r.coupling_dt_s, r.P_m[0]
     u = P0 / L
     v = _normal(r.P_m[1] - P0, u) / dt  # the chord's part normal to the rod
@@ -71,6 +69,8 @@ def test_an_impulse_gives_p_the_velocity_j_over_the_effective_mass(paper):
     theta = speed * dt / L  # the step's rotation: the chord's normal part is sin(theta) / theta of the arc
     assert np.linalg.norm(v - expected) <= moment + speed * (theta ** 2 / 6 + 1e-9)  # 1e-9: round-off of dP / P
     assert moment < 1e-4 * speed  # so the check is tight
+    # and the run reports this inertia (both are sums of the same terms: round-off only)
+    assert r.inertia_kg_m2 == pytest.approx(I, rel=1e-12)
 
 
 def test_angular_momentum_about_o_is_carried_through_a_fast_extension(paper):
