@@ -169,7 +169,7 @@ def test_impulse_ring_down_matches_the_natural_frequencies_of_the_stiffness_anal
     mass); issue 15 asks 10 %; measured -0.48 % and -0.45 % (1.986 and 2.573 Hz against 1.996 and
     2.585 Hz), about the cables' own mass, which the analysis neglects."""
     P = np.array([4.6, 0.0, 3.1])  # the initial design of Table 4, CTLL 1000 N
-    p = paper.replace(**{"capture.impulse_time_s": 0.2})
+    p = paper.replace(**{"capture.impulse_time_s": 0.2})  # J = (5, 10, -5) N s below
     model = dyn.capture_model(p)
     L0 = tension_distribution(P[None], 1000.0, model.robot).L0_m[0]
     L = float(np.linalg.norm(P))
@@ -187,8 +187,20 @@ def test_impulse_ring_down_matches_the_natural_frequencies_of_the_stiffness_anal
     moves = modes.directions[0] @ pose.compliance.frame[0]  # (2, 3) P's motion in each mode
     f_sim = dyn.ring_down_frequencies(r, moves)
     np.testing.assert_allclose(f_sim, modes.frequencies_Hz[0], rtol=0.01)
-    amp = np.abs((r.P_m - r.static_P_m) @ moves.T).max(0)
-    assert np.all(amp > 1e-3) and np.all(amp < 0.05)  # both modes rang, and stayed small (linear)
+    # P's swing in each mode is what the impulse gives an undamped oscillator, (J . d_k) / (m_eff w_k)
+    # (P's velocity after it is J_n / m_eff; d_k the mode's direction), less two effects measured in
+    # the run: the damping over the first quarter period (sqrt of the first half period's decay) and
+    # the cables' mass (the frequency's deficit: with it m_eff w falls as w). Measured -0.60 % and
+    # -0.65 % against bands of 0.98 % and 0.71 % (a doubled impulse: +100 %)
+    x = (r.P_m - r.static_P_m) @ moves.T
+    amp = np.abs(x).max(0)
+    undamped = np.abs(moves @ np.array([5.0, 10.0, -5.0])) / (modes.effective_mass_kg[0] * 2 * np.pi * modes.frequencies_Hz[0])
+    after = r.time_s - r.impulse_time_s
+    for k in range(2):
+        half = 0.5 / f_sim[k]
+        first, second = (np.abs(x[(after > a) & (after <= a + half), k]).max() for a in (0.0, half))
+        band = (1 - np.sqrt(second / first)) + abs(f_sim[k] / modes.frequencies_Hz[0][k] - 1)
+        assert amp[k] == first and amp[k] / undamped[k] == pytest.approx(1.0, abs=band)
 
 
 def _initial_design(paper, settle_s=0.3):
@@ -568,13 +580,48 @@ def test_straight_path_is_the_closed_form_raised_cosine():
     assert Tq == pytest.approx(2.0) and np.diff(q[:, 1]).max() / 1e-3 == pytest.approx(0.05, rel=1e-5)
 
 
+def straight_cable_inverse(P, ctll: float, robot) -> np.ndarray:
+    """The paper's inverse statics (Eq. 11 without the rod's loads) at points P (n, 3), solved here:
+    straight cables from B = (|P| - |PB|) P / |P| to the anchors, the tensions tau >= CTLL of least
+    norm whose moment about O normal to the rod vanishes (scipy's SLSQP finds which tensions sit at
+    the CTLL; the others are then solved exactly on that face, and the optimality conditions are
+    checked: multipliers >= 0 on the tensions at the CTLL), and L0 = |A_i B| / (1 + tau / EA).
+    Returns L0 (n, 4) [m], exact to round-off."""
+    from scipy.optimize import minimize
+    assert robot.ctll_upper_N is None and ctll > 0
+    out = []
+    for p in np.atleast_2d(np.asarray(P, float)):
+        L = np.linalg.norm(p)
+        B = (L - robot.pb_m) * p / L
+        d = robot.anchors_m - B
+        chord = np.linalg.norm(d, axis=1)
+        normal = np.linalg.svd(p[None])[2][1:]  # two orthonormal directions normal to the rod
+        A = normal @ np.cross(B, d / chord[:, None]).T  # (2, 4) the moment of a unit tension, B pulled to A_i
+        As = A / np.abs(A).max()
+        res = minimize(lambda x: x @ x, np.full(4, 2.0), jac=lambda x: 2 * x, method="SLSQP", bounds=[(1.0, None)] * 4,
+                       constraints=[{"type": "eq", "fun": lambda x: As @ x, "jac": lambda x: As}], options={"ftol": 1e-12})
+        assert res.success, res.message
+        free = res.x > 1.0 + 1e-6  # in units of the CTLL
+        tau = np.full(4, float(ctll))
+        tau[free] = np.linalg.lstsq(A[:, free], -A[:, ~free] @ tau[~free], rcond=None)[0]
+        lam = np.linalg.lstsq(A[:, free].T, tau[free], rcond=None)[0]  # tau = A^T lam + mu, mu >= 0 at the CTLL
+        assert np.all(tau >= ctll) and np.abs(A @ tau).max() < 1e-9 * ctll * np.abs(A).max()
+        assert np.allclose(A[:, free].T @ lam, tau[free], rtol=1e-12) and np.all(A[:, ~free].T @ lam <= ctll * (1 + 1e-12))
+        out.append(chord / (1.0 + tau / robot.cable.EA))
+    return np.array(out)
+
+
 def test_winch_controller_feeds_forward_the_inverse_and_keeps_the_winch_limits(paper):
     robot = dyn.capture_model(paper).robot
     path, _ = dyn.straight_path(DESIGN_P, DESIGN_P + [0, 0.3, 0.3], 0.2, 1e-3, 8000, 0.5)  # 2.6 s, then held
-    ff = tension_distribution(path, 1000.0, robot).L0_m
     ctl = dyn.WinchController(robot, path, 1000.0, 1e-3, 1.0, 2.0)
+    ff = ctl.L0_ff_m
     L = np.array([ctl.step(k, path[k])[0] for k in range(8000)])
     np.testing.assert_allclose(L, ff[1:], rtol=0, atol=1e-9)  # within the limits: the feed-forward exactly
+    # and the feed-forward is the inverse statics of the path, solved independently (every 0.4 s):
+    # round-off only (measured 3e-15 m; 1e-12 m is 4e-8 N of tension at EA / |A_i B|)
+    np.testing.assert_allclose(np.vstack([ff[:1], L])[::400], straight_cable_inverse(path[::400], 1000.0, robot),
+                               rtol=0, atol=1e-12)
     slow = dyn.WinchController(robot, path, 1000.0, 1e-3, 0.05, 0.5)  # too slow for the path: it lags
     L = np.array([slow.step(k, path[k])[0] for k in range(8000)])
     v = np.diff(np.vstack([ff[0], L]), axis=0) / 1e-3
@@ -786,9 +833,10 @@ def test_track_winches_feed_forward_the_inverse_statics_of_the_missions_command(
     P_cmd = np.stack([np.interp(tm, t, cmd[:, i]) for i in range(3)], axis=-1)
     np.testing.assert_allclose(r.P_command_m, P_cmd, rtol=0, atol=1e-12)
     assert np.ptp(P_cmd, axis=0).max() > 0.1  # the tracker really moved the command
-    td = tension_distribution(P_cmd, 1000.0, dyn.capture_model(p, segments=4).robot)
-    assert td.success.all()
-    np.testing.assert_allclose(r.L0_m, td.L0_m, rtol=0, atol=1e-12)  # measured: 0 (round-off at most)
+    # the winches' lengths (read back from MoorDyn) are the inverse statics of the command, solved
+    # independently here every 0.1 s: round-off only (measured 3e-15 m)
+    robot = dyn.capture_model(p, segments=4).robot
+    np.testing.assert_allclose(r.L0_m[::100], straight_cable_inverse(P_cmd[::100], 1000.0, robot), rtol=0, atol=1e-12)
     assert np.ptp(r.L0_m, axis=0).max() > 0.05
     v = np.diff(r.L0_m, axis=0) / r.coupling_dt_s  # no winch limit was hit
     assert np.abs(v).max() < p.capture.winch_speed_max_mps
