@@ -128,7 +128,7 @@ def test_report_images_exist_and_are_embedded(report_dir):
         data = img["src"].split(",", 1)[1]
         assert base64.b64decode(data) == (report_dir / img["data-file"]).read_bytes()
     for href in p.links:
-        assert (report_dir / href).exists(), href
+        assert href.startswith("#") or (report_dir / href).exists(), href  # in-page links: tests/test_browser.py
 
 
 def test_report_writes_every_step_file(report_dir):

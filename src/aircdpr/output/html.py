@@ -10,6 +10,7 @@ from __future__ import annotations
 import base64
 import html
 import json
+import re
 from pathlib import Path
 
 import numpy as np
@@ -132,15 +133,30 @@ def render_html(out: Path, params: Params, differences, firmness) -> Path:
     :class:`aircdpr.optimizers.Firmness` of the run's exhaustive optimum."""
     out = Path(out)
     run = _Run(out, params, differences)
+    body, contents = _with_contents("\n".join([
+        *_cable_section(run), *_maps_section(run), *_optimisation_section(run, firmness),
+        _approximation_html(out), _holding_html(out), _capture_html(out),
+        *_interpretations_section(run), *_parameters_section(run)]))
     h = ["<!DOCTYPE html><html lang='en'><head><meta charset='utf-8'>"
          f"<title>aircdpr report</title><style>{_CSS}</style></head><body>",
-         *_title_section(run), *_cable_section(run), *_maps_section(run),
-         *_optimisation_section(run, firmness), _approximation_html(out), _holding_html(out),
-         _capture_html(out),
-         *_interpretations_section(run), *_parameters_section(run)]
+         *_title_section(run), contents, body]
     path = out / "report.html"
     write_text(path, "\n".join(h))
     return path
+
+
+def _with_contents(body: str) -> tuple[str, str]:
+    """``body`` with an id on each section heading (``<h2>``), and the contents: a link to each."""
+    heads: list[tuple[str, str]] = []
+
+    def anchor(m: re.Match) -> str:
+        slug = re.sub(r"[^a-z0-9]+", "-", html.unescape(re.sub(r"<[^>]+>", "", m.group(1))).lower()).strip("-")
+        slug = slug if slug not in {s for s, _ in heads} else f"{slug}-{len(heads) + 1}"
+        heads.append((slug, m.group(1)))
+        return f"<h2 id='{slug}'>{m.group(1)}</h2>"
+
+    body = re.sub(r"<h2>(.*?)</h2>", anchor, body)
+    return body, "<nav><p>Contents: " + " | ".join(f"<a href='#{s}'>{t}</a>" for s, t in heads) + "</p></nav>"
 
 
 class _Run:
