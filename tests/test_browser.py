@@ -4,7 +4,8 @@ browser download is not used). The report loads with no console error, every ima
 size of its PNG file, every in-page link has its target and scrolls to it; the animation's slider
 and play button change the drawn frame, and the drawn end-effector is capture.nc's P_m at the
 frame's time, through a screen mapping fitted to the drawn anchors at the robot's own anchor points.
-Skipped, with the reason, where Chromium or Playwright is missing (``.ci/run`` installs both)."""
+Skipped, with the reason, where Chromium or Playwright is missing (``.ci/run`` installs Chromium, the
+test extra Playwright)."""
 
 import json
 import os
@@ -17,7 +18,7 @@ from aircdpr.params import Params
 from aircdpr.statics import robot_model
 from test_report import report_dir  # noqa: F401 -- the module-scoped report run these tests read
 
-pytestmark = pytest.mark.slow  # a report run (~1 min idle) and a browser; CI runs it
+pytestmark = pytest.mark.slow  # a whole report run and a browser; CI runs it
 
 CHROMIUM = "/usr/bin/chromium"  # Debian's package
 CHROMIUM_ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking",
@@ -160,6 +161,15 @@ def test_animation_slider_and_play_draw_capture_nc(report_page, catch, where):
     else:
         opened = _Opened(report_page.page.context, own_page)
         frame = opened.page.main_frame
+    try:
+        _slider_and_play_draw_capture_nc(opened, frame, nc, anchors, where)
+    finally:
+        if opened is not report_page:
+            opened.page.close()
+
+
+def _slider_and_play_draw_capture_nc(opened, frame, nc, anchors, where):
+    """The player in ``frame``: every frame drawn where capture.nc has it, by the slider and by play."""
     times = np.array(frame.evaluate("() => JSON.parse(document.getElementById('capture-data').textContent).time_s"))
     n = len(times)
     sample = np.searchsorted(nc["time_s"], times)
@@ -212,6 +222,7 @@ def test_animation_slider_and_play_draw_capture_nc(report_page, catch, where):
     A[:n, 0], A[n:, 0], A[:n, 1], A[n:, 2] = disp @ e_h, -(disp @ e_v), 1.0, 1.0
     (scale, *_), res = _lsq(A, dots.T.ravel())
     assert scale > 0 and res < PX_TOL, (scale, res)
+    # the largest displacement is drawn at the panel's half width (130 px of 300): not a collapsed track
     assert np.ptp(dots, axis=0).max() > 50, "the track fills the magnified panel"
 
     # play from the first frame: frames advance by themselves, the button reads pause; pause stops them
@@ -227,5 +238,3 @@ def test_animation_slider_and_play_draw_capture_nc(report_page, catch, where):
     # the frame played to is drawn as the slider draws it: time, tensions, P, the UAV and the magnified dot
     assert stopped == seen[stopped["k"]]
     assert opened.errors == []
-    if opened is not report_page:
-        opened.page.close()

@@ -613,8 +613,8 @@ def test_report_catch_section_reads_capture_json(report_dir, tmp_path):
     assert cap["point_m"] == paper_values.TABLE4["optimal"]["center_m"]
     assert cap["ctll_N"] == paper_values.TABLE4["optimal"]["ctll_N"]
     text = (report_dir / "report.html").read_text()
-    section = text[text.index("<h2>The catch, in time</h2>"):]
-    section = section[:section.index("<h2>", 5)]
+    section = text[text.rindex("<h2", 0, text.index("The catch, in time</h2>")):]  # <h2 id=...>: the contents'
+    section = section[:section.index("<h2", 5)]
     p = _Collect()
     p.feed(section)
     cited = {s.split("#")[1] for s, _, _ in p.cells if s.startswith("capture/capture.json#")}
