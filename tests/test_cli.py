@@ -375,8 +375,7 @@ def test_numbers_in_errors_are_plain(capsys, tmp_path, monkeypatch):
         raise ValueError(raw)
     monkeypatch.setattr(mission, "recovery_design", fails)
     out = tmp_path / "m"
-    code, _, err = run(capsys, "mission", "--runs", "5", "--sweep-runs", "5", "--design", "initial",
-                       "--ctll", "12000", "--out", str(out))
+    code, _, err = run(capsys, "mission", "--runs", "5", "--design", "initial", "--ctll", "12000", "--out", str(out))
     assert code == 2 and not out.exists()
     line = _one_error_line(err, "--ctll")
     assert "(4.6, 0.0, 3.1)" in line

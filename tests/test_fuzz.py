@@ -140,7 +140,7 @@ COMMANDS = {
         "--method": bad_word({"exhaustive", "ga", "nsga2"}), "--seed": bad_int(*SEED32),
         "--ctll-step": bad_ctll_step(), "--generations": bad_int(1, MAX_GENERATIONS)}),
     "report": (["--no-sensitivity"], {"--ctll-step": bad_ctll_step(), "--seed": bad_int(*SEED32)}),
-    "mission": (["--runs", "5", "--sweep-runs", "5"], {
+    "mission": (["--runs", "5", "--gust-study", "--sweep-runs", "5"], {
         "--runs": bad_int(1, MAX_RUNS), "--sweep-runs": bad_int(1, MAX_RUNS), "--seed": bad_int(*SEED63),
         "--design": st.one_of(bad_vector().filter(lambda s: s not in ("initial", "optimal")), OUTSIDE),
         "--ctll": bad_float(False), "--gust-rms": bad_float(False)}),

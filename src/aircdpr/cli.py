@@ -2,7 +2,9 @@
 
 Bad input (an option, a parameter key, a path) exits with status 2 and one line on stderr naming
 it, checked before any work; an internal failure exits 1 with one line (``--debug`` or
-``AIRCDPR_DEBUG=1`` shows the traceback); a full disk exits 1 and leaves no partial output.
+``AIRCDPR_DEBUG=1`` shows the traceback); a full disk exits 1 and leaves no partial output; Ctrl-C
+exits 130 with one line. A command's output folder is created (empty, with its staging folder) by
+:func:`_output` before any work, and filled only when the command succeeds.
 """
 
 from __future__ import annotations
@@ -25,7 +27,7 @@ import numpy as np
 import typer
 from typer.core import TyperGroup
 
-from .files import json_text, staged_output, write_text
+from .files import StagedOutput, json_text, plain_numbers, write_text
 from .params import ParameterError, Params, available_presets, load_params
 from .sweep import SweepError
 
@@ -34,18 +36,22 @@ class UserError(Exception):
     """Bad input: reported as one line, exit status 2."""
 
 
+class _Interrupted(Exception):
+    """Ctrl-C while a command ran (typer would turn the KeyboardInterrupt into a silent exit 130)."""
+
+
 _STATE = {"debug": False}
 _USER_ERRNOS = {errno.EACCES, errno.EPERM, errno.EROFS, errno.ENOTDIR, errno.EISDIR, errno.EEXIST,
                 errno.ENOENT, errno.ENAMETOOLONG}
 _FULL_ERRNOS = {errno.ENOSPC, errno.EDQUOT}
 
 
-_NP_REPR = re.compile(r"np\.(?:float|int|uint|bool_?)\d*\(([^()]*)\)")
+_OPEN: list[StagedOutput] = []  # output folders of the running command not yet filled (see _output)
 
 
 def _one_line(text) -> str:
     """One line, numbers as written (np.float64(0.5) -> 0.5)."""
-    return _NP_REPR.sub(r"\1", " ".join(str(text).split("\n")).strip())
+    return plain_numbers(" ".join(str(text).split("\n")).strip())
 
 
 def _show_warning(message, category, filename, lineno, file=None, line=None):
@@ -55,7 +61,16 @@ def _show_warning(message, category, filename, lineno, file=None, line=None):
 
 
 def _run(call) -> int:
-    """Run the app; map every outcome to an exit status and at most one line on stderr."""
+    """Run the app; map every outcome to an exit status and at most one line on stderr. An output
+    folder the command opened (:func:`_output`) and did not fill is removed, whatever the outcome."""
+    try:
+        return _outcome(call)
+    finally:
+        while _OPEN:
+            _OPEN.pop().discard()
+
+
+def _outcome(call) -> int:
     with warnings.catch_warnings():
         warnings.showwarning = _show_warning
         try:
@@ -65,7 +80,7 @@ def _run(call) -> int:
             return 2
         except typer.Exit as exc:
             return exc.exit_code
-        except (typer.Abort, KeyboardInterrupt):
+        except (_Interrupted, typer.Abort, KeyboardInterrupt):
             print("aircdpr: aborted", file=sys.stderr)
             return 130
         except typer.TyperException as exc:  # usage errors: unknown option, missing value, ...
@@ -105,6 +120,12 @@ def _internal(exc: BaseException) -> int:
 
 class _Group(TyperGroup):
     """The root command: the same error handling for the console script and typer's CliRunner."""
+
+    def invoke(self, ctx):
+        try:
+            return super().invoke(ctx)
+        except KeyboardInterrupt:
+            raise _Interrupted() from None
 
     def main(self, args=None, prog_name=None, complete_var=None, standalone_mode=True, **extra):
         _STATE["debug"] = os.environ.get("AIRCDPR_DEBUG", "") not in ("", "0")
@@ -155,7 +176,14 @@ def _preset_opt(sections: tuple[str, ...]):
 
 ConfigOpt = Annotated[Optional[Path], typer.Option("--config", help="TOML file merged over the preset.")]
 SetOpt = Annotated[Optional[list[str]], typer.Option("--set", help="Override, e.g. --set robot.pb_m=0.9 (repeatable).")]
-OutOpt = Annotated[Path, typer.Option("--out", help="Output folder.")]
+def _out_path(text) -> Path:
+    """--out as typed: an empty one is refused (Path("") would be the current folder)."""
+    if not str(text).strip():
+        raise UserError("--out: an empty path; give a folder (e.g. --out results, or --out . for this one)")
+    return Path(text)
+
+
+OutOpt = Annotated[Path, typer.Option("--out", help="Output folder.", parser=_out_path)]
 CableModelOpt = Annotated[Optional[str], typer.Option(
     "--cable-model", help="Forward-step cable model: closed (Eq. 10, the paper's) | exact (no Eq. 7); "
     "default analysis.cable_model.")]
@@ -284,6 +312,22 @@ def _writable_dir(path: Path, name: str) -> None:
         raise UserError(f"{name}: {probe} is not writable")
 
 
+def _output(path: Path, name: str = "--out") -> StagedOutput:
+    """The command's output folder, created now (empty, with its staging folder: files.StagedOutput),
+    before any work, or a UserError naming the option. The command writes into it with
+    ``with stage as d:`` at its end; if it ends any other way (bad input found later, a failure,
+    Ctrl-C) :func:`_run` removes it again, so nothing is left that looks like a result."""
+    _writable_dir(path, name)
+    try:
+        stage = StagedOutput(path)
+    except OSError as exc:
+        if exc.errno in _FULL_ERRNOS:
+            raise
+        raise UserError(f"{name}: cannot create the folder {path}: {exc.strerror or exc}") from None
+    _OPEN.append(stage)
+    return stage
+
+
 def _emit(obj) -> None:
     """Print strict JSON: NaN and inf become null (files.json_text, as in every file)."""
     typer.echo(json_text(obj))
@@ -293,6 +337,7 @@ MAX_POINTS = 1_000_000  # cable profile: 1e6 points ~ 100 MB of work arrays
 MAX_RUNS = 1_000_000  # mission: ~2.5 ms per run, so 1e6 runs ~ 40 min
 MAX_GENERATIONS = 10_000  # NSGA-II: ~0.03 s per generation
 _SEC_PER_RUN = 2.5e-3
+GUST_STUDY_RUNS = 300  # mission --gust-study: runs per design and gust level
 
 
 def _duration(seconds: float) -> str:
@@ -317,8 +362,8 @@ def reproduce_cable_cmd(
     """Tables 1 and 2 (closed-form and exact models), Figures 10 and 11, and the model comparison."""
     from .paper import reproduce_cable
     params = _params(preset, config, set_, _CABLE_TEST, default="paper-cable-test")
-    _writable_dir(out, "--out")
-    with staged_output(out) as stage:
+    output = _output(out)  # created before any work, filled at the end
+    with output as stage:
         files = reproduce_cable(params, stage)
     for key, path in files.items():
         typer.echo(f"{key:>24s}: {out / path.name}")
@@ -384,6 +429,7 @@ def cable_solve_cmd(
     _emit({"t_B_N": sol.t_B_N, "t_A_N": float(sol.t_A_N), "converged": bool(sol.converged),
            "iterations": int(sol.iterations), "residual_m": float(sol.residual_m), "reason": str(sol.reason)})
     if not sol.converged:
+        print(f"aircdpr: cable solve: not converged: {_one_line(sol.reason)}", file=sys.stderr)
         raise typer.Exit(1)
 
 
@@ -422,12 +468,12 @@ def map_cmd(
                                 held_mass_kg=held).record(0) for c in levels]
         _emit(rows[0] if len(rows) == 1 else rows)
         return
-    _writable_dir(out, "--out")
+    output = _output(out)  # created before any work, filled at the end
     from .output.maps import write_maps
     from .reference import reference_sweep
     from .workspace import rod_load_curves
     grid = workspace_grid(params)
-    with staged_output(out) as stage:
+    with output as stage:
         with _progress(len(levels), "maps") as bar:
             results = workspace_map(params, levels, compensated=compensated, grid=grid, progress=bar, load_N=F,
                                     held_mass_kg=held)
@@ -466,7 +512,7 @@ def optimize_cmd(
         _count(generations, "--generations", 1, MAX_GENERATIONS)
     params = _params(preset, config, set_, _DESIGN, cable_model=cable_model)
     levels = _ctll_levels(params, ctll_step)
-    _writable_dir(out, "--out")
+    output = _output(out)  # created before any work, filled at the end
     if cache_dir is not None:
         _writable_dir(cache_dir, "--cache-dir")
     kw = {} if generations is None or method == "exhaustive" else {"generations": generations}
@@ -488,7 +534,7 @@ def optimize_cmd(
         with _progress(9, "sensitivity") as bar:
             rows = sensitivity_rows(params, levels, cache_dir=cache_dir, use_cache=not no_cache, progress=bar,
                                     database=db)
-    with staged_output(out) as stage:
+    with output as stage:
         files = write_optimum(res, db, obj, stage, rows, ex)
     typer.echo(f"{method}: CTLL {res.ctll_N:g} N, centre {tuple(np.round(res.center_m, 3).tolist())}, OBJ {res.objective:.4f}, "
                f"E {res.E_m:.4f} m, P {res.P_W:.1f} W, S {res.S_m:g} m")
@@ -556,7 +602,7 @@ def report_cmd(
     _seed(seed)
     params = _params(preset, config, set_, _DESIGN, cable_model=cable_model)
     levels = _ctll_levels(params, ctll_step)
-    _writable_dir(out, "--out")
+    output = _output(out)  # created before any work, filled at the end
     if cache_dir is not None:
         _writable_dir(cache_dir, "--cache-dir")
     source = f"config {config}" if config else f"preset '{preset or 'paper'}'"
@@ -566,7 +612,7 @@ def report_cmd(
         source += f" with --cable-model {cable_model}"
     steps = ReportSteps(ctll_levels_N=levels, ga_seed=seed, nsga2_seed=seed, sensitivity=sensitivity,
                         cache_dir=cache_dir, use_cache=not no_cache)
-    with staged_output(out) as stage:
+    with output as stage:
         run_report(params, stage, steps, progress=lambda name, total: _progress(total, name), source=source)
     typer.echo(f"report: {out / 'report.html'} ({steps.timings['total']:.1f} s)")
 
@@ -589,8 +635,13 @@ def init_cmd(
               f"#   aircdpr report --config {file.name} --out results\n"
               "# Unknown keys and invalid values are refused with the key named, before any work.\n\n")
     text = text.replace('name = "paper"', 'name = "my-design"            # a label for reports')
-    file.parent.mkdir(parents=True, exist_ok=True)
-    write_text(file, header + text)  # whole or nothing: a full disk leaves no half-written config
+    try:
+        file.parent.mkdir(parents=True, exist_ok=True)
+        write_text(file, header + text)  # whole or nothing: a full disk leaves no half-written config
+    except OSError as exc:
+        if exc.errno not in _USER_ERRNOS:
+            raise  # a full disk (exit 1, nothing written) or the machine's fault, not the path's
+        raise UserError(f"FILE: cannot write {file}: {exc.strerror or exc}") from None
     typer.echo(f"wrote {file}")
 
 
@@ -602,7 +653,7 @@ def mission_cmd(
     ctll: Annotated[Optional[float], typer.Option("--ctll", help="CTLL [N] (default: the design's).")] = None,
     gust_rms: Annotated[Optional[float], typer.Option("--gust-rms", help="Turbulence RMS on the UAV's relative position [m].")] = None,
     gust_study: Annotated[bool, typer.Option("--gust-study", help="Also run the success-vs-gust study (initial, optimal and the flown design at 6 gust levels; figure_mission_success.png).")] = False,
-    sweep_runs: Annotated[int, typer.Option("--sweep-runs", help="Runs per design and gust level of the --gust-study.")] = 300,
+    sweep_runs: Annotated[Optional[int], typer.Option("--sweep-runs", help=f"Runs per design and gust level of the --gust-study (default {GUST_STUDY_RUNS}).")] = None,
     out: OutOpt = Path("results/mission"),
     preset: _preset_opt(_MISSION) = None, config: ConfigOpt = None, set_: SetOpt = None,
 ) -> None:
@@ -612,6 +663,9 @@ def mission_cmd(
     from .output.mission import mission_summary, write_mission
     # every option before any work
     _count(runs, "--runs", 1, MAX_RUNS, f" (~{_duration(runs * _SEC_PER_RUN)} at ~2.5 ms per run)")
+    if sweep_runs is not None and not gust_study:
+        raise UserError("--sweep-runs: only with --gust-study (the runs per design and gust level of that study)")
+    sweep_runs = GUST_STUDY_RUNS if sweep_runs is None else sweep_runs
     _count(sweep_runs, "--sweep-runs", 1, MAX_RUNS, f" (x {3 * len(ms.DEFAULT_GUSTS_M)} gust levels and designs)")
     _seed(seed, hi=2**63 - 1)
     if ctll is not None:
@@ -636,7 +690,7 @@ def mission_cmd(
             interception_space(custom, params)
         except ValueError:
             raise UserError(f"--design: the interception space at {design_opt} leaves the workspace") from None
-    _writable_dir(out, "--out")
+    output = _output(out)  # created before any work, filled at the end
     over = {} if gust_rms is None else {"gust_rms_m": gust_rms}
     scenario = ms.scenario_from_params(params, **over)
     optimum = None
@@ -674,7 +728,7 @@ def mission_cmd(
             gust_rows = ms.success_vs_gust(designs, scenario, sweep_runs, seed, gusts, progress=bar)
     summary = mission_summary(res, d, scenario, runs, seed, gust_rows)
     counts = summary["outcomes"]
-    with staged_output(out) as stage:
+    with output as stage:
         write_mission(summary, res, one, d, stage)
     lo, hi = summary["ci95"]
     typer.echo(f"{d.label} design at {tuple(d.center_m.tolist())}, CTLL {d.ctll_N:g} N: success {res.success_rate:.3f} "
@@ -687,7 +741,7 @@ def mission_cmd(
 @app.command("sweep", short_help="Design sweeps on Dask, resumable.")
 def sweep_cmd(
     file: Annotated[Optional[Path], typer.Argument(help="Sweep file (TOML); see --example.")] = None,
-    out: Annotated[Path, typer.Option("--out", help="Output folder (cases/ holds one file per finished case).")] = Path("results/sweep"),
+    out: Annotated[Path, typer.Option("--out", help="Output folder (cases/ holds one file per finished case).", parser=_out_path)] = Path("results/sweep"),
     scheduler: Annotated[Optional[str], typer.Option("--scheduler", help="tcp://HOST:PORT of a running Dask scheduler (or $DASK_SCHEDULER_ADDRESS).")] = None,
     workers: Annotated[int, typer.Option("--workers", help="Local worker processes when no scheduler is given.")] = 2,
     example: Annotated[bool, typer.Option("--example", help="Print a commented example sweep file and exit.")] = False,
@@ -711,7 +765,7 @@ def sweep_cmd(
     if scheduler is not None:
         sw.check_address(scheduler)
     spec = sw.load_sweep(file)
-    _writable_dir(out, "--out")
+    output = _output(out)  # created before any work, filled at the end
     typer.echo(f"{len(spec.cases)} cases over {', '.join(f'{k} ({len(v)})' for k, v in spec.axes.items())}")
     t0, counts = time.perf_counter(), {}
 
@@ -738,7 +792,7 @@ def sweep_cmd(
                 if issubclass(w.category, sw.CacheWarning):
                     print(f"aircdpr: warning: {w.message}", file=sys.stderr)
         results, ds = sw.collect(spec, out)
-    with staged_output(out) as stage:
+    with output as stage:
         files = write_sweep(results, ds, spec, stage)
     typer.echo(f"computed {stats['computed']}, skipped {stats['skipped']} (already done), failed {stats['failed']} "
                f"in {stats['seconds']:.1f} s")
@@ -779,11 +833,11 @@ def capture_cmd(
     out: OutOpt = Path("results/capture"),
     preset: _preset_opt(_CAPTURE) = None, config: ConfigOpt = None, set_: SetOpt = None,
 ) -> None:
-    """The robot in time on MoorDyn (issue 15): winches hold the inverse-statics lengths and the rod
-    is released at the forward-statics pose of the exact cable model; ``impulse`` strikes P;
-    ``catch`` flies the UAV into the blocking rope at P; ``move`` drives P from --point to --to at
-    --speed (feed-forward of the inverse-statics lengths, winch-limited); ``track`` drives P along
-    the commanded path of one mission run (--seed) through the same controller."""
+    """The robot in time on MoorDyn: winches hold the inverse-statics lengths and the rod is
+    released at the forward-statics pose of the exact cable model; 'hold' keeps it there; 'impulse'
+    strikes P; 'catch' flies the UAV into the blocking rope at P; 'move' drives P from --point to
+    --to at --speed (feed-forward of the inverse-statics lengths, winch-limited); 'track' drives P
+    along the commanded path of one mission run (--seed) through the same controller."""
     from . import dynamics as dyn
     from .output.capture import write_capture
     from .params import workspace_mask
@@ -843,7 +897,7 @@ def capture_cmd(
         raise UserError(f"--point: {point} is outside the workspace")
     if T is not None and not workspace_mask(T[None], params.robot, params.workspace)[0]:
         raise UserError(f"--to: {to} is outside the workspace")
-    _writable_dir(out, "--out")
+    output = _output(out)  # created before any work, filled at the end
     if P is None or ctll is None:
         if design_opt == "optimal":
             from .optimizers import optimize
@@ -912,7 +966,7 @@ def capture_cmd(
     if r.captured is False:
         print(f"aircdpr: capture: not captured: {r.capture_reason}", file=sys.stderr)
     robot = dyn.capture_model(params, segments=segments).robot  # anchors and |PB| for the 3-D figure, the animation
-    with staged_output(out) as stage:
+    with output as stage:
         files = write_capture(r, summary, params.model_dump(mode="json"), stage, robot.anchors_m, robot.pb_m)
     typer.echo(f"{scenario} at {tuple(np.round(P, 4).tolist())}, CTLL {_num(ctll)} N, {r.segments} segments: "
                f"final P {tuple(np.round(r.P_m[-1], 5).tolist())} (static {tuple(np.round(r.static_P_m, 5).tolist())}), "
@@ -931,7 +985,12 @@ def capture_cmd(
 
 def main(argv: list[str] | None = None) -> int:
     """Console entry point: runs the app and returns its exit status (see :func:`_run`)."""
-    return _command().main(args=argv, prog_name="aircdpr", standalone_mode=False)
+    try:
+        command = _command()
+    except KeyboardInterrupt:  # Ctrl-C while the command is being built
+        print("aircdpr: aborted", file=sys.stderr)
+        return 130
+    return command.main(args=argv, prog_name="aircdpr", standalone_mode=False)
 
 
 @functools.cache

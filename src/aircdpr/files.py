@@ -20,7 +20,7 @@ from pathlib import Path
 import numpy as np
 
 __all__ = ["atomic_write", "write_text", "write_json", "json_text", "jsonable", "write_csv", "write_tables", "output_paths", "csv_text", "save_netcdf", "save_npz",
-           "staged_output", "clean_staging", "host_tag"]
+           "staged_output", "StagedOutput", "clean_staging", "host_tag", "plain_numbers"]
 
 
 def atomic_write(path: Path, write) -> None:
@@ -38,9 +38,11 @@ def atomic_write(path: Path, write) -> None:
             f.flush()
             os.fsync(f.fileno())
         os.replace(tmp, path)
-    except BaseException:
+    except BaseException as exc:
         with contextlib.suppress(OSError):
             tmp.unlink()
+        if isinstance(exc, OSError) and exc.filename == str(tmp):  # name the file asked for, not our temporary one
+            raise OSError(exc.errno, exc.strerror, str(path)) from None
         raise
     with contextlib.suppress(OSError):  # the rename itself survives a crash once the folder is synced
         fd = os.open(path.parent, os.O_RDONLY)
@@ -63,9 +65,18 @@ def write_json(path: Path, obj) -> None:
     atomic_write(Path(path), lambda f: f.write(text))
 
 
-def json_text(obj, indent: int | None = 2) -> str:
+def json_text(obj, indent: int | None = 2, sort_keys: bool = False) -> str:
     """Strict JSON of ``obj`` (:func:`jsonable`): what every file and the CLI's stdout carry."""
-    return json.dumps(jsonable(obj), indent=indent, allow_nan=False)
+    return json.dumps(jsonable(obj), indent=indent, allow_nan=False, sort_keys=sort_keys)
+
+
+_NP_REPR = re.compile(r"np\.(?:float|int|uint|bool_?)\d*\(([^()]*)\)")
+
+
+def plain_numbers(text) -> str:
+    """``text`` with numpy's scalar reprs as plain numbers (``np.float64(4.6)`` -> ``4.6``): what a
+    message written to a file or to stderr shows."""
+    return _NP_REPR.sub(r"\1", str(text))
 
 
 def jsonable(obj):
@@ -218,32 +229,68 @@ def clean_staging(out: Path) -> None:
         shutil.rmtree(stage, ignore_errors=True)
 
 
-@contextlib.contextmanager
-def staged_output(out: Path):
-    """Write a step's files into a hidden staging folder under ``out``; only when the whole step
-    succeeded, replace the entries of those names in ``out`` together (rename each old one aside,
-    then the new one in; on a failed rename the old set is put back). A failure never leaves a
-    partial or mixed set, nor an ``out`` folder it created; stale staging folders of dead
-    processes are cleaned first."""
-    out = Path(out)
-    created = []
-    for d in [out, *out.parents]:
-        if d.exists():
-            break
-        created.append(d)
-    out.mkdir(parents=True, exist_ok=True)
-    clean_staging(out)
-    stage = Path(tempfile.mkdtemp(prefix=f"{_STAGE}{host_tag()}-{os.getpid()}-", dir=out))
-    try:
-        yield stage
-        names = sorted(f.name for f in stage.iterdir() if f.name not in (".manifest", ".replaced"))
-        write_json(stage / ".manifest", names)
-        _finish_swap(out, stage)
-    except BaseException:
-        if not any((stage / ".replaced").glob("*")):  # else old files are in it: the next run restores them
-            shutil.rmtree(stage, ignore_errors=True)
-        for d in created:  # folders this step made and left empty
+class StagedOutput:
+    """The files of one step, written into a hidden staging folder under ``out`` and moved into
+    ``out`` together only when the whole step succeeded (:meth:`commit`: the entries of those names
+    replaced together, each old one renamed aside, then the new one in; on a failed rename the old
+    set is put back). :meth:`discard` (or a failure inside ``with``) never leaves a partial or mixed
+    set, nor an ``out`` folder (or parent) it created. Creating it creates ``out`` and the staging
+    folder at once, so a folder that cannot be made fails here, before any work (OSError); stale
+    staging folders of dead processes are cleaned first."""
+
+    def __init__(self, out: Path):
+        self.out = Path(out)
+        self.created: list[Path] = []
+        for d in [self.out, *self.out.parents]:
+            if d.exists():
+                break
+            self.created.append(d)
+        self.path: Path | None = None
+        try:
+            self.out.mkdir(parents=True, exist_ok=True)
+            clean_staging(self.out)
+            self.path = Path(tempfile.mkdtemp(prefix=f"{_STAGE}{host_tag()}-{os.getpid()}-", dir=self.out))
+        except BaseException:
+            self.discard()
+            raise
+        self.done = False
+
+    def commit(self) -> None:
+        """Move the staged files into ``out`` (all or none)."""
+        try:
+            names = sorted(f.name for f in self.path.iterdir() if f.name not in (".manifest", ".replaced"))
+            write_json(self.path / ".manifest", names)
+            _finish_swap(self.out, self.path)
+        except BaseException:
+            self.discard()
+            raise
+        self.done = True
+
+    def discard(self) -> None:
+        """Remove the staged files and the folders this step created (once; after a commit, nothing)."""
+        if getattr(self, "done", False):
+            return
+        self.done = True
+        if self.path is not None and not any((self.path / ".replaced").glob("*")):
+            shutil.rmtree(self.path, ignore_errors=True)  # else old files are in it: the next run restores them
+        for d in self.created:  # folders this step made and left empty
             with contextlib.suppress(OSError):
                 d.rmdir()
-        raise
 
+    def __enter__(self) -> Path:
+        return self.path
+
+    def __exit__(self, exc_type, exc, tb) -> bool:
+        if exc_type is None:
+            self.commit()
+        else:
+            self.discard()
+        return False
+
+
+@contextlib.contextmanager
+def staged_output(out: Path):
+    """``with staged_output(out) as stage:`` write a step's files into ``stage``; they replace
+    those of the same names in ``out`` only when the block succeeds (:class:`StagedOutput`)."""
+    with StagedOutput(out) as stage:
+        yield stage

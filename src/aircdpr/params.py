@@ -901,7 +901,7 @@ def read_toml(path: str | Path, error: type[ValueError] = ParameterError) -> dic
 
 
 def load_params(preset: str | None = "paper", config: str | Path | None = None,
-                overrides: list[str] | dict[str, Any] | None = None) -> Params:
+                overrides: list[str] | dict[str, Any] | None = None, overrides_source: str = "--set") -> Params:
     """Load a parameter set (the layering and merge rules are in the module docstring).
 
     Parameters
@@ -910,6 +910,8 @@ def load_params(preset: str | None = "paper", config: str | Path | None = None,
         its own base with a top-level ``preset = "..."`` key, which wins over this argument.
     config : path of a user TOML file merged over the preset.
     overrides : ``["section.key=value", ...]`` or ``{"section.key": value}``, applied last.
+    overrides_source : what an error in an override names as its source (``--set``; a sweep file
+        names itself and the case).
     """
     tree: dict[str, Any] = {}
     prov: dict[str, str] = {}
@@ -934,5 +936,5 @@ def load_params(preset: str | None = "paper", config: str | Path | None = None,
         _merge_layer(tree, user, str(path), prov)
     if overrides:
         items = overrides.items() if isinstance(overrides, dict) else [parse_override(o) for o in overrides]
-        _apply_overrides(tree, items, "--set", prov)
+        _apply_overrides(tree, items, overrides_source, prov)
     return _validate(tree, prov, str(path) if path is not None else f"preset '{preset}'")

@@ -50,7 +50,7 @@ from pydantic import BaseModel, ConfigDict, StrictBool, StrictFloat, StrictInt, 
 
 from . import __version__
 from .design import MODEL_VERSION, CacheWarning, Design, check_weights
-from .files import atomic_write
+from .files import atomic_write, json_text, plain_numbers
 from .params import ParameterError, Params, load_params, read_toml
 from .progress import Progress
 
@@ -252,8 +252,14 @@ def case_overrides(case: dict[str, Any], fixed: dict[str, Any]) -> dict[str, Any
 
 
 def case_params(spec: SweepSpec, case: dict[str, Any]) -> Params:
-    """The full, validated parameter set of one case."""
-    return load_params(spec.preset or "paper", spec.config, case_overrides(case, spec.fixed))
+    """The full, validated parameter set of one case (an error names the sweep file, the case and the key)."""
+    return load_params(spec.preset or "paper", spec.config, case_overrides(case, spec.fixed),
+                       overrides_source=_case_where(spec.source, case))
+
+
+def _case_where(source: str, case: dict[str, Any]) -> str:
+    """How a message names one case of a sweep file: ``FILE: case {"robot.pb_m": 0.8}``."""
+    return f"{source}: case {json.dumps(case)}"
 
 
 def ctll_levels(params: Params, compute: dict[str, Any]) -> list[float]:
@@ -356,8 +362,10 @@ def load_sweep(path: str | Path) -> SweepSpec:
             check_weights(p.design.weights)
             if capture is not None:
                 _check_capture(p, capture)
-        except (ParameterError, ValueError) as exc:
-            raise SweepError(f"{path}: case {json.dumps(case)}: {exc}") from None
+        except ParameterError as exc:  # names its source: the file and case, or the base config
+            raise SweepError(plain_numbers(exc)) from None
+        except ValueError as exc:
+            raise SweepError(f"{_case_where(str(path), case)}: {plain_numbers(exc)}") from None
         cases.append(case)
         identities.append(case_identity(p, compute))
     return SweepSpec(spec.source, spec.preset, spec.config, axes, fixed, compute, cases, identities)
@@ -435,12 +443,14 @@ def _run_case(evaluate: Callable, params: Params, compute: dict, case: dict, ide
     except (MemoryError, OSError):
         raise
     except Exception as exc:  # noqa: BLE001 - any failure of one case is data for the sweep
-        res, status, error, tb = None, "error", f"{type(exc).__name__}: {exc}", traceback.format_exc(limit=5)
+        res, status, tb = None, "error", traceback.format_exc(limit=5)
+        error = f"{type(exc).__name__}: {plain_numbers(exc)}"
     rec = {"format": CASE_FORMAT, "identity": identity, "evaluator": _evaluator_name(evaluate), "case": case,
            "status": status, "result": res, "error": error, "traceback": tb,
            "seconds": time.perf_counter() - t0}
-    # a JSON round trip here, so the record the main process writes is the one it later reads
-    return json.loads(json.dumps(rec, default=float))
+    # a strict-JSON round trip here (NaN and inf as null, files.json_text), so the record the main
+    # process writes is the one it later reads
+    return json.loads(json_text(rec, indent=None))
 
 
 def _checksum(rec: dict) -> str:
@@ -450,7 +460,7 @@ def _checksum(rec: dict) -> str:
 
 def _write_case(path: Path, rec: dict) -> None:
     rec = {**rec, "checksum": _checksum(rec)}
-    text = json.dumps(rec, indent=1, allow_nan=True).encode()
+    text = json_text(rec, indent=1).encode()
     atomic_write(path, lambda f: f.write(text))
 
 
@@ -507,20 +517,42 @@ def check_address(address: str, where: str = "--scheduler") -> str:
     return address.strip() if m.group(1) else f"tcp://{address.strip()}"
 
 
-@contextlib.contextmanager
-def _quiet_dask():
-    """Distributed logs a connection loss as tracebacks from its reconnect loop; the sweep reports
-    it itself in one line, so these loggers are silenced for the run."""
+def _silence_dask_logs() -> dict[str, int]:
+    """Silence the loggers of distributed (and of asyncio and tornado under it) in this process;
+    returns their previous levels."""
     names = ["asyncio", "tornado", "distributed"] + [n for n in logging.root.manager.loggerDict
                                                      if n.startswith("distributed.")]
     saved = {n: logging.getLogger(n).level for n in names}
     for n in names:
         logging.getLogger(n).setLevel(logging.CRITICAL + 1)
+    return saved
+
+
+@contextlib.contextmanager
+def _quiet_dask():
+    """Distributed logs a connection loss as tracebacks from its reconnect loop; the sweep reports
+    it itself in one line, so these loggers are silenced for the run."""
+    saved = _silence_dask_logs()
     try:
         yield
     finally:
         for n, lvl in saved.items():
             logging.getLogger(n).setLevel(lvl)
+
+
+def _quiet_workers():
+    """A worker plugin for the sweep's own local cluster: each worker (a restarted one too) silences
+    distributed's loggers as this process does. Its workers share our stderr, and at Ctrl-C or a
+    lost worker they log each cancelled task ('ended with CancelledError'); the sweep says what was
+    kept in one line itself. (Workers of a scheduler the user runs log to their own terminals.)"""
+    from distributed.diagnostics.plugin import WorkerPlugin
+
+    class QuietWorker(WorkerPlugin):
+        name = "aircdpr-quiet-logs"
+
+        def setup(self, worker) -> None:
+            _silence_dask_logs()
+    return QuietWorker()
 
 
 def _connect(address: str | None, workers: int, connect_timeout_s: float):
@@ -553,7 +585,15 @@ def _connect(address: str | None, workers: int, connect_timeout_s: float):
     finally:
         if main:
             signal.signal(signal.SIGINT, saved)
-    return Client(cluster, set_as_default=False), cluster
+    client = Client(cluster, set_as_default=False)
+    try:
+        client.register_plugin(_quiet_workers())
+    except BaseException:
+        with contextlib.suppress(Exception):
+            client.close()
+            cluster.close()
+        raise
+    return client, cluster
 
 
 def run_sweep(spec: SweepSpec, out: Path, client=None, scheduler: str | None = None, workers: int = 2,
@@ -691,7 +731,7 @@ def collect(spec: SweepSpec, out: Path, evaluate: Callable = evaluate_case):
                              {"long_name": "SHA-256 of the resolved parameters, compute settings and versions"})
     coords = {d: (d, [json.dumps(x) if isinstance(x, (list, dict)) else x for x in v])  # vectors as labels
               for d, v in zip(dims, spec.axes.values())}
-    ds = xr.Dataset(data, coords=coords, attrs={"sweep_file": spec.source, "fixed": json.dumps(spec.fixed),
-                                               "compute": json.dumps(spec.compute, default=str),
+    ds = xr.Dataset(data, coords=coords, attrs={"sweep_file": spec.source, "fixed": json_text(spec.fixed, indent=None),
+                                               "compute": json_text(spec.compute, indent=None),
                                                "aircdpr_version": __version__, "model_version": MODEL_VERSION})
     return results, ds
