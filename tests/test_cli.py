@@ -2,9 +2,12 @@ import errno
 import json
 import os
 import re
+import signal
 import subprocess
 import sys
+import time
 import warnings
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -264,6 +267,7 @@ def test_ctll_step_refused_with_the_numbers(paper, capsys, tmp_path, step, needl
     (["report", "--preset", "paper-cable-test"], "design"),
     (["reproduce", "cable", "--preset", "paper"], "cable_test"),
     (["sweep", "--workers", "0", "x.toml"], "--workers"),
+    (["mission", "--runs", "5", "--sweep-runs", "5"], "--sweep-runs"),  # without --gust-study it would do nothing
 ])
 def test_options_refused_before_any_work(capsys, monkeypatch, tmp_path, argv, needle):
     import aircdpr.design as design
@@ -385,3 +389,142 @@ def test_numbers_in_errors_are_plain(capsys, tmp_path, monkeypatch):
 def test_malformed_set_names_the_option(capsys, text):
     code, _, err = run(capsys, "cable", "profile", "--set", text)
     assert code == 2 and _one_error_line(err, "--set")
+
+
+# ---------------------------------------------------------------- output folders, Ctrl-C, small things
+
+def _no_work(monkeypatch):
+    """Every command's work raises: a test that passes with these saw the refusal before any work."""
+    import aircdpr.design as design
+    import aircdpr.dynamics as dyn
+    import aircdpr.mission as mission
+    import aircdpr.paper as paper
+    import aircdpr.sweep as sweep
+    import aircdpr.workspace as ws
+
+    def no_work(*a, **k):
+        raise AssertionError("work started before --out was checked")
+    for mod, name in ((mission, "monte_carlo"), (design, "design_database"), (ws, "workspace_map"),
+                      (paper, "reproduce_cable"), (paper, "run_report"), (sweep, "run_sweep"),
+                      (dyn, "run_capture")):
+        monkeypatch.setattr(mod, name, no_work)
+
+
+# every command with an output folder, with arguments that make the rest of it valid and quick
+OUT_COMMANDS = {
+    "reproduce cable": [],
+    "map": ["--ctll", "500"],
+    "optimize": ["--no-sensitivity"],
+    "report": ["--no-sensitivity"],
+    "mission": ["--runs", "5", "--design", "initial"],
+    "sweep": ["SWEEP"],
+    "capture": ["--scenario", "hold", "--duration", "0.2"],
+}
+
+
+def _out_args(tmp_path, command):
+    sweep_file = tmp_path / "s.toml"
+    sweep_file.write_text('preset = "paper"\n[vary]\n"robot.pb_m" = [0.8]\n[compute]\nctll_step_N = 1500.0\n')
+    return command.split() + [str(sweep_file) if a == "SWEEP" else a for a in OUT_COMMANDS[command]]
+
+
+@pytest.mark.skipif(not os.path.isdir("/proc/self"), reason="needs /proc (a folder nothing can be created in)")
+@pytest.mark.parametrize("command", list(OUT_COMMANDS))
+def test_out_that_cannot_be_created_is_refused_before_any_work_naming_it(capsys, tmp_path, monkeypatch, command):
+    """/proc takes no new folder (not even for root, who passes every permission check): the folder
+    is made before any work and the one line names --out."""
+    _no_work(monkeypatch)
+    code, stdout, err = run(capsys, *_out_args(tmp_path, command), "--out", "/proc/aircdpr-no/such")
+    assert code == 2, err
+    assert _one_error_line(err, "--out").startswith("aircdpr: error: --out: ")
+    assert not os.path.exists("/proc/aircdpr-no")
+
+
+@pytest.mark.parametrize("command", list(OUT_COMMANDS))
+def test_empty_out_is_refused(capsys, tmp_path, monkeypatch, command):
+    """--out "" is not the current folder: refused, and nothing is written where the command ran."""
+    _no_work(monkeypatch)
+    args = _out_args(tmp_path, command)
+    here = tmp_path / "here"
+    here.mkdir()
+    monkeypatch.chdir(here)
+    code, stdout, err = run(capsys, *args, "--out", "")
+    assert code == 2 and stdout == ""
+    _one_error_line(err, "--out")
+    assert list(here.iterdir()) == []
+
+
+def test_out_is_created_before_the_work_and_removed_when_the_run_fails(capsys, tmp_path, monkeypatch):
+    """The folder exists (empty, with only its staging folder) when the work starts; a run that then
+    fails leaves neither it nor the parents it made."""
+    import aircdpr.workspace as ws
+    out = tmp_path / "new" / "maps"
+    seen = {}
+
+    def look(*a, **k):
+        seen["entries"] = [p.name.split("-")[0] for p in out.iterdir()]
+        raise RuntimeError("the work failed")
+    monkeypatch.setattr(ws, "workspace_map", look)
+    code, _, err = run(capsys, "map", "--ctll", "500", "--out", str(out))
+    assert code == 1 and "internal error: RuntimeError: the work failed" in err
+    assert seen["entries"] == [".staging"]
+    assert not (tmp_path / "new").exists()
+
+
+@pytest.mark.skipif(not os.path.isdir("/proc/self"), reason="needs /proc")
+def test_init_into_an_impossible_place_names_file_not_a_temporary_file(capsys):
+    code, _, err = run(capsys, "init", "/proc/aircdpr-config.toml")
+    assert code == 2
+    line = _one_error_line(err, "FILE")
+    assert "/proc/aircdpr-config.toml" in line and ".tmp" not in line
+
+
+def test_cable_solve_that_does_not_converge_says_why_on_stderr(capsys):
+    """A 100 m cable to a point 1 m away goes slack: exit 1, the JSON on stdout and its reason as
+    the one line on stderr."""
+    code, out, err = run(capsys, "cable", "solve", "--end", "0,0,1", "--L0", "100", "--model", "exact")
+    d = _strict(out)
+    assert code == 1 and d["converged"] is False and d["reason"]
+    line = _one_error_line(err, "not converged")
+    assert line == f"aircdpr: cable solve: not converged: {d['reason']}"
+
+
+def test_sweep_runs_without_the_gust_study_is_refused(capsys, monkeypatch, tmp_path):
+    _no_work(monkeypatch)
+    out = tmp_path / "m"
+    code, stdout, err = run(capsys, "mission", "--runs", "5", "--sweep-runs", "5", "--out", str(out))
+    assert code == 2 and stdout == "" and not out.exists()
+    assert "--gust-study" in _one_error_line(err, "--sweep-runs")
+
+
+def _interrupt(argv, out: Path, timeout_s: float = 300):
+    """Run `python -m aircdpr ARGV --out OUT` as a user would, Ctrl-C (SIGINT) it once the command
+    has made its output folder (its work has begun), and return (exit status, stderr)."""
+    env = {**os.environ, "PYTHONPATH": str(Path(cli.__file__).parents[1])}
+    proc = subprocess.Popen([sys.executable, "-m", "aircdpr", *argv, "--out", str(out)], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True, env=env)
+    try:
+        t0 = time.monotonic()
+        while not list(out.glob(".staging-*")):
+            assert proc.poll() is None, proc.communicate()
+            assert time.monotonic() - t0 < timeout_s, "the command never started its work"
+            time.sleep(0.02)
+        time.sleep(0.3)  # into the work
+        proc.send_signal(signal.SIGINT)
+        _, err = proc.communicate(timeout=120)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+    return proc.returncode, err
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("argv", [["capture", "--duration", "5"], ["map"]])
+def test_ctrl_c_exits_130_with_one_line_and_leaves_no_output(tmp_path, argv):
+    out = tmp_path / "out"
+    code, err = _interrupt(argv, out)
+    progress = re.compile(r"^\[[^\]]+\] \d+/\d+ \([\d.]+ s\)")
+    lines = [ln for ln in err.splitlines() if ln.strip() and not progress.match(ln)]
+    assert code == 130 and lines == ["aircdpr: aborted"], err
+    assert not out.exists()  # it was made for this run: nothing of it is left
