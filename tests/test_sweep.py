@@ -483,6 +483,8 @@ def test_killed_main_process_resumes_identically(tmp_path, reference_sweep, sig,
         proc.wait()
     if sig == signal.SIGINT:
         assert proc.returncode == 130 and "rerun the same command" in stderr and "Traceback" not in stderr
+        said = [ln for ln in stderr.splitlines() if ln.strip() and not ln.startswith("[sweep] ")]
+        assert len(said) == 1, stderr  # that line only: no worker's CancelledError, no "aborted"
     done = len(list((out / "cases").glob("case-*.json")))
     assert 2 <= done < 6
     r = _sweep_cli(tmp_path / "s.toml", out)
