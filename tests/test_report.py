@@ -649,3 +649,39 @@ def test_report_catch_section_reads_capture_json(report_dir, tmp_path):
     page = (copy / "report.html").read_text()
     assert "The catch, in time" in page and "did not run to its end" in page
     assert summary["reason"] in page.replace("&#x27;", "'")
+
+
+README = Path(__file__).parents[1] / "README.md"
+
+
+def test_report_writes_the_readmes_list_of_files_each_json_strict(report_dir):
+    """The README's list of what `report --out` writes is every file the run wrote, no more, no less;
+    every JSON file among them parses strictly; the run's database came from its empty cache: no."""
+    text = README.read_text()
+    section = text[text.index("What `report --out DIR` writes"):text.index("Files are written to a")]
+    listed = set(re.findall(r"`((?:[\w-]+/)?[\w.-]+\.(?:html|json|csv|nc|png))`", section))
+    written = {p.relative_to(report_dir).as_posix() for p in report_dir.rglob("*") if p.is_file()}
+    assert listed == written, (f"in the README, not written: {sorted(listed - written)}; "
+                               f"written, not in the README: {sorted(written - listed)}")
+    for name in sorted(n for n in written if n.endswith(".json")):
+        json.loads((report_dir / name).read_text(), parse_constant=lambda c: pytest.fail(f"{name}: {c}"))
+    run = json.loads((report_dir / "run.json").read_text())
+    assert run["database_from_cache"] is False  # the fixture's --cache-dir starts empty
+
+
+def test_report_tables_print_ranges_and_nulls_plainly(report_dir, tmp_path):
+    """A range whose ends are equal is one number ("5.6", not "5.6 to 5.6"); a null in the catch's table
+    is said in words without a unit ("not within the run", not "not within the run | s")."""
+    copy = tmp_path / "results"
+    shutil.copytree(report_dir, copy)
+    cap_file = copy / "capture" / "capture.json"
+    cap = json.loads(cap_file.read_text())
+    cap.update(settle_time_s=None, slack_time_s=None)
+    cap_file.write_text(json.dumps(cap))
+    render_report(copy, load_params("paper"))
+    p = _parse(copy / "report.html")
+    page = " ".join(p.text)  # each piece of text apart (a cell's number does not run into the next)
+    same = re.findall(r"(?<![\w.])(-?\d+(?:\.\d+)?) to \1(?![\w.])", page)
+    assert not same, f"ranges with equal ends: {same}"
+    nulls = [row for table in p.tables for row in table if len(row) == 3 and row[1][1] in ("never", "not within the run")]
+    assert len(nulls) == 2 and all(row[2][1] == "" for row in nulls), nulls

@@ -1,4 +1,4 @@
-"""What the paper's small-bending approximation costs (issue 13): every result that depends on the
+"""What the paper's small-bending approximation costs: every result that depends on the
 forward statics, computed on the closed-form cable model (Eq. 10 with Eq. 7, the paper's) and on the
 exact one (the aerodynamic load on the local tangent), side by side.
 

@@ -1,4 +1,4 @@
-"""Capacity margin of the four cables (issue 14, item 4): how far the moment the loads require lies
+"""Capacity margin of the four cables: how far the moment the loads require lies
 inside (or outside) the set of normal moments the cables can apply within their tension limits.
 
 Eq. (11) leaves two moment equations normal to the rod (along e_alpha, e_beta of

@@ -99,7 +99,7 @@ class Design:
 @dataclass(frozen=True)
 class DesignDatabase:
     """E [m], P [W] and validity of every interception-space centre (M) at every CTLL level (K),
-    and what holding the UAV asks of each (issue 14): ``stiffness_N_per_m`` the mean over the space
+    and what holding the UAV asks of each: ``stiffness_N_per_m`` the mean over the space
     of the smallest stiffness normal to the rod (at the waiting equilibrium), ``f1_held_Hz`` the
     lowest first natural frequency with the UAV's mass at P on that stiffness (the instant of the
     catch), ``capacity_held_N`` the lowest capacity margin for the rod loads plus the UAV's load

@@ -1,11 +1,11 @@
-"""Capture dynamics in time: the four cables on MoorDyn, the rod integrated here (issue 15, item 1).
+"""Capture dynamics in time: the four cables on MoorDyn, the rod integrated here.
 
 The cable engine is MoorDyn (NREL's lumped-mass mooring dynamics, ``pip install moordyn``): four
 lines from the fixed anchors A_i to one *coupled* point at B. The rod's two rotational degrees of
 freedom about the spherical joint O are ours; each coupling step we impose B's motion on MoorDyn
 and read the cable forces at B back.
 
-Air instead of water (measured on MoorDyn 2.7.2, see docs of issue 15):
+Air instead of water (measured on MoorDyn 2.7.2, see docs/theory.md):
 
 * the fluid density is the air density; the airflow is a uniform steady current (``Currents 1``
   with a ``current_profile.txt`` beside the input file);
@@ -40,7 +40,7 @@ the relative velocity). Coupling: symplectic Euler -- omega from the force at th
 step, then u, then MoorDyn is stepped with B moving at the constant velocity that lands it on the
 new B, which returns the force at the end of the step.
 
-The catch (:class:`CatchModel`, issue 15 item 3): the UAV a point mass at its hook, in equilibrium
+The catch (:class:`CatchModel`): the UAV a point mass at its hook, in equilibrium
 at the closing speed until the hook crosses the rope plane at P within the ``[mission]`` hook
 window; then drag and weight x (1 - lift_fraction) and the blocking rope (spring-damper with slack,
 tension only, between P and the hook) act on it, the rope's force reversed at P on the rod (its
@@ -50,7 +50,7 @@ momentum change); a step longer than :data:`ROPE_STEP_FRACTION` sqrt(m / k) is r
 has no energy output: the cables' energy is summed from its node states on request
 (``record_cable_energy``), for the energy check.
 
-The telescopic rod and the control (issue 15, items 1, 2 and the move): the rod's length |OP|
+The telescopic rod and the control: the rod's length |OP|
 follows a command at most at ``capture.rod_speed_max_mps``, kinematically (the drive's radial force
 goes into the joint), so B = (|OP| - |PB|) u moves radially and MoorDyn's coupled point with it; the
 angular momentum I(|OP|) omega is carried across the change of inertia. A :class:`WinchController`
@@ -196,7 +196,7 @@ def _check_number(name: str, v, strict: bool = True) -> None:
 
 @dataclass(frozen=True)
 class CatchModel:
-    """The catch (issue 15, item 3): a UAV, a point mass at its hook, approaches P from behind at
+    """The catch: a UAV, a point mass at its hook, approaches P from behind at
     ``closing_speed_mps`` (body +x) in equilibrium in the flow (thrust balances drag, its wing its
     weight) with its hook ``hook_offset_m`` (lateral y, vertical: P_z - hook_z) off P; it crosses
     the rope plane x = P_x at ``catch_time_s``. The hook engages only if both offsets at the crossing
@@ -662,7 +662,7 @@ def straight_path(start_m, end_m, speed_mps: float, dt_s: float, n: int, ramp_s:
 
 class WinchController:
     """Feed-forward of the commanded unstretched lengths along a commanded path, with optional
-    proportional feedback, within the winch limits (issue 15, item 2).
+    proportional feedback, within the winch limits.
 
     ``path_m`` (n + 1, 3) the commanded end-effector path P_c at the coupling steps k dt_s; the
     feed-forward L0_ff(t_k) is the inverse statics at P_c (:func:`aircdpr.statics.tension_distribution`

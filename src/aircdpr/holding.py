@@ -1,4 +1,4 @@
-"""Holding the UAV (issue 14): what the caught UAV's load asks of the robot where it waits.
+"""Holding the UAV: what the caught UAV's load asks of the robot where it waits.
 
 :func:`holding_study` returns a :class:`HoldingResult`: the maps at the compared CTLL levels with the
 ``[uav]`` load F_P at P and its mass held (the commanded lengths stay the unloaded ones, so the error

@@ -264,7 +264,7 @@ class RobotParams(_Model):
 
 
 class UavParams(_Model):
-    """The caught UAV at P (issue 14; not in the paper: our defaults, see the preset)."""
+    """The caught UAV at P (not in the paper: our defaults, see the preset)."""
 
     mass_kg: StrictFloat = Field(gt=0, description="UAV mass [kg]")
     drag_area_m2: StrictFloat = Field(ge=0, description="C_D A of the caught UAV at the flow of [air] [m^2]: "
@@ -423,7 +423,7 @@ class MissionParams(_Model):
 
 
 class CaptureParams(_Model):
-    """Capture dynamics on MoorDyn (issue 15); all defaults are ours, documented in the preset."""
+    """Capture dynamics on MoorDyn; all defaults are ours, documented in the preset."""
 
     segments: StrictInt = Field(ge=2, description="MoorDyn segments per cable")
     coupling_dt_s: StrictFloat = Field(gt=0, description="coupling step between the rod and MoorDyn [s]")

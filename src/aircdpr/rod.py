@@ -148,7 +148,7 @@ def rod_loads(OP: np.ndarray, rod: RodModel) -> RodLoads:
     return RodLoads(F_w, M_w, M_mg)
 
 
-# ------------------------------------------------------------------ the rod's dynamics about O (issue 14)
+# ------------------------------------------------------------------ the rod's dynamics about O
 
 def rod_inertia_kg_m2(length: np.ndarray, rod: RodModel) -> np.ndarray:
     """I_O, the rod's moment of inertia about O for an axis normal to it, at rod lengths |OP| [kg m^2].

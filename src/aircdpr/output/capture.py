@@ -1,4 +1,4 @@
-"""Output of the capture dynamics (issue 15): capture.nc (the time series), the figures (tensions,
+"""Output of the capture dynamics: capture.nc (the time series), the figures (tensions,
 the end-effector's path, the rope force, the cables in 3-D at a few instants), a self-contained
 animation page and capture.json (the run's figures, its files and how they were computed). Handed
 a :class:`aircdpr.dynamics.CaptureResult`, its summary and the robot's anchors; computes nothing

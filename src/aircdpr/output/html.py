@@ -49,6 +49,12 @@ def _fmt(x, digits=4) -> str:
     return f"{x:.{digits}g}"
 
 
+def _span(lo, hi) -> str:
+    """A range as shown: 'lo to hi', or one number when both ends print the same."""
+    a, b = f"{lo:g}", f"{hi:g}"
+    return a if a == b else f"{a} to {b}"
+
+
 def _ours(value, source: str, digits=4, cls="ours") -> str:
     return f'<td class="{cls}" data-source="{html.escape(source)}" data-value="{value!r}">{_fmt(value, digits)}</td>'
 
@@ -156,7 +162,8 @@ class _Run:
         self.e_is_fit = not any(k.split(".")[0] in _E_SECTIONS for k in self.changed)
         pbfit = pd.read_csv(out / "pb_fit.csv")
         match = pbfit[pbfit.matches_paper.astype(bool)]
-        self.fit_txt = (f"|PB| from {match.pb_m.min():g} to {match.pb_m.max():g} m (5 mm scan, pb_fit.csv) gives E "
+        pb = _span(match.pb_m.min(), match.pb_m.max()) if len(match) else ""
+        self.fit_txt = (f"|PB| {'from' if ' to ' in pb else '='} {pb} m (5 mm scan, pb_fit.csv) gives E "
                         f"that rounds to the paper's {paper_values.TABLE4['initial']['E_m']:g} m and "
                         f"{paper_values.TABLE4['optimal']['E_m']:g} m at both designs" if len(match)
                         else "no |PB| from 0.7 to 0.9 m reproduces the paper's E at both designs with this run's "
@@ -443,8 +450,8 @@ def _holding_html(out: Path) -> str:
          "<th>mean error free / held (m)</th><th>smallest stiffness (N/m)</th><th>lowest f1 held (Hz)</th></tr>"]
     for i, r in summ.iterrows():
         src = f"holding.csv#{i}/"
-        where = (f"{r.cannot_hold_x_min_m:g} to {r.cannot_hold_x_max_m:g}; {r.cannot_hold_z_min_m:g} to "
-                 f"{r.cannot_hold_z_max_m:g}" if r.cannot_hold_points else "none")
+        where = (f"{_span(r.cannot_hold_x_min_m, r.cannot_hold_x_max_m)}; "
+                 f"{_span(r.cannot_hold_z_min_m, r.cannot_hold_z_max_m)}" if r.cannot_hold_points else "none")
         h.append(f"<tr><td>{r.ctll_N:g}</td>" + _ours(int(r.cannot_hold_points), src + "cannot_hold_points")
                  + f"<td class='txt'>{where}</td>" + _ours(int(r.over_tension_limit_points), src + "over_tension_limit_points")
                  + _ours(float(r.capacity_margin_min_N), src + "capacity_margin_min_N")
@@ -543,7 +550,7 @@ def _capture_html(out: Path) -> str:
             extra = f" (cable {c['peak_tension_cable']}, t = {c['peak_tension_time_s']:.3g} s)"
         elif key == "peak_rope_force_N" and v is not None:
             extra = f" (t = {c['peak_rope_force_time_s']:.3g} s)"
-        h.append(f"<tr><td class='txt'>{label}{extra}</td>{cell}<td class='txt'>{unit}</td></tr>")
+        h.append(f"<tr><td class='txt'>{label}{extra}</td>{cell}<td class='txt'>{'' if v is None else unit}</td></tr>")
     h.append("</table>")
     figs = c["files"]
     for key, cap in (("capture_tensions", "Drive-end cable tensions during the catch, with the CTLL and T_max"),
