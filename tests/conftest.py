@@ -25,6 +25,8 @@ SLOW = {
     "tests/test_report.py::test_table4_errors_are_flagged_as_a_fit",
     "tests/test_report.py::test_report_text_follows_the_parameters",
     "tests/test_report.py::test_report_catch_section_reads_capture_json",
+    "tests/test_report.py::test_report_writes_the_readmes_list_of_files_each_json_strict",
+    "tests/test_report.py::test_report_tables_print_ranges_and_nulls_plainly",
     # whole-command runs (3-4 s each idle) whose parts the default suite tests directly
     "tests/test_workspace.py::test_map_files_say_how_they_were_computed_and_figure13_follows",
     "tests/test_design.py::test_optimize_cli_outputs",

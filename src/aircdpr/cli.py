@@ -13,7 +13,6 @@ import errno
 import functools
 import math
 import os
-import re
 import sys
 import time
 import tomllib
