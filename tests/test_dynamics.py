@@ -100,7 +100,7 @@ def test_bad_input_is_refused_before_any_simulation(paper, monkeypatch):
 
     monkeypatch.setattr(dyn, "simulate", never)
     cases = [
-        (dict(segments=1), r"^segments: must be a whole number >= 2"),
+        (dict(segments=1), r"^segments: capture.segments: must be >= 2, got 1$"),
         (dict(segments=True), r"^segments: "),
         (dict(duration_s=-1.0), r"^duration: "),
         (dict(point_m=[0.0, 0.0, 7.0]), r"^point: .* outside the workspace"),
@@ -108,8 +108,8 @@ def test_bad_input_is_refused_before_any_simulation(paper, monkeypatch):
         (dict(scenario="wobble"), r"^scenario: unknown"),
         (dict(scenario="impulse"), r"^impulse: "),
         (dict(rod_inertia_kg_m2=0.0), r"^rod_inertia_kg_m2: "),
-        (dict(scenario="catch", uav_mass_kg=-20.0), r"^uav_mass: must be a finite number > 0"),
-        (dict(scenario="catch", closing_speed_mps=0.0), r"^closing_speed: must be a finite number > 0"),
+        (dict(scenario="catch", uav_mass_kg=-20.0), r"^uav_mass: uav.mass_kg: must be > 0"),
+        (dict(scenario="catch", closing_speed_mps=0.0), r"^closing_speed: capture.closing_speed_mps: must be > 0"),
         (dict(scenario="catch", closing_speed_mps=True), r"^closing_speed: "),
         # 10 g on a 2e4 N/m rope: sqrt(m / k) = 0.7 ms, the 1 ms step cannot hold it
         (dict(scenario="catch", uav_mass_kg=0.01), r"^coupling_dt_s: 0.001 s is longer than 0.2 sqrt\(m / k\)"),
@@ -282,8 +282,8 @@ def test_capture_command_writes_capture_nc_and_capture_json(capsys, tmp_path, pa
 
 
 @pytest.mark.parametrize("argv, message", [
-    (["--segments", "1"], "--segments: need at least 2, got 1"),
-    (["--duration", "-1"], "--duration: must be a finite number > 0, got -1"),
+    (["--segments", "1"], "--segments: capture.segments: must be >= 2, got 1"),
+    (["--duration", "-1"], "--duration: capture.duration_s: must be > 0, got -1.0"),
     (["--point", "0,0,7"], "--point: 0,0,7 is outside the workspace"),
     (["--scenario", "dance"], "--scenario: unknown 'dance'"),
     (["--scenario", "move", "--speed", "0.1"], "--to: --scenario move needs --to X,Y,Z and --speed V"),
@@ -295,10 +295,10 @@ def test_capture_command_writes_capture_nc_and_capture_json(capsys, tmp_path, pa
     (["--scenario", "move", "--to", "4.6,0,3.2", "--speed", "0.01", "--duration", "5"],
      "--duration: 5 s ends before the move arrives (11 s at 0.01 m/s"),
     (["--scenario", "move", "--to", "4.6,0,3.2", "--speed", "0.1", "--feedback-gain", "-1"],
-     "--feedback-gain: must be a finite number >= 0, got -1"),
+     "--feedback-gain: capture.feedback_gain: must be >= 0, got -1.0"),
     (["--to", "4.6,0,3.2"], "--to: only with --scenario move"),
-    (["--uav-mass", "-1"], "--uav-mass: must be a finite number > 0, got -1"),
-    (["--closing-speed", "0"], "--closing-speed: must be a finite number > 0, got 0"),
+    (["--uav-mass", "-1"], "--uav-mass: uav.mass_kg: must be > 0, got -1.0"),
+    (["--closing-speed", "0"], "--closing-speed: capture.closing_speed_mps: must be > 0, got 0.0"),
     (["--scenario", "hold", "--uav-mass", "20"], "--uav-mass: only with --scenario catch"),
     (["--uav-mass", "0.01"], "capture.coupling_dt_s: 0.001 s is longer than 0.2 sqrt(m / k)"),
     (["--duration", "0.1"], "--duration: 0.1 s ends before the hook crosses the rope"),
@@ -478,7 +478,8 @@ def test_capture_command_catch_writes_the_rope_and_the_uav(capsys, tmp_path):
         assert key in d
     assert d["tension_limit_N"] == pytest.approx(645.0) and d["over_tension_limit"] is True
     assert d["tension_reason"].endswith("exceeds T_max = 645.0 N") and f"capture: {d['tension_reason']}" in err
-    assert d["parameters"]["capture"]["closing_speed_mps"] == 1.0  # the option overrides, the file records both
+    # the options are the run's parameters (issue 19, item 6: they pass the rules of their keys)
+    assert d["parameters"]["capture"]["closing_speed_mps"] == 1.5 and d["parameters"]["uav"]["mass_kg"] == 15.0
     import xarray as xr
     with xr.open_dataset(out / "capture.nc", engine="h5netcdf") as ds:
         assert ds["rope_force_N"].dims == ("time_s",) and ds["uav_position_m"].dims == ("time_s", "axis")
@@ -727,8 +728,8 @@ def test_a_sweep_with_a_capture_table_runs_a_catch_per_case_on_dask(tmp_path, pa
 
 @pytest.mark.parametrize("table, needle", [
     ("duration_s = 0.1", "capture.duration_s: 0.1 s ends before the hook crosses the rope"),
-    ("segments = 1", "capture.segments: must be a whole number >= 2, got 1"),
-    ('at = "somewhere"', "capture.at: expected reference or optimum"),
+    ("segments = 1", "capture.segments: must be >= 2, got 1"),
+    ('at = "somewhere"', 'capture.at: must be "reference" or "optimum", got "somewhere"'),
     ("duration = 1.0", "capture.duration: unknown key"),
     ("duration_s = true", "capture.duration_s: must be a number, got true"),
 ])

@@ -26,7 +26,8 @@ import typer
 from typer.core import TyperGroup
 
 from .files import json_text, staged_output, write_text
-from .params import ParameterError, Params, available_presets, load_params
+from .params import (MAX_CAPTURE_DURATION_S, MAX_CAPTURE_SEGMENTS, ParameterError, Params, available_presets,
+                     check_airflow, check_ctll, check_load, load_params)
 from .sweep import SweepError
 
 
@@ -162,9 +163,11 @@ CableModelOpt = Annotated[Optional[str], typer.Option(
 
 
 def _params(preset: str | None, config: Path | None, overrides: list[str] | None,
-            sections: tuple[str, ...], default: str = "paper", cable_model: str | None = None) -> Params:
+            sections: tuple[str, ...], default: str = "paper", cable_model: str | None = None,
+            options: dict | None = None, sources: dict | None = None) -> Params:
     """Load and validate the parameters; refuse a set that lacks a section the command needs.
-    ``cable_model`` (--cable-model) is ``analysis.cable_model``, applied after the --set overrides."""
+    ``cable_model`` (--cable-model) is ``analysis.cable_model``, applied after the --set overrides;
+    ``options`` and ``sources`` as in :func:`aircdpr.params.load_params`."""
     if cable_model is not None and cable_model not in ("closed", "exact"):
         raise UserError(f"--cable-model: expected closed or exact, got '{cable_model}'")
     if config is not None:
@@ -181,7 +184,8 @@ def _params(preset: str | None, config: Path | None, overrides: list[str] | None
         if "=" not in text or not key or "" in key.split("."):
             raise UserError(f"--set: '{text}': expected section.key=value, e.g. robot.pb_m=0.9")
     overrides = [*(overrides or ()), *([f"analysis.cable_model={cable_model}"] if cable_model else [])]
-    params = load_params(preset or (None if config else default) or default, config, overrides or None)
+    params = load_params(preset or (None if config else default) or default, config, overrides or None,
+                         options, sources)
     missing = [s for s in sections if getattr(params, s) is None]
     if missing:
         ok = ", ".join(_presets_with(*sections)) or "none"
@@ -197,11 +201,7 @@ def _load(text: str, params: Params) -> np.ndarray:
 
 
 def _bounded_load(F: np.ndarray, params: Params, name: str) -> np.ndarray:
-    limit = 4.0 * params.cable.breaking_strength_N
-    if np.linalg.norm(F) > limit:
-        raise UserError(f"{name}: |F| = {np.linalg.norm(F):.4g} N is more than four cables at their breaking "
-                        f"strength could hold ({limit:.4g} N, cable.breaking_strength_N)")
-    return F
+    return check_load(F, params, name)  # the parameter model's rule for every load at P
 
 
 def _uav_load(params: Params, name: str) -> tuple[np.ndarray, float]:
@@ -246,11 +246,7 @@ def _nonnegative(value: float, name: str) -> float:
 
 def _below_strength(levels, params: Params, name: str = "--ctll") -> None:
     """A CTLL at or above the cable's breaking strength is no design: refused before any work."""
-    strength = params.cable.breaking_strength_N
-    for c in levels:
-        if c >= strength:
-            raise UserError(f"{name}: {_num(c)} N is at or above cable.breaking_strength_N ({_num(strength)} N): "
-                            "no cable can carry it")
+    check_ctll(params, levels, name)
 
 
 def _count(value: int, name: str, lo: int, hi: int, what: str = "") -> int:
@@ -350,6 +346,7 @@ def cable_profile_cmd(
         raise UserError(f"--tB: components must be <= {SCALE_MAX:.0e} N, got '{tB}'")
     w = None if wind is None else parse_vector(wind, "--wind")
     params = _params(preset, config, set_, _BASE)
+    check_airflow(params, params.air.velocity_mps if w is None else w, L0, "--wind", "--L0")
     res = checked_profile(t, L0, points, cable_env(params, w), params.cable.breaking_strength_N, model)
     if not res.success:
         raise UserError(f"--tB/--L0/--wind: {res.reason}")
@@ -379,6 +376,7 @@ def cable_solve_cmd(
         raise UserError("--anchor/--end/--L0: coordinates and lengths must be <= 1e+100 m")
     w = None if wind is None else parse_vector(wind, "--wind")
     params = _params(preset, config, set_, _BASE)
+    check_airflow(params, params.air.velocity_mps if w is None else w, L0, "--wind", "--L0")
     env = cable_env(params, w)
     sol = solve_cable(a, b, L0, env, model=model)
     _emit({"t_B_N": sol.t_B_N, "t_A_N": float(sol.t_A_N), "converged": bool(sol.converged),
@@ -552,7 +550,7 @@ def report_cmd(
     preset: _preset_opt(_DESIGN) = None, config: ConfigOpt = None, set_: SetOpt = None,
 ) -> None:
     """The whole paper into one report: DIR/report.html plus every CSV, PNG and NetCDF file."""
-    from .paper import ReportSteps, run_report
+    from .paper import ReportSteps, check_report, run_report
     _seed(seed)
     params = _params(preset, config, set_, _DESIGN, cable_model=cable_model)
     levels = _ctll_levels(params, ctll_step)
@@ -566,6 +564,10 @@ def report_cmd(
         source += f" with --cable-model {cable_model}"
     steps = ReportSteps(ctll_levels_N=levels, ga_seed=seed, nsga2_seed=seed, sensitivity=sensitivity,
                         cache_dir=cache_dir, use_cache=not no_cache)
+    try:  # what `aircdpr capture` refuses of the report's catch, refused here too (before any work)
+        check_report(params, steps)
+    except ValueError as exc:
+        raise UserError(str(exc)) from None
     with staged_output(out) as stage:
         run_report(params, stage, steps, progress=lambda name, total: _progress(total, name), source=source)
     typer.echo(f"report: {out / 'report.html'} ({steps.timings['total']:.1f} s)")
@@ -756,8 +758,33 @@ def sweep_cmd(
 
 
 _CAPTURE = _DESIGN + ("capture",)
-MAX_CAPTURE_SEGMENTS = 200  # MoorDyn's cost grows as N^2 (dtM ~ 1/N): 200 segments ~ 100x the default's
-MAX_CAPTURE_DURATION_S = 600.0
+# What the capture's pre-run checks blame (the key of dynamics' ValueError): the first of these the user set (an
+# option given, a key from their file or --set), else the last one if they set anything at all.
+_CAPTURE_BLAME = {
+    "point": ("--point", "--ctll", "design.reference_center_m", "design.reference_ctll_N", "design.reference_center_m"),
+    "uav_load": ("--uav-mass", "uav.mass_kg", "uav.drag_area_m2", "uav.lift_fraction", "air.velocity_mps",
+                 "air.density_kg_m3", "--point", "--ctll", "design.reference_center_m", "design.reference_ctll_N",
+                 "uav.mass_kg"),
+    "ctll": ("--ctll", "design.reference_ctll_N"),
+    "duration": ("--duration", "capture.duration_s", "capture.catch_time_s", "capture.impulse_time_s",
+                 "capture.duration_s"),
+    "segments": ("--segments", "capture.segments"),
+    "coupling_dt_s": ("capture.coupling_dt_s",),
+    "impulse": ("--impulse",), "to": ("--to",), "speed": ("--speed",), "path": ("--seed",),
+    "feedback_gain": ("--feedback-gain", "capture.feedback_gain"),
+}
+
+
+def _blame(candidates, given: set[str], sources: dict[str, str]) -> str | None:
+    """The first of ``candidates`` the user set: an option in ``given``, or a key their file (named with it)
+    or --set gave; else the last candidate if they set anything; else None (the preset's own design)."""
+    user = {k: v for k, v in sources.items() if not v.startswith("preset ")}
+    for c in candidates:
+        if c in given:
+            return c
+        if c in user:
+            return c if user[c].startswith("--") else f"{user[c]}: {c}"
+    return candidates[-1] if given or user else None
 
 
 @app.command("capture", short_help="Capture dynamics on MoorDyn: catch, hold, impulse, move, track.")
@@ -792,12 +819,6 @@ def capture_cmd(
         raise UserError(f"--scenario: unknown '{scenario}' ({' | '.join(dyn.SCENARIOS)})")
     if design_opt not in ("initial", "optimal"):
         raise UserError(f"--design: expected initial or optimal, got '{design_opt}'")
-    if segments is not None:
-        _count(segments, "--segments", 2, MAX_CAPTURE_SEGMENTS, " (MoorDyn's cost grows as the square of it)")
-    if duration is not None:
-        _positive(duration, "--duration")
-        if duration > MAX_CAPTURE_DURATION_S:
-            raise UserError(f"--duration: {_num(duration)} s is more than {MAX_CAPTURE_DURATION_S:g} s")
     if ctll is not None:
         _nonnegative(ctll, "--ctll")
     P = None if point is None else parse_vector(point, "--point")
@@ -807,10 +828,8 @@ def capture_cmd(
     if scenario != "impulse" and J is not None:
         raise UserError(f"--impulse: only with --scenario impulse (got --scenario {scenario})")
     for value, name in ((uav_mass, "--uav-mass"), (closing_speed, "--closing-speed")):
-        if value is not None:
-            if scenario != "catch":
-                raise UserError(f"{name}: only with --scenario catch (got --scenario {scenario})")
-            _positive(value, name)
+        if value is not None and scenario != "catch":
+            raise UserError(f"{name}: only with --scenario catch (got --scenario {scenario})")
     T = None if to is None else parse_vector(to, "--to")
     for value, name in ((T, "--to"), (speed, "--speed")):
         if value is not None and scenario != "move":
@@ -821,24 +840,36 @@ def capture_cmd(
         raise UserError(f"--seed: only with --scenario track (got --scenario {scenario})")
     if scenario == "track":
         seed = _seed(0 if seed is None else seed, hi=2**63 - 1)
-        if feedback_gain is not None:
-            _nonnegative(feedback_gain, "--feedback-gain")
     if scenario == "move":
         if T is None or speed is None:
             raise UserError(f"{'--to' if T is None else '--speed'}: --scenario move needs --to X,Y,Z and --speed V")
         _positive(speed, "--speed")
-        if feedback_gain is not None:
-            _nonnegative(feedback_gain, "--feedback-gain")
-    params = _params(preset, config, set_, _CAPTURE + (("mission",) if scenario == "track" else ()))
-    cap = params.capture
-    duration_given = duration is not None
-    duration = cap.duration_s if duration is None else duration
-    if J is not None and duration <= cap.impulse_time_s:
-        raise UserError(f"--duration: {_num(duration)} s ends before the impulse at capture.impulse_time_s = "
-                        f"{_num(cap.impulse_time_s)} s")
-    if scenario == "catch" and duration <= cap.catch_time_s:
-        raise UserError(f"--duration: {_num(duration)} s ends before the hook crosses the rope at "
-                        f"capture.catch_time_s = {_num(cap.catch_time_s)} s")
+    # the options that set a parameter pass its rules (bounds, the UAV's load, the capture's work)
+    options = {key: (name, value) for key, name, value in (
+        ("capture.duration_s", "--duration", duration), ("capture.segments", "--segments", segments),
+        ("uav.mass_kg", "--uav-mass", uav_mass), ("capture.closing_speed_mps", "--closing-speed", closing_speed),
+        ("capture.feedback_gain", "--feedback-gain", feedback_gain)) if value is not None}
+    sources: dict[str, str] = {}
+    params = _params(preset, config, set_, _CAPTURE + (("mission",) if scenario == "track" else ()),
+                     options=options, sources=sources)
+    given = {name for name, value in (("--point", point), ("--ctll", ctll), ("--impulse", impulse), ("--to", to),
+                                      ("--speed", speed), ("--seed", seed)) if value is not None}
+    given |= {name for name, _ in options.values()}
+
+    def refused(exc: ValueError) -> Exception:
+        """The user's option or key that a pre-run check (ValueError 'key: message') blames; else ``exc``."""
+        key, _, rest = str(exc).partition(":")
+        name = key if "." in key or key in Params.model_fields else _blame(_CAPTURE_BLAME[key], given, sources) \
+            if key in _CAPTURE_BLAME else None
+        return exc if name is None else UserError(f"{name}:{rest}")
+
+    if ctll is not None:
+        _below_strength([ctll], params)
+    duration = params.capture.duration_s
+    try:
+        dyn.check_times(params, scenario, duration)
+    except ValueError as exc:
+        raise refused(exc) from None
     if P is not None and not workspace_mask(P[None], params.robot, params.workspace)[0]:
         raise UserError(f"--point: {point} is outside the workspace")
     if T is not None and not workspace_mask(T[None], params.robot, params.workspace)[0]:
@@ -871,33 +902,19 @@ def capture_cmd(
                   "no files written", file=sys.stderr)
             raise typer.Exit(1)
         if duration < mission_path.duration_s:
-            raise UserError(f"--duration: {_num(duration)} s{'' if duration_given else ' (capture.duration_s)'} "
+            raise UserError(f"{_blame(_CAPTURE_BLAME['duration'], given, sources) or '--duration'}: {_num(duration)} s "
                             f"is shorter than the mission's commanded path ({mission_path.duration_s:.4g} s, --seed {seed})")
-        track = {"path": (mission_path.t_s, mission_path.P_m), "feedback_gain": feedback_gain}
-    total = dyn.capture_steps(dyn.capture_model(params, segments=segments), duration)
-    options = {"point": "--point", "ctll": "--ctll", "duration": "--duration", "segments": "--segments",
-               "impulse": "--impulse", "uav_mass": "--uav-mass", "closing_speed": "--closing-speed",
-               "coupling_dt_s": "capture.coupling_dt_s", "to": "--to", "speed": "--speed",
-               "feedback_gain": "--feedback-gain", "path": "--seed"}
-    catch = {} if scenario != "catch" else {"uav_mass_kg": uav_mass, "closing_speed_mps": closing_speed}
-    move = {} if scenario != "move" else {"to_m": T, "speed_mps": speed, "feedback_gain": feedback_gain}
-    try:
-        if catch:  # the rope's step check before the progress bar starts
-            dyn.catch_model(params, uav_mass, closing_speed).check_step(
-                params.capture.coupling_dt_s, dyn.capture_model(params, segments=segments).inertia(
-                    float(np.linalg.norm(P))) / float(np.linalg.norm(P)) ** 2)
-        if move:  # the whole move's check (path, workspace, inverse) before the progress bar starts
-            dyn.move_controller(params, P, T, speed, ctll, duration, feedback_gain, compensated)
-        if track:  # the same for the mission's path (the workspace, the inverse along it)
-            dyn.track_controller(params, P, *track["path"], ctll, duration, feedback_gain, compensated)
+        track = {"path": (mission_path.t_s, mission_path.P_m)}
+    model = dyn.capture_model(params)
+    total = dyn.capture_steps(model, duration)
+    move = {} if scenario != "move" else {"to_m": T, "speed_mps": speed}
+    run = dict(impulse_Ns=J, compensated=compensated, **move, **track)
+    try:  # every check of the run (statics, steps, the impulse, the path) before the progress bar starts
+        dyn.run_capture(params, scenario, P, ctll, check_only=True, **run)
         with _progress(total, f"capture ({scenario})") as bar:
-            r = dyn.run_capture(params, scenario, P, ctll, duration_s=duration, segments=segments, impulse_Ns=J,
-                                compensated=compensated, progress=bar, **catch, **move, **track)
+            r = dyn.run_capture(params, scenario, P, ctll, progress=bar, **run)
     except ValueError as exc:
-        key, _, rest = str(exc).partition(":")
-        if key not in options:
-            raise
-        raise UserError(f"{options[key]}:{rest}") from None
+        raise refused(exc) from None
     if not r.success:
         print(f"aircdpr: capture: {r.reason}; no files written", file=sys.stderr)
         raise typer.Exit(1)
@@ -911,7 +928,7 @@ def capture_cmd(
         print(f"aircdpr: capture: {summary['tension_reason']}", file=sys.stderr)
     if r.captured is False:
         print(f"aircdpr: capture: not captured: {r.capture_reason}", file=sys.stderr)
-    robot = dyn.capture_model(params, segments=segments).robot  # anchors and |PB| for the 3-D figure, the animation
+    robot = model.robot  # anchors and |PB| for the 3-D figure, the animation
     with staged_output(out) as stage:
         files = write_capture(r, summary, params.model_dump(mode="json"), stage, robot.anchors_m, robot.pb_m)
     typer.echo(f"{scenario} at {tuple(np.round(P, 4).tolist())}, CTLL {_num(ctll)} N, {r.segments} segments: "

@@ -65,6 +65,7 @@ import contextlib
 import ctypes
 import dataclasses
 import importlib.metadata
+import math
 import os
 import sys
 import tempfile
@@ -75,13 +76,15 @@ from pathlib import Path
 import numpy as np
 
 from .load import uav_load_N, uav_model
-from .params import Params, workspace_mask
-from .rod import natural_frequencies, rod_inertia_kg_m2, rod_loads
+from .params import (CAPTURE_NODE_SNAPSHOTS, Params, capture_work, capture_work_problem, check_ctll,
+                     moordyn_line_mass_kg_m, moordyn_step_s, override, workspace_mask)
+from .rod import mu_factor, natural_frequencies, rod_inertia_kg_m2, rod_loads
 from .statics import RobotModel, forward_statics, robot_model, tension_distribution
 
 __all__ = ["NODE_SNAPSHOTS", "node_snapshot_indices", "DEPTH_M", "WATER_DEPTH_M", "CaptureModel", "capture_model", "write_moordyn_input", "CaptureResult",
            "simulate", "ring_down_frequencies", "run_capture", "moordyn_version", "to_moordyn", "from_moordyn",
            "winch_move", "capture_steps", "CatchModel", "catch_model", "ROPE_STEP_FRACTION", "WinchController", "check_rod_step", "ROD_STEP_FRACTION",
+           "check_impulse", "check_times", "with_arguments",
            "straight_path", "SCENARIOS", "sampled_path", "track_controller"]
 
 DEPTH_M = 500.0  # O this far below MoorDyn's water surface: the whole robot stays far under it
@@ -137,7 +140,7 @@ class CaptureModel:
     @property
     def moordyn_mass_per_length_kg_m(self) -> float:
         """rho_c A + rho_air (pi/4) d^2: MoorDyn's buoyancy then leaves the net weight rho_c A g."""
-        return self.mass_per_length_kg_m + self.air_density_kg_m3 * np.pi / 4 * self.diameter_m ** 2
+        return moordyn_line_mass_kg_m(self.mass_per_length_kg_m, self.air_density_kg_m3, self.diameter_m)
 
     @property
     def axial_wave_speed_mps(self) -> float:
@@ -155,35 +158,48 @@ class CaptureModel:
 
     def moordyn_dt(self, L0: np.ndarray) -> float:
         """MoorDyn's internal step dtM [s]: ``axial_cfl`` x the shortest segment / axial wave speed."""
-        return self.axial_cfl * float(np.min(L0)) / self.segments / self.axial_wave_speed_mps
+        return moordyn_step_s(self.axial_cfl, float(np.min(L0)), self.segments, self.EA_N,
+                              self.moordyn_mass_per_length_kg_m)
 
 
 def capture_model(params: Params, segments: int | None = None, rod_inertia_kg_m2: float | None = None,
                   coupling_dt_s: float | None = None, settle_s: float | None = None) -> CaptureModel:
     """Build the :class:`CaptureModel` of ``params`` (sections robot, rod_fit, capture); the
-    keyword arguments override ``[capture]``. Raises ValueError naming the option on bad input."""
+    keyword arguments override ``[capture]``, by its rules (:func:`with_arguments`). Raises ValueError
+    naming the option on bad input."""
     params.require("robot", "rod_fit", "capture")
+    params = with_arguments(params, segments=segments, coupling_dt_s=coupling_dt_s, settle_s=settle_s)
     cap = params.capture
     g = np.asarray(params.gravity_mps2, float)
     if g[0] != 0 or g[1] != 0 or g[2] <= 0:
         raise ValueError(f"gravity_mps2: the capture model needs gravity along +z (z down), got {list(g)}")
-    if segments is None:
-        segments = cap.segments
-    if isinstance(segments, bool) or not isinstance(segments, (int, np.integer)) or segments < 2:
-        raise ValueError(f"segments: must be a whole number >= 2, got {segments!r}")
-    for name, v, strict in (("rod_inertia_kg_m2", rod_inertia_kg_m2, True), ("coupling_dt_s", coupling_dt_s, True),
-                            ("settle_s", settle_s, False)):
-        if v is not None:
-            _check_number(name, v, strict)
+    if rod_inertia_kg_m2 is not None:
+        _check_number("rod_inertia_kg_m2", rod_inertia_kg_m2)
     c, a = params.cable, params.air
     flow = np.asarray(a.velocity_mps, float)
     flow.setflags(write=False)
     return CaptureModel(robot_model(params), c.diameter_m, c.mass_per_length_kg_m, c.EA, a.density_kg_m3, flow,
                         a.drag_coefficient, a.friction_coefficient, float(g[2]),
-                        None if rod_inertia_kg_m2 is None else float(rod_inertia_kg_m2), int(segments),
-                        cap.coupling_dt_s if coupling_dt_s is None else float(coupling_dt_s), cap.axial_cfl,
-                        cap.settle_s if settle_s is None else float(settle_s), cap.cable_damping_ratio,
-                        cap.rod_speed_max_mps)
+                        None if rod_inertia_kg_m2 is None else float(rod_inertia_kg_m2), cap.segments,
+                        cap.coupling_dt_s, cap.axial_cfl, cap.settle_s, cap.cable_damping_ratio, cap.rod_speed_max_mps)
+
+
+# the arguments of the capture functions that set a parameter key (the run's own value, by the key's rules)
+_ARGUMENT_KEYS = {"duration": "capture.duration_s", "segments": "capture.segments",
+                  "coupling_dt_s": "capture.coupling_dt_s", "settle_s": "capture.settle_s", "uav_mass": "uav.mass_kg",
+                  "closing_speed": "capture.closing_speed_mps", "feedback_gain": "capture.feedback_gain"}
+
+
+def with_arguments(params: Params, **values) -> Params:
+    """``params`` with the values of the capture functions' arguments (``duration``, ``segments``,
+    ``coupling_dt_s``, ``settle_s``, ``uav_mass``, ``closing_speed``, ``feedback_gain``; None: kept) in their
+    parameter keys, validated by the rules of those keys (the bounds, the UAV's load, the capture's work): a
+    ParameterError (a ValueError) names the argument and the key, e.g. ``segments: capture.segments: must be
+    <= 200, got 300``."""
+    given = {_ARGUMENT_KEYS[name]: v for name, v in values.items() if v is not None}
+    if not given:
+        return params
+    return override(params, given, {key: name for name, key in _ARGUMENT_KEYS.items()})
 
 
 def _check_number(name: str, v, strict: bool = True) -> None:
@@ -251,23 +267,47 @@ def check_rod_step(model: "CaptureModel", pose, rod_length: float) -> None:
                          f"{ROD_STEP_FRACTION / f.max():.3g} s; shorten capture.coupling_dt_s")
 
 
+def check_impulse(model: "CaptureModel", pose, rod_length: float, impulse_Ns) -> None:
+    """Refuse (ValueError naming ``impulse``) an impulse at P that could drive the rod through the platform
+    plane z = 0. Right after it the rod's kinetic energy is |J_n|^2 / (2 m_eff) (J_n the impulse's part normal
+    to the rod, m_eff = I / |OP|^2 with the simulated inertia I). The cables pull B towards the anchors on that
+    plane, so a rising rod unloads them: once they are slack only the rod's weight holds it down, and the rod,
+    pivoting at O on the plane, lies in it when its tip reaches it, its centre of gravity (mu |OP| along OP,
+    (A1)) lifted by mu P_z. Refused when the kinetic energy reaches that lift, m g mu P_z at the static
+    ``pose`` (the wind's moment and the cables' sideways pull hold it further; tests/test_params.py runs both
+    sides of the bound)."""
+    P = np.asarray(pose.P_m[0], float)
+    u = P / np.linalg.norm(P)
+    J = np.asarray(impulse_Ns, float).reshape(3)
+    m_eff = model.inertia(rod_length) / rod_length ** 2
+    with np.errstate(over="ignore", invalid="ignore"):
+        normal = J - (J @ u) * u
+    jn = math.hypot(*normal) if np.all(np.isfinite(normal)) else math.inf  # hypot: no overflow of the squares
+    rod = model.robot.rod
+    lift = float(rod.weight_N @ (float(mu_factor(np.asarray(rod_length), rod)) * P))
+    if jn * jn / (2 * m_eff) >= lift:
+        raise ValueError(f"impulse: {_show_vector(J)} N s gives the rod {jn * jn / (2 * m_eff):.4g} J (|J_n|^2 / "
+                         f"(2 m_eff), m_eff = {m_eff:.4g} kg), at least the {lift:.4g} J that lifting its centre of "
+                         f"gravity to the platform plane takes (m g mu P_z): with the cables slack its tip could swing "
+                         f"through the plane; at most {math.sqrt(2 * m_eff * lift):.4g} N s normal to the rod")
+
+
+def _show_vector(v) -> str:
+    return "[" + ", ".join(f"{float(x):g}" for x in v) + "]"
+
+
 def catch_model(params: Params, uav_mass_kg: float | None = None, closing_speed_mps: float | None = None,
                 hook_offset_m=(0.0, 0.0)) -> CatchModel:
     """The :class:`CatchModel` of ``params`` (sections uav, mission, capture); ``uav_mass_kg`` and
     ``closing_speed_mps`` override ``uav.mass_kg`` and ``capture.closing_speed_mps``. Raises
     ValueError naming the option on bad input."""
     params.require("uav", "mission", "capture")
+    params = with_arguments(params, uav_mass=uav_mass_kg, closing_speed=closing_speed_mps)
     u, m, cap = params.uav, params.mission, params.capture
-    if uav_mass_kg is not None:
-        _check_number("uav_mass", uav_mass_kg)
-    if closing_speed_mps is not None:
-        _check_number("closing_speed", closing_speed_mps)
     off = np.asarray(hook_offset_m, float).reshape(2)
     if not np.all(np.isfinite(off)):
         raise ValueError(f"hook_offset_m: must be finite, got {list(off)}")
-    return CatchModel(u.mass_kg if uav_mass_kg is None else float(uav_mass_kg), u.lift_fraction, u.drag_area_m2,
-                      cap.closing_speed_mps if closing_speed_mps is None else float(closing_speed_mps),
-                      cap.rope_stiffness_N_per_m, cap.rope_damping_N_s_per_m, cap.rope_slack_m,
+    return CatchModel(u.mass_kg, u.lift_fraction, u.drag_area_m2, cap.closing_speed_mps, cap.rope_stiffness_N_per_m, cap.rope_damping_N_s_per_m, cap.rope_slack_m,
                       (m.rope_span_m / 2, m.hook_height_m / 2), (float(off[0]), float(off[1])), cap.catch_time_s)
 
 
@@ -752,12 +792,12 @@ def move_controller(params: Params, point_m, to_m, speed_mps, ctll_N: float, dur
     simulation): the whole check of a move's input. Raises ValueError naming ``to``, ``speed``,
     ``duration`` or ``feedback_gain``: no target, a speed <= 0, a run that ends before the arrival,
     a path leaving the workspace or where the inverse statics has no solution."""
+    params = with_arguments(params, feedback_gain=feedback_gain)
     cap = params.capture
     if to_m is None or speed_mps is None:
         raise ValueError("to: the move scenario needs a target --to X,Y,Z and a --speed")
     _check_number("speed", speed_mps)
-    gain = cap.feedback_gain if feedback_gain is None else feedback_gain
-    _check_number("feedback_gain", gain, strict=False)
+    gain = cap.feedback_gain
     dt = cap.coupling_dt_s if coupling_dt_s is None else coupling_dt_s
     P, to = np.asarray(point_m, float).reshape(3), np.asarray(to_m, float).reshape(3)
     path, travel_s = straight_path(P, to, float(speed_mps), dt, int(round(duration_s / dt)), cap.move_ramp_s)
@@ -786,7 +826,7 @@ class _Blowup(Exception):
     """MoorDyn failed before the rod was released."""
 
 
-NODE_SNAPSHOTS = 300  # cable shapes kept per run (the animation's frames: output.capture.ANIMATION_FRAMES)
+NODE_SNAPSHOTS = CAPTURE_NODE_SNAPSHOTS  # cable shapes kept per run (the animation's frames: output.capture.ANIMATION_FRAMES)
 
 
 def node_snapshot_indices(n: int, snapshots: int = NODE_SNAPSHOTS) -> np.ndarray:
@@ -883,6 +923,10 @@ def simulate(model: CaptureModel, L0: np.ndarray, rod_length: float, u0: np.ndar
     dtm = model.moordyn_dt(L0 if controller is None else np.minimum(L0, controller.L0_min_m))
     if dtm > dt:
         dtm = dt  # MoorDyn never steps past a coupling step anyway
+    problem = capture_work_problem(capture_work(model.segments, dt, duration_s, model.settle_s, dtm),
+                                   float(np.min(L0)) / model.segments)
+    if problem is not None:  # the bounds of the parameters, on this run's own cables
+        raise ValueError(f"{problem[0]}: {problem[1]}")
     n_settle = int(round(model.settle_s / dt))
     n = int(round(duration_s / dt))
     rod_length = float(rod_length)
@@ -1143,7 +1187,8 @@ def run_capture(params: Params, scenario: str = "catch", point_m=None, ctll_N: f
                 rod_inertia_kg_m2: float | None = None, compensated: bool = False,
                 settle_s: float | None = None, progress=None, uav_mass_kg: float | None = None,
                 closing_speed_mps: float | None = None, hook_offset_m=(0.0, 0.0), to_m=None,
-                speed_mps: float | None = None, feedback_gain: float | None = None, path=None) -> CaptureResult:
+                speed_mps: float | None = None, feedback_gain: float | None = None, path=None,
+                check_only: bool = False) -> CaptureResult | None:
     """A scenario at the commanded point ``point_m`` (default: the design's reference centre) and
     CTLL (default ``design.reference_ctll_N``): the winches hold the inverse-statics L0
     (:func:`aircdpr.statics.tension_distribution`), the rod starts at rest at the forward-statics
@@ -1162,35 +1207,40 @@ def run_capture(params: Params, scenario: str = "catch", point_m=None, ctll_N: f
     (m, 3)), a time-stamped commanded path from the point (e.g. a mission run's tracker command,
     :func:`aircdpr.mission.commanded_path`), through the same controller (:func:`track_controller`);
     ``move_to_m`` is then the path's end and ``move_speed_mps`` its peak speed. Bad input raises
-    ValueError naming the option, before any run."""
+    ValueError naming the option, before any run: ``duration_s``, ``segments``, ``settle_s``, ``uav_mass_kg``,
+    ``closing_speed_mps`` and ``feedback_gain`` by the rules of their parameter keys (:func:`with_arguments`);
+    the CTLL below the breaking strength; the point's statics (key ``point``; ``uav_load`` when it cannot
+    hold the caught UAV); the steps (:func:`check_rod_step`, :meth:`CatchModel.check_step`) and the impulse
+    (:func:`check_impulse`). ``check_only``: return None once all of that passed, without running."""
     if scenario not in SCENARIOS:
         raise ValueError(f"scenario: unknown '{scenario}' ({'|'.join(SCENARIOS)})")
-    model = capture_model(params, segments=segments, rod_inertia_kg_m2=rod_inertia_kg_m2, settle_s=settle_s)
+    params = with_arguments(params, duration=duration_s, segments=segments, settle_s=settle_s, uav_mass=uav_mass_kg,
+                            closing_speed=closing_speed_mps, feedback_gain=feedback_gain)
+    model = capture_model(params, rod_inertia_kg_m2=rod_inertia_kg_m2)
     cap = params.capture
     if point_m is None:
         params.require("design")
         point_m = params.design.reference_center_m
     P = np.asarray(point_m, float).reshape(3)
     if params.workspace is not None and not workspace_mask(P[None], params.robot, params.workspace)[0]:
-        raise ValueError(f"point: {list(P)} is outside the workspace")
+        raise ValueError(f"point: {P.tolist()} is outside the workspace")
     if ctll_N is None:
         params.require("design")
         ctll_N = params.design.reference_ctll_N
     _check_number("ctll", ctll_N, strict=False)
-    duration_s = cap.duration_s if duration_s is None else duration_s
-    _check_number("duration", duration_s)
+    check_ctll(params, [ctll_N], "ctll")
+    duration_s = cap.duration_s
     kick_t = None
+    check_times(params, scenario, duration_s)
     if scenario == "impulse":
         if impulse_Ns is None:
             raise ValueError("impulse: the impulse scenario needs an impulse IX,IY,IZ [N s]")
         kick_t = cap.impulse_time_s
-        if kick_t >= duration_s:
-            raise ValueError(f"duration: {duration_s} s ends before the impulse at capture.impulse_time_s = {kick_t} s")
     else:
         impulse_Ns = None
     controller = None
     if scenario == "move":
-        controller = move_controller(params, P, to_m, speed_mps, float(ctll_N), duration_s, feedback_gain,
+        controller = move_controller(params, P, to_m, speed_mps, float(ctll_N), duration_s, None,
                                      compensated, model.coupling_dt_s)
         to, gain = controller.path_m[-1], controller.gain
     elif to_m is not None or speed_mps is not None:
@@ -1198,7 +1248,7 @@ def run_capture(params: Params, scenario: str = "catch", point_m=None, ctll_N: f
     if scenario == "track":
         if path is None:
             raise ValueError("path: the track scenario needs a commanded path (t_s, P_m)")
-        controller = track_controller(params, P, path[0], path[1], float(ctll_N), duration_s, feedback_gain,
+        controller = track_controller(params, P, path[0], path[1], float(ctll_N), duration_s, None,
                                       compensated, model.coupling_dt_s)
         to, gain = controller.path_m[-1], controller.gain
         t_path, P_path = np.asarray(path[0], float), np.asarray(path[1], float)
@@ -1208,21 +1258,20 @@ def run_capture(params: Params, scenario: str = "catch", point_m=None, ctll_N: f
         raise ValueError(f"path: a commanded path only with the track scenario (got {scenario})")
     catch = None
     if scenario == "catch":
-        catch = catch_model(params, uav_mass_kg, closing_speed_mps, hook_offset_m)
-        if catch.catch_time_s >= duration_s:
-            raise ValueError(f"duration: {duration_s} s ends before the hook crosses the rope at "
-                             f"capture.catch_time_s = {catch.catch_time_s} s")
+        catch = catch_model(params, hook_offset_m=hook_offset_m)
     td = tension_distribution(P[None], float(ctll_N), model.robot, compensated=compensated)
     if not td.success[0]:
-        raise ValueError(f"point: {list(P)} at ctll {ctll_N} N: {td.reason[0]}")
+        raise ValueError(f"point: {P.tolist()} at ctll {ctll_N} N: {td.reason[0]}")
     L0 = td.L0_m[0]
     rod_length = float(np.linalg.norm(P))
     pose = forward_statics(np.array([rod_length]), L0[None], model.robot, start_P=P[None], cable_model="exact")
     if not pose.success[0]:
-        raise ValueError(f"point: {list(P)} at ctll {ctll_N} N has no static pose on the exact cable model: "
+        raise ValueError(f"point: {P.tolist()} at ctll {ctll_N} N has no static pose on the exact cable model: "
                          f"{pose.reason[0]}")
     P0, tB0 = pose.P_m[0], pose.t_B_N[0]
     check_rod_step(model, pose, rod_length)
+    if impulse_Ns is not None:
+        check_impulse(model, pose, rod_length, impulse_Ns)
     held = None
     if catch is not None:
         catch.check_step(model.coupling_dt_s, model.inertia(rod_length) / rod_length ** 2)
@@ -1230,15 +1279,17 @@ def run_capture(params: Params, scenario: str = "catch", point_m=None, ctll_N: f
         held = forward_statics(np.array([rod_length]), L0[None], model.robot, start_P=P0[None], cable_model="exact",
                                load_N=uav_load_N(uav))
         if not held.success[0]:
-            raise ValueError(f"point: {list(P)} at ctll {ctll_N} N cannot hold the UAV's load on the exact "
-                             f"cable model: {held.reason[0]}")
+            raise ValueError(f"uav_load: {P.tolist()} at ctll {ctll_N} N cannot hold the UAV's load ({catch.mass_kg:g} kg) "
+                             f"on the exact cable model: {held.reason[0]}")
     if controller is not None:
         to_L0 = controller.L0_ff_m[-1]
         held = forward_statics(np.array([float(np.linalg.norm(to))]), to_L0[None], model.robot, start_P=to[None],
                                cable_model="exact")
         if not held.success[0]:
-            raise ValueError(f"to: {list(to)} at ctll {ctll_N} N has no static pose on the exact cable model: "
+            raise ValueError(f"to: {to.tolist()} at ctll {ctll_N} N has no static pose on the exact cable model: "
                              f"{held.reason[0]}")
+    if check_only:
+        return None
     r = simulate(model, L0, rod_length, P0, duration_s, impulse_Ns, kick_t, scenario, P0,
                  np.linalg.norm(tB0, axis=1), tB0, progress=progress, catch=catch, controller=controller)
     extra = {}
@@ -1250,6 +1301,16 @@ def run_capture(params: Params, scenario: str = "catch", point_m=None, ctll_N: f
     if held is not None and r.captured:
         extra.update(static_P_m=held.P_m[0], static_tension_B_N=np.linalg.norm(held.t_B_N[0], axis=1))
     return dataclasses.replace(r, point_m=P, ctll_N=float(ctll_N), **extra)
+
+
+def check_times(params: Params, scenario: str, duration_s: float) -> None:
+    """Refuse (ValueError naming ``duration``) a run of ``duration_s`` that ends before its event: the
+    impulse at ``capture.impulse_time_s``, the hook crossing the rope at ``capture.catch_time_s``."""
+    cap = params.capture
+    for name, event, what in (("impulse", cap.impulse_time_s, "the impulse at capture.impulse_time_s"),
+                              ("catch", cap.catch_time_s, "the hook crosses the rope at capture.catch_time_s")):
+        if scenario == name and event >= duration_s:
+            raise ValueError(f"duration: {duration_s:g} s ends before {what} = {event:g} s")
 
 
 def sampled_path(t_s, path_m, dt_s: float, n: int) -> np.ndarray:
@@ -1271,7 +1332,6 @@ def track_controller(params: Params, point_m, path_t_s, path_m, ctll_N: float, d
     track's input. Raises ValueError naming ``path`` (not finite, times not increasing from 0, not
     starting at ``point_m``, leaving the workspace, no inverse statics) or ``duration`` (shorter
     than the path)."""
-    cap = params.capture
     t, p = np.asarray(path_t_s, float), np.asarray(path_m, float)
     if t.ndim != 1 or not t.size or p.shape != (t.size, 3):
         raise ValueError(f"path: times (m,) and points (m, 3) expected, got {t.shape} and {p.shape}")
@@ -1284,8 +1344,9 @@ def track_controller(params: Params, point_m, path_t_s, path_m, ctll_N: float, d
         raise ValueError(f"path: it starts at {list(p[0])}, not at the point {list(P)}")
     if t[-1] > duration_s:
         raise ValueError(f"duration: {duration_s:g} s is shorter than the commanded path ({t[-1]:.4g} s)")
-    gain = cap.feedback_gain if feedback_gain is None else feedback_gain
-    _check_number("feedback_gain", gain, strict=False)
+    params = with_arguments(params, feedback_gain=feedback_gain)
+    cap = params.capture
+    gain = cap.feedback_gain
     dt = cap.coupling_dt_s if coupling_dt_s is None else coupling_dt_s
     path = sampled_path(t, p, dt, int(round(duration_s / dt)))
     if params.workspace is not None:

@@ -39,7 +39,7 @@ from .reference import reference_sweep
 from .statics import robot_model
 from .workspace import WorkspaceMap, rod_load_curves, workspace_grid, workspace_map
 
-__all__ = ["run_report", "render_report", "ReportSteps", "reproduce_cable", "catch_in_time"]
+__all__ = ["run_report", "render_report", "ReportSteps", "reproduce_cable", "catch_in_time", "check_report"]
 
 def reproduce_cable(params: Params, out: Path) -> dict[str, Path]:
     """The cable study (:func:`aircdpr.cable_study.reproduce`) and its files (Tables 1-2, Figures 10-11)."""
@@ -90,6 +90,24 @@ def catch_in_time(params: Params, out: Path, duration_s: float, progress: Progre
     return summary
 
 
+def check_report(params: Params, steps: ReportSteps | None = None) -> None:
+    """Refuse before any work (ValueError ``key: message``, the parameter key) what ``aircdpr capture`` refuses
+    of the report's catch: the pre-run checks of :func:`catch_in_time` at its design (the coupling step against
+    the rod's and the rope's, the capture model's gravity). That design not holding the UAV, lying outside
+    the run's workspace or outlasting the catch is a result the report's catch section shows, not bad input."""
+    steps = steps or ReportSteps()
+    if params.capture is None or params.uav is None:
+        return
+    design = paper_values.TABLE4["optimal"]
+    try:
+        dynamics.run_capture(params, "catch", design["center_m"], design["ctll_N"], duration_s=steps.capture_duration_s,
+                             check_only=True)
+    except ValueError as exc:
+        key, _, rest = str(exc).partition(":")
+        if key in ("coupling_dt_s", "gravity_mps2"):
+            raise ValueError(f"{'capture.' if key == 'coupling_dt_s' else ''}{key}:{rest}") from None
+
+
 def _no_progress(_name: str, _total: int) -> Progress:
     return lambda _done=1: None
 
@@ -104,6 +122,7 @@ def run_report(params: Params, out: Path, steps: ReportSteps | None = None, prog
     steps = steps or ReportSteps()
     progress = progress or _no_progress
     params.require("robot", "rod_fit", "workspace", "analysis", "design")
+    check_report(params, steps)
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     t_start = time.perf_counter()

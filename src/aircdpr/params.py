@@ -78,11 +78,51 @@ __all__ = [
     "MAX_ARRAY_BYTES",
     "MAX_POINT_EVALUATIONS",
     "MAX_MISSION_STEPS",
+    "MAX_BREAKING_LOADS",
+    "MAX_SPEED_MPS",
+    "MAX_ACCEL_MPS2",
+    "MAX_FEEDBACK_GAIN",
+    "MAX_CAPTURE_SEGMENTS",
+    "MAX_CAPTURE_DURATION_S",
+    "MAX_CAPTURE_NODE_STEPS",
+    "MAX_CAPTURE_BYTES",
+    "CAPTURE_FLOATS_PER_SAMPLE",
+    "CAPTURE_NODE_SNAPSHOTS",
+    "CaptureParams",
+    "override",
+    "check_load",
+    "check_ctll",
+    "check_airflow",
+    "moordyn_line_mass_kg_m",
+    "moordyn_step_s",
+    "capture_work",
+    "shortest_cable_m",
+    "capture_work_problem",
 ]
 
 MAX_ARRAY_BYTES = 2 * 2**30  # 2 GiB: one float64 array of the grid or of the centre search
 MAX_POINT_EVALUATIONS = 20_000_000  # grid points x CTLL levels: ~0.1 ms each, i.e. under an hour
 MAX_MISSION_STEPS = 1_000_000  # (start_distance / closing_speed + horizon_margin) x camera rate
+# A load at P (the held UAV's, --load, the rope's peak in a catch) or the weight and drag along one cable beyond
+# this many breaking strengths is a typo, not a load: four cables at their breaking strength hold at most 4 S.
+MAX_BREAKING_LOADS = 4.0
+# The speed of sound at sea level (ISA, 15 degC): no drive of the robot moves faster and no UAV closes faster;
+# the quasi-steady drag of the caught UAV (0.5 rho C_D A |v| v) is a subsonic model.
+MAX_SPEED_MPS = 340.0
+MAX_ACCEL_MPS2 = 1000.0  # about 100 g: a winch drum accelerating its cable faster is a typo, not a drive
+MAX_FEEDBACK_GAIN = 10.0  # the move's path correction g: g = 3 is already unstable at the initial design (measured)
+MAX_CAPTURE_SEGMENTS = 200  # MoorDyn's cost grows as N^2 (dtM ~ 1/N): 200 segments ~ 100x the default's
+MAX_CAPTURE_DURATION_S = 600.0  # the longest capture run (and any time of the [capture] section) [s]
+# MoorDyn's work of one capture: coupling steps x its internal steps per coupling step x cable nodes; measured
+# 3.3 us per node step with 20 segments on a 2-core machine at load average 5.6 (about 2 h for 2e9; the issue's
+# 113 s for 0.1 s at 300 segments, 1.5e8 node steps, is 0.74 us each)
+MAX_CAPTURE_NODE_STEPS = 2e9
+MAX_CAPTURE_BYTES = 256 * 2**20  # the series a capture records, in memory (its files and figures copy them)
+# float64 numbers a capture records per coupling step: time 1, P 3, tensions at A and B 4 + 4, lengths 4, reel
+# speeds 4, winch power 4, the cables' force on B 3, the rod's length 1, the commanded path 3, the cables'
+# energy 1, the rope's force 1 and the UAV's position 3 (tests/test_params.py sums a run's arrays)
+CAPTURE_FLOATS_PER_SAMPLE = 36
+CAPTURE_NODE_SNAPSHOTS = 300  # cable shapes (4 x (segments + 1) nodes) a capture keeps: the animation's frames
 
 
 class ParameterError(ValueError):
@@ -422,37 +462,52 @@ class MissionParams(_Model):
         return self
 
 
-class CaptureParams(_Model):
-    """Capture dynamics on MoorDyn (issue 15); all defaults are ours, documented in the preset."""
+_Time = Annotated[StrictFloat, Field(ge=0, le=MAX_CAPTURE_DURATION_S)]  # a time of the capture: within the longest run
+_Speed = Annotated[StrictFloat, Field(gt=0, le=MAX_SPEED_MPS)]
 
-    segments: StrictInt = Field(ge=2, description="MoorDyn segments per cable")
-    coupling_dt_s: StrictFloat = Field(gt=0, description="coupling step between the rod and MoorDyn [s]")
+
+class CaptureParams(_Model):
+    """Capture dynamics on MoorDyn (issue 15); all defaults are ours, documented in the preset.
+
+    Bounds: every time within :data:`MAX_CAPTURE_DURATION_S`, every speed below :data:`MAX_SPEED_MPS`;
+    the work a run implies (:func:`capture_work`) is bounded with the robot (``Params``)."""
+
+    segments: StrictInt = Field(ge=2, le=MAX_CAPTURE_SEGMENTS, description="MoorDyn segments per cable")
+    coupling_dt_s: StrictFloat = Field(gt=0, description="coupling step between the rod and MoorDyn [s], at most "
+                                       "duration_s (a run of at least one step)")
     axial_cfl: StrictFloat = Field(gt=0, le=1, description="MoorDyn's internal step dtM = axial_cfl x segment "
                                    "length / axial wave speed sqrt(EA / mass per length) (RK4 holds up to ~1.4)")
-    duration_s: StrictFloat = Field(gt=0, description="simulated time after the release of the rod [s]")
-    settle_s: StrictFloat = Field(ge=0, description="time the cables settle in the airflow with B held, before "
-                                  "the rod is released [s] (MoorDyn's initial-condition solver ignores currents)")
-    cable_damping_ratio: StrictFloat = Field(ge=0, description="cable internal (axial) damping, fraction of "
-                                             "critical of a segment (MoorDyn's -zeta)")
-    impulse_time_s: StrictFloat = Field(ge=0, description="when the impulse scenario strikes P [s]")
-    winch_speed_max_mps: StrictFloat = Field(gt=0, description="reel speed limit [m/s]")
-    winch_accel_max_mps2: StrictFloat = Field(gt=0, description="reel acceleration limit [m/s^2]")
+    duration_s: StrictFloat = Field(gt=0, le=MAX_CAPTURE_DURATION_S,
+                                    description="simulated time after the release of the rod [s]")
+    settle_s: _Time = Field(description="time the cables settle in the airflow with B held, before "
+                            "the rod is released [s] (MoorDyn's initial-condition solver ignores currents)")
+    cable_damping_ratio: StrictFloat = Field(ge=0, le=1, description="cable internal (axial) damping, fraction of "
+                                             "critical of a segment (MoorDyn's -zeta), at most critical")
+    impulse_time_s: _Time = Field(description="when the impulse scenario strikes P [s]")
+    winch_speed_max_mps: _Speed = Field(description="reel speed limit [m/s]")
+    winch_accel_max_mps2: StrictFloat = Field(gt=0, le=MAX_ACCEL_MPS2, description="reel acceleration limit [m/s^2]")
     rope_stiffness_N_per_m: StrictFloat = Field(gt=0, description="blocking rope stiffness [N/m]")
     rope_damping_N_s_per_m: StrictFloat = Field(ge=0, description="blocking rope damping [N s/m]")
     rope_slack_m: StrictFloat = Field(ge=0, description="blocking rope slack: hook-to-P distance below which "
-                                      "the rope carries nothing [m]")
-    closing_speed_mps: StrictFloat = Field(gt=0, description="catch: the UAV's speed relative to the carrier, "
-                                           "from behind (+x) [m/s]")
-    catch_time_s: StrictFloat = Field(ge=0, description="catch: when the UAV's hook crosses the rope plane "
-                                      "[s after the release]")
-    rod_speed_max_mps: StrictFloat = Field(0.5, gt=0, description="telescopic rod: the rate limit of its length "
-                                           "|OP| following the command [m/s]")
-    move_ramp_s: StrictFloat = Field(1.0, ge=0, description="move: the path's speed rises from 0 to the move's "
-                                     "speed (and falls back) along a raised cosine over this time [s]")
-    feedback_gain: StrictFloat = Field(0.0, ge=0, description="move: proportional feedback on the end-effector "
-                                       "error, a correction of the commanded path (0: pure feed-forward)")
-    feedback_damping_s: StrictFloat = Field(0.1, ge=0, description="move: the feedback's derivative time T_d: "
-                                            "g (e + T_d de/dt) (the rod's 2 Hz mode is barely damped) [s]")
+                                      "the rope carries nothing [m], at most mission.rope_span_m")
+    closing_speed_mps: _Speed = Field(description="catch: the UAV's speed relative to the carrier, from behind (+x) [m/s]")
+    catch_time_s: _Time = Field(description="catch: when the UAV's hook crosses the rope plane [s after the release]")
+    rod_speed_max_mps: _Speed = Field(0.5, description="telescopic rod: the rate limit of its length |OP| "
+                                      "following the command [m/s]")
+    move_ramp_s: _Time = Field(1.0, description="move: the path's speed rises from 0 to the move's "
+                               "speed (and falls back) along a raised cosine over this time [s]")
+    feedback_gain: StrictFloat = Field(0.0, ge=0, le=MAX_FEEDBACK_GAIN, description="move: proportional feedback "
+                                       "on the end-effector error, a correction of the commanded path (0: pure "
+                                       "feed-forward)")
+    feedback_damping_s: _Time = Field(0.1, description="move: the feedback's derivative time T_d: "
+                                      "g (e + T_d de/dt) (the rod's 2 Hz mode is barely damped) [s]")
+
+    @model_validator(mode="after")
+    def _one_step(self) -> "CaptureParams":
+        if self.coupling_dt_s > self.duration_s:
+            raise _cross("capture.coupling_dt_s", f"{_num(self.coupling_dt_s)} s is longer than capture.duration_s = "
+                         f"{_num(self.duration_s)} s: the run would have no coupling step", "capture.duration_s")
+        return self
 
 
 # ------------------------------------------------------------------ workspace geometry from the fields
@@ -589,6 +644,208 @@ def check_workload(params: "Params", n_levels: int, option: str = "--ctll-step")
         raise ParameterError(f"{option}: {problem[1]}")
 
 
+# ------------------------------------------------------------------ loads, airflow and the capture's work
+
+def _load_problem(F, strength: float, what: str) -> str | None:
+    """Why a load F (3,) [N] is beyond :data:`MAX_BREAKING_LOADS` breaking strengths ('' if it is not)."""
+    with np.errstate(over="ignore", invalid="ignore"):
+        size = float(np.linalg.norm(np.asarray(F, float)))
+    size = size if math.isfinite(size) else math.inf  # inf x 0 in a component: overflowed, not undefined
+    limit = MAX_BREAKING_LOADS * strength
+    if size <= limit:
+        return None
+    return (f"{what} |F| = {size:.4g} N is more than four cables at their breaking strength could hold "
+            f"({limit:.4g} N, {MAX_BREAKING_LOADS:g} x cable.breaking_strength_N)")
+
+
+def check_load(F, params: "Params", name: str) -> np.ndarray:
+    """A load F (3,) [N] at P given by option ``name`` (e.g. ``--load``), or a ParameterError naming it:
+    beyond :data:`MAX_BREAKING_LOADS` x ``cable.breaking_strength_N`` it is a typo, not a load."""
+    why = _load_problem(F, params.cable.breaking_strength_N, "")
+    if why is not None:
+        raise ParameterError(f"{name}: {why.strip()}")
+    return np.asarray(F, float)
+
+
+def _drag_per_m(params: "Params", airflow) -> float:
+    """The largest drag of Eq. (4) per unit length of a cable over its orientation at the airflow (3,) [N/m]:
+    0.5 rho_a D max(c_n, pi c_t) |V|^2 (the normal and the axial drag, |(c_n s^2, pi c_t c^2)| <= their max)."""
+    c, a = params.cable, params.air
+    v = math.hypot(*(float(x) for x in airflow))
+    return 0.5 * a.density_kg_m3 * c.diameter_m * max(a.drag_coefficient, math.pi * a.friction_coefficient) * v * v
+
+
+def _airflow_problem(params: "Params", airflow, length_m: float, where: str) -> str | None:
+    """Why the airflow's drag on a cable of ``length_m`` exceeds :data:`MAX_BREAKING_LOADS` breaking
+    strengths (None if it does not)."""
+    drag = _drag_per_m(params, airflow)
+    load, limit = drag * length_m, MAX_BREAKING_LOADS * params.cable.breaking_strength_N
+    if load <= limit:
+        return None
+    return (f"the drag of an airflow of {math.hypot(*airflow):.4g} m/s on a cable {length_m:.4g} m long ({where}) is up "
+            f"to {drag:.4g} N/m x {length_m:.4g} m = {load:.4g} N (Eq. 4), more than {MAX_BREAKING_LOADS:g} x "
+            f"cable.breaking_strength_N = {limit:.4g} N")
+
+
+def check_airflow(params: "Params", airflow, length_m: float, option: str, length_option: str) -> None:
+    """Refuse (ParameterError naming the option) an airflow (3,) [m/s] given by ``option`` whose drag on one
+    cable of ``length_m`` (given by ``length_option``) exceeds :data:`MAX_BREAKING_LOADS` breaking strengths;
+    ``length_option`` is named when the parameters' own airflow would fail as well."""
+    problem = _airflow_problem(params, airflow, length_m, length_option)
+    if problem is not None:
+        own = _airflow_problem(params, params.air.velocity_mps, length_m, length_option)
+        raise ParameterError(f"{length_option if own else option}: {problem}")
+
+
+def moordyn_line_mass_kg_m(mass_per_length_kg_m: float, air_density_kg_m3: float, diameter_m: float) -> float:
+    """The line mass MoorDyn is given [kg/m]: rho_c A + rho_air (pi/4) D^2, so that its buoyancy leaves the
+    cable's own weight rho_c A g."""
+    try:
+        square = diameter_m ** 2  # as the run has always computed it (x ** 2 and x * x differ in the last bit)
+    except OverflowError:
+        square = math.inf
+    return mass_per_length_kg_m + air_density_kg_m3 * math.pi / 4 * square
+
+
+def moordyn_step_s(axial_cfl: float, length_m: float, segments: int, EA_N: float, line_mass_kg_m: float) -> float:
+    """MoorDyn's internal step dtM [s] on a cable of ``length_m`` in ``segments``: ``axial_cfl`` x the segment
+    length / the axial wave speed sqrt(EA / line mass) (0 for a massless line: no step)."""
+    if not line_mass_kg_m > 0:
+        return 0.0
+    return axial_cfl * length_m / segments / math.sqrt(EA_N / line_mass_kg_m)
+
+
+def capture_work(segments: int, coupling_dt_s: float, duration_s: float, settle_s: float,
+                 moordyn_dt_s: float) -> dict[str, float]:
+    """What one capture implies: ``coupling_steps`` (settling and run), ``samples`` recorded (the run),
+    ``substeps`` of MoorDyn per coupling step (dt / dtM, at least 1), ``nodes`` (4 cables of segments + 1),
+    ``node_steps`` (coupling steps x substeps x nodes: MoorDyn's work) and ``recorded_bytes`` (the series,
+    :data:`CAPTURE_FLOATS_PER_SAMPLE` float64 per sample, and :data:`CAPTURE_NODE_SNAPSHOTS` cable shapes)."""
+    samples = duration_s / coupling_dt_s + 1
+    steps = (settle_s + duration_s) / coupling_dt_s
+    substeps = max(1.0, math.ceil(coupling_dt_s / moordyn_dt_s)) if moordyn_dt_s > 0 else math.inf
+    nodes = 4 * (segments + 1)
+    shapes = min(samples, CAPTURE_NODE_SNAPSHOTS) * nodes * 3
+    return {"coupling_steps": steps, "samples": samples, "substeps": substeps, "nodes": nodes,
+            "node_steps": steps * substeps * nodes, "recorded_bytes": 8.0 * (CAPTURE_FLOATS_PER_SAMPLE * samples + shapes)}
+
+
+def _mib(b: float) -> str:
+    return f"{b / 2**20:.4g} MiB"
+
+
+_WORK_KEYS = ("capture.duration_s", "capture.settle_s", "capture.coupling_dt_s", "capture.axial_cfl", "capture.segments",
+              "cable.youngs_modulus_Pa", "cable.area_m2", "cable.diameter_m", "cable.density_kg_m3",
+              "air.density_kg_m3", "workspace.z_min_m", "robot.pb_m", "robot.rod_length_min_m",
+              "cable.breaking_strength_N")
+
+
+def capture_work_problem(work: dict[str, float], segment_m: float | None = None) -> tuple[str, str, tuple[str, ...]] | None:
+    """(key, message, related keys) when a capture's :func:`capture_work` exceeds :data:`MAX_CAPTURE_BYTES` or
+    :data:`MAX_CAPTURE_NODE_STEPS`, else None; ``segment_m`` the shortest segment the estimate assumed."""
+    if work["recorded_bytes"] > MAX_CAPTURE_BYTES:
+        return ("capture.duration_s", f"a capture of {work['samples']:.4g} samples (capture.duration_s / "
+                f"capture.coupling_dt_s) records {_mib(work['recorded_bytes'])} ({CAPTURE_FLOATS_PER_SAMPLE} numbers "
+                f"per sample), limit {_mib(MAX_CAPTURE_BYTES)}: shorten capture.duration_s or lengthen "
+                "capture.coupling_dt_s", ("capture.coupling_dt_s",))
+    if work["node_steps"] > MAX_CAPTURE_NODE_STEPS:
+        seg = "" if segment_m is None else f", segments of at least {segment_m:.4g} m"
+        return ("capture.duration_s", f"a capture of {work['coupling_steps']:.4g} coupling steps ((capture.settle_s + "
+                f"capture.duration_s) / capture.coupling_dt_s) x {work['substeps']:.4g} MoorDyn steps each "
+                f"(capture.coupling_dt_s / dtM, dtM from capture.axial_cfl{seg}) x {work['nodes']:g} cable nodes "
+                f"(4 x (capture.segments + 1)) is {work['node_steps']:.4g} node steps, limit "
+                f"{MAX_CAPTURE_NODE_STEPS:.3g}", _WORK_KEYS[1:])
+    return None
+
+
+def shortest_cable_m(params: "Params") -> float | None:
+    """A lower bound on any cable's unstretched length over the workspace [m]: B = (|OP| - |PB|) u lies at least
+    z_min (1 - |PB| / |OP|min) below the anchors' plane, and a cable below its breaking strength is stretched by
+    less than S / EA (None without the robot or the workspace)."""
+    r, w = params.robot, params.workspace
+    if r is None or w is None:
+        return None
+    chord = w.z_min_m * (1.0 - r.pb_m / r.rod_length_min_m)
+    return chord / (1.0 + params.cable.breaking_strength_N / params.cable.EA)
+
+
+def _capture_problem(params: "Params") -> tuple[str, str, tuple[str, ...]] | None:
+    """The first bound on the UAV, the catch and the capture's work that ``params`` break (key, message, related)."""
+    u, cap, strength = params.uav, params.capture, params.cable.breaking_strength_N
+    uav_keys = ("uav.mass_kg", "uav.drag_area_m2", "uav.lift_fraction", "air.velocity_mps", "air.density_kg_m3",
+                "gravity_mps2", "cable.breaking_strength_N")
+    if u is not None:
+        g, v = np.asarray(params.gravity_mps2, float), np.asarray(params.air.velocity_mps, float)
+        speed = float(np.linalg.norm(v))
+        weight = u.mass_kg * (1.0 - u.lift_fraction)  # x g
+        drag = 0.5 * params.air.density_kg_m3 * u.drag_area_m2 * speed  # x V_w
+        with np.errstate(over="ignore", invalid="ignore"):
+            why = _load_problem(weight * g + drag * v, strength, "the UAV's load at P (its weight x "
+                                "(1 - uav.lift_fraction) and drag 0.5 rho_a C_D A |V_w| V_w),")
+        if why is not None:
+            key = "uav.mass_kg" if weight * float(np.linalg.norm(g)) >= drag * speed else "uav.drag_area_m2"
+            return key, why, tuple(k for k in uav_keys if k != key)
+    if cap is None:
+        return None
+    if u is not None:
+        k, c, v = cap.rope_stiffness_N_per_m, cap.rope_damping_N_s_per_m, cap.closing_speed_mps
+        peak = v * (math.sqrt(k * u.mass_kg) + c)
+        if not peak <= MAX_BREAKING_LOADS * strength:
+            return ("capture.closing_speed_mps", f"the blocking rope would stop the UAV with up to {peak:.4g} N "
+                    "(capture.closing_speed_mps x (sqrt(capture.rope_stiffness_N_per_m x uav.mass_kg) + "
+                    "capture.rope_damping_N_s_per_m): a spring-damper's largest force on a mass arriving at that "
+                    f"speed), more than {MAX_BREAKING_LOADS:g} x "
+                    f"cable.breaking_strength_N = {MAX_BREAKING_LOADS * strength:.4g} N",
+                    ("capture.rope_stiffness_N_per_m", "capture.rope_damping_N_s_per_m", "uav.mass_kg",
+                     "cable.breaking_strength_N"))
+    if params.mission is not None and cap.rope_slack_m > params.mission.rope_span_m:
+        return ("capture.rope_slack_m", f"{_num(cap.rope_slack_m)} m is longer than the rope's span "
+                f"mission.rope_span_m = {_num(params.mission.rope_span_m)} m: the hook's free travel before the rope "
+                "pulls is at most the span of the rope it runs along", ("mission.rope_span_m",))
+    shortest = shortest_cable_m(params)
+    c = params.cable
+    dtm = cap.coupling_dt_s if shortest is None else moordyn_step_s(
+        cap.axial_cfl, shortest, cap.segments, c.EA, moordyn_line_mass_kg_m(c.mass_per_length_kg_m,
+                                                                            params.air.density_kg_m3, c.diameter_m))
+    work = capture_work(cap.segments, cap.coupling_dt_s, cap.duration_s, cap.settle_s, dtm)
+    return capture_work_problem(work, None if shortest is None else shortest / cap.segments)
+
+
+def _airflow_rule(params: "Params") -> tuple[str, str, tuple[str, ...]] | None:
+    """The airflow's drag on the longest cable (the robot's, |A_i| + |OP|max - |PB|; the cable test's L0 at
+    each of its speeds) within :data:`MAX_BREAKING_LOADS` breaking strengths."""
+    cases = []
+    if params.robot is not None:
+        r = params.robot
+        length = float(np.linalg.norm(r.anchors(), axis=1).max()) + r.rod_length_max_m - r.pb_m
+        cases.append(("air.velocity_mps", params.air.velocity_mps, length, "the robot's longest, |A_i| + "
+                      "robot.rod_length_max_m - robot.pb_m",
+                      ("robot.span_x_m", "robot.span_y_m", "robot.rod_length_max_m", "robot.pb_m")))
+    t = params.cable_test
+    if t is not None:
+        for key, speeds in (("cable_test.table1_speeds_mps", t.table1_speeds_mps),
+                            ("cable_test.table2_speed_mps", (t.table2_speed_mps,)), ("air.velocity_mps", None)):
+            for speed in speeds or (None,):
+                flow = params.air.velocity_mps if speed is None else (speed, 0.0, 0.0)
+                cases.append((key, flow, t.length_m, "cable_test.length_m", ("cable_test.length_m",)))
+    for key, flow, length, where, geometry in cases:
+        problem = _airflow_problem(params, flow, length, where)
+        if problem is not None:
+            return key, problem, ("air.density_kg_m3", "air.drag_coefficient", "air.friction_coefficient",
+                                  "cable.diameter_m", *geometry, "cable.breaking_strength_N")
+    return None
+
+
+def check_ctll(params: "Params", levels, name: str) -> None:
+    """Refuse (ParameterError naming ``name``) a CTLL [N] at or above ``cable.breaking_strength_N``: no
+    cable can carry it (no design, refused before any work)."""
+    strength = params.cable.breaking_strength_N
+    for c in levels:
+        if c >= strength:
+            raise ParameterError(f"{name}: {float(c):g} N is at or above cable.breaking_strength_N ({strength:g} N): "
+                                 "no cable can carry it")
+
+
 def _on_lattice(c, ws: WorkspaceParams) -> tuple[bool, tuple[float, float, float]]:
     """Whether c is an interception-space centre position of the lattice, and the nearest one."""
     s, origin = ws.grid_step_m, (0.0, 0.0, ws.z_min_m)
@@ -650,6 +907,10 @@ class Params(_Model):
             if np.linalg.norm(np.cross(e / np.linalg.norm(e), g / np.linalg.norm(g))) < 1e-9:
                 raise _cross("cable_test.end_force_direction", f"must not be vertical (along gravity_mps2): the "
                              f"airflow of Table 1 is horizontal and normal to C0, got {_show(e)}", "gravity_mps2")
+        for rule in (_airflow_rule, _capture_problem):
+            problem = rule(self)
+            if problem is not None:
+                raise _cross(problem[0], problem[1], *problem[2])
         if r is None or w is None:
             return self
         problem = _workload_problem(self)
@@ -696,10 +957,18 @@ class Params(_Model):
     def replace(self, **updates: Any) -> "Params":
         """A copy with dotted-key updates, e.g. ``replace(**{"robot.pb_m": 0.9})``, revalidated (same
         rules as ``--set``)."""
-        tree = self.model_dump()
-        prov: dict[str, str] = {}
-        _apply_overrides(tree, updates.items(), "replace()", prov)
-        return _validate(tree, prov, "replace()")
+        return override(self, updates, "replace()")
+
+
+def override(params: Params, values: dict[str, Any], source: str | dict[str, str]) -> Params:
+    """``params`` with dotted keys set to ``values``, validated by every rule of ``--set``: a ParameterError
+    names the source of the key at fault (``source``, or ``source[key]`` per key: e.g. the option or the
+    argument that gave it) and the key, e.g. ``--segments: capture.segments: must be <= 200, got 300``."""
+    tree = params.model_dump()
+    prov: dict[str, str] = {}
+    for key, value in values.items():
+        _apply_overrides(tree, [(key, value)], source if isinstance(source, str) else source[key], prov)
+    return _validate(tree, prov, source if isinstance(source, str) else "replace()")
 
 
 _PARAM_FIELDS = tuple(Params.model_fields)
@@ -901,7 +1170,8 @@ def read_toml(path: str | Path, error: type[ValueError] = ParameterError) -> dic
 
 
 def load_params(preset: str | None = "paper", config: str | Path | None = None,
-                overrides: list[str] | dict[str, Any] | None = None) -> Params:
+                overrides: list[str] | dict[str, Any] | None = None,
+                options: dict[str, tuple[str, Any]] | None = None, sources: dict[str, str] | None = None) -> Params:
     """Load a parameter set (the layering and merge rules are in the module docstring).
 
     Parameters
@@ -909,7 +1179,10 @@ def load_params(preset: str | None = "paper", config: str | Path | None = None,
     preset : name of a shipped preset (``paper``, ``paper-cable-test``); a config file may name
         its own base with a top-level ``preset = "..."`` key, which wins over this argument.
     config : path of a user TOML file merged over the preset.
-    overrides : ``["section.key=value", ...]`` or ``{"section.key": value}``, applied last.
+    overrides : ``["section.key=value", ...]`` or ``{"section.key": value}``, applied after the file.
+    options : ``{"section.key": (option, value)}``: keys a command's options set (e.g. ``--segments``), applied
+        last, each named as its own source, so an option passes the rules of its key.
+    sources : a dict filled with the source of every key set (the preset, the file, ``--set``, an option).
     """
     tree: dict[str, Any] = {}
     prov: dict[str, str] = {}
@@ -935,4 +1208,8 @@ def load_params(preset: str | None = "paper", config: str | Path | None = None,
     if overrides:
         items = overrides.items() if isinstance(overrides, dict) else [parse_override(o) for o in overrides]
         _apply_overrides(tree, items, "--set", prov)
+    for key, (option, value) in (options or {}).items():
+        _apply_overrides(tree, [(key, value)], option, prov)
+    if sources is not None:
+        sources.update(prov)
     return _validate(tree, prov, str(path) if path is not None else f"preset '{preset}'")

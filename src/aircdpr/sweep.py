@@ -51,12 +51,12 @@ from pydantic import BaseModel, ConfigDict, StrictBool, StrictFloat, StrictInt, 
 from . import __version__
 from .design import MODEL_VERSION, CacheWarning, Design, check_weights
 from .files import atomic_write
-from .params import ParameterError, Params, load_params, read_toml
+from .params import ParameterError, Params, load_params, override, read_toml
 from .progress import Progress
 
 __all__ = ["SweepSpec", "load_sweep", "isa_density", "case_params", "case_identity", "evaluate_case",
            "run_sweep", "run_serial", "collect", "EXAMPLE", "SweepError", "SchedulerError", "MAX_CASES",
-           "CAPTURE_METRICS"]
+           "CAPTURE_METRICS", "CaptureTable", "CAPTURE_KEYS", "CAPTURE_AT", "capture_params"]
 
 CASE_FORMAT = "aircdpr-sweep-case/2"
 MAX_CASES = 1_000_000  # a sweep file asking for more is a typo, not a plan
@@ -121,17 +121,23 @@ class _Compute(BaseModel):
     mission_seed: StrictInt = 0
 
 
-class _Capture(BaseModel):
+class CaptureTable(BaseModel):
     """[capture]: a catch per case (its UAV, rope and numerics from the case's parameters, so
     ``uav.mass_kg``, ``capture.closing_speed_mps``, ``design.reference_ctll_N`` ... can be swept).
     ``at``: ``reference`` (the case's ``design.reference_center_m`` and ``reference_ctll_N``) or
-    ``optimum`` (its exhaustive optimum's centre and CTLL)."""
+    ``optimum`` (its exhaustive optimum's centre and CTLL). ``duration_s``, ``segments`` and ``settle_s``
+    are the case's ``capture.duration_s``, ``capture.segments`` and ``capture.settle_s`` and pass their
+    rules (:data:`CAPTURE_KEYS`), with every case's parameters, when the file is read."""
 
-    model_config = ConfigDict(extra="forbid", strict=True)
-    duration_s: Union[StrictFloat, StrictInt] = 0.5  # float first: `true` is refused as "a number"
-    segments: Optional[StrictInt] = None
-    settle_s: Optional[Union[StrictFloat, StrictInt]] = None
-    at: str = "reference"
+    model_config = ConfigDict(extra="forbid")
+    duration_s: Any = 0.5
+    segments: Any = None
+    settle_s: Any = None
+    at: Any = "reference"
+
+
+CAPTURE_AT = ("reference", "optimum")
+CAPTURE_KEYS = {"duration_s": "capture.duration_s", "segments": "capture.segments", "settle_s": "capture.settle_s"}
 
 
 class _Range(BaseModel):
@@ -315,15 +321,10 @@ def load_sweep(path: str | Path) -> SweepSpec:
     if "capture" in tree:
         if not isinstance(tree["capture"], dict):
             raise SweepError(f"{path}: [capture] must be a table")
-        capture = _strict(_Capture, tree["capture"], f"{path}: capture").model_dump()
-        if capture["at"] not in ("reference", "optimum"):
-            raise SweepError(f"{path}: capture.at: expected reference or optimum, got {json.dumps(capture['at'])}")
-        if not (math.isfinite(capture["duration_s"]) and capture["duration_s"] > 0):
-            raise SweepError(f"{path}: capture.duration_s: must be a finite number > 0, got {capture['duration_s']}")
-        if capture["segments"] is not None and capture["segments"] < 2:
-            raise SweepError(f"{path}: capture.segments: must be a whole number >= 2, got {capture['segments']}")
-        if capture["settle_s"] is not None and not (math.isfinite(capture["settle_s"]) and capture["settle_s"] >= 0):
-            raise SweepError(f"{path}: capture.settle_s: must be a finite number >= 0, got {capture['settle_s']}")
+        capture = _strict(CaptureTable, tree["capture"], f"{path}: capture").model_dump()
+        if not isinstance(capture["at"], str) or capture["at"] not in CAPTURE_AT:
+            raise SweepError(f'{path}: capture.at: must be "reference" or "optimum", got '
+                             f'{json.dumps(capture["at"], default=str)}')
     compute["capture"] = capture
     fixed = tree.get("fixed", {})
     if not isinstance(fixed, dict):
@@ -355,24 +356,37 @@ def load_sweep(path: str | Path) -> SweepSpec:
                 p.require("mission")
             check_weights(p.design.weights)
             if capture is not None:
-                _check_capture(p, capture)
+                _check_capture(p, capture, path)
         except (ParameterError, ValueError) as exc:
+            text = str(exc)
+            if text.startswith(f"{path}: "):  # the [capture] table's own key: named with the file
+                raise SweepError(f"{text} (case {json.dumps(case)})") from None
             raise SweepError(f"{path}: case {json.dumps(case)}: {exc}") from None
         cases.append(case)
         identities.append(case_identity(p, compute))
     return SweepSpec(spec.source, spec.preset, spec.config, axes, fixed, compute, cases, identities)
 
 
-def _check_capture(params: Params, capture: dict[str, Any]) -> None:
+def capture_params(params: Params, capture: dict[str, Any], source: str = "[capture]") -> Params:
+    """A case's parameters with the [capture] table's ``duration_s``, ``segments`` and ``settle_s`` in
+    ``capture.duration_s``, ``capture.segments`` and ``capture.settle_s``, by the rules of those keys
+    (:func:`aircdpr.params.override`: a ParameterError names ``source`` and the key)."""
+    return override(params, {key: capture[name] for name, key in CAPTURE_KEYS.items() if capture[name] is not None},
+                    source)
+
+
+def _check_capture(params: Params, capture: dict[str, Any], path: Path | str = "[capture]") -> None:
     """Refuse (ValueError naming the key) a case whose catch cannot run, before any work: the
-    sections, the duration against ``capture.catch_time_s``, the rope's step at the reference point."""
+    table's values by the rules of their keys (the bounds, the capture's work), the sections, the
+    duration against ``capture.catch_time_s``, the rope's step at the reference point."""
     from . import dynamics as dyn
-    params.require("uav", "mission", "capture")
+    params = capture_params(params.require("uav", "mission", "capture"), capture, str(path))
     catch = dyn.catch_model(params)
-    if catch.catch_time_s >= capture["duration_s"]:
-        raise ValueError(f"capture.duration_s: {capture['duration_s']} s ends before the hook crosses the rope at "
-                         f"capture.catch_time_s = {catch.catch_time_s} s")
-    model = dyn.capture_model(params, segments=capture["segments"], settle_s=capture["settle_s"])
+    try:
+        dyn.check_times(params, "catch", params.capture.duration_s)
+    except ValueError as exc:
+        raise ValueError(f"{path}: capture.duration_s:{str(exc).partition(':')[2]}") from None
+    model = dyn.capture_model(params)
     if capture["at"] == "reference":
         L = float(np.linalg.norm(params.design.reference_center_m))
         catch.check_step(model.coupling_dt_s, model.inertia(L) / L ** 2)
