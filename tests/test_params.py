@@ -1,3 +1,4 @@
+import json
 import math
 import time
 import tomllib
@@ -424,5 +425,244 @@ def test_breaking_strength_against_the_reference_ctll_and_a_file(tmp_path):
     assert load_params("paper", overrides=["analysis.safety_factor=9"]).tension_limit_N == pytest.approx(12900 / 9)
     f.write_text("[uav]\nlift_fraction = true\n")
     assert _refused(config=f) == f"{f}: uav.lift_fraction: must be a number, got true"
-    # the cable test's set has no CTLL: any positive strength will do
-    assert load_params("paper-cable-test", overrides=["cable.breaking_strength_N=10"]).cable.breaking_strength_N == 10
+    # the cable test's set has no CTLL: any strength its airflows' drag allows will do (issue 19, item 7: 100 m/s on
+    # 20 m of cable is 0.5 x 1.2 x 0.01 x 0.8 x 100^2 x 20 = 960 N of drag, within 4 x 300 N, not within 4 x 10 N)
+    assert load_params("paper-cable-test", overrides=["cable.breaking_strength_N=300"]).cable.breaking_strength_N == 300
+    assert _refused(["cable.breaking_strength_N=10"], preset="paper-cable-test").startswith(
+        "--set: cable.breaking_strength_N: cable_test.table1_speeds_mps: the drag of an airflow of 26.4 m/s")
+
+
+# ---------------------------------------------------------------- issue 19: every limit lives in the parameter model
+
+PAPER_CENTRE = [4.6, 0.0, 3.1]  # Table 4's initial design, CTLL 1000 N: the capture's default point
+SWEEP = 'preset = "paper"\n[vary]\n"robot.pb_m" = [0.8]\n[compute]\nctll_step_N = 500.0\n'
+
+
+@pytest.fixture
+def no_work(monkeypatch):
+    """The capture's MoorDyn run, the report and the sweep's workers raise: input that reaches them was not
+    refused before work (the command then exits 1, not 2)."""
+    import aircdpr.dynamics as dyn
+    import aircdpr.paper as paper
+    import aircdpr.sweep as sweep
+
+    def never(*a, **k):
+        raise AssertionError("work started on bad input")
+    for mod, name in ((dyn, "simulate"), (paper, "run_report"), (sweep, "run_sweep")):
+        monkeypatch.setattr(mod, name, never)
+
+
+def _refused_cli(capsys, tmp_path, *argv):
+    """Run a command that must refuse its input: exit 2, one line, no output folder. Returns the line."""
+    from aircdpr.cli import main
+    out = tmp_path / f"out-{len(list(tmp_path.iterdir()))}"
+    code = main([str(a) for a in argv] + ["--out", str(out)])
+    cap = capsys.readouterr()
+    assert code == 2 and cap.out == "" and len(cap.err.strip().splitlines()) == 1, (argv, code, cap.err)
+    assert not out.exists(), argv
+    return cap.err.strip().removeprefix("aircdpr: error: ")
+
+
+@pytest.mark.parametrize("override, start", [
+    # item 6: what hung or ran out of memory (the issue's values): field bounds and the capture's implied work
+    ("capture.segments=1000000", "--set: capture.segments: must be <= 200, got 1000000"),
+    ("capture.segments=300", "--set: capture.segments: must be <= 200, got 300"),
+    ("capture.duration_s=1e5", "--set: capture.duration_s: must be <= 600, got 100000.0"),
+    ("capture.duration_s=1e9", "--set: capture.duration_s: must be <= 600"),
+    ("capture.settle_s=1e9", "--set: capture.settle_s: must be <= 600"),
+    ("capture.coupling_dt_s=1e-9", "--set: capture.coupling_dt_s: a capture of 1e+10 samples"),
+    ("capture.axial_cfl=1e-9", "--set: capture.axial_cfl: a capture of 1.05e+04 coupling steps"),
+    ("capture.coupling_dt_s=20", "--set: capture.coupling_dt_s: 20 s is longer than capture.duration_s = 10 s"),
+])
+def test_the_capture_implied_work_is_refused_by_the_parameters(override, start):
+    t0 = time.perf_counter()
+    assert _refused([override]).startswith(start)
+    assert time.perf_counter() - t0 < 0.5  # measured ~3 ms: the bound is computed from the fields, nothing runs
+
+
+def test_segments_and_a_long_run_within_their_own_bounds_exceed_moordyns_work():
+    """200 segments for 600 s each pass their own bound; together MoorDyn's node steps are beyond the limit."""
+    assert _refused(["capture.segments=200", "capture.duration_s=600"]).startswith(
+        "--set: capture.duration_s: a capture of 6.005e+05 coupling steps")
+    load_params("paper", overrides=["capture.segments=200", "capture.duration_s=1"])  # 1.5 s: within it
+
+
+def test_the_work_estimate_bounds_a_real_run():
+    """The estimate of a run's recorded memory and MoorDyn substeps bounds what a short hold really keeps:
+    every recorded array (their nbytes), and MoorDyn's step on this run's own cables (the estimate takes the
+    shortest cable the workspace allows)."""
+    from aircdpr import dynamics as dyn
+    from aircdpr.params import CAPTURE_FLOATS_PER_SAMPLE, capture_work, shortest_cable_m
+    p = load_params("paper", overrides={"capture.segments": 4, "capture.settle_s": 0.0, "capture.duration_s": 0.02})
+    r = dyn.run_capture(p, "hold", PAPER_CENTRE, 1000.0)
+    n = r.time_s.size
+    arrays = {k: v for k, v in vars(r).items() if isinstance(v, np.ndarray) and v.dtype.kind == "f"}
+    series = sum(a.size for k, a in arrays.items() if a.shape[:1] == (n,) and k != "cable_nodes_m") // n
+    assert series <= CAPTURE_FLOATS_PER_SAMPLE and r.cable_nodes_m.shape == (n, 4, 5, 3)  # every sample a snapshot
+    arrays = list(arrays.values())
+    work = capture_work(4, r.coupling_dt_s, 0.02, 0.0, r.moordyn_dt_s)
+    assert sum(a.nbytes for a in arrays) <= work["recorded_bytes"] and work["samples"] == pytest.approx(n)
+    model = dyn.capture_model(p)
+    estimate = model.moordyn_dt(np.array([shortest_cable_m(p)]))
+    assert estimate <= r.moordyn_dt_s  # the workspace's bound is below this run's own step: the work is bounded
+
+
+def test_one_rule_for_the_segments_through_every_channel(capsys, tmp_path, no_work):
+    """--segments, --set, a config file and a sweep's [capture] table: one rule, named with its source."""
+    assert _refused_cli(capsys, tmp_path, "capture", "--segments", "300") == \
+        "--segments: capture.segments: must be <= 200, got 300"
+    assert _refused_cli(capsys, tmp_path, "capture", "--set", "capture.segments=300") == \
+        "--set: capture.segments: must be <= 200, got 300"
+    cfg = tmp_path / "seg.toml"
+    cfg.write_text('preset = "paper"\n[capture]\nsegments = 300\n')
+    assert _refused_cli(capsys, tmp_path, "report", "--config", cfg) == f"{cfg}: capture.segments: must be <= 200, got 300"
+    f = tmp_path / "sweep.toml"
+    f.write_text(SWEEP + "[capture]\nsegments = 300\n")
+    assert _refused_cli(capsys, tmp_path, "sweep", f).startswith(f"{f}: capture.segments: must be <= 200, got 300")
+
+
+@pytest.mark.parametrize("table, start", [
+    ("settle_s = 1e9", "capture.settle_s: must be <= 600"),  # hung and left an empty cases/
+    ("duration_s = 1e5", "capture.duration_s: must be <= 600"),
+    ("duration_s = 600.0\nsegments = 200", "capture.duration_s: a capture of 6.005e+05 coupling steps"),
+    ('at = ["reference"]', 'capture.at: must be "reference" or "optimum", got ["reference"]'),  # item 17
+    ("at = 1.0", 'capture.at: must be "reference" or "optimum", got 1.0'),
+])
+def test_a_sweeps_capture_table_passes_the_parameter_rules_before_any_worker(tmp_path, table, start):
+    from aircdpr.sweep import SweepError, load_sweep
+    f = tmp_path / "s.toml"
+    f.write_text(SWEEP + "[capture]\n" + table + "\n")
+    with pytest.raises(SweepError) as exc:
+        load_sweep(f)
+    assert str(exc.value).startswith(f"{f}: {start}"), str(exc.value)
+
+
+# item 7: one rule for the load at P, for the airflow's drag on a cable
+
+G, S = 9.8, 12.9e3  # the paper preset's gravity (Table 3) and breaking strength
+
+
+@pytest.mark.parametrize("override, start", [
+    ("uav.mass_kg=1e308", "--set: uav.mass_kg: the UAV's load at P"),
+    ("uav.drag_area_m2=1e6", "--set: uav.drag_area_m2: the UAV's load at P"),  # 0.5 x 0.9096 x 1e6 x 80^2 = 2.9e9 N
+    ("air.velocity_mps=[-1e308, 0, 0]", "--set: air.velocity_mps: the drag of an airflow of 1e+308 m/s"),
+    ("air.velocity_mps=[-2000, 0, 0]", "--set: air.velocity_mps: the drag of an airflow of 2000 m/s"),
+])
+def test_infinite_loads_are_refused_by_the_parameters(override, start):
+    assert _refused([override]).startswith(start)
+
+
+def test_the_load_rule_is_four_breaking_strengths():
+    """The UAV's weight (no drag, no lift) at 4 x 12.9 kN, the rule the README states, +-0.1 %."""
+    at = 4 * S / G
+    load_params("paper", overrides={"uav.drag_area_m2": 0.0, "uav.mass_kg": at * 0.999})
+    assert _refused({"uav.drag_area_m2": 0.0, "uav.mass_kg": at * 1.001}).startswith("--set: uav.mass_kg: ")
+
+
+@pytest.mark.parametrize("argv", [
+    ["capture", "--set", "uav.mass_kg=1e308"], ["report", "--set", "uav.mass_kg=1e308"],
+    ["map", "--uav", "--set", "uav.mass_kg=1e308"], ["optimize", "--require-capacity", "--set", "uav.mass_kg=1e308"],
+])
+def test_a_huge_uav_is_refused_by_every_command(capsys, tmp_path, no_work, argv):
+    assert _refused_cli(capsys, tmp_path, *argv).startswith("--set: uav.mass_kg: the UAV's load at P")
+
+
+def test_huge_values_in_a_sweep_are_refused_before_any_worker(capsys, tmp_path, no_work):
+    f = tmp_path / "heavy.toml"
+    f.write_text('preset = "paper"\n[vary]\n"uav.mass_kg" = [10.0, 1e308]\n[compute]\nctll_step_N = 500.0\n')
+    line = _refused_cli(capsys, tmp_path, "sweep", f)
+    assert line.startswith(f"{f}: case ") and "uav.mass_kg: the UAV's load at P" in line
+
+
+def test_a_huge_airflow_is_refused_before_the_cable_solver(capsys, tmp_path):
+    from aircdpr.cli import main
+    for model in ("exact", "closed"):  # was: exit 1 "internal error", and 11 warnings with all-null JSON
+        assert main(["cable", "solve", "--end", "1,2,3", "--L0", "3.8", "--wind=1e308,0,0", "--model", model]) == 2
+        cap = capsys.readouterr()
+        assert cap.out == "" and cap.err.startswith("aircdpr: error: --wind: the drag of an airflow of 1e+308 m/s")
+        assert len(cap.err.strip().splitlines()) == 1
+    # 300 m/s: 0.5 x 0.9096 x 0.01 x 0.8 x 300^2 x 3.8 = 1244 N of drag, within the rule: solved
+    assert main(["cable", "solve", "--end", "1,2,3", "--L0", "3.8", "--wind=300,0,0", "--model", "exact"]) == 0
+    assert json.loads(capsys.readouterr().out)["converged"] is True
+
+
+# item 8: the catch's UAV load and speed
+
+@pytest.mark.parametrize("argv, start", [
+    (["--closing-speed", "1e308"], "--closing-speed: capture.closing_speed_mps: must be <= 340"),
+    # 100 m/s x (sqrt(2e4 N/m x 20 kg) + 200 N s/m) = 83 kN on the rope: more than 4 x 12.9 kN
+    (["--closing-speed", "100"], "--closing-speed: capture.closing_speed_mps: the blocking rope would stop the UAV "
+                                 "with up to 8.325e+04 N"),
+    (["--set", "uav.drag_area_m2=1e6"], "--set: uav.drag_area_m2: the UAV's load at P"),
+    (["--set", "capture.rope_stiffness_N_per_m=1e12"], "--set: capture.rope_stiffness_N_per_m: the blocking rope"),
+])
+def test_the_catch_refuses_an_absurd_uav_before_moordyn(capsys, tmp_path, no_work, argv, start):
+    assert _refused_cli(capsys, tmp_path, "capture", *argv).startswith(start)
+
+
+# item 9: the option or key the user set is the one named
+
+@pytest.mark.parametrize("argv, start", [
+    (["--scenario", "hold", "--ctll", "1e6"], "--ctll: 1e+06 N is at or above cable.breaking_strength_N (12900 N)"),
+    (["--uav-mass", "5000"], "--uav-mass: [4.6, 0.0, 3.1] at ctll 1000.0 N cannot hold the UAV's load (5000 kg)"),
+    (["--set", "uav.mass_kg=2000"], "uav.mass_kg: [4.6, 0.0, 3.1] at ctll 1000.0 N cannot hold the UAV's load (2000 kg)"),
+])
+def test_the_capture_names_what_the_user_set(capsys, tmp_path, no_work, argv, start):
+    line = _refused_cli(capsys, tmp_path, "capture", *argv)
+    assert line.startswith(start) and "--point" not in line, line
+
+
+def test_a_config_file_that_sets_the_uav_is_named(capsys, tmp_path, no_work):
+    cfg = tmp_path / "heavy.toml"
+    cfg.write_text('preset = "paper"\n[uav]\nmass_kg = 2000.0\n')
+    assert _refused_cli(capsys, tmp_path, "capture", "--config", cfg).startswith(
+        f"{cfg}: uav.mass_kg: [4.6, 0.0, 3.1] at ctll 1000.0 N cannot hold the UAV's load (2000 kg)")
+
+
+# item 11: the report refuses what the capture refuses
+
+def test_the_report_refuses_a_coupling_step_the_capture_refuses(capsys, tmp_path, no_work):
+    args = ["--set", "capture.coupling_dt_s=1.0"]
+    capture = _refused_cli(capsys, tmp_path, "capture", *args)
+    report = _refused_cli(capsys, tmp_path, "report", *args)
+    assert capture.startswith("capture.coupling_dt_s: 1 s is longer than 0.02 of the period of the rod's faster mode")
+    assert report.startswith("capture.coupling_dt_s: 1 s is longer than 0.02 of the period of the rod's faster mode")
+
+
+def test_run_report_checks_before_it_writes(tmp_path):
+    from aircdpr.paper import run_report
+    with pytest.raises(ValueError, match=r"^capture\.coupling_dt_s: 1 s is longer"):
+        run_report(load_params("paper", overrides={"capture.coupling_dt_s": 1.0}), tmp_path / "r")
+    assert not (tmp_path / "r").exists()
+
+
+# item 17: an impulse that could drive the rod through the platform plane
+
+def test_an_impulse_that_could_lift_the_rod_through_the_platform_is_refused(capsys, tmp_path, no_work):
+    line = _refused_cli(capsys, tmp_path, "capture", "--scenario", "impulse", "--impulse", "0,0,-700")
+    assert line.startswith("--impulse: [0, 0, -700] N s gives the rod") and "at most 357.5 N s" in line
+
+
+@pytest.mark.slow
+def test_the_impulse_bound_keeps_the_tip_below_the_platform_and_its_double_does_not():
+    """Both sides of the impulse bound on MoorDyn (check_impulse bypassed: simulate directly): upwards at 0.95 of
+    it the tip stays 2.5 m below the platform plane (measured 2.48 m, 20 segments); at 700 N s, twice it, the tip
+    swings through (measured to -0.57 m)."""
+    from aircdpr import dynamics as dyn
+    from aircdpr.statics import forward_statics, tension_distribution
+    p = load_params("paper", overrides={"capture.settle_s": 0.1})
+    model = dyn.capture_model(p)
+    P = np.array(PAPER_CENTRE)
+    L0 = tension_distribution(P[None], 1000.0, model.robot).L0_m[0]
+    L = float(np.linalg.norm(P))
+    pose = forward_statics(np.array([L]), L0[None], model.robot, start_P=P[None], cable_model="exact")
+    with pytest.raises(ValueError, match=r"at most ([0-9.]+) N s") as exc:
+        dyn.check_impulse(model, pose, L, [0.0, 0.0, -1e4])
+    bound = float(str(exc.value).rsplit("at most ", 1)[1].split()[0])
+    low = {}
+    for J in (0.95 * bound, 700.0):
+        r = dyn.simulate(model, L0, L, pose.P_m[0], 1.2, np.array([0.0, 0.0, -J]), 0.1, "impulse",
+                         t_B_N=pose.t_B_N[0])
+        assert r.success, r.reason
+        low[J] = float(r.P_m[:, 2].min())
+    assert low[0.95 * bound] > 0.0 and low[700.0] < 0.0, low  # the claim: below the plane (z > 0), or through it
