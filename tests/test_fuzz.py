@@ -3,32 +3,44 @@
 Each example gives one command one bad value (a malformed vector, a wrong type, NaN, inf, a negative or
 a huge number, a bad path) and asserts what the README promises for bad input: exit status 2, exactly one
 line on stderr naming the option or the key (and the file), no traceback, and no output left behind.
-The heavy kernels are replaced by a tripwire, so input that is not refused before work fails at once.
+The heavy kernels (and the capture's MoorDyn run, ``dynamics.simulate``) are replaced by a tripwire, so
+input that is not refused before work fails at once. Every key of ``[capture]``, ``[uav]`` and a sweep's
+``[capture]`` table, read from their pydantic models, is given huge, tiny, NaN and infinite values through
+``--set``, a config file and a sweep file (:func:`test_every_capture_and_uav_key_refuses_extreme_values`).
 
 Examples per property: a small number by default (the whole suite stays fast); set CI=true for more.
+The commands run in-process on the click command built once (building it takes ~0.5 s per call).
 """
 
 import itertools
 import os
+import time
 import typing
 from pathlib import Path
 
 import pytest
+import typer.main
+from click.testing import CliRunner
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from pydantic import BaseModel
-from typer.testing import CliRunner
 
 from aircdpr.cli import MAX_GENERATIONS, MAX_POINTS, MAX_RUNS, app
-from aircdpr.params import Params, available_presets, read_toml
+from aircdpr.dynamics import SCENARIOS
+from aircdpr.params import (MAX_CAPTURE_SEGMENTS, CaptureParams, Params, UavParams, available_presets, load_params,
+                            read_toml)
+from aircdpr.sweep import CaptureTable
 
-settings.register_profile("small", max_examples=40, deadline=None, database=None,
+settings.register_profile("small", max_examples=100, deadline=None, database=None,
                           suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow])
 settings.register_profile("ci", parent=settings.get_profile("small"), max_examples=600)
 PROFILE = settings.get_profile("ci" if os.environ.get("CI", "").lower() == "true" else "small")
 
 RUNNER = CliRunner()
+COMMAND = typer.main.get_command(app)
 _COUNTER = itertools.count()
+PAPER = load_params("paper")
+STRENGTH = PAPER.cable.breaking_strength_N
 
 
 class WorkStarted(Exception):
@@ -40,6 +52,7 @@ def tripwire(monkeypatch):
     import aircdpr.cable as cable
     import aircdpr.cable_study as cable_study
     import aircdpr.design as design
+    import aircdpr.dynamics as dynamics
     import aircdpr.mission as mission
     import aircdpr.optimizers as optimizers
     import aircdpr.paper as paper
@@ -51,13 +64,15 @@ def tripwire(monkeypatch):
     for mod, name in [(cable, "cable_profile"), (cable_study, "cable_profile"), (cable, "solve_cable"), (workspace, "evaluate_points"),
                       (workspace, "workspace_map"), (design, "design_database"), (optimizers, "optimize"),
                       (mission, "monte_carlo"), (paper, "reproduce_cable"), (paper, "run_report"),
-                      (sweep, "run_sweep")]:
+                      (sweep, "run_sweep"), (dynamics, "simulate")]:
         monkeypatch.setattr(mod, name, stop)
 
 
-def invoke(args, needles, out: Path | None = None):
-    """Run the CLI in-process and check the bad-input contract."""
-    r = RUNNER.invoke(app, [str(a) for a in args])
+def invoke(args, needles, out: Path | None = None, seconds: float | None = None):
+    """Run the CLI in-process and check the bad-input contract (refused within ``seconds`` if given)."""
+    t0 = time.perf_counter()
+    r = RUNNER.invoke(COMMAND, [str(a) for a in args])
+    took = time.perf_counter() - t0
     lines = [ln for ln in r.stderr.splitlines() if ln.strip()]
     context = f"aircdpr {' '.join(map(str, args))!r}: exit {r.exit_code}, stderr {r.stderr!r}"
     assert r.exit_code == 2, context
@@ -67,6 +82,9 @@ def invoke(args, needles, out: Path | None = None):
     assert r.stdout == "", context
     if out is not None:
         assert not out.exists(), f"{context}: left {out} behind"
+    if seconds is not None:
+        assert took <= seconds, f"{context}: refused after {took:.2f} s"
+    return lines[0]
 
 
 # ---------------------------------------------------------------- bad values, by kind
@@ -126,29 +144,74 @@ def bad_word(valid):
 OUTSIDE = st.sampled_from(["100,0,0", "0,0,0", "0,0,-5", "0,30,3", "30,0,3"])  # not in the workspace
 
 SEED32, SEED63 = (0, 2**32 - 1), (0, 2**63 - 1)
+HUGE = st.floats(1e4, 1e308)  # finite, and far beyond any bound of a speed, a mass or a load here
 
-# command -> (arguments that make the rest valid, {option: strategy of bad values})
+
+def huge_vector(axis: int = 0):
+    """A finite vector with one huge component (an airflow, a load, an impulse)."""
+    return HUGE.map(lambda v: ",".join(repr(v) if i == axis else "0.0" for i in range(3)))
+
+
+def with_args(*cases):
+    """A flag's bad uses: (extra arguments, the names one of which the refusal must name)."""
+    return st.sampled_from(cases)
+
+
+# label -> (argv that makes the rest valid, {option: strategy of bad values (a value for --option=, or a
+# tuple (arguments, names) for a flag)})
+MOVE = ["capture", "--scenario", "move", "--to", "4.6,0,3.2", "--speed", "0.1"]
 COMMANDS = {
-    "cable profile": (["--points", "3"], {
-        "--L0": bad_float(True), "--tB": st.one_of(bad_vector(), st.just("0,0,0")), "--wind": bad_vector(),
+    "cable profile": (["cable", "profile", "--points", "3"], {
+        "--L0": bad_float(True), "--tB": st.one_of(bad_vector(), st.just("0,0,0")),
+        "--wind": st.one_of(bad_vector(), huge_vector()),
         "--points": bad_int(2, MAX_POINTS), "--model": bad_word({"closed", "exact"})}),
-    "cable solve": (["--end", "1,2,3", "--L0", "3.8"], {
+    "cable solve": (["cable", "solve", "--end", "1,2,3", "--L0", "3.8"], {
         "--anchor": bad_vector(), "--end": st.one_of(bad_vector(), st.just("0,0,0")), "--L0": bad_float(True),
-        "--wind": bad_vector()}),
-    "map": (["--ctll", "500"], {"--ctll": bad_float(False), "--point": st.one_of(bad_vector(), OUTSIDE)}),
-    "optimize": (["--no-sensitivity"], {
+        "--wind": st.one_of(bad_vector(), huge_vector(), huge_vector(2)), "--model": bad_word({"closed", "exact"})}),
+    "map": (["map", "--ctll", "500"], {
+        "--ctll": bad_float(False), "--point": st.one_of(bad_vector(), OUTSIDE),
+        "--load": st.one_of(bad_vector(), st.floats(4.01 * STRENGTH, 1e308).map(lambda v: f"0,0,{v!r}")),
+        "--cable-model": bad_word({"closed", "exact"}),
+        "--uav": with_args((["--uav", "--load", "1,2,3"], ["--uav"]),
+                           (["--uav", "--set", "uav.mass_kg=1e308"], ["uav.mass_kg"]),
+                           (["--uav", "--set", "uav.drag_area_m2=1e9"], ["uav.drag_area_m2"]))}),
+    "optimize": (["optimize", "--no-sensitivity"], {
         "--method": bad_word({"exhaustive", "ga", "nsga2"}), "--seed": bad_int(*SEED32),
-        "--ctll-step": bad_ctll_step(), "--generations": bad_int(1, MAX_GENERATIONS)}),
-    "report": (["--no-sensitivity"], {"--ctll-step": bad_ctll_step(), "--seed": bad_int(*SEED32)}),
-    "mission": (["--runs", "5", "--sweep-runs", "5"], {
+        "--ctll-step": bad_ctll_step(), "--generations": bad_int(1, MAX_GENERATIONS),
+        "--require-capacity": with_args((["--require-capacity", "--set", "uav.mass_kg=1e308"], ["uav.mass_kg"]),
+                                        (["--require-capacity", "--set", "uav.lift_fraction=2"], ["uav.lift_fraction"]),
+                                        (["--require-capacity", "--set", "uav.drag_area_m2=1e9"], ["uav.drag_area_m2"]))}),
+    "report": (["report", "--no-sensitivity"], {"--ctll-step": bad_ctll_step(), "--seed": bad_int(*SEED32)}),
+    "mission": (["mission", "--runs", "5", "--sweep-runs", "5"], {
         "--runs": bad_int(1, MAX_RUNS), "--sweep-runs": bad_int(1, MAX_RUNS), "--seed": bad_int(*SEED63),
         "--design": st.one_of(bad_vector().filter(lambda s: s not in ("initial", "optimal")), OUTSIDE),
         "--ctll": bad_float(False), "--gust-rms": bad_float(False)}),
-    "reproduce cable": ([], {}),
-    "sweep": (["SWEEPFILE"], {"--workers": bad_int(1, 4 * (os.cpu_count() or 1))}),
+    "reproduce cable": (["reproduce", "cable"], {}),
+    "sweep": (["sweep", "SWEEPFILE"], {"--workers": bad_int(1, 4 * (os.cpu_count() or 1))}),
+    # the capture: its options, each with the scenario it belongs to
+    "capture": (["capture"], {
+        "--scenario": bad_word(set(SCENARIOS)), "--point": st.one_of(bad_vector(), OUTSIDE),
+        "--ctll": st.one_of(bad_float(False), st.floats(STRENGTH, 1e308).map(repr)),  # no cable can carry it
+        "--design": bad_word({"initial", "optimal"}),
+        "--duration": st.one_of(bad_float(True), st.floats(600.001, 1e308).map(repr),
+                                st.floats(1e-9, 0.2).map(repr)),  # ends before the hook crosses the rope at 0.2 s
+        "--segments": bad_int(2, MAX_CAPTURE_SEGMENTS),
+        # more than 4 x the breaking strength in weight (5260 kg); a smaller mass the point cannot hold takes
+        # the exact statics (~1 s): tests/test_params.py
+        "--uav-mass": st.one_of(bad_float(True), st.floats(5300.0, 1e308).map(repr)),
+        "--closing-speed": st.one_of(bad_float(True), st.floats(100.0, 1e308).map(repr)),
+        "--compensated": with_args((["--compensated", "--set", "capture.segments=300"], ["capture.segments"]))}),
+    "capture impulse": (["capture", "--scenario", "impulse", "--impulse", "0,1,0"], {  # the last --impulse counts
+        "--impulse": st.one_of(bad_vector(), huge_vector(1))}),  # 1e4 N s normal to the rod: tests/test_params.py
+    "capture move": (MOVE, {
+        "--to": st.one_of(bad_vector(), OUTSIDE), "--speed": bad_float(True),
+        "--feedback-gain": st.one_of(bad_float(False), st.floats(10.001, 1e308).map(repr))}),
+    "capture track": (["capture", "--scenario", "track"], {
+        "--seed": bad_int(*SEED63), "--feedback-gain": st.one_of(bad_float(False), st.floats(10.001, 1e308).map(repr))}),
 }
-WITH_OUT = {"map", "optimize", "report", "mission", "reproduce cable", "sweep"}
-WITH_PARAMS = [c for c in COMMANDS if c != "sweep"]
+WITH_OUT = {"map", "optimize", "report", "mission", "reproduce cable", "sweep", "capture", "capture impulse",
+            "capture move", "capture track"}
+WITH_PARAMS = [c for c in COMMANDS if c != "sweep" and not c.startswith("capture ")]
 GOOD_SWEEP = 'preset = "paper"\n[vary]\n"robot.pb_m" = [0.8]\n[compute]\nctll_step_N = 500.0\n'
 
 
@@ -157,7 +220,7 @@ def _fresh(tmp: Path) -> Path:
 
 
 def _base(command, tmp: Path):
-    args = command.split() + COMMANDS[command][0]
+    args = list(COMMANDS[command][0])
     if "SWEEPFILE" in args:
         f = tmp / "good-sweep.toml"
         f.write_text(GOOD_SWEEP)
@@ -179,7 +242,8 @@ def test_every_option_refuses_bad_values(data, tripwire, tmp_path_factory):
     command, option = data.draw(st.sampled_from(OPTION_CASES), label="command, option")
     value = data.draw(COMMANDS[command][1][option], label=option)
     args, out = _base(command, tmp)
-    invoke(args + [f"{option}={value}"], [option], out)
+    extra, needles = value if isinstance(value, tuple) else ([f"{option}={value}"], [option])
+    invoke(args + extra, needles, out)
 
 
 # ---------------------------------------------------------------- paths
@@ -329,7 +393,93 @@ def test_every_parameter_key_refuses_bad_values(data, tripwire, tmp_path_factory
         cfg = tmp / f"cfg-{next(_COUNTER)}.toml"
         cfg.write_text(_toml(key, value))
         invoke(args + ["--config", cfg], [key], out)
-        r = RUNNER.invoke(app, [str(a) for a in args + ["--config", cfg]])
+        r = RUNNER.invoke(COMMAND, [str(a) for a in args + ["--config", cfg]])
         assert cfg.name in r.stderr, f"{r.stderr!r} does not name the file"
     else:
         invoke(args + ["--preset", _preset_for(key), "--set", f"{key}={value}"], [key], out)
+
+
+# ---------------------------------------------------------------- every key of [capture], [uav], a sweep's [capture]
+
+def _bounds(field):
+    """(kind, value) of the field's lower and upper bounds, from its pydantic metadata (None: unbounded)."""
+    lo = hi = None
+    for m in field.metadata:
+        lo = next(((a, getattr(m, a)) for a in ("gt", "ge") if getattr(m, a, None) is not None), lo)
+        hi = next(((a, getattr(m, a)) for a in ("lt", "le") if getattr(m, a, None) is not None), hi)
+    return lo, hi
+
+
+def extreme_values(field) -> dict[str, str]:
+    """TOML literals a key must refuse: huge (far beyond any of its bounds: the field's own, the UAV's load,
+    the rope's peak, the capture's work), tiny (the smallest step below its lower bound), NaN and +-inf."""
+    lo, _ = _bounds(field)
+    whole = field.annotation is int
+    out = {"huge": "1" + "0" * 30 if whole else "1e300", "nan": "nan", "inf": "inf", "-inf": "-inf"}
+    if lo is not None:
+        kind, bound = lo
+        out["tiny"] = (str(bound - 1) if whole else repr(float(bound)) if kind == "gt"
+                       else repr(float(bound) - 5e-324) if bound else "-5e-324")
+    return out
+
+
+PARAM_KEYS = [(f"{section}.{name}", field) for section, model in (("capture", CaptureParams), ("uav", UavParams))
+              for name, field in model.model_fields.items()]
+TABLE_KEYS = list(CaptureTable.model_fields)  # a sweep's [capture] table
+SWEEP_WITH_CAPTURE = GOOD_SWEEP + "[capture]\nduration_s = 0.5\n"
+REFUSED_WITHIN_S = 2.0  # the Acceptance of issue 19: no more than 2 s before the refusal (measured: under 0.1 s)
+
+
+def test_the_capture_and_uav_keys_have_ranges():
+    """A new key of [capture] or [uav] states its lower bound (a tiny value is then refused by its own rule)."""
+    assert {"capture.segments", "capture.coupling_dt_s", "capture.settle_s", "uav.mass_kg"} <= {k for k, _ in PARAM_KEYS}
+    assert TABLE_KEYS == ["duration_s", "segments", "settle_s", "at"]
+    for key, field in PARAM_KEYS:
+        assert _bounds(field)[0] is not None, f"{key}: no lower bound"
+
+
+def _channels(key: str, value: str, tmp: Path, which: range):
+    """(arguments, names the refusal must contain) of one bad value through --set (0), a config file (1) and a
+    sweep file (2), those in ``which``."""
+    section, name = key.split(".")
+    command = "report" if next(_COUNTER) % 2 else "capture"  # both commands that run the capture
+    for channel in which:
+        if channel == 0:
+            yield [command, "--set", f"{key}={value}"], [key]
+        elif channel == 1:
+            cfg = tmp / f"cfg-{next(_COUNTER)}.toml"
+            cfg.write_text(f'preset = "paper"\n[{section}]\n{name} = {value}\n')
+            yield [command, "--config", cfg], [key, cfg.name]
+        else:
+            sweep = tmp / f"sweep-{next(_COUNTER)}.toml"
+            sweep.write_text(GOOD_SWEEP + f'[fixed]\n"{key}" = {value}\n[capture]\nduration_s = 0.5\n')
+            yield ["sweep", sweep], [key, sweep.name]
+
+
+FULL = PROFILE is settings.get_profile("ci")  # CI=true: every value through every channel
+
+
+def test_every_capture_and_uav_key_refuses_extreme_values(tripwire, tmp_path):
+    """Every key of [capture] and [uav] (from the pydantic models) with huge, tiny, NaN and infinite values,
+    through --set, a config file and a sweep file, and every key of a sweep's [capture] table: exit 2, one line
+    naming the key (and the file), nothing left behind, refused within 2 s. By default each value goes through
+    one channel in turn (each key still through all three, over its 4-5 values); with CI=true through all."""
+    cases = 0
+    for i, (key, field) in enumerate(PARAM_KEYS):
+        for j, (kind, value) in enumerate(extreme_values(field).items()):
+            which = range(3) if FULL else range((i + j) % 3, (i + j) % 3 + 1)
+            for args, needles in _channels(key, value, tmp_path, which):
+                out = _fresh(tmp_path)
+                line = invoke(args + ["--out", out], [key], out, REFUSED_WITHIN_S)
+                assert all(n in line for n in needles), f"{kind} {key}={value}: {line!r} does not name {needles}"
+                cases += 1
+    for name, field in CaptureTable.model_fields.items():
+        values = {"huge": "1" + "0" * 30, "tiny": "-5e-324", "nan": "nan", "inf": "inf", "-inf": "-inf"}
+        for kind, value in values.items():
+            f = tmp_path / f"table-{next(_COUNTER)}.toml"
+            f.write_text(SWEEP_WITH_CAPTURE.replace("duration_s = 0.5", f"{name} = {value}"))
+            out = _fresh(tmp_path)
+            line = invoke(["sweep", f, "--out", out], [f"capture.{name}"], out, REFUSED_WITHIN_S)
+            assert f.name in line, f"{kind} capture.{name}={value}: {line!r} does not name the file"
+            cases += 1
+    assert cases == (3 if FULL else 1) * sum(len(extreme_values(f)) for _, f in PARAM_KEYS) + 5 * len(TABLE_KEYS)
