@@ -32,7 +32,13 @@ evaluated on its own (and ``--ctll-step`` adds it to the levels). What a set imp
 fields (:func:`workload`) and refused beyond stated bounds: any array of the workspace grid or of the
 interception-centre search above :data:`MAX_ARRAY_BYTES`, a design database of more than
 :data:`MAX_POINT_EVALUATIONS` point solutions (grid points x CTLL levels, about 0.1 ms each), a mission of
-more than :data:`MAX_MISSION_STEPS` time steps.
+more than :data:`MAX_MISSION_STEPS` time steps, a capture (:func:`capture_work`) recording more than
+:data:`MAX_CAPTURE_BYTES` or of more than :data:`MAX_CAPTURE_NODE_STEPS` MoorDyn node steps. Loads are bounded
+by :data:`MAX_BREAKING_LOADS` breaking strengths: the ``[uav]`` UAV's weight and drag, the blocking rope's
+largest force on the UAV arriving at ``capture.closing_speed_mps``, the airflow's drag on the robot's longest
+cable and on the cable test's (:func:`check_load`, :func:`check_airflow` give the same rules to options). A
+command's option that sets a key (``capture --segments``) passes that key's rules (``load_params(options=...)``,
+:func:`override`), so every limit is stated once, here.
 """
 
 from __future__ import annotations
