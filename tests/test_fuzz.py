@@ -178,16 +178,20 @@ COMMANDS = {
     "optimize": (["optimize", "--no-sensitivity"], {
         "--method": bad_word({"exhaustive", "ga", "nsga2"}), "--seed": bad_int(*SEED32),
         "--ctll-step": bad_ctll_step(), "--generations": bad_int(1, MAX_GENERATIONS),
+        "--cable-model": bad_word({"closed", "exact"}),
         "--require-capacity": with_args((["--require-capacity", "--set", "uav.mass_kg=1e308"], ["uav.mass_kg"]),
                                         (["--require-capacity", "--set", "uav.lift_fraction=2"], ["uav.lift_fraction"]),
                                         (["--require-capacity", "--set", "uav.drag_area_m2=1e9"], ["uav.drag_area_m2"]))}),
-    "report": (["report", "--no-sensitivity"], {"--ctll-step": bad_ctll_step(), "--seed": bad_int(*SEED32)}),
+    "report": (["report", "--no-sensitivity"], {"--ctll-step": bad_ctll_step(), "--seed": bad_int(*SEED32),
+                                                "--cable-model": bad_word({"closed", "exact"})}),
     "mission": (["mission", "--runs", "5", "--sweep-runs", "5"], {
         "--runs": bad_int(1, MAX_RUNS), "--sweep-runs": bad_int(1, MAX_RUNS), "--seed": bad_int(*SEED63),
         "--design": st.one_of(bad_vector().filter(lambda s: s not in ("initial", "optimal")), OUTSIDE),
         "--ctll": bad_float(False), "--gust-rms": bad_float(False)}),
     "reproduce cable": (["reproduce", "cable"], {}),
-    "sweep": (["sweep", "SWEEPFILE"], {"--workers": bad_int(1, 4 * (os.cpu_count() or 1))}),
+    "sweep": (["sweep", "SWEEPFILE"], {"--workers": bad_int(1, 4 * (os.cpu_count() or 1)),
+                                       "--scheduler": st.sampled_from(["tcp://", "tcp://head", "head:0", "head:65536",
+                                                                       "http://head:8786", "tcp://head:port", ":8786"])}),
     # the capture: its options, each with the scenario it belongs to
     "capture": (["capture"], {
         "--scenario": bad_word(set(SCENARIOS)), "--point": st.one_of(bad_vector(), OUTSIDE),
@@ -232,6 +236,19 @@ def _base(command, tmp: Path):
 
 
 OPTION_CASES = [(c, o) for c, (_, opts) in COMMANDS.items() for o in opts]
+PATH_OPTIONS = {"--out", "--cache-dir", "--config", "--preset", "--set"}  # test_bad_paths_are_refused
+
+
+def test_the_fuzz_covers_every_option_that_takes_a_value():
+    """Every option of every command (from the app itself) that takes a value is fuzzed here or by the paths
+    test; a flag is on or off, fuzzed where a combination is bad input (--uav, --require-capacity)."""
+    from aircdpr.cli import leaf_commands
+    fuzzed: dict[str, set] = {}
+    for argv, opts in COMMANDS.values():
+        fuzzed.setdefault(" ".join(a for a in argv[:2] if not a.startswith("-") and a != "SWEEPFILE"), set()).update(opts)
+    for name, command in leaf_commands():
+        values = {p.opts[0] for p in command.params if p.opts[0].startswith("--") and not getattr(p, "is_flag", False)}
+        assert values - fuzzed.get(name, set()) - PATH_OPTIONS == set(), name
 
 
 @PROFILE
