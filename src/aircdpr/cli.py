@@ -212,7 +212,7 @@ def _params(preset: str | None, config: Path | None, overrides: list[str] | None
             raise UserError(f"--set: '{text}': expected section.key=value, e.g. robot.pb_m=0.9")
     overrides = [*(overrides or ()), *([f"analysis.cable_model={cable_model}"] if cable_model else [])]
     params = load_params(preset or (None if config else default) or default, config, overrides or None,
-                         options, sources)
+                         options=options, sources=sources)
     missing = [s for s in sections if getattr(params, s) is None]
     if missing:
         ok = ", ".join(_presets_with(*sections)) or "none"

@@ -1176,7 +1176,7 @@ def read_toml(path: str | Path, error: type[ValueError] = ParameterError) -> dic
 
 
 def load_params(preset: str | None = "paper", config: str | Path | None = None,
-                overrides: list[str] | dict[str, Any] | None = None, overrides_source: str = "--set",
+                overrides: list[str] | dict[str, Any] | None = None, *, overrides_source: str = "--set",
                 options: dict[str, tuple[str, Any]] | None = None, sources: dict[str, str] | None = None) -> Params:
     """Load a parameter set (the layering and merge rules are in the module docstring).
 
