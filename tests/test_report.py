@@ -9,6 +9,7 @@ import subprocess
 from html.parser import HTMLParser
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 import pytest
 
@@ -183,6 +184,48 @@ def test_init_refuses_to_overwrite(tmp_path, capsys):
     assert "pb_m = 0.8" in text and "youngs_modulus_Pa = 1.6e9" in text and "# D" in text
     assert main(["init", str(f)]) == 2
     assert "exists" in capsys.readouterr().err
+
+
+def _comment_of(text: str, key: str) -> str:
+    """The comment of ``key = ...`` in a TOML text and the comment lines below it that continue it."""
+    lines = text.splitlines()
+    i = next(k for k, line in enumerate(lines) if line.startswith(f"{key} ="))
+    out = [lines[i].split("#", 1)[1]]
+    for line in lines[i + 1:]:
+        if not line.lstrip().startswith("#") or not line.startswith(" "):
+            break
+        out.append(line.split("#", 1)[1])
+    return " ".join(" ".join(out).split())
+
+
+def test_init_comments_state_what_the_code_computes(tmp_path, monkeypatch, paper):
+    """The numbers `aircdpr init`'s comments state are what the code computes: the |PB| range that fits
+    both Table 4 errors is pb_fit's, T_max, the UAV's drag at 80 m/s and the rope's damping ratio."""
+    from aircdpr import design
+    from aircdpr.load import uav_load_N, uav_model
+    f = tmp_path / "a.toml"
+    assert main(["init", str(f)]) == 0
+    text = f.read_text()
+    pb = _comment_of(text, "pb_m")
+    m = re.search(r"\(([0-9.]+)-([0-9.]+)(?: m)? fit both(?: on the ([0-9.]+) mm scan of pb_fit\.csv)?\)", pb)
+    assert m, pb
+    lo, hi, step = float(m.group(1)), float(m.group(2)), float(np.diff(design.PB_SCAN_M).min())
+    # the range's ends fit and the scan's next values beyond them do not (pb_fit on those four |PB|:
+    # E falls monotonically with |PB| over the scan, so the values between the ends fit too)
+    monkeypatch.setattr(design, "PB_SCAN_M", np.round([lo - step, lo, hi, hi + step], 3))
+    assert design.pb_fit(paper).matches_paper.tolist() == [False, True, True, False], (lo, hi)
+    assert m.group(3) is not None and float(m.group(3)) / 1e3 == pytest.approx(step, abs=1e-12), pb  # the scan named
+    # T_max = breaking strength / safety factor
+    sf = _comment_of(text, "safety_factor")
+    assert f"= {paper.tension_limit_N:g} N" in sf, sf
+    # the caught UAV's drag 0.5 rho_a C_D A v^2 at the paper's 80 m/s and 0.9096 kg/m^3
+    drag = _comment_of(text, "drag_area_m2")
+    shown = float(re.search(r"v\^2 = ([0-9.]+) N", drag).group(1))
+    assert shown == round(abs(float(uav_load_N(uav_model(paper))[0])))
+    # the rope's damping as a fraction of critical, 2 sqrt(k m), with the UAV's mass
+    cap = paper.capture
+    ratio = float(re.search(r"([0-9.]+) of critical", _comment_of(text, "rope_damping_N_s_per_m")).group(1))
+    assert ratio == round(cap.rope_damping_N_s_per_m / (2 * np.sqrt(cap.rope_stiffness_N_per_m * paper.uav.mass_kg)), 2)
 
 
 def _luminance(hex_colour: str) -> float:

@@ -699,7 +699,7 @@ def sweep_cmd(
     import warnings
 
     from . import sweep as sw
-    from .output.sweep import write_sweep
+    from .output.sweep import capture_warnings, write_sweep
     if example:
         typer.echo(sw.EXAMPLE, nl=False)
         return
@@ -744,6 +744,8 @@ def sweep_cmd(
                f"in {stats['seconds']:.1f} s")
     for key, path in files.items():
         typer.echo(f"{key:>10s}: {out / path.name}")
+    for line in capture_warnings(results):  # as `aircdpr capture` warns of its catch
+        print(f"aircdpr: warning: {line}", file=sys.stderr)
     if stats["unfinished"]:
         typer.echo(f"{stats['unfinished']} case(s) not finished (lost worker or cancelled task); rerun the same "
                    "command to compute only those", err=True)

@@ -506,7 +506,7 @@ class CaptureResult:
                "tension_limit_N": float(self.tension_limit_N), "over_tension_limit": self.tension_check()[0],
                "tension_reason": self.tension_check()[1], "breaking_strength_N": float(self.breaking_strength_N),
                "broken": bool(ends[k, c] > self.breaking_strength_N),
-               "min_tension_N": float(low.min()),
+               "min_tension_N": float(low.min()), "slack_N": float(slack_N), "settle_band_m": float(settle_band_m),
                "slack_time_s": float(self.time_s[slack[0]]) if slack.size else None,
                "min_clearance_m": float(self.P_m[:, 2].min()),
                "peak_winch_power_W": float(self.winch_power_W.sum(1).max()),

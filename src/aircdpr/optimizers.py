@@ -25,7 +25,7 @@ from .design import Design, DesignDatabase, Objective, objective_table
 from .params import Params
 from .progress import Progress
 
-__all__ = ["Firmness", "firmness", "DesignResult", "Optimization", "METHODS", "minimize", "optimize", "exhaustive", "genetic",
+__all__ = ["Firmness", "firmness", "SENSITIVITY_REL", "FIRM_GAP_PCT", "DesignResult", "Optimization", "METHODS", "minimize", "optimize", "exhaustive", "genetic",
            "nsga2", "sensitivity"]
 
 _NO_VALID = "no valid design: every interception space has a point where the statics fail"
@@ -325,8 +325,12 @@ def optimize(params: Params, method: str = "exhaustive", seed: int = 0, ctll_lev
     return Optimization(minimize(db, obj, method, seed=seed, **options), db, obj)
 
 
+SENSITIVITY_REL = 0.10  # the sensitivity's relative change of |PB| and each weight (+-10 %)
+FIRM_GAP_PCT = 1.0  # a firm optimum: rank 2 more than this much worse [%] (and no sensitivity case moves it)
+
+
 def sensitivity(params: Params, ctll_levels=None, cache_dir=None, use_cache: bool = True,
-                rel: float = 0.10, progress: Progress | None = None, database: DesignDatabase | None = None) -> list[dict]:
+                rel: float = SENSITIVITY_REL, progress: Progress | None = None, database: DesignDatabase | None = None) -> list[dict]:
     """How the exhaustive optimum moves when |PB| or each weight changes by +-rel.
 
     The baseline and the six weight cases share one design database (the weights do not change
@@ -387,7 +391,7 @@ class Firmness:
 def firmness(ranking, sensitivity_rows: list[dict] | None, spread_pct: float) -> Firmness:
     """How firm the optimum is, from its ranking (a table with rank, objective, ctll_N, cx_m, cy_m,
     cz_m: ranking.csv) and :func:`sensitivity`'s rows: the gap to rank 2 [%] and which +-10 % cases
-    move it. Firm means no case moves it and rank 2 is more than 1 % worse."""
+    move it. Firm means no case moves it and rank 2 is more than :data:`FIRM_GAP_PCT` worse."""
     r = ranking.sort_values("rank")
     best, second = r.iloc[0], r.iloc[1]
     gap_pct = float(100 * (second.objective - best.objective) / best.objective)
@@ -398,4 +402,5 @@ def firmness(ranking, sensitivity_rows: list[dict] | None, spread_pct: float) ->
                       if c["ctll_N"] != base["ctll_N"] or list(c["center_m"]) != list(base["center_m"]))
     n_cases = len(sensitivity_rows) - 1 if sensitivity_rows else 0
     return Firmness(gap_pct, float(second.ctll_N), (float(second.cx_m), float(second.cy_m), float(second.cz_m)),
-                    moved, n_cases, float(spread_pct), bool(n_cases) and not moved and gap_pct > 1.0)
+                    moved, n_cases, float(spread_pct),
+                    bool(n_cases) and not moved and gap_pct > FIRM_GAP_PCT)

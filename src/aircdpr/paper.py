@@ -1,13 +1,14 @@
 """The main job: reproduce the whole paper into one self-contained HTML report.
 
 :func:`run_report` runs the analyses (the cable study, the maps, the reference-point sweep, the
-three optimisers, the catch in time on MoorDyn, the Table 4 designs and the |PB| scan) and hands
-each result to the output wing (:mod:`aircdpr.output`), which writes every CSV / PNG / NetCDF file under the output folder; then
+three optimisers, the catches in time on MoorDyn at the run's optimum and initial design, the
+Table 4 designs and the |PB| scan) and hands each result to the output wing (:mod:`aircdpr.output`), which writes every CSV / PNG / NetCDF file under the output folder; then
 :func:`aircdpr.output.html.render_html` renders ``report.html`` *from those files*.
 """
 
 from __future__ import annotations
 
+import contextlib
 import json
 import platform
 import time
@@ -17,7 +18,7 @@ from pathlib import Path
 
 import pandas as pd
 
-from . import __version__, paper_values
+from . import __version__
 from . import dynamics
 from .approximation import approximation_cost
 from .cable_study import reproduce
@@ -30,6 +31,7 @@ from .output.capture import write_capture
 from .output.cable import write_cable
 from .output.holding import write_holding
 from .output.design import write_optimum
+from .output.figures import beside
 from .output.html import render_html
 from .output.maps import write_maps
 from .paper_values import paper_differences
@@ -39,7 +41,8 @@ from .reference import reference_sweep
 from .statics import robot_model
 from .workspace import WorkspaceMap, rod_load_curves, workspace_grid, workspace_map
 
-__all__ = ["run_report", "render_report", "ReportSteps", "reproduce_cable", "catch_in_time"]
+__all__ = ["run_report", "render_report", "ReportSteps", "reproduce_cable", "catch_in_time", "catch_designs",
+           "report_catches", "CATCH_FOLDERS"]
 
 def reproduce_cable(params: Params, out: Path) -> dict[str, Path]:
     """The cable study (:func:`aircdpr.cable_study.reproduce`) and its files (Tables 1-2, Figures 10-11)."""
@@ -58,36 +61,75 @@ class ReportSteps:
     sensitivity: bool = True
     cache_dir: Path | None = None
     use_cache: bool = True
-    capture_duration_s: float = 10.0  # the catch of "The catch, in time" (~11 s of the report's wall time)
+    capture_duration_s: float = 10.0  # each catch of "The catch, in time" (simulated time after the release)
     timings: dict = field(default_factory=dict)
 
 
-def catch_in_time(params: Params, out: Path, duration_s: float, progress: ProgressSteps | None = None) -> dict:
-    """The default catch at Table 4's optimal design (its centre and CTLL; the UAV and the rope of
-    ``[uav]`` and ``[capture]``) for ``duration_s``, written into ``out`` (:func:`write_capture`).
-    A catch that cannot start (ValueError: e.g. the point outside this run's workspace) or blows up
-    writes only capture.json, with ``success`` false and the reason. Returns the summary."""
-    design = paper_values.TABLE4["optimal"]
+# the report's catches ("The catch, in time"): a label each, the folder its files go into
+CATCH_FOLDERS = {"optimum": "capture", "initial": "capture_initial"}
+
+
+def catch_designs(params: Params, optimum) -> dict[str, tuple[list[float], float]]:
+    """The designs the report's catches fly, {label: (centre [m], CTLL [N])}: ``optimum`` this run's
+    exhaustive optimum (anything with ``center_m`` and ``ctll_N``), ``initial`` the run's initial
+    design (``design.reference_center_m``, ``design.reference_ctll_N``); the initial design is left
+    out when it is the optimum."""
+    out = {"optimum": ([float(c) for c in optimum.center_m], float(optimum.ctll_N))}
+    initial = ([float(c) for c in params.design.reference_center_m], float(params.design.reference_ctll_N))
+    if initial != out["optimum"]:
+        out["initial"] = initial
+    return out
+
+
+def catch_in_time(params: Params, out: Path, duration_s: float, point_m, ctll_N: float, design: str = "",
+                  progress: ProgressSteps | None = None) -> dict:
+    """The default catch (the UAV and the rope of ``[uav]`` and ``[capture]``) at ``point_m`` and
+    ``ctll_N`` for ``duration_s``, written into ``out`` (:func:`write_capture`); ``design`` (e.g.
+    ``optimum``) is recorded in capture.json. A catch that cannot start (ValueError: e.g. the point
+    outside this run's workspace) or blows up writes only capture.json, with ``success`` false and
+    the reason. Returns the summary."""
+    point_m, ctll_N = [float(c) for c in point_m], float(ctll_N)
     out.mkdir(parents=True, exist_ok=True)
     progress = progress or _no_progress
     try:
         model = dynamics.capture_model(params)
-        bar = progress("the catch, in time (MoorDyn)", dynamics.capture_steps(model, duration_s))
-        r = dynamics.run_capture(params, "catch", design["center_m"], design["ctll_N"], duration_s=duration_s,
-                                 progress=bar)
+        bar = progress(f"the catch at the {design or 'given'} design (MoorDyn)",
+                       dynamics.capture_steps(model, duration_s))
+        r = dynamics.run_capture(params, "catch", point_m, ctll_N, duration_s=duration_s, progress=bar)
     except ValueError as exc:
         r, reason = None, str(exc)
     else:
         reason = r.reason
     if r is None or not r.success:
-        summary = {"scenario": "catch", "success": False, "reason": reason, "point_m": design["center_m"],
-                   "ctll_N": design["ctll_N"], "duration_s": duration_s}
+        summary = {"scenario": "catch", "design": design, "success": False, "reason": reason, "point_m": point_m,
+                   "ctll_N": ctll_N, "duration_s": duration_s}
         write_json(out / "capture.json", {**summary, "files": {"capture_json": "capture.json"},
                                           "parameters": params.model_dump(mode="json")})
         return summary
-    summary = r.summary()
+    summary = {**r.summary(), "design": design}
     write_capture(r, summary, params.model_dump(mode="json"), out, model.robot.anchors_m, model.robot.pb_m)
     return summary
+
+
+def report_catches(params: Params, out: Path, optimum, duration_s: float,
+                   progress: ProgressSteps | None = None) -> dict[str, dict]:
+    """The catches of "The catch, in time" (:func:`catch_designs`: at the run's optimum, and at the
+    initial design), each into its folder of :data:`CATCH_FOLDERS` under ``out``; the initial
+    design's in a second process meanwhile (:func:`aircdpr.output.figures.beside`), without a
+    progress bar. Returns {label: summary}."""
+    designs = catch_designs(params, optimum)
+    out = Path(out)
+
+    def initial():
+        catch_in_time(params, out / CATCH_FOLDERS["initial"], duration_s, *designs["initial"], "initial")
+
+    with beside(initial) if "initial" in designs else contextlib.nullcontext():
+        summaries = {"optimum": catch_in_time(params, out / CATCH_FOLDERS["optimum"], duration_s,
+                                              *designs["optimum"], "optimum", progress)}
+    if "initial" in designs:
+        summaries["initial"] = {k: v for k, v in json.loads(
+            (out / CATCH_FOLDERS["initial"] / "capture.json").read_text()).items() if k not in ("files", "parameters")}
+    return summaries
 
 
 def _no_progress(_name: str, _total: int) -> Progress:
@@ -161,8 +203,8 @@ def run_report(params: Params, out: Path, steps: ReportSteps | None = None, prog
         timings["holding the UAV"] = time.perf_counter() - t0
     if p.capture is not None and p.uav is not None:
         t0 = time.perf_counter()
-        catch_in_time(p, out / "capture", steps.capture_duration_s, progress)
-        timings["the catch, in time (MoorDyn)"] = time.perf_counter() - t0
+        report_catches(p, out, ex, steps.capture_duration_s, progress)
+        timings["the catches, in time (MoorDyn, optimum and initial design at once)"] = time.perf_counter() - t0
     write_csv(table4_designs(p, robot), out / "table4_designs.csv")
     step("|PB| fit to Table 4's E", lambda: write_csv(pb_fit(p), out / "pb_fit.csv"))
     timings["total"] = time.perf_counter() - t_start

@@ -47,8 +47,9 @@ def figure_cable_configurations(curves, path: Path | None, title: str):
 
 
 @styled
-def figure_model_comparison(df, path: Path) -> None:
-    """Heat map of the closed-form vs exact difference over airspeed and end tension."""
+def figure_model_comparison(df, path: Path | None):
+    """Heat map of the closed-form vs exact difference over airspeed and end tension (the title over
+    the heat map alone, clear of the colour bar)."""
     t = np.unique(df["tension_N"])
     v = np.unique(df["v_mps"])
     rel = df.pivot(index="tension_N", columns="v_mps", values="relative_difference_pct").to_numpy()
@@ -64,11 +65,11 @@ def figure_model_comparison(df, path: Path) -> None:
     ax.set_yticks(np.arange(t.size) + 0.5, [f"{x:g}" for x in t])
     ax.set_xlabel("airspeed v (m/s)")
     ax.set_ylabel("end tension |t_B| (N)")
-    ax.set_title("Eq. (7) small-bending error: max |closed - exact| / max deflection (%)")
+    ax.set_title("Eq. (7) small-bending error:\nmax |closed - exact| / max deflection (%)")
     ax.grid(False)
     fig.colorbar(im, ax=ax, label="%")
     fig.tight_layout()
-    fig.savefig(path)
+    return finish(fig, path)
 
 
 

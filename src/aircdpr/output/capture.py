@@ -16,7 +16,7 @@ from ..files import json_text, save_netcdf, write_json, write_text
 from .figures import PngWriter, finish, new_figure, styled, subplots
 
 __all__ = ["write_capture", "figure_tensions", "figure_path", "figure_rope", "figure_cables", "animation_html",
-           "CAPTURE_FIGURES", "ANIMATION_FRAMES", "frame_indices"]
+           "CAPTURE_FIGURES", "ANIMATION_FRAMES", "STATIC_POSE_LABELS", "frame_indices", "cables_drawn"]
 
 CAPTURE_FIGURES = {"capture_tensions": "capture_tensions.png", "capture_path": "capture_path.png",
                    "capture_rope": "capture_rope.png", "capture_cables": "capture_cables.png"}
@@ -50,6 +50,17 @@ def _subtitle(summary: dict) -> str:
             f"MoorDyn {summary['moordyn_version']}")
 
 
+def cables_drawn(snapshots: int) -> str:
+    """How the figure and the animation draw the cables, from the number of MoorDyn node snapshots
+    the run kept (capture.json's ``cable_snapshots``; 0: none, so straight chords A_i-B)."""
+    return (f"MoorDyn's nodes at the nearest of {snapshots} snapshots" if snapshots else
+            "straight chords A_i-B (the run kept no cable node positions)")
+
+
+def _snapshots(result) -> int:
+    return 0 if result.cable_nodes_m is None else len(result.cable_nodes_m)
+
+
 def _mark_engage(ax, summary: dict) -> None:
     if summary.get("engage_time_s") is not None:
         ax.axvline(summary["engage_time_s"], color="0.4", ls=":", lw=0.9, label="hook engages")
@@ -73,26 +84,42 @@ def figure_tensions(result, summary: dict, path: Path | None, save=None):
     return finish(fig, path, save)
 
 
+# what the static pose marked in capture_path.png is, per scenario (capture.json's static_P_m)
+STATIC_POSE_LABELS = {"catch": "static pose holding the UAV", "move": "static pose of the final commands",
+                      "track": "static pose of the final commands", "hold": "static pose", "impulse": "static pose"}
+
+
 @styled
 def figure_path(result, summary: dict, path: Path | None, save=None):
     """The end-effector's path: (a) P's displacement from its release pose in the rod's normal plane
-    (the held static pose marked), (b) x, y, z of P minus the release pose vs time [mm]."""
+    (the static pose marked, :data:`STATIC_POSE_LABELS`; a move's or track's commanded path and its
+    target too), (b) x, y, z of P minus the release pose vs time [mm] (and the commanded ones)."""
     fig, (a, b) = subplots(1, 2, figsize=(9.0, 3.8), layout="constrained")
     P0 = result.P_m[0]
     d = (result.P_m - P0) * 1e3
     e_h, e_v = _normal_plane(P0)
-    a.plot(d @ e_h, d @ e_v, lw=0.8, color="C0")
+    plane = np.c_[e_h, e_v]
+    cmd = None if result.P_command_m is None else (np.asarray(result.P_command_m) - P0) * 1e3
+    if cmd is not None:
+        a.plot(*(cmd @ plane).T, color="k", ls="--", lw=1.0, label="commanded path", zorder=3)
+    a.plot(*(d @ plane).T, lw=0.8, color="C0", label="P")
     a.plot(0, 0, "ko", ms=4, label="release (t = 0)")
-    a.plot(*(d[-1] @ np.c_[e_h, e_v]), "s", color="C0", ms=4, label=f"end (t = {result.time_s[-1]:g} s)")
+    a.plot(*(d[-1] @ plane), "s", color="C0", ms=4, label=f"end (t = {result.time_s[-1]:g} s)")
     if result.static_P_m is not None:
-        s = (np.asarray(result.static_P_m) - P0) * 1e3
-        a.plot(s @ e_h, s @ e_v, "r+", ms=9, mew=1.5, label="held static pose")
+        a.plot(*((np.asarray(result.static_P_m) - P0) * 1e3 @ plane), "r+", ms=9, mew=1.5,
+               label=STATIC_POSE_LABELS.get(summary["scenario"], "static pose"))
+    if summary.get("move_to_m") is not None:
+        a.plot(*((np.asarray(summary["move_to_m"]) - P0) * 1e3 @ plane), "D", mfc="none", mec="m", ms=8, mew=1.2,
+               label="target" + (" (--to)" if summary["scenario"] == "move" else " (the path's end)"))
     a.set(xlabel="sideways (+y), normal to the rod (mm)", ylabel="up (-z), normal to the rod (mm)",
           title="(a) P in the rod's normal plane")
     a.set_aspect("equal", adjustable="datalim")
     a.legend(fontsize=7)
     for k, name in enumerate("xyz"):
-        b.plot(result.time_s, d[:, k], lw=1.0, label=f"{name} - {name}(0)" + (" (down)" if name == "z" else ""))
+        b.plot(result.time_s, d[:, k], color=f"C{k}", lw=1.0,
+               label=f"{name} - {name}(0)" + (" (down)" if name == "z" else ""))
+        if cmd is not None:
+            b.plot(result.time_s, cmd[:, k], color=f"C{k}", ls="--", lw=0.9, label="commanded (dashed)" if k == 0 else None)
     _mark_engage(b, summary)
     b.set(xlabel="time after the release (s)", ylabel="displacement of P (mm)", title="(b) P vs time")
     b.legend(fontsize=7)
@@ -178,10 +205,8 @@ def figure_cables(result, summary: dict, anchors_m: np.ndarray, pb_m: float, pat
         ax.set_title(f"{label}, t = {result.time_s[k]:.3g} s, |P - P(0)| = {moved:.3g} mm", fontsize=8)
         if j == 0:
             ax.legend(fontsize=6, loc="upper left")
-    fig.suptitle(("Rod, cables (MoorDyn's nodes)" if result.cable_nodes_m is not None else
-                  "Rod, cables as straight chords A_i-B (no node positions kept)")
-                 + (", UAV and rope" if uav is not None else "") + "\n"
-                 f"({_subtitle(summary)})", fontsize=8)
+    fig.suptitle(f"Rod, cables ({cables_drawn(_snapshots(result))})" + (", UAV and rope" if uav is not None else "")
+                 + f"\n({_subtitle(summary)})", fontsize=8)
     return finish(fig, path, save)
 
 
@@ -295,10 +320,8 @@ def animation_html(result, summary: dict, anchors_m: np.ndarray, pb_m: float, fr
             "Left: side view (x forward to the right, z down; the airflow along -x); middle: rear view, looking "
             "forward (y right, z down); right: P's displacement from its release pose in the rod's normal plane "
             "(sideways +y to the right, up), "
-            "magnified. Black: the rod O-P; coloured: cables 1-4 "
-            + ("(MoorDyn's nodes at the nearest of the kept snapshots)" if result.cable_nodes_m is not None else
-               "as straight chords A_i-B (the simulation kept no cable node positions)")
-            + "; purple: the UAV's hook and the blocking rope. "
+            f"magnified. Black: the rod O-P; coloured: cables 1-4 ({cables_drawn(_snapshots(result))})"
+            "; purple: the UAV's hook and the blocking rope. "
             f"{len(frame_indices(len(result.time_s), frames))} frames of {len(result.time_s)} coupling steps; "
             "the data are in the page (script #capture-data).</small></p>"
             f"<script type='application/json' id='capture-data'>{data}</script><script>{_PLAYER_JS}</script>"
@@ -334,6 +357,9 @@ def write_capture(result, summary: dict, parameters: dict, out: Path, anchors_m=
             write_text(out / "capture_animation.html", animation_html(result, summary, anchors_m, pb_m))
             files["capture_animation"] = out / "capture_animation.html"
     files["capture_json"] = out / "capture.json"
-    write_json(out / "capture.json", {**summary, "files": {k: p.name for k, p in files.items()},
+    drawn = {"cable_snapshots": _snapshots(result)} if "capture_cables" not in files else {
+        "cable_snapshots": _snapshots(result),
+        "figure_instants": [[label, float(result.time_s[k])] for label, k in cable_instants(result, summary)]}
+    write_json(out / "capture.json", {**summary, **drawn, "files": {k: p.name for k, p in files.items()},
                                       "parameters": parameters})
     return files

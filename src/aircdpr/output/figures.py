@@ -19,7 +19,8 @@ import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
-__all__ = ["FIGURE_DPI", "PNG_OPTIONS", "STYLE", "styled", "new_figure", "subplots", "finish", "savefig_dpi", "PngWriter", "beside"]
+__all__ = ["FIGURE_DPI", "PNG_OPTIONS", "STYLE", "styled", "new_figure", "subplots", "finish", "savefig_dpi", "PngWriter",
+           "beside", "wrap_to_width"]
 
 FIGURE_DPI = 150  # every PNG; the report shows them at 100 px per inch (9 pt text at 12.5 px)
 # zlib level 1: a 1500 x 1300 px map figure encodes in 26 ms instead of PIL's default level 6's
@@ -36,6 +37,33 @@ def styled(fn):
         with matplotlib.rc_context(STYLE):
             return fn(*args, **kwargs)
     return wrapper
+
+
+def wrap_to_width(text: str, width_in: float, fontsize: float) -> str:
+    """``text`` with each line too wide for ``width_in`` inches at ``fontsize`` pt (in :data:`STYLE`'s
+    font) broken after its commas (or, failing that, its spaces): a title that fits its figure."""
+    from matplotlib.backends.backend_agg import RendererAgg
+    from matplotlib.font_manager import FontProperties
+    renderer = RendererAgg(1, 1, 72)  # at 72 dpi a pixel is a point
+    prop = FontProperties(family=STYLE["font.family"], size=fontsize)
+
+    def fits(line: str) -> bool:
+        return renderer.get_text_width_height_descent(line, prop, ismath=False)[0] <= 72 * width_in
+
+    def greedy(line: str, sep: str) -> list[str]:
+        lines, cur = [], ""
+        for part in line.split(sep):
+            trial = part if not cur else cur + sep + part
+            if cur and not fits(trial):
+                lines.append(cur + sep.rstrip())
+                cur = part
+            else:
+                cur = trial
+        return lines + [cur]
+
+    out = [w for line in text.split("\n") for c in greedy(line, ", ") for w in (
+        [c] if fits(c) else greedy(c, " "))]
+    return "\n".join(out)
 
 
 def new_figure(**kwargs) -> Figure:

@@ -18,7 +18,10 @@ import pandas as pd
 from .. import paper_values
 from ..files import write_text
 from ..paper_values import flat_items
+from ..optimizers import FIRM_GAP_PCT, SENSITIVITY_REL
 from ..params import Params
+from ..reference import PLATEAU_FRACTION, PLATEAU_FRACTIONS
+from .capture import cables_drawn
 from .figures import FIGURE_DPI
 
 __all__ = ["render_html"]
@@ -105,25 +108,32 @@ def _cable_table(title, paper, ours, exact, stem, xcol, xlabel, col, dev_label, 
     return "".join(h) + "</table>"
 
 
+def _names(points) -> str:
+    """'C1, C2 and C3': the reference points of a file's ``point`` column, in their order."""
+    names = [html.escape(str(n)) for n in dict.fromkeys(points)]
+    return ", ".join(names[:-1]) + " and " + names[-1] if len(names) > 1 else "".join(names)
+
+
 def _design_txt(ctll, center) -> str:
     return f"CTLL {ctll:g} N at ({', '.join(f'{c:g}' for c in center)})"
 
 
 def _firmness_html(fm) -> str:
     """The verdict on the optimum (an :class:`aircdpr.optimizers.Firmness`)."""
+    pm = f"+-{100 * SENSITIVITY_REL:g} %"
     parts = [f"the second-best design ({_design_txt(fm.second_ctll_N, fm.second_center_m)}) is "
              f"{fm.gap_pct:.3f} % worse (exhaustive/ranking.csv), the ten best lie within "
              f"{fm.spread_pct:.3f} %"]
     if fm.n_cases:
         moved = "; ".join(f"{html.escape(c['case'])}: {_design_txt(c['ctll_N'], c['center_m'])}" for c in fm.moved)
-        parts.append(f"{len(fm.moved)} of the {fm.n_cases} +-10 % changes of |PB| and the weights move it"
+        parts.append(f"{len(fm.moved)} of the {fm.n_cases} {pm} changes of |PB| and the weights move it"
                      + (f" ({moved})" if moved else ""))
     else:
         parts.append("the sensitivity was not run (--no-sensitivity)")
     verdict = ("The optimum is firm" if fm.firm else "<b>The optimum is not firm</b>" if fm.n_cases or
-               fm.gap_pct <= 1.0 else "Whether the optimum is firm is not known")
-    return (f"<p class='note'>{verdict}: " + "; ".join(parts) + ". (Rule: firm when no +-10 % case moves "
-            "it and rank 2 is more than 1 % worse.)</p>")
+               fm.gap_pct <= FIRM_GAP_PCT else "Whether the optimum is firm is not known")
+    return (f"<p class='note'>{verdict}: " + "; ".join(parts) + f". (Rule: firm when no {pm} case moves "
+            f"it and rank 2 is more than {FIRM_GAP_PCT:g} % worse.)</p>")
 
 
 def render_html(out: Path, params: Params, differences, firmness) -> Path:
@@ -156,11 +166,13 @@ class _Run:
         self.e_is_fit = not any(k.split(".")[0] in _E_SECTIONS for k in self.changed)
         pbfit = pd.read_csv(out / "pb_fit.csv")
         match = pbfit[pbfit.matches_paper.astype(bool)]
-        self.fit_txt = (f"|PB| from {match.pb_m.min():g} to {match.pb_m.max():g} m (5 mm scan, pb_fit.csv) gives E "
+        scan = (f"the scan of {pbfit.pb_m.min():g} to {pbfit.pb_m.max():g} m in steps of "
+                f"{1e3 * np.diff(pbfit.pb_m).min():.3g} mm, pb_fit.csv")
+        self.fit_txt = (f"|PB| from {match.pb_m.min():g} to {match.pb_m.max():g} m ({scan}) gives E "
                         f"that rounds to the paper's {paper_values.TABLE4['initial']['E_m']:g} m and "
                         f"{paper_values.TABLE4['optimal']['E_m']:g} m at both designs" if len(match)
-                        else "no |PB| from 0.7 to 0.9 m reproduces the paper's E at both designs with this run's "
-                             "other parameters (pb_fit.csv)")
+                        else f"no |PB| of {scan} reproduces the paper's E at both designs with this run's "
+                             "other parameters")
 
 
 def _title_section(run: _Run) -> list[str]:
@@ -226,9 +238,10 @@ def _maps_section(run: _Run) -> list[str]:
                  + _ours(float(row.E_m), f"table4_designs.csv#{i}/E_m", cls=e_cls) + _dev_pct(float(row.E_m), pv["E_m"])
                  + f"<td>{pv['P_W']:g}</td>" + _ours(float(row.P_W), f"table4_designs.csv#{i}/P_W")
                  + _dev_pct(float(row.P_W), pv["P_W"]) + "</tr>")
-    h += _plateau_table(pd.read_csv(run.out / "reference_points.csv"))
+    refs = pd.read_csv(run.out / "reference_points.csv")
+    h += _plateau_table(refs)
     for f, cap in (("figure12.png", "Figure 12: position error distribution under different CTLL"),
-                   ("figure13.png", "Figure 13: errors and cable tensions vs CTLL at C1, C2, C3"),
+                   ("figure13.png", f"Figure 13: errors and cable tensions vs CTLL at {_names(refs.point)}"),
                    ("figure14.png", "Figure 14: moments on the telescopic rod"),
                    ("figure15.png", "Figure 15: power consumption distribution under different CTLL")):
         h.append(_img(run.out, f, cap))
@@ -239,18 +252,20 @@ def _plateau_table(refs: pd.DataFrame) -> list[str]:
     """The plateau CTLL per reference point (reference_points.csv) beside the paper's (closing the
     table before it first)."""
     rule = html.escape(str(refs.plateau_rule.iloc[0])) if "plateau_rule" in refs else ""
+    bands = [f for f in PLATEAU_FRACTIONS if f != PLATEAU_FRACTION]  # the rule at the other bands
+    cols = [f"plateau_{100 * f:g}pct_ctll_N" for f in bands]
     h = ["</table><h3>CTLL at which the error levels off (Figure 13)</h3>"
-         f"<p>Rule (the paper states none): {rule}. The result moves with the band (3 %, 7 % columns) "
-         "and with the level spacing and the highest level.</p><table><tr><th>point</th>"
-         "<th>paper (N)</th><th>ours (N)</th><th>dev (N)</th><th>3 % band (N)</th><th>7 % band (N)</th>"
-         "<th>levelled off within the range</th></tr>"]
+         f"<p>Rule (the paper states none): {rule}. The result moves with the band ("
+         + ", ".join(f"{100 * f:g} %" for f in bands) + " columns) and with the level spacing and the highest "
+         "level.</p><table><tr><th>point</th><th>paper (N)</th><th>ours (N)</th><th>dev (N)</th>"
+         + "".join(f"<th>{100 * f:g} % band (N)</th>" for f in bands) + "<th>levelled off within the range</th></tr>"]
     for name, pv in paper_values.ERROR_PLATEAU_CTLL_N.items():
         sub = refs[refs.point == name]
         if sub.empty:  # a configuration with other reference points
             continue
         idx = int(sub.index[0])
         extra = "".join(_ours(float(sub[c].iloc[0]), f"reference_points.csv#{idx}/{c}")
-                        for c in ("plateau_3pct_ctll_N", "plateau_7pct_ctll_N"))
+                        for c in cols)
         note = str(sub.plateau_note.fillna("").iloc[0])
         level = ("yes" if bool(sub.levelled_off.iloc[0]) else "<b>no</b>") + (f": {html.escape(note)}" if note else "")
         h.append(f"<tr><td class='txt'>{name}</td><td>{pv:g}</td>"
@@ -305,7 +320,7 @@ def _methods_html(run: _Run) -> list[str]:
          _img(out / "nsga2", "pareto.png", "Pareto front of (E, P, -S)", prefix="nsga2/")]
     sens = run.opt["exhaustive"].get("sensitivity")
     if sens:
-        h.append("<h3>How the optimum moves (+-10 %)</h3><table><tr><th>case</th><th>CTLL (N)</th><th>centre (m)</th>"
+        h.append(f"<h3>How the optimum moves (+-{100 * SENSITIVITY_REL:g} %)</h3><table><tr><th>case</th><th>CTLL (N)</th><th>centre (m)</th>"
                  "<th>OBJ</th><th>top-10 spread (%)</th></tr>")
         for j, r in enumerate(sens):
             h.append(f"<tr><td class='txt'>{html.escape(r['case'])}</td>{_ours(r['ctll_N'], f'exhaustive/optimum.json#sensitivity.{j}.ctll_N')}"
@@ -456,8 +471,9 @@ def _holding_html(out: Path) -> str:
     for f, cap in (("figure_holding_stiffness.png", "Smallest stiffness normal to the rod, holding the UAV"),
                    ("figure_holding_frequency.png", "First natural frequency, holding the UAV"),
                    ("figure_holding_capacity.png", "Capacity margin holding the UAV"),
-                   ("figure_holding_stiffness_ctll.png", "Stiffness and first frequency vs CTLL at C1-C3, "
-                                                         "free and with the UAV's mass")):
+                   ("figure_holding_stiffness_ctll.png",
+                    f"(a) Stiffness vs CTLL at {_names(pd.read_csv(out / 'holding_reference.csv').point)} (the UAV's "
+                    "mass does not enter it); (b) first frequency, free (solid) and with the UAV's mass (dashed)")):
         h.append(_img(out, f, cap))
     h.append("<h3>The Table 4 designs holding the UAV</h3><table><tr><th>design</th><th>E free (m)</th>"
              "<th>E held (m)</th><th>largest tension (N)</th><th>smallest stiffness (N/m)</th><th>f1 free / held (Hz)</th>"
@@ -488,77 +504,110 @@ def _holding_html(out: Path) -> str:
     return "".join(h)
 
 
-# the rows of "The catch, in time": capture.json key, what it is, unit, what a null means
+# the rows of "The catch, in time": capture.json key, what it is (with capture.json's keys in
+# braces), unit, what a null means
 _CAPTURE_ROWS = (
     ("peak_rope_force_N", "peak blocking-rope force", "N", None),
     ("peak_tension_N", "peak cable tension (either end)", "N", None),
     ("tension_limit_N", "T_max", "N", None),
     ("min_tension_N", "least cable tension (either end)", "N", None),
-    ("slack_time_s", "first time a cable goes slack (an end below 1 N)", "s", "never"),
+    ("slack_time_s", "first time a cable goes slack (an end below {slack_N:g} N)", "s", "never"),
     ("max_excursion_m", "largest distance of P from its release pose", "m", None),
     ("min_clearance_m", "closest approach of P to the platform plane z = 0", "m", None),
-    ("settle_time_s", "settle time (P within 1 cm of the static pose holding the UAV from then on)", "s",
-     "not within the run"),
+    ("settle_time_s", "settle time (P within {settle_band_m:g} m of the static pose holding the UAV from then on)",
+     "s", "not within the run"),
     ("peak_winch_power_W", "peak total winch power", "W", None),
     ("engage_time_s", "the hook engages the rope at", "s", "never"),
     ("rope_impulse_Ns.0", "the rope's impulse on the UAV, along x", "N s", None),
     ("uav_load_impulse_Ns.0", "the impulse of its drag and weight after the engagement, along x", "N s", None),
     ("uav_momentum_change_Ns.0", "the UAV's momentum change m (v_end - v_approach), along x (their sum)", "N s", None),
 )
+# the report's catches (aircdpr.paper.CATCH_FOLDERS): the folder and how the page names each design
+_CATCHES = (("capture", "optimum", "this run's exhaustive optimum"), ("capture_initial", "initial", "the initial design"))
+
+
+def _capture_cells(c: dict, key: str, null: str | None, folder: str) -> str:
+    """A catch's value (from ``folder``/capture.json) and, beside it, when and where it occurred."""
+    name, _, index = key.partition(".")
+    v = c.get(name) if not index or c.get(name) is None else c[name][int(index)]
+    if v is None:
+        return f"<td class='txt'>{null}</td><td></td>"
+    extra = ""
+    if key == "peak_tension_N":
+        extra = f"cable {c['peak_tension_cable']}, t = {c['peak_tension_time_s']:.3g} s"
+    elif key == "peak_rope_force_N":
+        extra = f"t = {c['peak_rope_force_time_s']:.3g} s"
+    return _ours(float(v), f"{folder}/capture.json#{key}") + f"<td class='txt'>{extra}</td>"
+
+
+def _catch_words(c: dict, folder: str) -> str:
+    """One catch in a sentence: captured or not, the peak tension against T_max, the wall time."""
+    if not c["success"]:
+        return (f"<b>did not run to its end</b>: {html.escape(c['reason'])} ({folder}/capture.json)")
+    return (("captured" if c["captured"] else "<b>not captured</b>: " + html.escape(c["capture_reason"] or ""))
+            + "; " + (f"<b>{html.escape(c['tension_reason'])}</b>" if c["over_tension_limit"] else
+                      f"the peak tension stays under T_max (a margin of {c['tension_limit_N'] / c['peak_tension_N']:.2f}x)")
+            + f"; wall time {c['wall_time_s']:.1f} s, {c['moordyn_time_s'] / c['wall_time_s']:.0%} in MoorDyn")
 
 
 def _capture_html(out: Path) -> str:
-    """The section "The catch, in time", from capture/capture.json and its figures ('' when the run
-    had no [capture] or [uav] section)."""
-    sub = out / "capture"
-    if not (sub / "capture.json").exists():
+    """The section "The catch, in time", from capture/capture.json (the catch at the run's optimum),
+    capture_initial/capture.json (at the initial design, when it is not the optimum) and their
+    figures ('' when the run had no [capture] or [uav] section)."""
+    catches = [(folder, label, words, json.loads((out / folder / "capture.json").read_text()))
+               for folder, label, words in _CATCHES if (out / folder / "capture.json").exists()]
+    if not catches:
         return ""
-    c = json.loads((sub / "capture.json").read_text())
-    where = f"({', '.join(f'{v:g}' for v in c['point_m'])})"
     h = ["<h2>The catch, in time</h2>"]
-    if not c["success"]:
-        return h[0] + (f"<p class='note'>The catch at Table 4's optimal design (CTLL {c['ctll_N']:g} N at {where}) "
-                       f"did not run to its end: {html.escape(c['reason'])} (capture/capture.json).</p>")
-    src = "capture/capture.json#"
-    par = c["parameters"]
-    h.append(f"<p>The default catch of <code>aircdpr capture</code> at Table 4's optimal design (CTLL "
-             f"{c['ctll_N']:g} N at {where} m), simulated for {c['duration_s']:g} s after the rod's release: four "
-             f"MoorDyn {c['moordyn_version']} cables of {c['segments']} segments in the airflow, the rod about O, "
-             f"the winches holding the inverse-statics lengths; a {c['uav_mass_kg']:g} kg UAV closing at "
-             f"{par['capture']['closing_speed_mps']:g} m/s hooks the blocking rope at P (a spring-damper with slack, "
-             f"{par['capture']['rope_stiffness_N_per_m']:g} N/m), its thrust cut. "
-             f"{'Captured' if c['captured'] else '<b>Not captured</b>: ' + html.escape(c['capture_reason'] or '')}"
-             f"{'.' if c['captured'] else ''} "
-             + (f"<b>{html.escape(c['tension_reason'])}.</b>" if c["over_tension_limit"] else
-                f"The peak tension stays under T_max (a margin of {c['tension_limit_N'] / c['peak_tension_N']:.2f}x).")
-             + f" Wall time {c['wall_time_s']:.1f} s, {c['moordyn_time_s'] / c['wall_time_s']:.0%} in MoorDyn.</p>")
-    h.append("<table><tr><th>quantity</th><th>value</th><th>unit</th></tr>")
-    for key, label, unit, null in _CAPTURE_ROWS:
-        name, _, index = key.partition(".")
-        v = c.get(name) if not index or c.get(name) is None else c[name][int(index)]
-        cell = (f"<td class='txt'>{null}</td>" if v is None else
-                _ours(float(v), src + key))
-        extra = ""
-        if key == "peak_tension_N":
-            extra = f" (cable {c['peak_tension_cable']}, t = {c['peak_tension_time_s']:.3g} s)"
-        elif key == "peak_rope_force_N" and v is not None:
-            extra = f" (t = {c['peak_rope_force_time_s']:.3g} s)"
-        h.append(f"<tr><td class='txt'>{label}{extra}</td>{cell}<td class='txt'>{unit}</td></tr>")
-    h.append("</table>")
-    figs = c["files"]
-    for key, cap in (("capture_tensions", "Drive-end cable tensions during the catch, with the CTLL and T_max"),
-                     ("capture_path", "The end-effector's path: in the rod's normal plane, and vs time"),
-                     ("capture_rope", "The blocking rope's force on the UAV's hook"),
-                     ("capture_cables", "The rod, the cables (straight chords A_i-B: the simulation keeps no cable "
-                                        "node positions), the UAV and the rope at four instants")):
-        if key in figs:
-            h.append(_img(sub, figs[key], cap, prefix="capture/"))
-    if "capture_animation" in figs:
-        page = (sub / figs["capture_animation"]).read_text()
-        name = html.escape("capture/" + figs["capture_animation"])
-        h.append(f"<figure><iframe title='The catch, animated' srcdoc=\"{html.escape(page, quote=True)}\" "
-                 "style='width:100%;height:540px;border:1px solid #bbb'></iframe><figcaption>The catch, animated "
-                 f"(play, or drag the slider; also as its own page: <a href=\"{name}\">{name}</a>)</figcaption></figure>")
-    h.append("<p>Files: capture/capture.nc (the time series), capture/capture.json (these numbers, the parameters), "
-             "the figures and the animation (<code>aircdpr capture --design optimal</code> writes the same).</p>")
+    ran = [x for x in catches if x[3]["success"]]
+    par = (ran[0][3] if ran else catches[0][3])["parameters"]
+    what = "; ".join(f"at {words} ({_design_txt(c['ctll_N'], c['point_m'])} m): {_catch_words(c, folder)}"
+                     for folder, _, words, c in catches)
+    same = "" if len(catches) > 1 else " (the initial design is the optimum)"
+    first = catches[0][3]
+    h.append(f"<p>The default catch of <code>aircdpr capture</code> on this run's parameters, flown at this run's "
+             f"designs{same}, each simulated for {first['duration_s']:g} s after the rod's release"
+             + (f": four MoorDyn {ran[0][3]['moordyn_version']} cables of {ran[0][3]['segments']} segments in the "
+                "airflow, the rod about O, the winches holding the inverse-statics lengths; a "
+                f"{ran[0][3]['uav_mass_kg']:g} kg UAV closing at {par['capture']['closing_speed_mps']:g} m/s hooks the "
+                "blocking rope at P (a spring-damper with slack, "
+                f"{par['capture']['rope_stiffness_N_per_m']:g} N/m), its thrust cut" if ran else "")
+             + f". {what[0].upper() + what[1:]}.</p>")
+    if ran:
+        h.append("<table><tr><th>quantity</th>" + "".join(f"<th>{words}</th><th>cable, time</th>" for _, _, words, _ in ran)
+                 + "<th>unit</th></tr>")
+        for key, label, unit, null in _CAPTURE_ROWS:
+            label = label.format(**ran[0][3]) if "{" in label else label
+            h.append(f"<tr><td class='txt'>{label}</td>"
+                     + "".join(_capture_cells(c, key, null, folder) for folder, _, _, c in ran)
+                     + f"<td class='txt'>{unit}</td></tr>")
+        h.append("</table>")
+    for n, (folder, label, words, c) in enumerate(ran):
+        figs = c["files"]
+        if n:  # the other design's figures and animation: as files beside the page
+            h.append(f"<p>At {words}: " + ", ".join(f'<a href="{folder}/{v}">{folder}/{v}</a>' for k, v in
+                                                   figs.items()) + ".</p>")
+            continue
+        instants = ", ".join(f"{html.escape(lab)} (t = {t:.3g} s)" for lab, t in c.get("figure_instants", []))
+        for key, cap in (("capture_tensions", f"Drive-end cable tensions during the catch at {words}, with the CTLL "
+                                               "and T_max"),
+                         ("capture_path", f"The end-effector's path in the catch at {words}: in the rod's normal plane, "
+                                          "and vs time"),
+                         ("capture_rope", f"The blocking rope's force on the UAV's hook, at {words}"),
+                         ("capture_cables", f"The rod, the cables ({cables_drawn(c.get('cable_snapshots', 0))}), the "
+                                            f"UAV and the rope at {words}, at {instants}")):
+            if key in figs:
+                h.append(_img(out / folder, figs[key], cap, prefix=f"{folder}/"))
+        if "capture_animation" in figs:
+            page = (out / folder / figs["capture_animation"]).read_text()
+            name = html.escape(f"{folder}/{figs['capture_animation']}")
+            h.append(f"<figure><iframe title='The catch, animated' srcdoc=\"{html.escape(page, quote=True)}\" "
+                     "style='width:100%;height:540px;border:1px solid #bbb'></iframe><figcaption>The catch at "
+                     f"{words}, animated (play, or drag the slider; also as its own page: <a href=\"{name}\">{name}</a>)"
+                     "</figcaption></figure>")
+    h.append("<p>Files: " + "; ".join(
+        f"{folder}/capture.nc (the time series), {folder}/capture.json (these numbers, the parameters), the "
+        f"figures and the animation (<code>aircdpr capture --point={','.join(f'{v:g}' for v in c['point_m'])} "
+        f"--ctll {c['ctll_N']:g} --duration {c['duration_s']:g}</code> with this run's parameters writes the same)"
+        for folder, _, _, c in ran) + ".</p>" if ran else "")
     return "".join(h)

@@ -13,9 +13,9 @@ from ..files import save_netcdf, write_csv, write_json
 from ..params import Params
 from ..reference import PLATEAU_FRACTION, PLATEAU_FRACTIONS, PLATEAU_RULE, ReferenceSweep
 from ..workspace import FIGURE12_LEVELS_N
-from .figures import PngWriter, beside, finish, new_figure, savefig_dpi, styled, subplots
+from .figures import STYLE, PngWriter, beside, finish, new_figure, savefig_dpi, styled, subplots, wrap_to_width
 
-__all__ = ["figure_map", "figure_maps", "holding_figure_rows", "figure_stiffness_vs_ctll", "HOLDING_FIGURES", "figure13", "figure14", "write_maps"]
+__all__ = ["MARK_STYLE", "figure_map", "figure_maps", "holding_figure_rows", "figure_stiffness_vs_ctll", "HOLDING_FIGURES", "figure13", "figure14", "write_maps"]
 
 
 def _mode_line(prov: dict) -> str:
@@ -38,15 +38,27 @@ def _pick_levels(results, wanted=FIGURE12_LEVELS_N):
 
 
 _MAP_TITLE_IN = 0.75  # room above the panel titles for a two-line suptitle [in]
+_MAP_TITLE_LINE_IN = 0.19  # and for each further line (the suptitle's 'large' size, 10.8 pt, x 1.2 spacing)
+_MAP_TITLE_PT = 1.2 * STYLE["font.size"]  # the suptitle's size, "large" (1.2 x the font size)
+# the points a map figure marks (a row's ``mark``: what a value below 0 means, e.g. "cannot hold"):
+# a red x over the point, whatever its colour on the scale
+MARK_STYLE = {"marker": "x", "color": "#e00000", "s": 30, "linewidths": 1.3}
+
+
+def _map_width_in(ncol: int) -> float:
+    return 4.6 * ncol + 1.0
 
 
 @styled
 def figure_map(results, field: str, path: Path | None, label: str, title: str, n_sections: int = 4,
-               cmap: str = "jet", symmetric: bool = False):
+               cmap: str = "jet", symmetric: bool = False, mark: str | None = None):
     """Figures 12 / 15: a field on uniformly spaced z-sections, one 3-D panel per CTLL (``results``:
-    anything with ``ctll_N``, ``P_m`` and the field; ``symmetric``: a colour scale centred on 0)."""
-    fig, draw, _ = _map_figure(results, n_sections, cmap)
-    draw(field, label, title, symmetric)
+    anything with ``ctll_N``, ``P_m`` and the field; ``symmetric``: a colour scale centred on 0;
+    ``mark``: what a value below 0 means, its points drawn with a red x (:data:`MARK_STYLE`) and
+    counted in the colour bar's label). The title is wrapped to the figure's width."""
+    title = wrap_to_width(title, _map_width_in(_ncol(results)) - 0.2, _MAP_TITLE_PT)
+    fig, draw, _ = _map_figure(results, n_sections, cmap, title_lines=title.count("\n") + 1)
+    draw(field, label, title, symmetric, mark)
     return finish(fig, path)
 
 
@@ -55,8 +67,8 @@ HOLDING_FIGURES = {"figure_stiffness": "figure_stiffness.png", "figure_frequency
 
 
 def holding_figure_rows(out: Path, subtitle: str, names: dict | None = None) -> list[tuple]:
-    """The :func:`figure_maps` rows of the stiffness, first-frequency and capacity-margin maps on the
-    z-sections of Figure 12 (``names`` {figure_stiffness, figure_frequency, figure_capacity: file
+    """The :func:`figure_maps` rows of the stiffness, first-frequency and capacity-margin maps (the
+    points that cannot hold the load marked) on the z-sections of Figure 12 (``names`` {figure_stiffness, figure_frequency, figure_capacity: file
     name}, default :data:`HOLDING_FIGURES`)."""
     out, names = Path(out), names or HOLDING_FIGURES
     return [("stiffness_min_N_per_m", out / names["figure_stiffness"], "smallest stiffness (N/m)",
@@ -64,43 +76,66 @@ def holding_figure_rows(out: Path, subtitle: str, names: dict | None = None) -> 
             ("f1_Hz", out / names["figure_frequency"], "f1 (Hz)",
              f"First natural frequency of the rod + masses at P about O\n({subtitle})"),
             ("capacity_margin_N", out / names["figure_capacity"], "capacity margin (N)",
-             f"Capacity margin, tensions in [CTLL, T_max] (< 0: the load cannot be held)\n({subtitle})",
-             "RdBu", True)]
+             f"Capacity margin, tensions in [CTLL, T_max] (red x, < 0: the load cannot be held)\n({subtitle})",
+             "RdBu", True, "cannot hold")]
+
+
+_SVC_LEGEND_IN = 0.42  # room below the panels' x labels for the legend's row [in]
+_SVC_TITLE_PT, _SVC_TITLE_LINE_IN = 8, 0.14  # the suptitle's size and the room per line beyond two [in]
+_SVC_PANEL_LINE_IN = 0.18  # a second line of a panel title (9 pt x 1.2) and its spacing [in]
 
 
 @styled
 def figure_stiffness_vs_ctll(sweep: ReferenceSweep, path: Path | None, f1_held_Hz: dict | None = None,
                              held_mass_kg: float | None = None, subtitle: str = "", save=None):
     """Beside Figure 13: (a) the smallest stiffness and (b) the first natural frequency vs CTLL at the
-    reference points of ``sweep``; ``f1_held_Hz`` {point: (K,)} the frequencies with a held mass too."""
-    fig, (a, b) = subplots(1, 2, figsize=(9.0, 3.9))
+    reference points of ``sweep``; ``f1_held_Hz`` {point: (K,)} the frequencies with a held mass too
+    (dashed; a mass does not enter the stiffness, which panel (a) says). One legend below the panels,
+    clear of every curve."""
+    from matplotlib.lines import Line2D
+    title = "" if not subtitle else wrap_to_width(
+        f"Stiffness and first frequency at the reference points\n({subtitle})", 9.0 - 0.2, _SVC_TITLE_PT)
+    title_in = (0.35 if not title else 0.78 + _SVC_TITLE_LINE_IN * (title.count("\n") - 1)) + (
+        _SVC_PANEL_LINE_IN if f1_held_Hz is not None else 0.0)  # panel (a)'s title: a second line
+    fig, (a, b) = subplots(1, 2, figsize=(9.0, 3.9 + _SVC_LEGEND_IN + title_in - 0.35))
+    height = fig.get_figheight()
     # a fixed layout [in] (no constrained-layout pass: it measured every tick label)
-    fig.subplots_adjust(left=0.75 / 9.0, right=1 - 0.15 / 9.0, wspace=0.8 / 4.05, bottom=0.5 / 3.9,
-                        top=1 - (0.78 if subtitle else 0.35) / 3.9)
+    fig.subplots_adjust(left=0.75 / 9.0, right=1 - 0.15 / 9.0, wspace=0.8 / 4.05, bottom=(0.5 + _SVC_LEGEND_IN) / height,
+                        top=1 - title_in / height)
+    handles = []
     for k, d in enumerate(sweep.points):
         color = f"C{k}"
-        a.plot(d.ctll_N, d.stiffness_min_N_per_m, "-o", ms=3, color=color, label=d.name)
-        b.plot(d.ctll_N, d.f1_Hz, "-o", ms=3, color=color, label=d.name)
+        a.plot(d.ctll_N, d.stiffness_min_N_per_m, "-o", ms=3, color=color)
+        handles.append(b.plot(d.ctll_N, d.f1_Hz, "-o", ms=3, color=color, label=d.name)[0])
         if f1_held_Hz is not None:
-            b.plot(d.ctll_N, f1_held_Hz[d.name], "--", color=color,
-                   label=f"{d.name}, UAV held" + (f" ({held_mass_kg:g} kg)" if held_mass_kg is not None else ""))
-    a.set(xlabel="CTLL (N)", ylabel="smallest stiffness (N/m)", title="(a) stiffness normal to the rod")
+            b.plot(d.ctll_N, f1_held_Hz[d.name], "--", color=color)
+    held = "" if held_mass_kg is None else f" ({held_mass_kg:g} kg)"
+    a.set(xlabel="CTLL (N)", ylabel="smallest stiffness (N/m)",
+          title="(a) stiffness normal to the rod" + ("\n(free = held: a mass does not enter it)"
+                                                     if f1_held_Hz is not None else ""))
     b.set(xlabel="CTLL (N)", ylabel="f1 (Hz)", title="(b) first natural frequency")
-    a.legend(fontsize=7)
-    b.legend(fontsize=7, ncol=2 if f1_held_Hz is not None else 1)
-    if subtitle:
-        fig.suptitle(f"Stiffness and first frequency at the reference points\n({subtitle})", fontsize=8)
+    if f1_held_Hz is not None:
+        handles += [Line2D([], [], color="0.3", ls="-", label="free"),
+                    Line2D([], [], color="0.3", ls="--", label=f"UAV held{held}")]
+    fig.legend(handles=handles, loc="lower center", ncol=len(handles), fontsize=8, frameon=False,
+               bbox_to_anchor=(0.5, 0.02))
+    if title:
+        fig.suptitle(title, fontsize=_SVC_TITLE_PT)
     return finish(fig, path, save)
 
 
 @styled
 def figure_maps(results, figures, n_sections: int = 4, save=None) -> None:
     """Several figures like :func:`figure_map` of one map (Figures 12 and 15): ``figures`` holds
-    (field, path, label, title[, cmap[, symmetric]]) rows. They share the panels, so the figure is drawn once without
-    the points, the colour bar and the suptitle, and each figure is that picture with its own
-    drawn on top (the pixels of a full draw: nothing else lies over the points). ``save``: a
-    :class:`~aircdpr.output.figures.PngWriter` (default: one of its own)."""
-    fig, draw, (scatters, cax, suptitle) = _map_figure(results, n_sections)
+    (field, path, label, title[, cmap[, symmetric[, mark]]]) rows. They share the panels, so the
+    figure is drawn once without the points, the colour bar and the suptitle, and each figure is
+    that picture with its own drawn on top (the pixels of a full draw: nothing else lies over the
+    points). ``save``: a :class:`~aircdpr.output.figures.PngWriter` (default: one of its own)."""
+    width = _map_width_in(_ncol(results)) - 0.2
+    figures = [(f, path, label, wrap_to_width(title, width, _MAP_TITLE_PT), *style)
+               for f, path, label, title, *style in figures]
+    lines = max(row[3].count("\n") + 1 for row in figures)
+    fig, draw, (scatters, cax, suptitle, marks) = _map_figure(results, n_sections, title_lines=lines)
     with contextlib.ExitStack() as stack:
         png = save if save is not None else stack.enter_context(PngWriter())
         fig.set_dpi(savefig_dpi(fig))
@@ -117,36 +152,49 @@ def figure_maps(results, figures, n_sections: int = 4, save=None) -> None:
         cax.set_visible(True)
         suptitle.set_visible(True)
         for field, path, label, title, *style in figures:
-            cmap, symmetric = (*style, "jet", False)[:2] if style else ("jet", False)
+            cmap, symmetric, mark = (*style, "jet", False, None)[:3] if style else ("jet", False, None)
             for sc in scatters:
                 sc.set_cmap(cmap)
-            draw(field, label, title, symmetric)
+            draw(field, label, title, symmetric, mark)
             fig.canvas.restore_region(panels)
             for sc in scatters:
                 sc.axes.draw_artist(sc)
+            for m in marks:  # projected with the panel's view, as a full draw does
+                m.do_3d_projection()
+                m.axes.draw_artist(m)
             fig.draw_artist(cax)
             fig.draw_artist(suptitle)
             png.write(fig, path)
 
 
-def _map_figure(results, n_sections, cmap: str = "jet"):
-    """The panels of a map figure, ``draw(field, label, title, symmetric=False)`` that colours them
-    by a field, and what that changes: (the panels' scatters, the colour bar's axes, the suptitle)."""
+def _ncol(results) -> int:
+    return 2 if len(_pick_levels(results)) > 1 else 1
+
+
+def _map_figure(results, n_sections, cmap: str = "jet", title_lines: int = 2):
+    """The panels of a map figure (room above them for ``title_lines`` of suptitle), ``draw(field,
+    label, title, symmetric=False, mark=None)`` that colours them by a field, and what that changes:
+    (the panels' scatters, the colour bar's axes, the suptitle, the list of marks: the red x over
+    the points below 0 of a row with ``mark``, one scatter per panel that has any)."""
     from matplotlib.ticker import MaxNLocator
     chosen = _pick_levels(results)
     P = chosen[0].P_m
     zs = np.unique(P[:, 2])
     sections = zs[np.linspace(0, zs.size - 1, min(n_sections, zs.size)).round().astype(int)]
     on = np.isin(P[:, 2], sections)
-    ncol = 2 if len(chosen) > 1 else 1
+    ncol = _ncol(results)
     nrow = int(np.ceil(len(chosen) / ncol))
-    fig = new_figure(figsize=(4.6 * ncol + 1.0, 4.0 * nrow + _MAP_TITLE_IN - 0.05))  # panels keep their size
+    title_in = _MAP_TITLE_IN + _MAP_TITLE_LINE_IN * max(0, title_lines - 2)
+    height = 4.0 * nrow + title_in - 0.05  # the panels keep their size
+    fig = new_figure(figsize=(_map_width_in(ncol), height))
     # panels on a grid with a column of its own for the colour bar: nothing overlaps the z labels
     gs = fig.add_gridspec(nrow, ncol + 1, width_ratios=[1] * ncol + [0.06], left=0.02, right=0.92,
-                          bottom=0.04, top=1 - _MAP_TITLE_IN / fig.get_figheight(), wspace=0.12, hspace=0.12)
+                          bottom=0.04 * (height - title_in + _MAP_TITLE_IN) / height, top=1 - title_in / height,
+                          wspace=0.12, hspace=0.12)
     scatters = []
     for k, r in enumerate(chosen):
         ax = fig.add_subplot(gs[k // ncol, k % ncol], projection="3d")
+        ax.computed_zorder = False  # the marks (zorder 3) over the points (1), as drawn
         scatters.append(ax.scatter(P[on, 0], P[on, 1], P[on, 2], c=np.zeros(int(on.sum())), cmap=cmap,
                                    s=6, depthshade=False))
         ax.invert_zaxis()
@@ -161,8 +209,9 @@ def _map_figure(results, n_sections, cmap: str = "jet"):
     cax = fig.add_subplot(gs[:, ncol])
     cbar = fig.colorbar(scatters[0], cax=cax)
     suptitle = fig.suptitle("")
+    marks = []
 
-    def draw(field, label, title, symmetric=False):
+    def draw(field, label, title, symmetric=False, mark=None):
         vals = np.stack([getattr(r, field) for r in chosen])[:, on]
         lo, hi = np.nanmin(vals), np.nanmax(vals)
         if symmetric:
@@ -171,9 +220,20 @@ def _map_figure(results, n_sections, cmap: str = "jet"):
         for sc, v in zip(scatters, vals):
             sc.set_array(v)
             sc.set_clim(lo, hi)
+        for m in marks:
+            m.remove()
+        marks.clear()
+        if mark is not None:
+            below = vals < 0  # NaN (a failed point) is not marked
+            for sc, b in zip(scatters, below):
+                if b.any():
+                    Q = P[on][b]
+                    marks.append(sc.axes.scatter(Q[:, 0], Q[:, 1], Q[:, 2], depthshade=False, zorder=3,
+                                                 label=f"< 0: {mark}", **MARK_STYLE))
+            label = f"{label}; red x: < 0, {mark} ({int(below.sum())} points)"
         cbar.set_label(label)
         suptitle.set_text(title)
-    return fig, draw, (tuple(scatters), cax, suptitle)
+    return fig, draw, (tuple(scatters), cax, suptitle, marks)
 
 
 # Figure 13's fixed layout [in] (what tight_layout gave, without its cost of measuring every tick

@@ -27,7 +27,7 @@ def figure_mission_run(result, design, path: Path | None, run: int = 0):
         ax.plot(uav[:, 0], uav[:, j], "k-", lw=1, label="UAV (true)")
         ax.plot(meas[::10, 0], meas[::10, j], ".", color="tab:orange", ms=3, label="camera fixes")
         ax.plot(est[:, 0], est[:, j], "b-", lw=0.8, label="Kalman estimate")
-        ax.plot(rope[:, 0], rope[:, j], "r-", lw=2, label="end-effector (true)")
+        ax.plot(rope[:, 0], rope[:, j], "r-", lw=2.4, alpha=0.45, label="end-effector (true)")
         ax.axhspan(C[j] - h[j], C[j] + h[j], color="0.9", zorder=0, label="interception space")
         ax.set_ylabel(f"{name} (m)")
         ax.set_ylim(C[j] - h[j] - 0.4, C[j] + h[j] + 0.4)
@@ -37,10 +37,11 @@ def figure_mission_run(result, design, path: Path | None, run: int = 0):
     t = tr.t_s
     hook_z = uav[:, 2] - tr.hook_half_height_m
     for ax, j, truth, name in ((axes[0, 1], 1, uav[:, 1], "y"), (axes[1, 1], 2, hook_z, "z")):
-        ax.plot(t, truth, "k-", lw=1, label="UAV hook (true, right panels)")
+        ax.plot(t, truth, color="0.35", ls="-.", lw=1, label="UAV hook (true, right panels)")
         ax.plot(t, pred[:, j], "g--", lw=0.8, label="predicted crossing")
-        ax.plot(t, cmd[:, j], "m-", lw=1, label="commanded")
-        ax.plot(t, rope[:, j], "r-", lw=1.6, label="end-effector (true)")
+        # the end-effector follows its command closely: the command drawn over it, dotted, so both show
+        ax.plot(t, rope[:, j], "r-", lw=2.4, alpha=0.45, label="end-effector (true)")
+        ax.plot(t, cmd[:, j], color="m", ls=":", lw=1.3, zorder=3, label="commanded")
         ax.axhspan(C[j] - h[j], C[j] + h[j], color="0.9", zorder=0)
         ax.set_ylim(C[j] - h[j] - 0.4, C[j] + h[j] + 0.4)
         ax.set_ylabel(f"{name} (m)")

@@ -1,4 +1,5 @@
-"""Output of a design sweep: sweep.nc, sweep.csv and the sweep figure."""
+"""Output of a design sweep: sweep.nc, sweep.csv, the sweep figure and, with a ``[capture]``
+table, the figure of the catch per case and the warnings of the cases over T_max."""
 
 from __future__ import annotations
 
@@ -8,28 +9,56 @@ from pathlib import Path
 import numpy as np
 
 from ..files import save_netcdf, write_csv
+from ..sweep import CAPTURE_METRICS
 from .figures import finish, styled, subplots
 
-__all__ = ["sweep_frame", "sweep_axis_label", "figure_sweep", "write_sweep"]
+__all__ = ["sweep_frame", "sweep_axis_label", "figure_sweep", "figure_sweep_capture", "capture_warnings",
+           "write_sweep", "OPTIMUM_PANELS", "CAPTURE_PANELS"]
 
+# the catch's text next to its metrics in sweep.csv (a [capture] table): why not captured, why over T_max
+_CAPTURE_TEXT = ("capture_reason", "capture_tension_reason")
 
 
 def sweep_frame(results: list[dict], spec):
-    """One row per case: its swept values, status, the optimum's fields and the error (empty when ok)."""
+    """One row per case: its swept values, status, the optimum's fields (and the mission's success
+    rate, the catch's :data:`aircdpr.sweep.CAPTURE_METRICS` and reasons when computed) and the
+    error (empty when ok)."""
     import pandas as pd
     from ..design import Design
     fields = list(Design.COLUMNS)
     if spec.compute["mission"]:
         fields.append("mission_success_rate")
+    capture = spec.compute.get("capture") is not None
+    if capture:
+        fields += list(CAPTURE_METRICS)
     rows = []
     for r in results:
         row = {k.replace(".", "_"): (json.dumps(v) if isinstance(v, (list, dict)) else v) for k, v in r["case"].items()}
         row["status"] = r["status"]
         res = r.get("result") or {}
-        row.update({k: res.get(k, np.nan) for k in fields})
+        row.update({k: np.nan if res.get(k) is None else res[k] for k in fields})
+        if capture:
+            row.update({k: res.get(k) or "" for k in _CAPTURE_TEXT})
         row["error"] = r.get("error") or ""
         rows.append(row)
     return pd.DataFrame(rows)
+
+
+def capture_warnings(results: list[dict]) -> list[str]:
+    """What ``aircdpr capture`` warns of, per case of a ``[capture]`` sweep: a line for each catch
+    over T_max and for each that did not capture, 'case k (its swept values): the reason' (k counts
+    from 1, as the rows of sweep.csv)."""
+    out = []
+    for k, r in enumerate(results, 1):
+        res = r.get("result") or {}
+        if r["status"] != "ok":
+            continue
+        where = f"case {k} (" + ", ".join(f"{name} = {json.dumps(v)}" for name, v in r["case"].items()) + ")"
+        if res.get("over_tension_limit"):
+            out.append(f"{where}: {res.get('capture_tension_reason') or 'the peak tension exceeds T_max'}")
+        if res.get("captured") == 0:
+            out.append(f"{where}: not captured: {res.get('capture_reason') or ''}")
+    return out
 
 
 _SWEEP_NAMES = {"robot_pb_m": "|PB|", "air_speed_mps": "airspeed v", "altitude_m": "altitude",
@@ -55,20 +84,27 @@ def _text_colour(rgba) -> str:
     return "k" if 0.2126 * c[0] + 0.7152 * c[1] + 0.0722 * c[2] > 0.179 else "w"
 
 
+# the panels of the two sweep figures: (sweep.nc variable, panel title)
+OPTIMUM_PANELS = (("objective", "OBJ"), ("ctll_N", "optimal CTLL (N)"), ("cx_m", "optimal c_x (m)"),
+                  ("cz_m", "optimal c_z (m)"), ("E_m", "E (m)"), ("P_W", "P (W)"))
+CAPTURE_PANELS = (("captured", "captured (1 yes, 0 no)"), ("peak_rope_force_N", "peak rope force (N)"),
+                  ("peak_tension_N", "peak cable tension (N)"), ("over_tension_limit", "over T_max (1 yes, 0 no)"),
+                  ("max_excursion_m", "largest excursion of P (m)"),
+                  ("settle_time_s", "settle time (s; blank: not within the run)"))
+
+
 @styled
-def figure_sweep(ds, path: Path | None):
-    """The optimum against the swept parameters: lines for one axis, heat maps for two (further
-    axes fixed at their first value)."""
-    dims = list(ds["objective"].dims)
+def _figure_panels(ds, panels, title: str, path: Path | None):
+    """Six variables of the sweep against the swept parameters: lines for one axis, heat maps for
+    two (further axes fixed at their first value)."""
+    dims = list(ds[panels[0][0]].dims)
     sel = {d: ds[d].values[0] for d in dims[2:]}
 
     def lab(a):
         return f"{a:g}" if isinstance(a, (int, float, np.integer, np.floating)) else str(a)
     sub = ds.sel(sel) if sel else ds
-    fields = [("objective", "OBJ"), ("ctll_N", "optimal CTLL (N)"), ("cx_m", "optimal c_x (m)"),
-              ("cz_m", "optimal c_z (m)"), ("E_m", "E (m)"), ("P_W", "P (W)")]
     fig, axes = subplots(2, 3, figsize=(11, 6.4), layout="constrained")
-    for ax, (f, label) in zip(axes.ravel(), fields):
+    for ax, (f, label) in zip(axes.ravel(), panels):
         v = sub[f].values
         if len(dims) == 1:
             ax.plot(range(v.size), v, "k-o", ms=4)
@@ -84,20 +120,35 @@ def figure_sweep(ds, path: Path | None):
             ax.set_ylabel(sweep_axis_label(dims[0]))
             for i in range(v.shape[0]):
                 for j in range(v.shape[1]):
-                    ax.text(j, i, f"{v[i, j]:.3g}", ha="center", va="center", fontsize=8,
-                            color=_text_colour(im.cmap(im.norm(v[i, j]))))
+                    if np.isfinite(v[i, j]):
+                        ax.text(j, i, f"{v[i, j]:.3g}", ha="center", va="center", fontsize=8,
+                                color=_text_colour(im.cmap(im.norm(v[i, j]))))
             fig.colorbar(im, ax=ax)
             ax.grid(False)
         ax.set_title(label)
-    title = "Optimum across the sweep" + (
-        f" ({', '.join(f'{sweep_axis_label(k)} = {lab(v)}' for k, v in sel.items())})" if sel else "")
-    fig.suptitle(title)
+    fig.suptitle(title + (f" ({', '.join(f'{sweep_axis_label(k)} = {lab(v)}' for k, v in sel.items())})"
+                          if sel else ""))
     return finish(fig, path)
 
 
+def figure_sweep(ds, path: Path | None):
+    """The optimum against the swept parameters (:data:`OPTIMUM_PANELS`)."""
+    return _figure_panels(ds, OPTIMUM_PANELS, "Optimum across the sweep", path)
+
+
+def figure_sweep_capture(ds, path: Path | None):
+    """The catch of a ``[capture]`` table against the swept parameters (:data:`CAPTURE_PANELS`)."""
+    return _figure_panels(ds, CAPTURE_PANELS, "The catch across the sweep", path)
+
+
 def write_sweep(results, ds, spec, out: Path) -> dict[str, Path]:
+    """sweep.nc, sweep.csv, figure_sweep.png and, with a ``[capture]`` table, figure_sweep_capture.png."""
     out = Path(out)
     save_netcdf(ds, out / "sweep.nc")
     write_csv(sweep_frame(results, spec), out / "sweep.csv", float_format="%.9g")
     figure_sweep(ds, out / "figure_sweep.png")
-    return {"sweep_nc": out / "sweep.nc", "sweep_csv": out / "sweep.csv", "figure": out / "figure_sweep.png"}
+    files = {"sweep_nc": out / "sweep.nc", "sweep_csv": out / "sweep.csv", "figure": out / "figure_sweep.png"}
+    if spec.compute.get("capture") is not None:
+        figure_sweep_capture(ds, out / "figure_sweep_capture.png")
+        files["figure_capture"] = out / "figure_sweep_capture.png"
+    return files
