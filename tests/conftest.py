@@ -54,6 +54,9 @@ SLOW = {
     "tests/test_dynamics.py::test_telescopic_extension_settles_at_the_exact_pose_of_the_new_length",  # ~1.2 s idle
     "tests/test_dynamics.py::test_a_sweep_with_a_capture_table_runs_a_catch_per_case_on_dask",  # ~3.3 s idle
     "tests/test_dynamics.py::test_track_command_is_deterministic_in_its_seed",  # two tracks written, ~4 s idle
+    # issue 19: the report's sentences from its files (the report above); a recorded mission run drawn twice
+    "tests/test_report.py::test_report_sentences_state_the_runs_numbers",
+    "tests/test_figures.py::test_mission_run_figure_tells_every_line_apart_and_shows_the_command",
 }
 
 

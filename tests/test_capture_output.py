@@ -66,6 +66,33 @@ def test_tension_figure_draws_the_ctll_and_t_max(catch):
         np.testing.assert_array_equal(line.get_ydata(), catch.tension_A_N[:, c])
 
 
+def test_path_figure_of_a_move_draws_its_commanded_path_and_target(catch):
+    """capture_path.png of a move (issue 19 item 15): the commanded path in both panels, the target
+    marked, and the static pose named for what it is. The move here is the catch's record given a
+    commanded path (a straight line 0.2 m sideways): the figure is under test, not the dynamics."""
+    import dataclasses
+
+    from aircdpr.output.capture import figure_path
+    n = len(catch.time_s)
+    to = catch.P_m[0] + np.array([0.0, 0.2, 0.0])
+    cmd = catch.P_m[0] + np.outer(np.linspace(0.0, 1.0, n), to - catch.P_m[0])
+    move = dataclasses.replace(catch, scenario="move", P_command_m=cmd, move_to_m=to, move_speed_mps=0.1,
+                               feedback_gain=0.0, compensated=False)
+    fig = figure_path(move, move.summary(), None)
+    a, b = fig.axes[:2]
+    by = {line.get_label(): line for line in a.get_lines()}
+    assert len(by["commanded path"].get_xdata()) == n
+    assert "target (--to)" in by and "static pose of the final commands" in by and "held static pose" not in by
+    # panel (b): P's commanded x, y, z minus the release pose [mm], as given
+    dashed = [line for line in b.get_lines() if line.get_linestyle() == "--"]
+    assert len(dashed) == 3
+    for k, line in enumerate(dashed):
+        np.testing.assert_allclose(line.get_ydata(), (cmd[:, k] - catch.P_m[0, k]) * 1e3, rtol=0, atol=1e-9)
+    # a catch has no commanded path: none drawn, its static pose is the one holding the UAV
+    labels = {line.get_label() for line in figure_path(catch, catch.summary(), None).axes[0].get_lines()}
+    assert "commanded path" not in labels and "static pose holding the UAV" in labels
+
+
 class _Page(HTMLParser):
     def __init__(self):
         super().__init__()
@@ -140,12 +167,38 @@ def test_hold_writes_no_rope_figure(paper, tmp_path):
 def test_report_catch_that_cannot_start_writes_only_a_failed_capture_json(paper, tmp_path):
     from aircdpr.paper import catch_in_time
     from aircdpr.paper_values import TABLE4
-    s = catch_in_time(paper, tmp_path / "capture", 0.1)  # ends before the hook reaches the rope
-    assert s["success"] is False and "ends before the hook crosses the rope" in s["reason"]
+    opt = TABLE4["optimal"]
+    s = catch_in_time(paper, tmp_path / "capture", 0.1, opt["center_m"], opt["ctll_N"], "optimum")  # ends before
+    assert s["success"] is False and "ends before the hook crosses the rope" in s["reason"]  # the hook's crossing
     assert sorted(f.name for f in (tmp_path / "capture").iterdir()) == ["capture.json"]
     c = json.loads((tmp_path / "capture" / "capture.json").read_text())
     assert c["success"] is False and c["reason"] == s["reason"] and c["files"] == {"capture_json": "capture.json"}
-    assert c["point_m"] == TABLE4["optimal"]["center_m"] and c["ctll_N"] == TABLE4["optimal"]["ctll_N"]
+    assert c["point_m"] == opt["center_m"] and c["ctll_N"] == opt["ctll_N"] and c["design"] == "optimum"
+
+
+def test_report_catches_fly_the_runs_own_optimum_and_initial_design(paper, tmp_path):
+    """issue 19 item 5: a design whose optimum is not Table 4's is caught at its own optimum (and at
+    its initial design), each recorded in its capture.json. The issue's design: a 40 kg UAV at
+    60 m/s, whose exhaustive optimum (measured with 100 N levels) is CTLL 300 N at (-3, 0, 4.7);
+    the catches here are too short to start (0.1 s), so only the choice of design is run."""
+    import types
+
+    from aircdpr.paper import CATCH_FOLDERS, catch_designs, report_catches
+    from aircdpr.paper_values import TABLE4
+    mine = paper.replace(**{"uav.mass_kg": 40.0, "air.velocity_mps": [-60.0, 0.0, 0.0]})
+    optimum = types.SimpleNamespace(center_m=np.array([-3.0, 0.0, 4.7]), ctll_N=300.0)
+    assert (optimum.ctll_N, list(optimum.center_m)) != (TABLE4["optimal"]["ctll_N"], TABLE4["optimal"]["center_m"])
+    summaries = report_catches(mine, tmp_path, optimum, 0.1)
+    want = {"optimum": ([-3.0, 0.0, 4.7], 300.0),
+            "initial": (list(mine.design.reference_center_m), mine.design.reference_ctll_N)}
+    assert catch_designs(mine, optimum) == want and set(summaries) == set(want)
+    for label, (point, ctll) in want.items():
+        c = json.loads((tmp_path / CATCH_FOLDERS[label] / "capture.json").read_text())
+        assert (c["design"], c["point_m"], c["ctll_N"]) == (label, point, ctll)
+        assert c["parameters"]["uav"]["mass_kg"] == 40.0 and summaries[label]["point_m"] == point
+    # an optimum that is the initial design is caught once
+    same = types.SimpleNamespace(center_m=mine.design.reference_center_m, ctll_N=mine.design.reference_ctll_N)
+    assert list(catch_designs(mine, same)) == ["optimum"]
 
 
 # a minimal DOM for the player: elements record their attributes; the slider and the play button

@@ -646,28 +646,37 @@ def test_a_figure_drawn_beside_is_written_and_its_failure_raised_here(tmp_path, 
 
 
 def test_report_catch_section_reads_capture_json(report_dir, tmp_path):
-    """"The catch, in time": the default catch at Table 4's optimal design; every number of its table
-    is capture.json's (the page-wide check resolves them), a null is said in words, the figures and
-    the animation are embedded; without capture/capture.json the section is left out, and a catch
-    that could not run is stated with its reason."""
-    from aircdpr.paper import catch_in_time
-    cap = json.loads((report_dir / "capture" / "capture.json").read_text())
-    assert cap["success"] and cap["captured"] and cap["scenario"] == "catch"
-    assert cap["point_m"] == paper_values.TABLE4["optimal"]["center_m"]
-    assert cap["ctll_N"] == paper_values.TABLE4["optimal"]["ctll_N"]
+    """"The catch, in time": the default catch at the run's exhaustive optimum and at its initial
+    design; every number of its table is capture.json's (the page-wide check resolves them), a null
+    is said in words, the optimum's figures and animation are embedded, the initial design's linked;
+    without the capture files the section is left out, and a catch that could not run is stated
+    with its reason."""
+    from aircdpr.paper import CATCH_FOLDERS, catch_in_time
+    opt = json.loads((report_dir / "exhaustive" / "optimum.json").read_text())
+    params = load_params("paper")
+    caps = {}
+    for label, (point, ctll) in {"optimum": (opt["center_m"], opt["ctll_N"]),
+                                 "initial": (params.design.reference_center_m, params.design.reference_ctll_N)}.items():
+        cap = caps[label] = json.loads((report_dir / CATCH_FOLDERS[label] / "capture.json").read_text())
+        assert cap["success"] and cap["captured"] and cap["scenario"] == "catch" and cap["design"] == label
+        assert cap["point_m"] == list(point) and cap["ctll_N"] == ctll
+    cap = caps["optimum"]
     text = (report_dir / "report.html").read_text()
     section = text[text.index("<h2>The catch, in time</h2>"):]
     section = section[:section.index("<h2>", 5)]
     p = _Collect()
     p.feed(section)
-    cited = {s.split("#")[1] for s, _, _ in p.cells if s.startswith("capture/capture.json#")}
     wanted = {"peak_rope_force_N", "peak_tension_N", "tension_limit_N", "min_tension_N", "slack_time_s",
               "max_excursion_m", "min_clearance_m", "settle_time_s", "peak_winch_power_W", "engage_time_s"}
     impulses = {"rope_impulse_Ns.0", "uav_load_impulse_Ns.0", "uav_momentum_change_Ns.0"}
-    assert cited == {k for k in wanted if cap[k] is not None} | impulses
+    for label, c in caps.items():
+        cited = {s.split("#")[1] for s, _, _ in p.cells if s.startswith(f"{CATCH_FOLDERS[label]}/capture.json#")}
+        assert cited == {k for k in wanted if c[k] is not None} | impulses, label
     for source, value, _ in p.cells:
-        key, _, index = source.split("#")[1].partition(".")
-        assert float(value) == (cap[key][int(index)] if index else cap[key])
+        folder, loc = source.split("/capture.json#")
+        key, _, index = loc.partition(".")
+        c = caps[{v: k for k, v in CATCH_FOLDERS.items()}[folder]]
+        assert float(value) == (c[key][int(index)] if index else c[key])
     # the rope's impulse and the drag and weight's add up to the UAV's momentum change (to 1 %, issue 15)
     assert cap["rope_impulse_Ns"][0] + cap["uav_load_impulse_Ns"][0] == pytest.approx(
         cap["uav_momentum_change_Ns"][0], rel=0.01)
@@ -679,16 +688,46 @@ def test_report_catch_section_reads_capture_json(report_dir, tmp_path):
     import html as _html
     assert _html.unescape(frame) == (report_dir / "capture" / "capture_animation.html").read_text()
     assert 'href="capture/capture_animation.html"' in section
+    assert {f"capture_initial/{v}" for v in caps["initial"]["files"].values()} <= set(p.links)
+    # the caption of the 3-D figure says how the cables are drawn and when (capture.json's record)
+    words = _html.unescape(section)
+    assert cap["cable_snapshots"] > 0 and "straight chords" not in words
+    assert f"MoorDyn's nodes at the nearest of {cap['cable_snapshots']} snapshots" in words
+    for label, t in cap["figure_instants"]:
+        assert f"{label} (t = {t:.3g} s)" in words
     # without the capture files (no [capture] or [uav]) the page has no such section
     copy = tmp_path / "results"
     shutil.copytree(report_dir, copy)
-    shutil.rmtree(copy / "capture")
-    params = load_params("paper")
+    for folder in CATCH_FOLDERS.values():
+        shutil.rmtree(copy / folder)
     render_report(copy, params)
     assert "The catch, in time" not in (copy / "report.html").read_text()
     # a catch that cannot start: the section says why
-    summary = catch_in_time(params, copy / "capture", 0.1)  # ends before the hook reaches the rope
-    render_report(copy, params)
+    summary = catch_in_time(params, copy / "capture", 0.1, opt["center_m"], opt["ctll_N"], "optimum")  # ends
+    render_report(copy, params)  # before the hook reaches the rope
     page = (copy / "report.html").read_text()
     assert "The catch, in time" in page and "did not run to its end" in page
     assert summary["reason"] in page.replace("&#x27;", "'")
+
+
+def test_report_sentences_state_the_runs_numbers(report_dir):
+    """issue 19 item 4: the page's sentences that state a number or a method read it from the run:
+    the |PB| scan (pb_fit.csv's range and step), the sensitivity's change (the |PB| cases of
+    optimum.json over the baseline's), the plateau bands (reference_points.csv's columns), the
+    figure captions' reference points."""
+    page = _page_text(_parse(report_dir / "report.html"))
+    fit = pd.read_csv(report_dir / "pb_fit.csv")
+    match = fit[fit.matches_paper.astype(bool)]
+    step_mm = 1e3 * float(np.diff(fit.pb_m).min())
+    assert (f"|PB| from {match.pb_m.min():g} to {match.pb_m.max():g} m (the scan of {fit.pb_m.min():g} to "
+            f"{fit.pb_m.max():g} m in steps of {step_mm:.3g} mm, pb_fit.csv)") in page
+    rows = json.loads((report_dir / "exhaustive" / "optimum.json").read_text())["sensitivity"]
+    pct = {round(100 * abs(r["pb_m"] / rows[0]["pb_m"] - 1), 9) for r in rows[1:] if r["pb_m"] != rows[0]["pb_m"]}
+    assert len(pct) == 1
+    assert f"+-{pct.pop():g} % changes of |PB| and the weights" in page
+    bands = sorted(int(c.split("_")[1][:-3]) for c in pd.read_csv(report_dir / "reference_points.csv").columns
+                   if c.startswith("plateau_") and c.endswith("pct_ctll_N"))
+    rule = json.loads((report_dir / "map.json").read_text())["plateau_rule"]
+    others = [b for b in bands if f"{b} %" not in rule]
+    assert f"The result moves with the band ({', '.join(f'{b} %' for b in others)} columns)" in page
+    assert "Figure 13: errors and cable tensions vs CTLL at C1, C2 and C3" in page

@@ -549,3 +549,72 @@ def test_lost_scheduler_stops_cleanly_and_the_rerun_completes(tmp_path, referenc
     assert r.returncode == 0, r.stderr
     assert f"computed {6 - done}, skipped {done}" in r.stdout  # every case computed once in the end
     _same_outputs(out, reference_sweep)
+
+
+# issue 19 item 12: a [capture] sweep's catch, where a person looks (sweep.csv, a figure, stderr)
+CAPTURE_TINY = TINY + '''[capture]
+duration_s = 0.5
+segments = 4
+settle_s = 0.05
+'''
+
+
+def _catch_like(params, compute):
+    """Instant: the optimum's objective and a catch's figures as evaluate_case records them, the
+    peak tension over T_max above |PB| = 0.775 m (the physics is in the slow test below)."""
+    from aircdpr.sweep import CAPTURE_METRICS
+    pb = params.robot.pb_m
+    over = pb > 0.775
+    out = {k: float(i) for i, k in enumerate(CAPTURE_METRICS)}
+    out.update(objective=4.0 * pb, captured=float(pb < 0.85), peak_tension_N=3000.0 * pb, over_tension_limit=float(over),
+               settle_time_s=None, capture_reason="" if pb < 0.85 else "the hook missed the rope",
+               capture_tension_reason=f"peak tension {3000 * pb:.1f} N exceeds T_max = 2400.0 N" if over else "")
+    return out
+
+
+def test_capture_sweep_puts_the_catch_in_sweep_csv_a_figure_and_warnings(tmp_path, inproc):
+    """sweep.csv (sweep_frame) has the catch's metrics and reasons, figure_sweep_capture draws them,
+    capture_warnings has a line per case over T_max or not captured (the files: the slow test below)."""
+    from aircdpr.output.sweep import CAPTURE_PANELS, capture_warnings, figure_sweep_capture, sweep_frame
+    from aircdpr.sweep import CAPTURE_METRICS
+    f = tmp_path / "cap.toml"
+    f.write_text(CAPTURE_TINY.format(base='preset = "paper"', values="[0.75, 0.8, 0.9]"))
+    spec = load_sweep(f)
+    run_sweep(spec, tmp_path / "o", client=inproc, evaluate=_catch_like)
+    results, ds = collect(spec, tmp_path / "o", evaluate=_catch_like)
+    df = sweep_frame(results, spec)
+    for k in CAPTURE_METRICS:  # the catch's metrics beside the optimum's, as sweep.nc has them
+        np.testing.assert_array_equal(df[k].to_numpy(float), ds[k].values, err_msg=k)
+    assert df.peak_tension_N.tolist() == pytest.approx([2250.0, 2400.0, 2700.0])
+    assert df.settle_time_s.isna().all()  # null in the record: NaN, as in sweep.nc
+    assert df.capture_tension_reason.tolist() == ["", "peak tension 2400.0 N exceeds T_max = 2400.0 N",
+                                                  "peak tension 2700.0 N exceeds T_max = 2400.0 N"]
+    fig = figure_sweep_capture(ds, None)
+    drawn = {ax.get_title(): ax.get_lines()[0].get_ydata() for ax in fig.axes if ax.get_lines()}
+    for k, title in CAPTURE_PANELS:
+        np.testing.assert_array_equal(drawn[title], ds[k].values)
+    # one line per case over T_max, one per case not captured, as `aircdpr capture` warns
+    assert capture_warnings(results) == [
+        "case 2 (robot.pb_m = 0.8): peak tension 2400.0 N exceeds T_max = 2400.0 N",
+        "case 3 (robot.pb_m = 0.9): peak tension 2700.0 N exceeds T_max = 2400.0 N",
+        "case 3 (robot.pb_m = 0.9): not captured: the hook missed the rope"]
+    assert capture_warnings([{"status": "ok", "case": {"robot.pb_m": 0.8}, "result": {"objective": 1.0}}]) == []
+
+
+@pytest.mark.slow
+def test_capture_sweep_command_warns_of_each_case_over_t_max(tmp_path, capsys):
+    """Two UAV masses caught on MoorDyn (0.5 s, 4 segments) with T_max = 2900 N: the 30 kg UAV's peak
+    tension (3051.6 N measured) exceeds it, the 10 kg one's (2790.0 N) does not; one stderr line."""
+    f = tmp_path / "cap.toml"
+    f.write_text('preset = "paper"\n[vary]\n"uav.mass_kg" = [10.0, 30.0]\n[fixed]\n'
+                 '"analysis.power_kinematics" = "b_with_p"\n"cable.breaking_strength_N" = 14500.0\n'
+                 '[compute]\nctll_step_N = 500.0\n[capture]\nduration_s = 0.5\nsegments = 4\nsettle_s = 0.05\n')
+    out = tmp_path / "res"
+    assert main(["sweep", str(f), "--out", str(out), "--workers", "1"]) == 0
+    warned = [ln for ln in capsys.readouterr().err.splitlines() if ln.startswith("aircdpr: warning:")]
+    assert len(warned) == 1 and warned[0].startswith("aircdpr: warning: case 2 (uav.mass_kg = 30.0): peak tension ")
+    assert warned[0].endswith("exceeds T_max = 2900.0 N")
+    df = pd.read_csv(out / "sweep.csv")
+    assert df.over_tension_limit.tolist() == [0.0, 1.0] and df.captured.tolist() == [1.0, 1.0]
+    assert df.peak_tension_N[0] < 2900.0 < df.peak_tension_N[1]
+    assert (out / "figure_sweep_capture.png").stat().st_size > 10_000

@@ -27,7 +27,7 @@ from .files import write_csv, write_json
 from .holding import holding_study
 from .optimizers import firmness, minimize, optimize, sensitivity
 from .output.approximation import write_approximation
-from .output.capture import write_capture
+from .output.capture import CATCH_FOLDERS, write_capture
 from .output.cable import write_cable
 from .output.holding import write_holding
 from .output.design import write_optimum
@@ -63,10 +63,6 @@ class ReportSteps:
     use_cache: bool = True
     capture_duration_s: float = 10.0  # each catch of "The catch, in time" (simulated time after the release)
     timings: dict = field(default_factory=dict)
-
-
-# the report's catches ("The catch, in time"): a label each, the folder its files go into
-CATCH_FOLDERS = {"optimum": "capture", "initial": "capture_initial"}
 
 
 def catch_designs(params: Params, optimum) -> dict[str, tuple[list[float], float]]:

@@ -16,8 +16,10 @@ from ..files import json_text, save_netcdf, write_json, write_text
 from .figures import PngWriter, finish, new_figure, styled, subplots
 
 __all__ = ["write_capture", "figure_tensions", "figure_path", "figure_rope", "figure_cables", "animation_html",
-           "CAPTURE_FIGURES", "ANIMATION_FRAMES", "STATIC_POSE_LABELS", "frame_indices", "cables_drawn"]
+           "CAPTURE_FIGURES", "CATCH_FOLDERS", "ANIMATION_FRAMES", "STATIC_POSE_LABELS", "frame_indices", "cables_drawn"]
 
+# the report's catches ("The catch, in time"): the folder of each design's files
+CATCH_FOLDERS = {"optimum": "capture", "initial": "capture_initial"}
 CAPTURE_FIGURES = {"capture_tensions": "capture_tensions.png", "capture_path": "capture_path.png",
                    "capture_rope": "capture_rope.png", "capture_cables": "capture_cables.png"}
 ANIMATION_FRAMES = 300  # frames of the animation page (decimated from the coupling steps)

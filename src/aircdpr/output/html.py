@@ -21,7 +21,7 @@ from ..paper_values import flat_items
 from ..optimizers import FIRM_GAP_PCT, SENSITIVITY_REL
 from ..params import Params
 from ..reference import PLATEAU_FRACTION, PLATEAU_FRACTIONS
-from .capture import cables_drawn
+from .capture import CATCH_FOLDERS, cables_drawn
 from .figures import FIGURE_DPI
 
 __all__ = ["render_html"]
@@ -522,8 +522,8 @@ _CAPTURE_ROWS = (
     ("uav_load_impulse_Ns.0", "the impulse of its drag and weight after the engagement, along x", "N s", None),
     ("uav_momentum_change_Ns.0", "the UAV's momentum change m (v_end - v_approach), along x (their sum)", "N s", None),
 )
-# the report's catches (aircdpr.paper.CATCH_FOLDERS): the folder and how the page names each design
-_CATCHES = (("capture", "optimum", "this run's exhaustive optimum"), ("capture_initial", "initial", "the initial design"))
+# how the page names the design of each of the report's catches (CATCH_FOLDERS)
+_CATCH_WORDS = {"optimum": "this run's exhaustive optimum", "initial": "the initial design"}
 
 
 def _capture_cells(c: dict, key: str, null: str | None, folder: str) -> str:
@@ -554,8 +554,8 @@ def _capture_html(out: Path) -> str:
     """The section "The catch, in time", from capture/capture.json (the catch at the run's optimum),
     capture_initial/capture.json (at the initial design, when it is not the optimum) and their
     figures ('' when the run had no [capture] or [uav] section)."""
-    catches = [(folder, label, words, json.loads((out / folder / "capture.json").read_text()))
-               for folder, label, words in _CATCHES if (out / folder / "capture.json").exists()]
+    catches = [(folder, label, _CATCH_WORDS[label], json.loads((out / folder / "capture.json").read_text()))
+               for label, folder in CATCH_FOLDERS.items() if (out / folder / "capture.json").exists()]
     if not catches:
         return ""
     h = ["<h2>The catch, in time</h2>"]

@@ -230,7 +230,7 @@ def _map_figure(results, n_sections, cmap: str = "jet", title_lines: int = 2):
                     Q = P[on][b]
                     marks.append(sc.axes.scatter(Q[:, 0], Q[:, 1], Q[:, 2], depthshade=False, zorder=3,
                                                  label=f"< 0: {mark}", **MARK_STYLE))
-            label = f"{label}; red x: < 0, {mark} ({int(below.sum())} points)"
+            label = f"{label}; red x: < 0, {mark} ({int(below.sum())} of the points drawn)"
         cbar.set_label(label)
         suptitle.set_text(title)
     return fig, draw, (tuple(scatters), cax, suptitle, marks)
