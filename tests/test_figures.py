@@ -74,10 +74,11 @@ def _inside(fig, text):
 
 def test_a_long_provenance_line_stays_inside_the_map_figure(held_map):
     """The issue's --uav title line: wrapped, every line inside the figure, clear of the panel titles."""
-    fig = _capacity(held_map, None)
+    title = f"Figure 12: position error distribution under different CTLL\n({UAV_LINE})"
+    fig = figure_map(held_map, "error_m", None, "error (m)", title)
     sup = fig._suptitle
     assert _inside(fig, sup) and sup.get_text().count("\n") >= 2
-    assert sup.get_text().replace("\n", " ").replace(",  ", ", ") == f"Capacity margin ({UAV_LINE})"
+    assert sup.get_text().replace("\n", " ") == title.replace("\n", " ")  # broken after commas, nothing lost
     r = fig.canvas.get_renderer()
     for ax in fig.axes:
         if ax.name == "3d":

@@ -95,7 +95,8 @@ STATIC_POSE_LABELS = {"catch": "static pose holding the UAV", "move": "static po
 def figure_path(result, summary: dict, path: Path | None, save=None):
     """The end-effector's path: (a) P's displacement from its release pose in the rod's normal plane
     (the static pose marked, :data:`STATIC_POSE_LABELS`; a move's or track's commanded path and its
-    target too), (b) x, y, z of P minus the release pose vs time [mm] (and the commanded ones)."""
+    target too; their legend below the panels, clear of the path), (b) x, y, z of P minus the
+    release pose vs time [mm] (and the commanded ones)."""
     fig, (a, b) = subplots(1, 2, figsize=(9.0, 3.8), layout="constrained")
     P0 = result.P_m[0]
     d = (result.P_m - P0) * 1e3
@@ -116,7 +117,7 @@ def figure_path(result, summary: dict, path: Path | None, save=None):
     a.set(xlabel="sideways (+y), normal to the rod (mm)", ylabel="up (-z), normal to the rod (mm)",
           title="(a) P in the rod's normal plane")
     a.set_aspect("equal", adjustable="datalim")
-    a.legend(fontsize=7)
+    fig.legend(*a.get_legend_handles_labels(), loc="outside lower center", ncol=3, fontsize=7, frameon=False)
     for k, name in enumerate("xyz"):
         b.plot(result.time_s, d[:, k], color=f"C{k}", lw=1.0,
                label=f"{name} - {name}(0)" + (" (down)" if name == "z" else ""))
