@@ -731,3 +731,4 @@ def test_report_sentences_state_the_runs_numbers(report_dir):
     others = [b for b in bands if f"{b} %" not in rule]
     assert f"The result moves with the band ({', '.join(f'{b} %' for b in others)} columns)" in page
     assert "Figure 13: errors and cable tensions vs CTLL at C1, C2 and C3" in page
+    assert "Capacity margin holding the UAV (red x: cannot hold, margin < 0)" in page  # as the figure marks them

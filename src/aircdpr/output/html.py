@@ -470,7 +470,7 @@ def _holding_html(out: Path) -> str:
     h.append("</table>")
     for f, cap in (("figure_holding_stiffness.png", "Smallest stiffness normal to the rod, holding the UAV"),
                    ("figure_holding_frequency.png", "First natural frequency, holding the UAV"),
-                   ("figure_holding_capacity.png", "Capacity margin holding the UAV"),
+                   ("figure_holding_capacity.png", "Capacity margin holding the UAV (red x: cannot hold, margin < 0)"),
                    ("figure_holding_stiffness_ctll.png",
                     f"(a) Stiffness vs CTLL at {_names(pd.read_csv(out / 'holding_reference.csv').point)} (the UAV's "
                     "mass does not enter it); (b) first frequency, free (solid) and with the UAV's mass (dashed)")):
