@@ -550,6 +550,7 @@ def test_sweep_heat_map_is_readable(tmp_path):
     assert sweep_axis_label("robot_pb_m") == "|PB| (m)"
     assert sweep_axis_label("air_density_kg_m3") == "air density (kg/m^3)"
     assert sweep_axis_label("altitude_m") == "altitude (m)"
+    assert sweep_axis_label("uav_mass_kg") == "uav mass (kg)"  # a [capture] sweep's usual axis
     fig = figure_sweep(ds, None)
     try:
         heat = [ax for ax in fig.axes if ax.images]

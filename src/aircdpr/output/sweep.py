@@ -63,7 +63,7 @@ def capture_warnings(results: list[dict]) -> list[str]:
 
 _SWEEP_NAMES = {"robot_pb_m": "|PB|", "air_speed_mps": "airspeed v", "altitude_m": "altitude",
                 "cable_diameter_m": "cable diameter D", "robot_span_x_m": "d1", "robot_span_y_m": "d2"}
-_UNITS = (("_N_per_m", "N/m"), ("_kg_m3", "kg/m^3"), ("_mps2", "m/s^2"), ("_mps", "m/s"), ("_Pa", "Pa"),
+_UNITS = (("_N_per_m", "N/m"), ("_kg_m3", "kg/m^3"), ("_kg", "kg"), ("_mps2", "m/s^2"), ("_mps", "m/s"), ("_Pa", "Pa"),
           ("_deg", "deg"), ("_Hz", "Hz"), ("_m2", "m^2"), ("_kN", "kN"), ("_N", "N"), ("_W", "W"), ("_s", "s"),
           ("_m", "m"))
 
@@ -125,6 +125,8 @@ def _figure_panels(ds, panels, title: str, path: Path | None):
                                 color=_text_colour(im.cmap(im.norm(v[i, j]))))
             fig.colorbar(im, ax=ax)
             ax.grid(False)
+        if not np.isfinite(v).any():  # e.g. no catch settled within its run
+            ax.text(0.5, 0.5, "no case has a value", transform=ax.transAxes, ha="center", va="center")
         ax.set_title(label)
     fig.suptitle(title + (f" ({', '.join(f'{sweep_axis_label(k)} = {lab(v)}' for k, v in sel.items())})"
                           if sel else ""))
