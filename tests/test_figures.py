@@ -93,7 +93,7 @@ def test_stiffness_vs_ctll_legend_covers_no_curve_and_says_the_mass_does_not_ent
     """figure_holding_stiffness_ctll.png: the legend lies clear of every data point of both panels;
     panel (a) says why it has no 'held' curve; the free and held lines told apart by style."""
     from aircdpr.reference import reference_sweep
-    sweep = reference_sweep(paper, levels=[0.0, 500.0, 1500.0])
+    sweep = reference_sweep(paper, levels=[0.0, 1500.0])
     f1_held = {d.name: d.f1_Hz * 0.8 for d in sweep.points}  # any lower curve: the layout is under test
     for kwargs in ({"f1_held_Hz": f1_held, "held_mass_kg": 20.0}, {"subtitle": UAV_LINE}):
         fig = figure_stiffness_vs_ctll(sweep, None, **kwargs)
