@@ -9,6 +9,7 @@ import subprocess
 from html.parser import HTMLParser
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 import pytest
 
@@ -183,6 +184,48 @@ def test_init_refuses_to_overwrite(tmp_path, capsys):
     assert "pb_m = 0.8" in text and "youngs_modulus_Pa = 1.6e9" in text and "# D" in text
     assert main(["init", str(f)]) == 2
     assert "exists" in capsys.readouterr().err
+
+
+def _comment_of(text: str, key: str) -> str:
+    """The comment of ``key = ...`` in a TOML text and the comment lines below it that continue it."""
+    lines = text.splitlines()
+    i = next(k for k, line in enumerate(lines) if line.startswith(f"{key} ="))
+    out = [lines[i].split("#", 1)[1]]
+    for line in lines[i + 1:]:
+        if not line.lstrip().startswith("#") or not line.startswith(" "):
+            break
+        out.append(line.split("#", 1)[1])
+    return " ".join(" ".join(out).split())
+
+
+def test_init_comments_state_what_the_code_computes(tmp_path, monkeypatch, paper):
+    """The numbers `aircdpr init`'s comments state are what the code computes: the |PB| range that fits
+    both Table 4 errors is pb_fit's, T_max, the UAV's drag at 80 m/s and the rope's damping ratio."""
+    from aircdpr import design
+    from aircdpr.load import uav_load_N, uav_model
+    f = tmp_path / "a.toml"
+    assert main(["init", str(f)]) == 0
+    text = f.read_text()
+    pb = _comment_of(text, "pb_m")
+    m = re.search(r"\(([0-9.]+)-([0-9.]+)(?: m)? fit both(?: on the ([0-9.]+) mm scan of pb_fit\.csv)?\)", pb)
+    assert m, pb
+    lo, hi, step = float(m.group(1)), float(m.group(2)), float(np.diff(design.PB_SCAN_M).min())
+    # the range's ends fit and the scan's next values beyond them do not (pb_fit on those four |PB|:
+    # E falls monotonically with |PB| over the scan, so the values between the ends fit too)
+    monkeypatch.setattr(design, "PB_SCAN_M", np.round([lo - step, lo, hi, hi + step], 3))
+    assert design.pb_fit(paper).matches_paper.tolist() == [False, True, True, False], (lo, hi)
+    assert m.group(3) is not None and float(m.group(3)) / 1e3 == pytest.approx(step, abs=1e-12), pb  # the scan named
+    # T_max = breaking strength / safety factor
+    sf = _comment_of(text, "safety_factor")
+    assert f"= {paper.tension_limit_N:g} N" in sf, sf
+    # the caught UAV's drag 0.5 rho_a C_D A v^2 at the paper's 80 m/s and 0.9096 kg/m^3
+    drag = _comment_of(text, "drag_area_m2")
+    shown = float(re.search(r"v\^2 = ([0-9.]+) N", drag).group(1))
+    assert shown == round(abs(float(uav_load_N(uav_model(paper))[0])))
+    # the rope's damping as a fraction of critical, 2 sqrt(k m), with the UAV's mass
+    cap = paper.capture
+    ratio = float(re.search(r"([0-9.]+) of critical", _comment_of(text, "rope_damping_N_s_per_m")).group(1))
+    assert ratio == round(cap.rope_damping_N_s_per_m / (2 * np.sqrt(cap.rope_stiffness_N_per_m * paper.uav.mass_kg)), 2)
 
 
 def _luminance(hex_colour: str) -> float:
@@ -507,6 +550,7 @@ def test_sweep_heat_map_is_readable(tmp_path):
     assert sweep_axis_label("robot_pb_m") == "|PB| (m)"
     assert sweep_axis_label("air_density_kg_m3") == "air density (kg/m^3)"
     assert sweep_axis_label("altitude_m") == "altitude (m)"
+    assert sweep_axis_label("uav_mass_kg") == "uav mass (kg)"  # a [capture] sweep's usual axis
     fig = figure_sweep(ds, None)
     try:
         heat = [ax for ax in fig.axes if ax.images]
@@ -603,28 +647,37 @@ def test_a_figure_drawn_beside_is_written_and_its_failure_raised_here(tmp_path, 
 
 
 def test_report_catch_section_reads_capture_json(report_dir, tmp_path):
-    """"The catch, in time": the default catch at Table 4's optimal design; every number of its table
-    is capture.json's (the page-wide check resolves them), a null is said in words, the figures and
-    the animation are embedded; without capture/capture.json the section is left out, and a catch
-    that could not run is stated with its reason."""
-    from aircdpr.paper import catch_in_time
-    cap = json.loads((report_dir / "capture" / "capture.json").read_text())
-    assert cap["success"] and cap["captured"] and cap["scenario"] == "catch"
-    assert cap["point_m"] == paper_values.TABLE4["optimal"]["center_m"]
-    assert cap["ctll_N"] == paper_values.TABLE4["optimal"]["ctll_N"]
+    """"The catch, in time": the default catch at the run's exhaustive optimum and at its initial
+    design; every number of its table is capture.json's (the page-wide check resolves them), a null
+    is said in words, the optimum's figures and animation are embedded, the initial design's linked;
+    without the capture files the section is left out, and a catch that could not run is stated
+    with its reason."""
+    from aircdpr.paper import CATCH_FOLDERS, catch_in_time
+    opt = json.loads((report_dir / "exhaustive" / "optimum.json").read_text())
+    params = load_params("paper")
+    caps = {}
+    for label, (point, ctll) in {"optimum": (opt["center_m"], opt["ctll_N"]),
+                                 "initial": (params.design.reference_center_m, params.design.reference_ctll_N)}.items():
+        cap = caps[label] = json.loads((report_dir / CATCH_FOLDERS[label] / "capture.json").read_text())
+        assert cap["success"] and cap["captured"] and cap["scenario"] == "catch" and cap["design"] == label
+        assert cap["point_m"] == list(point) and cap["ctll_N"] == ctll
+    cap = caps["optimum"]
     text = (report_dir / "report.html").read_text()
     section = text[text.rindex("<h2", 0, text.index("The catch, in time</h2>")):]  # <h2 id=...>: the contents'
     section = section[:section.index("<h2", 5)]
     p = _Collect()
     p.feed(section)
-    cited = {s.split("#")[1] for s, _, _ in p.cells if s.startswith("capture/capture.json#")}
     wanted = {"peak_rope_force_N", "peak_tension_N", "tension_limit_N", "min_tension_N", "slack_time_s",
               "max_excursion_m", "min_clearance_m", "settle_time_s", "peak_winch_power_W", "engage_time_s"}
     impulses = {"rope_impulse_Ns.0", "uav_load_impulse_Ns.0", "uav_momentum_change_Ns.0"}
-    assert cited == {k for k in wanted if cap[k] is not None} | impulses
+    for label, c in caps.items():
+        cited = {s.split("#")[1] for s, _, _ in p.cells if s.startswith(f"{CATCH_FOLDERS[label]}/capture.json#")}
+        assert cited == {k for k in wanted if c[k] is not None} | impulses, label
     for source, value, _ in p.cells:
-        key, _, index = source.split("#")[1].partition(".")
-        assert float(value) == (cap[key][int(index)] if index else cap[key])
+        folder, loc = source.split("/capture.json#")
+        key, _, index = loc.partition(".")
+        c = caps[{v: k for k, v in CATCH_FOLDERS.items()}[folder]]
+        assert float(value) == (c[key][int(index)] if index else c[key])
     # the rope's impulse and the drag and weight's add up to the UAV's momentum change (to 1 %, issue 15)
     assert cap["rope_impulse_Ns"][0] + cap["uav_load_impulse_Ns"][0] == pytest.approx(
         cap["uav_momentum_change_Ns"][0], rel=0.01)
@@ -636,16 +689,23 @@ def test_report_catch_section_reads_capture_json(report_dir, tmp_path):
     import html as _html
     assert _html.unescape(frame) == (report_dir / "capture" / "capture_animation.html").read_text()
     assert 'href="capture/capture_animation.html"' in section
+    assert {f"capture_initial/{v}" for v in caps["initial"]["files"].values()} <= set(p.links)
+    # the caption of the 3-D figure says how the cables are drawn and when (capture.json's record)
+    words = _html.unescape(section)
+    assert cap["cable_snapshots"] > 0 and "straight chords" not in words
+    assert f"MoorDyn's nodes at the nearest of {cap['cable_snapshots']} snapshots" in words
+    for label, t in cap["figure_instants"]:
+        assert f"{label} (t = {t:.3g} s)" in words
     # without the capture files (no [capture] or [uav]) the page has no such section
     copy = tmp_path / "results"
     shutil.copytree(report_dir, copy)
-    shutil.rmtree(copy / "capture")
-    params = load_params("paper")
+    for folder in CATCH_FOLDERS.values():
+        shutil.rmtree(copy / folder)
     render_report(copy, params)
     assert "The catch, in time" not in (copy / "report.html").read_text()
     # a catch that cannot start: the section says why
-    summary = catch_in_time(params, copy / "capture", 0.1)  # ends before the hook reaches the rope
-    render_report(copy, params)
+    summary = catch_in_time(params, copy / "capture", 0.1, opt["center_m"], opt["ctll_N"], "optimum")  # ends
+    render_report(copy, params)  # before the hook reaches the rope
     page = (copy / "report.html").read_text()
     assert "The catch, in time" in page and "did not run to its end" in page
     assert summary["reason"] in page.replace("&#x27;", "'")
@@ -674,14 +734,38 @@ def test_report_tables_print_ranges_and_nulls_plainly(report_dir, tmp_path):
     is said in words without a unit ("not within the run", not "not within the run | s")."""
     copy = tmp_path / "results"
     shutil.copytree(report_dir, copy)
-    cap_file = copy / "capture" / "capture.json"
-    cap = json.loads(cap_file.read_text())
-    cap.update(settle_time_s=None, slack_time_s=None)
-    cap_file.write_text(json.dumps(cap))
+    for cap_file in copy.glob("capture*/capture.json"):  # every catch of the section: the row has no value
+        cap = json.loads(cap_file.read_text())
+        cap.update(settle_time_s=None, slack_time_s=None)
+        cap_file.write_text(json.dumps(cap))
     render_report(copy, load_params("paper"))
     p = _parse(copy / "report.html")
     page = " ".join(p.text)  # each piece of text apart (a cell's number does not run into the next)
     same = re.findall(r"(?<![\w.])(-?\d+(?:\.\d+)?) to \1(?![\w.])", page)
     assert not same, f"ranges with equal ends: {same}"
-    nulls = [row for table in p.tables for row in table if len(row) == 3 and row[1][1] in ("never", "not within the run")]
-    assert len(nulls) == 2 and all(row[2][1] == "" for row in nulls), nulls
+    nulls = [row for table in p.tables for row in table if len(row) >= 3 and row[1][1] in ("never", "not within the run")]
+    assert len(nulls) == 2 and all(row[-1][1] == "" for row in nulls), nulls
+
+
+def test_report_sentences_state_the_runs_numbers(report_dir):
+    """issue 19 item 4: the page's sentences that state a number or a method read it from the run:
+    the |PB| scan (pb_fit.csv's range and step), the sensitivity's change (the |PB| cases of
+    optimum.json over the baseline's), the plateau bands (reference_points.csv's columns), the
+    figure captions' reference points."""
+    page = _page_text(_parse(report_dir / "report.html"))
+    fit = pd.read_csv(report_dir / "pb_fit.csv")
+    match = fit[fit.matches_paper.astype(bool)]
+    step_mm = 1e3 * float(np.diff(fit.pb_m).min())
+    assert (f"|PB| from {match.pb_m.min():g} to {match.pb_m.max():g} m (the scan of {fit.pb_m.min():g} to "
+            f"{fit.pb_m.max():g} m in steps of {step_mm:.3g} mm, pb_fit.csv)") in page
+    rows = json.loads((report_dir / "exhaustive" / "optimum.json").read_text())["sensitivity"]
+    pct = {round(100 * abs(r["pb_m"] / rows[0]["pb_m"] - 1), 9) for r in rows[1:] if r["pb_m"] != rows[0]["pb_m"]}
+    assert len(pct) == 1
+    assert f"+-{pct.pop():g} % changes of |PB| and the weights" in page
+    bands = sorted(int(c.split("_")[1][:-3]) for c in pd.read_csv(report_dir / "reference_points.csv").columns
+                   if c.startswith("plateau_") and c.endswith("pct_ctll_N"))
+    rule = json.loads((report_dir / "map.json").read_text())["plateau_rule"]
+    others = [b for b in bands if f"{b} %" not in rule]
+    assert f"The result moves with the band ({', '.join(f'{b} %' for b in others)} columns)" in page
+    assert "Figure 13: errors and cable tensions vs CTLL at C1, C2 and C3" in page
+    assert "Capacity margin holding the UAV (red x: cannot hold, margin < 0)" in page  # as the figure marks them
