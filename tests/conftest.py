@@ -122,3 +122,18 @@ def rng():
 
 def pytest_configure(config):
     config.addinivalue_line("markers", "slow: end-to-end tests of more than a few seconds")
+
+
+@pytest.fixture(scope="session")
+def report_dir(tmp_path_factory):
+    """One whole `aircdpr report` run (on `aircdpr init`'s file, CTLL step 500 N, an empty cache) that
+    the report's and the browser's tests read: run once per session, however many modules use it."""
+    from aircdpr.cli import main
+    base = tmp_path_factory.mktemp("report")
+    cfg = base / "design.toml"
+    assert main(["init", str(cfg)]) == 0
+    out = base / "results"
+    code = main(["report", "--config", str(cfg), "--ctll-step", "500", "--cache-dir", str(base / "cache"),
+                 "--out", str(out)])
+    assert code == 0
+    return out

@@ -16,7 +16,6 @@ import xarray as xr
 
 from aircdpr.params import Params
 from aircdpr.statics import robot_model
-from test_report import report_dir  # noqa: F401 -- the module-scoped report run these tests read
 
 pytestmark = pytest.mark.slow  # a whole report run and a browser; CI runs it
 
@@ -50,7 +49,7 @@ class _Opened:
 
 
 @pytest.fixture(scope="module")
-def report_page(browser, report_dir):  # noqa: F811
+def report_page(browser, report_dir):
     opened = _Opened(browser, report_dir / "report.html")
     yield opened
     opened.page.close()
@@ -61,7 +60,7 @@ def _png_size(raw: bytes) -> tuple[int, int]:
     return int.from_bytes(raw[16:20], "big"), int.from_bytes(raw[20:24], "big")  # IHDR width, height
 
 
-def test_report_loads_without_errors_and_every_image_decodes(report_page, report_dir):  # noqa: F811
+def test_report_loads_without_errors_and_every_image_decodes(report_page, report_dir):
     page = report_page.page
     # decode() rejects for an image that cannot be decoded; naturalWidth/Height are the decoded size
     imgs = page.evaluate("() => Promise.all([...document.images].map(i => { const seen = e => [i.dataset.file, "
@@ -141,7 +140,7 @@ def _normal_plane(p0):
 
 
 @pytest.fixture(scope="module")
-def catch(report_dir):  # noqa: F811
+def catch(report_dir):
     """The report's catch: capture.nc, the robot's anchors (from the parameters it ran with), the page."""
     sub = report_dir / "capture"
     c = json.loads((sub / "capture.json").read_text())

@@ -91,18 +91,6 @@ def _resolve(out: Path, source: str) -> float:
     return float(df.set_index(df.columns[0]).loc[row, col])
 
 
-@pytest.fixture(scope="module")
-def report_dir(tmp_path_factory):
-    base = tmp_path_factory.mktemp("report")
-    cfg = base / "design.toml"
-    assert main(["init", str(cfg)]) == 0
-    out = base / "results"
-    code = main(["report", "--config", str(cfg), "--ctll-step", "500", "--cache-dir", str(base / "cache"),
-                 "--out", str(out)])
-    assert code == 0
-    return out
-
-
 def test_report_html_parses_and_numbers_come_from_files(report_dir):
     text = (report_dir / "report.html").read_text()
     p = _Collect()
