@@ -5,7 +5,7 @@ import pandas as pd
 import pytest
 
 from aircdpr.cli import main
-from aircdpr.decision import pareto_mask, topsis
+from aircdpr.decision import TIE_RTOL, pareto_mask, topsis
 from aircdpr.design import database_key, design_database, objective
 from aircdpr.optimizers import exhaustive, genetic, nsga2
 from aircdpr.params import load_params
@@ -74,8 +74,9 @@ def test_nsga2_front_is_non_dominated_over_every_candidate(db, obj):
     F = np.array([[q.E_m, q.P_W, -q.S_m] for q in r.pareto])
     v = np.nonzero(db.valid)
     allF = np.stack([db.E_m[v], db.P_W[v], -db.centers_m[v[1], 2]], 1)
+    tol = TIE_RTOL * np.abs(allF).max(0)  # a last-bit tie (a design's mirror image) dominates nothing
     for f in F:
-        assert not (np.all(allF <= f, 1) & np.any(allF < f, 1)).any()
+        assert not (np.all(allF <= f + tol, 1) & np.any(allF < f - tol, 1)).any()
     assert pareto_mask(F).all()
     # the TOPSIS choice is one of the front and has the largest closeness
     cl = np.array(r.topsis_closeness)

@@ -3,7 +3,10 @@ objective, method, seed=..., **options) -> DesignResult``.
 
 Methods: ``exhaustive`` (every centre x every CTLL: the exact optimum of the discrete problem),
 ``ga`` (the paper's genetic algorithm, with pymoo) and ``nsga2`` (pymoo: the Pareto front of
-(E, P, -S), then a TOPSIS choice with the same weights, from ``decision``). A new optimiser is one
+(E, P, -S), then a TOPSIS choice with the same weights, from ``decision``). Every method compares
+the criteria with their ties made equal (``decision.tie_values``, ``decision.TIE_RTOL``): designs
+equal by symmetry are ranked, selected and counted the same way whatever the last bits of their
+values on a given machine (ties keep the database's order); the values reported are the computed ones. A new optimiser is one
 function ``(database, objective, [seed], **options) -> DesignResult`` here, entered in ``METHODS``.
 
 ``optimize(params, method)`` is the whole chain on top (database, objective, ``minimize``);
@@ -20,7 +23,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import design
-from .decision import pareto_mask, topsis
+from .decision import pareto_mask, tie_values, topsis
 from .design import Design, DesignDatabase, Objective, objective_table
 from .params import Params
 from .progress import Progress
@@ -91,7 +94,7 @@ def _failure(method: str, seed, reason: str, **info) -> DesignResult:
 def exhaustive(db: DesignDatabase, obj: Objective, top_k: int = 20) -> DesignResult:
     """Every centre x every CTLL level: the exact optimum and the top-k ranking."""
     table = objective_table(db, obj)
-    order = np.argsort(table, axis=None, kind="stable")[:top_k]
+    order = np.argsort(tie_values(table), axis=None, kind="stable")[:top_k]
     ranking = tuple(db.design(k, m, table[k, m]) for k, m in zip(*np.unravel_index(order, table.shape))
                     if np.isfinite(table[k, m]))  # sorted: the invalid ones (+inf) are the tail
     if not ranking:
@@ -206,7 +209,8 @@ def genetic(db: DesignDatabase, obj: Objective, seed: int = 0, pop_size: int = 5
     if not np.isfinite(table).any():
         return _failure("ga", int(seed), _NO_VALID, settings=settings, evaluations=0)
     lat = _Lattice(db, step or _step(db))
-    problem = _pymoo_problem(lat, lambda k, m: table[k, m][:, None], 1)
+    tied = tie_values(table)  # what the GA compares
+    problem = _pymoo_problem(lat, lambda k, m: tied[k, m][:, None], 1)
     algo = GA(pop_size=pop_size, n_offsprings=pop_size - elites, sampling=IntegerRandomSampling(),
               crossover=SBX(prob=crossover_fraction, eta=3.0, vtype=float, repair=RoundingRepair()),
               mutation=PM(eta=3.0, vtype=float, repair=RoundingRepair()),
@@ -225,8 +229,7 @@ def genetic(db: DesignDatabase, obj: Objective, seed: int = 0, pop_size: int = 5
                         "cz_m": float(c[2]), "evaluations": int(algorithm.evaluator.n_eval)})
 
     res = pymoo_minimize(problem, algo, ("n_gen", generations), seed=int(seed), callback=record, verbose=False)
-    opt = np.unravel_index(np.argmin(table), table.shape)
-    hit = [h["generation"] for h in history if np.isclose(h["best_objective"], table[opt])]
+    hit = [h["generation"] for h in history if h["best_objective"] == tied.min()]  # the optimum or its tie
     info = {"settings": settings, "evaluations": int(res.algorithm.evaluator.n_eval),
             "reached_exhaustive_optimum_at_generation": hit[0] if hit else None}
     found = _found(lat, res.X, table)
@@ -253,9 +256,10 @@ def nsga2(db: DesignDatabase, obj: Objective, seed: int = 0, pop_size: int = 250
         return _failure("nsga2", int(seed), _NO_VALID, generations=generations, pop_size=pop_size)
     lat = _Lattice(db, _step(db))
     S = db.centers_m[:, 2]
+    E, P = tie_values(db.E_m), tie_values(db.P_W)  # what NSGA-II and TOPSIS compare
 
     def evaluate(k, m):
-        return np.stack([db.E_m[k, m], db.P_W[k, m], -S[m]], -1)
+        return np.stack([E[k, m], P[k, m], -S[m]], -1)
 
     problem = _pymoo_problem(lat, evaluate, 3)
     algo = NSGA2(pop_size=pop_size, sampling=IntegerRandomSampling(),
