@@ -67,11 +67,48 @@ def test_readme_python_examples_run(tmp_path):
 
 def test_readme_has_two_setup_commands_and_ci_runs_the_test_one_verbatim():
     """The README's two set-up commands make their own virtual environment (a PEP 668 system Python
-    refuses a bare pip install); .ci/run runs the second one, character for character."""
+    refuses a bare pip install) and install the pinned versions (constraints.txt); .ci/run runs the
+    second one, character for character."""
     blocks = re.findall(r"```bash\n(.*?)```", README.read_text(), flags=re.S)
     setup = [b.strip() for b in blocks[:2]]
-    assert all(b.count("\n") == 0 and b.startswith("python3 -m venv .venv && . .venv/bin/activate && ")
-               for b in setup), setup
+    assert all(b.count("\n") == 0 and b.startswith("python3 -m venv .venv && . .venv/bin/activate && "
+                                                    "pip install -c constraints.txt -e ") for b in setup), setup
     assert setup[0].endswith("aircdpr report --out results") and setup[1].endswith("python -m pytest")
     ci = (README.parent / ".ci" / "run").read_text().splitlines()
     assert setup[1] in ci, ".ci/run does not run the README's test command verbatim"
+
+
+def _pins() -> dict[str, str]:
+    """constraints.txt as {canonical name: version}."""
+    from packaging.utils import canonicalize_name
+    pins = {}
+    for line in (README.parent / "constraints.txt").read_text().splitlines():
+        line = line.split("#")[0].strip()
+        if line:
+            name, _, version = line.partition("==")
+            assert version and name.strip() and " " not in version, f"constraints.txt: not 'name==version': {line!r}"
+            pins[canonicalize_name(name.strip())] = version
+    return pins
+
+
+def test_pinned_versions_are_the_installed_ones():
+    """CI proves the pins are in force: every package of constraints.txt is installed at its pinned
+    version, and every package that aircdpr and its test extra need (what run.json records, with the
+    test extra's) is pinned there."""
+    from importlib import metadata
+    from aircdpr.paper import software_versions
+    pins = _pins()
+    wrong = {}
+    for name, version in pins.items():
+        try:
+            have = metadata.version(name)
+        except metadata.PackageNotFoundError:
+            have = "not installed"
+        if have != version:
+            wrong[name] = f"{have}, pinned {version}"
+    assert not wrong, f"installed versions differ from constraints.txt: {wrong}"
+    needed = software_versions(("test",))
+    needed.pop("python"), needed.pop("machine")
+    assert {"numpy", "scipy", "pymoo", "pytest", "playwright"} <= set(needed)
+    assert set(needed) == set(pins), (f"needed, not pinned: {sorted(set(needed) - set(pins))}; "
+                                      f"pinned, not needed: {sorted(set(pins) - set(needed))}")

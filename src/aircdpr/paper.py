@@ -168,7 +168,7 @@ def run_report(params: Params, out: Path, steps: ReportSteps | None = None, prog
     timings["total"] = time.perf_counter() - t_start
     meta = {"aircdpr": __version__, "source": source, "preset_name": params.name, "timings_s": timings,
             "seeds": {"ga": steps.ga_seed, "nsga2": steps.nsga2_seed}, "ctll_levels_N": levels,
-            "versions": _versions(), "generated": time.strftime("%Y-%m-%d %H:%M:%S %Z"),
+            "versions": software_versions(), "generated": time.strftime("%Y-%m-%d %H:%M:%S %Z"),
             "database_from_cache": db.from_cache, "failed_points": int(sum((~m.valid).sum() for m in maps)),
             "cable_study_parameters": "the run's own [cable_test] section" if params.cable_test is not None
             else "preset 'paper-cable-test' (the Section 4.1 cable; the design's parameters have no [cable_test])"}
@@ -191,13 +191,33 @@ def render_report(out: Path, params: Params) -> Path:
     return render_html(out, params, paper_differences(params), firm)
 
 
-def _versions() -> dict:
-    out = {"python": platform.python_version(), "machine": platform.machine()}
-    for pkg in ("numpy", "scipy", "pandas", "matplotlib", "pymoo", "xarray", "pydantic"):
+def software_versions(extras: tuple[str, ...] = ()) -> dict:
+    """The Python version, the machine and the installed version of every distribution aircdpr
+    requires, directly or through another (with ``extras``: also those of its extras, e.g.
+    ``("test",)``), by name in alphabetical order: what ``run.json`` records as the versions a run
+    ran with (the repository's ``constraints.txt`` pins the same set)."""
+    from packaging.requirements import Requirement
+    from packaging.utils import canonicalize_name
+
+    found: dict[str, str] = {}
+    todo = [("aircdpr", tuple(extras))]
+    done = set()
+    while todo:
+        name, with_extras = todo.pop()
+        if (name, with_extras) in done:
+            continue
+        done.add((name, with_extras))
         try:
-            out[pkg] = metadata.version(pkg)
+            dist = metadata.distribution(name)
         except metadata.PackageNotFoundError:
-            out[pkg] = "not installed"
-    return out
+            found[name] = "not installed"
+            continue
+        if name != "aircdpr":
+            found[name] = dist.version
+        for line in dist.requires or []:
+            req = Requirement(line)
+            if req.marker is None or any(req.marker.evaluate({"extra": e}) for e in ("", *with_extras)):
+                todo.append((canonicalize_name(req.name), tuple(sorted(req.extras))))
+    return {"python": platform.python_version(), "machine": platform.machine(), **dict(sorted(found.items()))}
 
 
