@@ -2,6 +2,7 @@
 
     python docs/readme_numbers.py            # rewrite the table in README.md (about 20 s cold)
     python docs/readme_numbers.py --check    # exit 1 if README.md differs from what the code gives
+    python docs/readme_numbers.py --check --quick   # only the rows of one design database per definition
 
 Both power definitions of Eq. (13) are run: `exact` (the default, what `aircdpr report` and
 `optimize` show) and `b_with_p` (the paper's). tests/test_report.py checks the README against it.
@@ -105,11 +106,16 @@ def readme_table(text: str) -> str:
 def main() -> int:
     ap = argparse.ArgumentParser()
     ap.add_argument("--check", action="store_true", help="compare, do not write")
+    ap.add_argument("--quick", action="store_true", help="with --check: only the rows of one design database "
+                                                         "per power definition (no GA, NSGA-II, sensitivity)")
     args = ap.parse_args()
+    if args.quick and not args.check:
+        ap.error("--quick: only with --check")
     text = README.read_text()
-    new = table()
+    new = table(full=not args.quick)
     if args.check:
-        same = readme_table(text) == new
+        have = readme_table(text)
+        same = have == new if not args.quick else set(new.splitlines()) <= set(have.splitlines())
         print("README table is up to date" if same else "README table differs:\n" + new)
         return 0 if same else 1
     a, b = text.index(BEGIN) + len(BEGIN), text.index(END)

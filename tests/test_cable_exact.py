@@ -50,16 +50,25 @@ def random_cables(rng, n):
     return t_B, rng.uniform(1, 10, n), wind
 
 
-def _against_reference(preset, n, seed, method="DOP853", rtol=1e-12):
+def _against_reference(preset, n, seed, method="DOP853", rtol=1e-12, spread=False):
+    """|kernel - reference| of the end point [m] and of t_A (relative) on n random cables; with
+    ``spread``, also the reference's own error on each (its change when rtol is ten times smaller,
+    in the same units) and L0."""
     env0 = cable_env(load_params(preset))
     t_B, L0, wind = random_cables(np.random.default_rng(seed), n)
-    err_end, err_tA = [], []
+    err_end, err_tA, ref_end, ref_tA = [], [], [], []
     for i in range(n):
         env = env0.with_wind(wind[i])
         got = exact_cable_ends(t_B[i], L0[i], env, derivatives=False)
         end, t_A = reference_end(t_B[i], L0[i], env, rtol, method)
         err_end.append(np.linalg.norm(got.end_m - end))
         err_tA.append(np.linalg.norm(got.t_A_N - t_A) / np.linalg.norm(t_A))
+        if spread:
+            end2, t_A2 = reference_end(t_B[i], L0[i], env, rtol / 10, method)
+            ref_end.append(np.linalg.norm(end2 - end))
+            ref_tA.append(np.linalg.norm(t_A2 - t_A) / np.linalg.norm(t_A))
+    if spread:
+        return tuple(np.array(x) for x in (err_end, err_tA, ref_end, ref_tA)) + (L0,)
     return np.array(err_end), np.array(err_tA)
 
 
@@ -89,13 +98,30 @@ def test_kernel_on_the_section_4_1_cables():
         assert np.linalg.norm(got.t_A_N - t_A) <= 1e-10 * np.linalg.norm(t_A)
 
 
+# The kernel's stated accuracy: 1e-10 L0 for the end point, 1e-10 relative for t_A (its steps are
+# converged to that: test_step_refinement_bounds_the_truncation_error, measured 7.7e-11 L0, 8.0e-11).
+KERNEL_ACCURACY = 1e-10
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("preset", ["paper", "paper-cable-test"])
 def test_kernel_matches_solve_ivp_wide(preset):
-    """The same on 300 cables per preset (measured: <= 3.0e-10 m, 3.7e-10 relative)."""
-    err_end, err_tA = _against_reference(preset, 300, seed=1)
-    assert err_end.max() <= 5e-10, err_end.max()
-    assert err_tA.max() <= 5e-10, err_tA.max()
+    """The same on 300 cables per preset, each within the kernel's stated accuracy plus twice the
+    reference's own error on that cable. That error is estimated by how far solve_ivp's answer moves
+    when its rtol goes from 1e-12 to 1e-13: with error proportional to rtol the rtol-1e-12 answer is
+    off by about 1.1 times that move, so twice it bounds it with margin. The reference's error
+    depends on the machine: with numpy's AVX-512 kernels and OpenBLAS's Skylake-X kernels switched
+    off (NPY_DISABLE_CPU_FEATURES=X86_V4 OPENBLAS_CORETYPE=Haswell: a CPU without AVX-512), cable 188
+    of 'paper' (L0 8.2 m) is 7.4e-10 m from the reference, whose move there is 1.2e-9 m; with them,
+    2.1e-10 m. Measured, both ways: |kernel - reference| <= 7.4e-10 m ('paper'), 3.1e-10 m
+    ('paper-cable-test'), t_A 4.5e-10 relative, the worst cable using 27 % of its bound (t_A 43 %);
+    the reference's move up to 1.2e-9 m and 5.3e-9 m (rtol 1e-13 meets rounding there), t_A 1.3e-9."""
+    err_end, err_tA, ref_end, ref_tA, L0 = _against_reference(preset, 300, seed=1, spread=True)
+    bound_end, bound_tA = KERNEL_ACCURACY * L0 + 2 * ref_end, KERNEL_ACCURACY + 2 * ref_tA
+    worst = int(np.argmax(err_end / bound_end))
+    assert np.all(err_end <= bound_end), (worst, err_end[worst], ref_end[worst], L0[worst])
+    worst = int(np.argmax(err_tA / bound_tA))
+    assert np.all(err_tA <= bound_tA), (worst, err_tA[worst], ref_tA[worst])
 
 
 @pytest.mark.slow

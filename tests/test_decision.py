@@ -151,3 +151,30 @@ def test_optimisers_do_not_hinge_on_last_bits(paper_db):
                 nz.info["front_size"], nz.info["exact_front_size"], nz.best.ctll_N, nz.best.center_m)
 
     assert summary(_noisy(db, 0)) == summary(db)
+
+
+def _avx512() -> bool:
+    """Whether numpy runs AVX-512 kernels here (numpy's own CPU-feature table)."""
+    from numpy._core import _multiarray_umath
+    features = getattr(_multiarray_umath, "__cpu_features__", {})
+    return bool(features.get("AVX512F") and features.get("AVX2"))
+
+
+@pytest.mark.slow
+def test_readme_optimisation_table_on_a_cpu_without_avx512(tmp_path):
+    """The README's cheap optimisation rows as a CPU without AVX-512 computes them: numpy's X86_V4
+    kernels and OpenBLAS's Skylake-X kernels switched off (another summation order, other last
+    bits; before ties were joined the exact front was then 240 designs here, 239 with them, and
+    213 / 212 under b_with_p). A fresh design-database cache: computed, not loaded (~20 s)."""
+    import os
+    import subprocess
+    import sys
+    from pathlib import Path
+    if not _avx512():
+        pytest.skip("this CPU has no AVX-512: the default run already takes the other path")
+    root = Path(__file__).parents[1]
+    env = {**os.environ, "NPY_DISABLE_CPU_FEATURES": "X86_V4", "OPENBLAS_CORETYPE": "Haswell",
+           "AIRCDPR_CACHE_DIR": str(tmp_path)}
+    r = subprocess.run([sys.executable, str(root / "docs" / "readme_numbers.py"), "--check", "--quick"],
+                       env=env, capture_output=True, text=True, timeout=900)
+    assert r.returncode == 0, r.stdout[-3000:] + r.stderr[-3000:]
