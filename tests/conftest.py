@@ -12,6 +12,10 @@ from aircdpr.params import load_params
 # when CI=true (`.ci/run`), with --run-slow, or when asked for with -m. New slow tests may also carry
 # @pytest.mark.slow themselves.
 SLOW = {
+    # 1.4-2.9 s each at load ~2 (new figure and optimiser checks; CI runs them)
+    "tests/test_figures.py::test_stiffness_vs_ctll_legend_covers_no_curve_and_says_the_mass_does_not_enter",
+    "tests/test_optimize_constraints.py::test_ga_that_misses_the_exhaustive_optimum_says_so",
+    "tests/test_figures.py::test_map_figures_drawn_over_one_picture_keep_the_marks",
     "tests/test_docs.py::test_readme_python_examples_run",  # runs every README example, incl. a sweep
     "tests/test_mission.py::test_same_seed_same_output_and_batching_does_not_matter",
     "tests/test_sweep.py::test_killed_worker_still_gives_every_case",
