@@ -50,10 +50,11 @@ def random_cables(rng, n):
     return t_B, rng.uniform(1, 10, n), wind
 
 
-def _against_reference(preset, n, seed, method="DOP853", rtol=1e-12, spread=False):
-    """|kernel - reference| of the end point [m] and of t_A (relative) on n random cables; with
-    ``spread``, also the reference's own error on each (its change when rtol is ten times smaller,
-    in the same units) and L0."""
+def _against_reference(preset, n, seed, method="DOP853", rtol=1e-12, allowance=None):
+    """|kernel - reference| of the end point [m] and of t_A (relative) on n random cables. With
+    ``allowance`` (a fraction of L0 for the end point, relative for t_A), also the reference's own
+    error on each cable where the kernel is off by more than that (its change when rtol is ten
+    times smaller, in the same units; 0 elsewhere, where it is not needed) and L0."""
     env0 = cable_env(load_params(preset))
     t_B, L0, wind = random_cables(np.random.default_rng(seed), n)
     err_end, err_tA, ref_end, ref_tA = [], [], [], []
@@ -63,11 +64,14 @@ def _against_reference(preset, n, seed, method="DOP853", rtol=1e-12, spread=Fals
         end, t_A = reference_end(t_B[i], L0[i], env, rtol, method)
         err_end.append(np.linalg.norm(got.end_m - end))
         err_tA.append(np.linalg.norm(got.t_A_N - t_A) / np.linalg.norm(t_A))
-        if spread:
-            end2, t_A2 = reference_end(t_B[i], L0[i], env, rtol / 10, method)
-            ref_end.append(np.linalg.norm(end2 - end))
-            ref_tA.append(np.linalg.norm(t_A2 - t_A) / np.linalg.norm(t_A))
-    if spread:
+        if allowance is not None:
+            move = (0.0, 0.0)
+            if err_end[-1] > allowance * L0[i] or err_tA[-1] > allowance:
+                end2, t_A2 = reference_end(t_B[i], L0[i], env, rtol / 10, method)
+                move = (np.linalg.norm(end2 - end), np.linalg.norm(t_A2 - t_A) / np.linalg.norm(t_A))
+            ref_end.append(move[0])
+            ref_tA.append(move[1])
+    if allowance is not None:
         return tuple(np.array(x) for x in (err_end, err_tA, ref_end, ref_tA)) + (L0,)
     return np.array(err_end), np.array(err_tA)
 
@@ -108,15 +112,18 @@ KERNEL_ACCURACY = 1e-10
 def test_kernel_matches_solve_ivp_wide(preset):
     """The same on 300 cables per preset, each within the kernel's stated accuracy plus twice the
     reference's own error on that cable. That error is estimated by how far solve_ivp's answer moves
-    when its rtol goes from 1e-12 to 1e-13: with error proportional to rtol the rtol-1e-12 answer is
+    when its rtol goes from 1e-12 to 1e-13, computed where the kernel is off by more than its stated
+    accuracy alone (1 or 2 cables of 300): with error proportional to rtol the rtol-1e-12 answer is
     off by about 1.1 times that move, so twice it bounds it with margin. The reference's error
     depends on the machine: with numpy's AVX-512 kernels and OpenBLAS's Skylake-X kernels switched
     off (NPY_DISABLE_CPU_FEATURES=X86_V4 OPENBLAS_CORETYPE=Haswell: a CPU without AVX-512), cable 188
     of 'paper' (L0 8.2 m) is 7.4e-10 m from the reference, whose move there is 1.2e-9 m; with them,
     2.1e-10 m. Measured, both ways: |kernel - reference| <= 7.4e-10 m ('paper'), 3.1e-10 m
-    ('paper-cable-test'), t_A 4.5e-10 relative, the worst cable using 27 % of its bound (t_A 43 %);
-    the reference's move up to 1.2e-9 m and 5.3e-9 m (rtol 1e-13 meets rounding there), t_A 1.3e-9."""
-    err_end, err_tA, ref_end, ref_tA, L0 = _against_reference(preset, 300, seed=1, spread=True)
+    ('paper-cable-test'), at most 0.90 of 1e-10 L0; t_A up to 4.5e-10 relative (4.5 times the stated
+    accuracy alone), the worst cable using 90 % of its bound; the
+    reference's move on all 300 cables up to 1.2e-9 m and 5.3e-9 m (rtol 1e-13 meets rounding there),
+    t_A 1.3e-9."""
+    err_end, err_tA, ref_end, ref_tA, L0 = _against_reference(preset, 300, seed=1, allowance=KERNEL_ACCURACY)
     bound_end, bound_tA = KERNEL_ACCURACY * L0 + 2 * ref_end, KERNEL_ACCURACY + 2 * ref_tA
     worst = int(np.argmax(err_end / bound_end))
     assert np.all(err_end <= bound_end), (worst, err_end[worst], ref_end[worst], L0[worst])

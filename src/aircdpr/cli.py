@@ -130,15 +130,18 @@ def _root(debug: Annotated[bool, typer.Option("--debug", help="Show the tracebac
         _STATE["debug"] = True
 
 
-def _presets_with(*sections: str) -> list[str]:
-    """The shipped presets that hold every one of ``sections`` (read from their TOML tables)."""
+@functools.lru_cache(maxsize=None)
+def _presets_with(*sections: str) -> tuple[str, ...]:
+    """The shipped presets that hold every one of ``sections`` (read from their TOML tables). Cached:
+    the shipped files do not change while the process runs, and every build of the command tree
+    (each CliRunner invoke) asks for them once per command (the uncached reads were 60 % of it)."""
     root = resources.files("aircdpr") / "presets"
     names = []
     for name in available_presets():
         tree = tomllib.loads((root / f"{name}.toml").read_text())
         if all(isinstance(tree.get(s), dict) for s in sections):
             names.append(name)
-    return names
+    return tuple(names)
 
 
 _BASE = ("cable", "air")
