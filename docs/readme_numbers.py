@@ -1,8 +1,11 @@
 """Compute the README's design-optimisation table and write it between its markers.
 
-    python docs/readme_numbers.py            # rewrite the table in README.md (about 20 s cold)
+    python docs/readme_numbers.py            # rewrite the table in README.md
     python docs/readme_numbers.py --check    # exit 1 if README.md differs from what the code gives
     python docs/readme_numbers.py --check --quick   # only the rows of one design database per definition
+
+On this 2-core machine at load ~2: 70 s with an empty design-database cache, 29 s with it filled;
+--quick 18 s cold.
 
 Both power definitions of Eq. (13) are run: `exact` (the default, what `aircdpr report` and
 `optimize` show) and `b_with_p` (the paper's). tests/test_report.py checks the README against it.

@@ -48,7 +48,8 @@ def pareto_mask(F, rtol: float = TIE_RTOL) -> np.ndarray:
     (:func:`tie_values`, :data:`TIE_RTOL`) are equal here, so the front does not depend on the last
     bits of nearly equal rows (``rtol=0``: exact comparison). Rows are visited in lexicographic
     order, in which no row is dominated by a later one: every visited row is on the front and
-    removes the rows it dominates, so the work is (front size) x n, not n^2 (6912 designs: 40 ms)."""
+    removes the rows it dominates, so the work is (front size) x n, not n^2 (6912 designs: 80 ms at
+    load 2 on a 2-core machine, of which joining the ties 1 ms)."""
     F = np.asarray(F, float)
     if F.ndim != 2:
         raise ValueError("pareto_mask: F must be (n, k)")
