@@ -226,19 +226,16 @@ def _found(lat: _Lattice, X, table: np.ndarray):
     return (k, m) if (m >= 0).all() and np.isfinite(table[k, m]).all() else None
 
 
-def _reaches(value, optimum) -> bool:
-    """An OBJ equals the exhaustive optimum's (the GA history's hit and ``matches_exhaustive``)."""
-    return bool(np.isclose(value, optimum))
-
-
 def _versus_exhaustive(db: DesignDatabase, table: np.ndarray, k: int, m: int) -> dict:
     """How the chosen design (k, m) compares with the exhaustive optimum of the same database and
-    objective (an argmin over ``table``): ``exhaustive_optimum`` (its Design record),
-    ``matches_exhaustive`` (same OBJ) and ``gap_to_exhaustive_pct`` (how much worse the choice is)."""
-    ko, mo = np.unravel_index(np.argmin(table), table.shape)
+    objective: ``exhaustive_optimum`` (its Design record: the design :func:`exhaustive` ranks first,
+    ties made equal by ``decision.tie_values``), ``matches_exhaustive`` (the same OBJ, or a tie of it)
+    and ``gap_to_exhaustive_pct`` (how much worse the choice is)."""
+    tied = tie_values(table)
+    ko, mo = np.unravel_index(np.argmin(tied), table.shape)
     best = float(table[ko, mo])
     return {"exhaustive_optimum": db.design(ko, mo, best).to_dict(split_center=False),
-            "matches_exhaustive": _reaches(table[k, m], best),
+            "matches_exhaustive": bool(tied[k, m] == tied[ko, mo]),
             "gap_to_exhaustive_pct": float(100 * (table[k, m] - best) / best)}
 
 
