@@ -56,7 +56,8 @@ if TYPE_CHECKING:  # names of the annotations only (pdoc resolves them: docs/bui
     from ...kernels.statics import ForwardResult
 
 __all__ = ["RodState", "Rod", "rotate", "normal_part", "STRIP_POINTS", "strip_coefficient", "strip_moment",
-           "strip_damping_matrix", "LinearModes", "linear_modes"]
+           "strip_damping_matrix", "LinearModes", "linear_modes",
+           "cable_damping_matrices"]
 
 # Gauss-Legendre points along the rod for the strip integral: exact for polynomials of degree 15 in s; the
 # integrand s |w_n| w_n is smooth unless the rod's own speed reaches the cross-flow's (|omega| |OP| ~ |V_n|)
@@ -231,19 +232,8 @@ def linear_modes(model: CaptureModel, pose: ForwardResult, L0_m: np.ndarray) -> 
     E = np.asarray(c.frame[0], float)  # (2, 3)
     K_theta = L * L * np.asarray(c.stiffness_N_per_m[0], float)
     inertia = model.inertia(L)
-    L0 = np.asarray(L0_m, float).reshape(4)
     V = np.asarray(model.airflow_mps, float)
-    C_int, C_drag = np.zeros((3, 3)), np.zeros((3, 3))
-    half_rho_d = 0.5 * model.air_density_kg_m3 * model.diameter_m
-    for A, L0_i, BA in zip(model.robot.anchors_m, L0, model.internal_damping_N_s(L0)):
-        t = (B - A) / np.linalg.norm(B - A)
-        tt = np.outer(t, t)
-        C_int += BA / L0_i * tt
-        Vt = float(V @ t)
-        Vn = V - Vt * t
-        vn = float(np.linalg.norm(Vn))
-        normal = model.drag_normal * (vn * (np.eye(3) - tt) + (np.outer(Vn, Vn) / vn if vn > 0 else 0.0))
-        C_drag += L0_i / 3.0 * half_rho_d * (normal + 2.0 * np.pi * model.drag_axial * abs(Vt) * tt)
+    C_int, C_drag = (C.sum(0) for C in cable_damping_matrices(model, B, L0_m))
     R = np.cross(u[None, :], E)  # (2, 3): omega = R^T q' for P's velocity |OP| E^T q'
     parts = {"cable_internal": OB * OB * E @ C_int @ E.T, "cable_drag": OB * OB * E @ C_drag @ E.T,
              "rod_aerodynamic": np.zeros((2, 2))}
@@ -258,3 +248,27 @@ def linear_modes(model: CaptureModel, pose: ForwardResult, L0_m: np.ndarray) -> 
     directions = (np.real(vecs[:, order]).T @ E)
     directions /= np.linalg.norm(directions, axis=1)[:, None]
     return LinearModes(f, zeta, by_source, directions, C_theta, K_theta, inertia)
+
+
+def cable_damping_matrices(model: CaptureModel, B_m: np.ndarray, L0_m: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The four cables' damping of B's motion, linearised, per cable: (C_int, C_drag) (4, 3, 3) [N s/m],
+    force on B -C v_B, for straight chords A_i -> B_m (tangent t_i) of unstretched lengths ``L0_m`` (4,) in
+    the steady airflow V: the internal damping, an axial dashpot BA_i / L0_i t_i t_i^T (MoorDyn's BA x
+    strain rate over a uniformly stretching cable), and the drag linearised about V for a cable whose
+    velocity grows linearly from 0 at A_i to B's, projected on B by the same shape (virtual work):
+    L0_i / 3 x 0.5 rho_a d [c_n (|V_n| (1 - t t^T) + V_n V_n^T / |V_n|) + 2 pi c_t |V_t| t t^T]
+    (MoorDyn's drag per unstretched length). Used by :func:`linear_modes` and the quasi-static engine."""
+    L0 = np.asarray(L0_m, float).reshape(4)
+    t = np.asarray(B_m, float)[None, :] - model.robot.anchors_m
+    t /= np.linalg.norm(t, axis=1)[:, None]
+    tt = t[:, :, None] * t[:, None, :]
+    V = np.asarray(model.airflow_mps, float)
+    Vt = t @ V
+    Vn = V[None, :] - Vt[:, None] * t
+    vn = np.linalg.norm(Vn, axis=1)
+    VnVn = Vn[:, :, None] * Vn[:, None, :] / np.where(vn > 0, vn, 1.0)[:, None, None]
+    normal = model.drag_normal * (vn[:, None, None] * (np.eye(3) - tt) + VnVn)
+    half_rho_d = 0.5 * model.air_density_kg_m3 * model.diameter_m
+    C_drag = (L0 / 3.0 * half_rho_d)[:, None, None] * (normal + (2.0 * np.pi * model.drag_axial * np.abs(Vt))[:, None, None] * tt)
+    C_int = (model.internal_damping_N_s(L0) / L0)[:, None, None] * tt
+    return C_int, C_drag
