@@ -93,6 +93,12 @@ SLOW = {
     "tests/test_carrier.py::test_the_carrier_settings_are_recorded",
     "tests/test_carrier.py::test_dryden_series_has_the_variance_and_the_spectrum_of_mil_f_8785c",
     "tests/test_carrier.py::test_the_rod_and_the_uav_feel_the_gust_at_the_steps_time",
+    # issue 23 item 1: the quasi-static engine's hold, expansion, impulse (~3-10 s each at load ~3) and a
+    # 3 s catch on it and on MoorDyn (~1 min)
+    "tests/test_quasi_static_engine.py::test_a_hold_is_the_exact_forward_statics",
+    "tests/test_quasi_static_engine.py::test_the_expansion_between_anchors_is_the_exact_cable_to_its_tolerance",
+    "tests/test_quasi_static_engine.py::test_impulse_ring_down_matches_the_natural_frequencies_of_the_stiffness_analysis",
+    "tests/test_quasi_static_engine.py::test_a_default_catch_follows_moordyn",
 }
 
 

@@ -25,7 +25,7 @@ def test_a_hold_is_the_exact_forward_statics(paper):
     """No discretisation: the engine's force at the static B is the exact kernel's at the forward statics'
     end forces, so P stays at the exact pose. What is left: the statics' own tolerance on the moment
     residual (1e-9 relative: ~1e-10 m at P), the expansion's error between re-anchorings (none here: B
-    does not move) and round-off; measured 4e-13 m."""
+    does not move) and round-off; measured 1.6e-14 m."""
     r = dyn.run_capture(paper.replace(**{"capture.settle_s": 0.05}), dyn.Hold(), point_m=C1, ctll_N=100.0,
                         duration_s=0.3, engine=QuasiStaticEngine)
     assert r.success and r.cable_engine == QuasiStaticEngine.description
@@ -35,7 +35,7 @@ def test_a_hold_is_the_exact_forward_statics(paper):
     assert fw.converged[0]
     assert np.abs(r.P_m - fw.P_m[0]).max() < 1e-6  # issue 23: 1e-6 m
     np.testing.assert_allclose(r.tension_B_N, np.broadcast_to(np.linalg.norm(fw.t_B_N[0], axis=1), r.tension_B_N.shape),
-                               rtol=1e-8)  # the statics' t_B to its Newton tolerance; measured 1e-12
+                               rtol=1e-8)  # the statics' t_B to its Newton tolerance; measured 3e-13
     np.testing.assert_allclose(r.tension_A_N, np.broadcast_to(fw.t_A_N[0], r.tension_A_N.shape), rtol=1e-8)
 
 
@@ -61,7 +61,7 @@ def test_the_expansion_between_anchors_is_the_exact_cable_to_its_tolerance(paper
             assert exact.success
             err = np.linalg.norm(e.end_loads().force_B_N + exact.t_B_N, axis=1)
             # the radius is set so that the second-order error is FORCE_TOLERANCE_N (from one curvature
-            # sample): allow twice that; measured at most 0.4 N
+            # sample): allow twice that; measured at most 0.55 N
             assert err.max() < 2 * FORCE_TOLERANCE_N
         assert e.anchorings > 1
         nodes = e.nodes()
@@ -91,16 +91,21 @@ def test_impulse_ring_down_matches_the_natural_frequencies_of_the_stiffness_anal
     moves = modes.directions[0] @ pose.compliance.frame[0]
     f_sim = dyn.ring_down_frequencies(r, moves)
     np.testing.assert_allclose(f_sim, modes.frequencies_Hz[0], rtol=0.01)
-    # measured (see the report): tighter than MoorDyn's -0.48 %, which carries the cables' mass
-    np.testing.assert_allclose(f_sim, modes.frequencies_Hz[0], rtol=2e-3)
+    # measured +4.0e-5 and -9.0e-5 (1.99583 and 2.58465 Hz against 1.99575 and 2.58488 Hz): against
+    # MoorDyn's -0.48 % (its cables' mass), the massless cables of the analysis
+    np.testing.assert_allclose(f_sim, modes.frequencies_Hz[0], rtol=5e-4)
 
 
 def test_a_default_catch_follows_moordyn(paper):
-    """The default catch at the initial design (CTLL 1000 N, 3 s) on both engines: issue 23's peak tension
-    within 3 % and excursion of P within 5 %."""
+    """The default catch at the initial design (CTLL 1000 N, 3 s) on both engines: issue 23 asks the peak
+    tension within 3 %, the peak rope force within 3 %, the excursion of P within 5 %. Measured +0.05 %,
+    -0.15 % and +0.21 % (3129.3 / 3127.8 N, 750.0 / 751.1 N, 0.10394 / 0.10372 m): the bounds below are
+    MoorDyn's own error at 20 segments (its hold's tension 1e-3 off the exact statics, tests/test_dynamics.py's
+    segment study) with room, not the issue's."""
     runs = {name: dyn.run_capture(paper, dyn.Catch(), point_m=P_DESIGN, ctll_N=1000.0, duration_s=3.0, engine=engine)
             for name, engine in (("quasi", QuasiStaticEngine), ("moordyn", dyn.MoorDynEngine))}
     assert all(r.success for r in runs.values())
     q, m = (runs[k].summary() for k in ("quasi", "moordyn"))
-    assert q["peak_tension_N"] == pytest.approx(m["peak_tension_N"], rel=0.03)
-    assert q["max_excursion_m"] == pytest.approx(m["max_excursion_m"], rel=0.05)
+    assert q["peak_tension_N"] == pytest.approx(m["peak_tension_N"], rel=5e-3)
+    assert q["peak_rope_force_N"] == pytest.approx(m["peak_rope_force_N"], rel=5e-3)
+    assert q["max_excursion_m"] == pytest.approx(m["max_excursion_m"], rel=1e-2)
