@@ -32,7 +32,7 @@ if TYPE_CHECKING:  # names of the annotations only (pdoc resolves them: docs/bui
     from ...ground.progress import Progress
 
 __all__ = ["simulate", "Actor", "Command", "RunStart", "RunStopped", "capture_steps", "settle_steps", "NODE_SNAPSHOTS",
-           "node_snapshot_indices"]
+           "node_snapshot_indices", "RunSeries", "series_result"]
 
 _PROGRESS_EVERY = 100  # coupling steps between progress calls
 NODE_SNAPSHOTS = 300  # cable shapes kept per run (the animation's frames: output.capture.ANIMATION_FRAMES)
@@ -131,8 +131,9 @@ class _Blowup(Exception):
     """The cable engine failed before the rod was released."""
 
 
-class _Series:
-    """The common series of a run of ``n`` steps (n + 1 samples)."""
+class RunSeries:
+    """The common series of a run of ``n`` steps (n + 1 samples), recorded per sample (:meth:`sample`)
+    and made a :class:`CaptureResult` by :func:`series_result`."""
 
     def __init__(self, n: int):
         self.time_s, self.P, self.rod = np.full(n + 1, np.nan), np.full((n + 1, 3), np.nan), np.full(n + 1, np.nan)
@@ -142,6 +143,17 @@ class _Series:
         self.snap_of = {int(k): j for j, k in enumerate(self.snap_at)}
         self.nodes = None
         self.kept = 0
+
+    @classmethod
+    def of(cls, time_s, P, rod, tA, tB, L0, reel, fB, nodes, kept: int) -> "RunSeries":
+        """The series of a run recorded elsewhere (a batch's run): the arrays (n + 1, ...), the nodes at
+        :func:`node_snapshot_indices` (None: none), the samples kept."""
+        rec = cls.__new__(cls)
+        rec.time_s, rec.P, rec.rod, rec.tA, rec.tB, rec.L0, rec.reel, rec.fB = time_s, P, rod, tA, tB, L0, reel, fB
+        rec.snap_at = node_snapshot_indices(time_s.size)
+        rec.snap_of = {int(k): j for j, k in enumerate(rec.snap_at)}
+        rec.nodes, rec.kept = nodes, kept
+        return rec
 
     def sample(self, k: int, dt: float, s: RodState, loads, cables: CableEngine) -> None:
         self.time_s[k], self.P[k], self.tA[k], self.tB[k] = k * dt, s.P_m, loads.tension_A_N, loads.tension_B_N
@@ -216,7 +228,7 @@ def _step(k: int, s: RodState, loads, rod: Rod, actors, cables: CableEngine, ree
     return s_new
 
 
-def _run(cables: CableEngine, rod: Rod, s: RodState, actors, rec: _Series, n: int, dt: float,
+def _run(cables: CableEngine, rod: Rod, s: RodState, actors, rec: RunSeries, n: int, dt: float,
          progress) -> tuple[bool, str]:
     """The run after the release: (success, reason); the series recorded up to where it stopped."""
     loads = cables.end_loads()
@@ -270,7 +282,7 @@ def simulate(model: CaptureModel, L0: np.ndarray, rod_length: float, u0: np.ndar
     for a in actors:
         a.start(run)
         L0_min = a.shortest_lengths(L0_min)
-    rec = _Series(n)
+    rec = RunSeries(n)
     wall0 = time.perf_counter()
     with engine(model, L0, s0.B_m, t_B_N, L0_min, duration_s=float(duration_s)) as cables:
         try:
@@ -281,13 +293,25 @@ def simulate(model: CaptureModel, L0: np.ndarray, rod_length: float, u0: np.ndar
         engine_dt, version, what, engine_time = cables.dt_s, cables.version, cables.description, cables.compute_time_s
     if progress is not None and n % _PROGRESS_EVERY:
         progress(n % _PROGRESS_EVERY)
+    records = tuple(r for a in actors if (r := a.record(rec.kept)) is not None)
+    return series_result(model, rec, s0, success, reason, records, engine_dt_s=engine_dt, version=version,
+                         description=what, wall_s=time.perf_counter() - wall0, engine_time_s=engine_time)
+
+
+def series_result(model: CaptureModel, rec: RunSeries, s0: RodState, success: bool, reason: str,
+                  records: tuple[Record, ...], *, engine_dt_s: float, version: str, description: str, wall_s: float,
+                  engine_time_s: float) -> CaptureResult:
+    """The :class:`CaptureResult` of a run's series ``rec`` (up to the samples kept), released at ``s0``, with the
+    actors' ``records`` (the carrier's added) and the engine's step, version and description, the run's wall
+    time and the engine's share of it (scenario '': :func:`aircdpr.analyses.dynamics.run_capture` names it)."""
+    dt, n_settle = model.coupling_dt_s, settle_steps(model)
     keep = slice(0, rec.kept)
     kept_snaps = rec.snap_at < rec.kept
     nodes = rec.nodes[kept_snaps] if rec.nodes is not None else np.full((0, 4, 0, 3), np.nan)
-    records = tuple(r for a in actors if (r := a.record(rec.kept)) is not None) + (CarrierRecord(model.carrier),)
+    records = tuple(records) + (CarrierRecord(model.carrier),)
     return CaptureResult("", rec.time_s[keep], rec.P[keep], rec.tA[keep], rec.tB[keep], rec.L0[keep], rec.reel[keep],
                          rec.tA[keep] * rec.reel[keep], success, reason, s0.length_m, s0.inertia_kg_m2,
-                         model.segments, dt, engine_dt, n_settle * dt, version, time.perf_counter() - wall0,
-                         engine_time, what, records, breaking_strength_N=model.robot.breaking_strength_N,
+                         model.segments, dt, engine_dt_s, n_settle * dt, version, wall_s,
+                         engine_time_s, description, records, breaking_strength_N=model.robot.breaking_strength_N,
                          cable_force_B_N=rec.fB[keep], rod_length_series_m=rec.rod[keep],
                          node_sample_index=rec.snap_at[kept_snaps], cable_nodes_m=nodes)

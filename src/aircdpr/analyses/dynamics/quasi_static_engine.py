@@ -41,7 +41,7 @@ from .engine import CableEngineError, EndLoads
 from .model import CaptureModel
 from .rod_motion import cable_damping_matrices
 
-__all__ = ["QuasiStaticEngine", "FORCE_TOLERANCE_N", "RADIUS_M", "PROFILE_POINTS"]
+__all__ = ["QuasiStaticEngine", "QuasiStaticCables", "check_steady", "FORCE_TOLERANCE_N", "RADIUS_M", "PROFILE_POINTS"]
 
 # The expansion's target force error [N] per cable between anchors: 0.05 % of the initial design's
 # ~1000 N tensions, far inside issue 23's 3 % on the peak tension (measured in tests/test_quasi_static_engine.py)
@@ -53,33 +53,153 @@ RADIUS_M = {"first": 5e-3, "min": 1e-3, "max": 5e-2}
 PROFILE_POINTS = 11  # points of each cable's drawn profile (nodes())
 
 
+class QuasiStaticCables:
+    """The four cables of R runs at once, quasi-static on the exact cable model (the state and the step of
+    :class:`QuasiStaticEngine`, batched over runs for :mod:`.batch`): unstretched lengths ``L0_m`` (R, 4),
+    B ``B_m`` (R, 3), the exact static shapes under ``t_B_N`` (R, 4, 3) at the start (None: solved here).
+    :meth:`advance` steps the runs ``rows`` (indices into R; None: all) and returns for each of them why it
+    failed ('' where it did not): a failed run's state is left as it was, the others go on."""
+
+    def __init__(self, model: CaptureModel, L0_m: np.ndarray, B_m: np.ndarray, t_B_N: np.ndarray | None = None):
+        self._model, self._env = model, model.robot.cable
+        self.A = np.asarray(model.robot.anchors_m, float)
+        self.L0 = np.array(L0_m, float).reshape(-1, 4)
+        R = self.L0.shape[0]
+        self.B, self.rate, self.v = np.array(B_m, float).reshape(R, 3), np.zeros((R, 4)), np.zeros((R, 3))
+        self.anchorings = np.zeros(R, int)  # re-anchorings of each run's expansion
+        sol = solve_cable(np.zeros(3), self.B[:, None, :] - self.A, self.L0, self._env,
+                          t_B0=None if t_B_N is None else np.asarray(t_B_N, float).reshape(R, 4, 3),
+                          model="exact", tol=1e-13)
+        if not np.all(sol.success):
+            raise CableEngineError(f"quasi-static engine: no exact static shape at the start: {sol.reason}")
+        self.radius = np.full((R, 4), RADIUS_M["first"])
+        self.J, self.y_a, self.x_a = np.zeros((R, 4, 6, 4)), np.zeros((R, 4, 6)), np.zeros((R, 4, 4))
+        self.C_int, self.C_drag, self.BA = np.zeros((R, 4, 3, 3)), np.zeros((R, 4, 3, 3)), np.zeros((R, 4))
+        self.force_B_N, self.tension_A_N, self.tension_B_N = np.zeros((R, 4, 3)), np.zeros((R, 4)), np.zeros((R, 4))
+        rows = np.arange(R)
+        self._anchor(rows, np.asarray(sol.t_B_N, float).reshape(R, 4, 3), np.zeros((R, 4)))
+        why = self.loads(rows)
+        if any(why):
+            raise CableEngineError(next(w for w in why if w))
+
+    def _anchor(self, rows: np.ndarray, t_p: np.ndarray, moved_m: np.ndarray) -> np.ndarray:
+        """Expand runs ``rows`` about the exact solutions (end(t_p), L0, t_p) (t_p (r, 4, 3)); ``moved_m``
+        (r, 4) how far each cable was from its former anchor (0: none), to measure the former expansion's
+        curvature and set the next radius. Returns (r,) True where a cable went slack (not anchored).
+
+        The expansion is one affine map per cable from x = (c - c_a, L0 - L_a) (4,) to (t_B, t_A) (6,):
+        t_B = t_a + G (dc - e_L dL), t_A = t_A,a + (d t_A / d t_B) (t_B - t_a) + (d t_A / d L0) dL."""
+        L0 = self.L0[rows]
+        r = exact_cable_ends(t_p, L0, self._env)
+        slack = ~np.all(r.resolved, axis=1)
+        if slack.any():
+            rows, t_p, moved_m, L0 = rows[~slack], t_p[~slack], moved_m[~slack], L0[~slack]
+            r = exact_cable_ends(t_p, L0, self._env) if rows.size else None
+        if r is None:
+            return slack
+        G = np.linalg.inv(r.d_end_d_tB)
+        B = self.B[rows]
+        chord = B[:, None, :] - self.A
+        if np.any(moved_m > 0):  # the former expansion's force error at this chord: second order in the move
+            err = np.linalg.norm((G @ (chord - r.end_m)[..., None])[..., 0], axis=-1)
+            with np.errstate(divide="ignore"):
+                radius = np.sqrt(FORCE_TOLERANCE_N / np.maximum(err, 1e-300)) * moved_m
+            self.radius[rows] = np.where(moved_m > 0, np.clip(radius, RADIUS_M["min"], RADIUS_M["max"]), self.radius[rows])
+        J_B = np.concatenate([G, -(G @ r.d_end_d_L0[..., None])], axis=-1)  # (r, 4, 3, 4)
+        J_A = r.d_tA_d_tB @ J_B
+        J_A[..., 3] += r.d_tA_d_L0
+        self.J[rows] = np.concatenate([J_B, J_A], axis=-2)  # (r, 4, 6, 4)
+        self.y_a[rows] = np.concatenate([t_p, r.t_A_N], axis=-1)  # (r, 4, 6)
+        self.x_a[rows] = np.concatenate([r.end_m + self.A, L0[..., None]], axis=-1)  # B and L0 at the anchors
+        self.C_int[rows], self.C_drag[rows] = cable_damping_matrices(self._model, B, L0)
+        self.BA[rows] = self._model.internal_damping_N_s(L0)
+        self.anchorings[rows] += 1
+        return slack
+
+    def expansion(self, rows) -> tuple[np.ndarray, np.ndarray]:
+        """(t_B, t_A) (r, 4, 6) and the distance from the anchor (r, 4) of the expansion of runs ``rows``
+        at their current B and L0."""
+        x = np.concatenate([np.broadcast_to(self.B[rows][:, None, :], (len(self.B[rows]), 4, 3)),
+                            self.L0[rows][..., None]], axis=-1) - self.x_a[rows]
+        return self.y_a[rows] + (self.J[rows] @ x[..., None])[..., 0], np.sqrt((x * x).sum(-1))
+
+    def loads(self, rows: np.ndarray) -> list[str]:
+        """The end loads of runs ``rows`` at their current state (re-anchoring where beyond the radius);
+        per run why it failed ('' where it did not)."""
+        y, moved = self.expansion(rows)
+        out = (moved > self.radius[rows]).any(axis=1)
+        why = [""] * len(rows)
+        if out.any():
+            slack = self._anchor(rows[out], y[out][..., :3], moved[out])
+            for j in np.flatnonzero(out)[slack]:
+                why[j] = "quasi-static engine: a cable went slack (the exact kernel cannot resolve it)"
+            y, _ = self.expansion(rows)
+        chord = self.B[rows][:, None, :] - self.A
+        l = np.sqrt((chord * chord).sum(-1))
+        t = chord / l[..., None]
+        L0, v = self.L0[rows], self.v[rows]
+        strain_rate = ((t @ v[:, :, None])[..., 0] - l / L0 * self.rate[rows]) / L0
+        f_B = (self.C_drag[rows] @ -v[:, None, :, None])[..., 0] - y[..., :3] - (self.BA[rows] * strain_rate)[..., None] * t
+        tA = y[..., 3:]
+        ok = np.array([not w for w in why])
+        for j in np.flatnonzero(ok & ~np.all(np.isfinite(f_B), axis=(1, 2))):
+            why[j], ok[j] = "quasi-static engine: non-finite cable force", False
+        keep = rows[ok]
+        self.force_B_N[keep], self.tension_A_N[keep] = f_B[ok], np.sqrt((tA[ok] * tA[ok]).sum(-1))
+        self.tension_B_N[keep] = np.sqrt((f_B[ok] * f_B[ok]).sum(-1))
+        return why
+
+    def advance(self, B_m: np.ndarray, dt_s: float, rows: np.ndarray | None = None) -> list[str]:
+        """B of runs ``rows`` (None: all) moved to ``B_m`` (r, 3) over the step ``dt_s``, the lengths at their
+        rates; their end loads; per run why it failed ('' where it did not)."""
+        rows = np.arange(len(self.B)) if rows is None else np.asarray(rows)
+        B = np.asarray(B_m, float).reshape(len(rows), 3)
+        self.v[rows] = (B - self.B[rows]) / dt_s
+        self.B[rows], self.L0[rows] = B, self.L0[rows] + self.rate[rows] * dt_s
+        return self.loads(rows)
+
+    def nodes(self, rows) -> np.ndarray:
+        """(r, 4, :data:`PROFILE_POINTS`, 3): a drawing of the cables of runs ``rows``, the closed-form
+        (Eq. 10) profile under the exact end force, its end's distance to B (the Eq. 7 error, mm) spread
+        linearly along the cable, so that it runs from A to B."""
+        t_B = self.expansion(rows)[0][..., :3]
+        prof = cable_profile(t_B.reshape(-1, 3), self.L0[rows].reshape(-1), PROFILE_POINTS, self._env, model="closed")
+        xyz = prof.xyz_m.reshape(t_B.shape[:2] + prof.xyz_m.shape[-2:])
+        s = np.linspace(0.0, 1.0, PROFILE_POINTS)[None, None, :, None]
+        end = self.B[rows][:, None, :] - self.A
+        return self.A[None, :, None, :] + xyz + s * (end - xyz[:, :, -1])[:, :, None, :]
+
+
 class QuasiStaticEngine:
     """The four cables quasi-static on the exact cable model for one run (a
     :class:`~aircdpr.analyses.dynamics.engine.CableEngine`; the class is its
     :class:`~aircdpr.analyses.dynamics.engine.EngineFactory`): the cables start in the exact static
     shapes under ``t_B_N`` (None: solved here from B and L0); the step is the coupling step. The carrier's
-    gust or turbulence (an airflow varying in time) is refused: ValueError naming ``carrier``."""
+    gust or turbulence (an airflow varying in time) is refused: ValueError naming ``carrier``. One run of
+    :class:`QuasiStaticCables`."""
 
     description = "quasi-static exact cables (elastic catenary in the airflow, linearised drag and internal damping)"
 
     def __init__(self, model: CaptureModel, L0_m: np.ndarray, B_m: np.ndarray, t_B_N: np.ndarray | None = None,
                  L0_min_m: np.ndarray | None = None, *, duration_s: float | None = None):
-        if model.airflow is not None:
-            raise ValueError("carrier: the quasi-static engine holds the steady airflow only (no gust or turbulence);"
-                             " use the MoorDyn engine")
-        self._model, self._env = model, model.robot.cable
-        self._A = np.asarray(model.robot.anchors_m, float)
+        check_steady(model)
         self.dt_s, self.version, self.compute_time_s = model.coupling_dt_s, f"aircdpr {__version__}", 0.0
-        self.anchorings = 0  # re-anchorings of the expansion (each one batched kernel call)
-        self._L0 = np.asarray(L0_m, float).reshape(4).copy()
-        self._rate, self._B, self._v = np.zeros(4), np.asarray(B_m, float).reshape(3).copy(), np.zeros(3)
-        chord = self._B[None, :] - self._A
-        sol = solve_cable(np.zeros(3), chord, self._L0, self._env, t_B0=t_B_N, model="exact", tol=1e-13)
-        if not sol.success:
-            raise CableEngineError(f"quasi-static engine: no exact static shape at the start: {sol.reason}")
-        self._radius = np.full(4, RADIUS_M["first"])
-        self._anchor(sol.t_B_N, np.zeros(4))
-        self._loads()
+        self._c = QuasiStaticCables(model, np.reshape(L0_m, (1, 4)), np.reshape(B_m, (1, 3)),
+                                    None if t_B_N is None else np.reshape(t_B_N, (1, 4, 3)))
+        self._rows = np.zeros(1, int)
+
+    @property
+    def anchorings(self) -> int:
+        """Re-anchorings of the expansion (each one batched kernel call)."""
+        return int(self._c.anchorings[0])
+
+    @property
+    def _B(self) -> np.ndarray:
+        return self._c.B[0]
+
+    @property
+    def _v(self) -> np.ndarray:
+        return self._c.v[0]
 
     def __enter__(self) -> "QuasiStaticEngine":
         return self
@@ -87,81 +207,42 @@ class QuasiStaticEngine:
     def __exit__(self, *exc) -> None:
         pass
 
-    def _anchor(self, t_p: np.ndarray, moved_m: np.ndarray) -> None:
-        """Expand about the exact solutions (end(t_p), L0, t_p); ``moved_m`` (4,) how far each cable was from
-        its former anchor (0: none), to measure the former expansion's curvature and set the next radius.
-
-        The expansion is one affine map per cable from x = (c - c_a, L0 - L_a) (4,) to (t_B, t_A) (6,):
-        t_B = t_a + G (dc - e_L dL), t_A = t_A,a + (d t_A / d t_B) (t_B - t_a) + (d t_A / d L0) dL."""
-        r = exact_cable_ends(t_p, self._L0, self._env)
-        if not np.all(r.resolved):
-            raise CableEngineError("quasi-static engine: a cable went slack (the exact kernel cannot resolve it)")
-        G = np.linalg.inv(r.d_end_d_tB)
-        chord = self._B[None, :] - self._A
-        if np.any(moved_m > 0):  # the former expansion's force error at this chord: second order in the move
-            err = np.linalg.norm((G @ (chord - r.end_m)[:, :, None])[:, :, 0], axis=1)
-            with np.errstate(divide="ignore"):
-                radius = np.sqrt(FORCE_TOLERANCE_N / np.maximum(err, 1e-300)) * moved_m
-            self._radius = np.where(moved_m > 0, np.clip(radius, RADIUS_M["min"], RADIUS_M["max"]), self._radius)
-        J_B = np.concatenate([G, -(G @ r.d_end_d_L0[:, :, None])], axis=2)  # (4, 3, 4)
-        J_A = r.d_tA_d_tB @ J_B
-        J_A[:, :, 3] += r.d_tA_d_L0
-        self._J = np.concatenate([J_B, J_A], axis=1)  # (4, 6, 4)
-        self._y_a = np.concatenate([t_p, r.t_A_N], axis=1)  # (4, 6)
-        self._x_a = np.concatenate([r.end_m + self._A, self._L0[:, None]], axis=1)  # B and L0 at the anchors
-        self._C_int, self._C_drag = cable_damping_matrices(self._model, self._B, self._L0)
-        self._BA = self._model.internal_damping_N_s(self._L0)
-        self.anchorings += 1
-
-    def _expansion(self) -> tuple[np.ndarray, np.ndarray]:
-        """(t_B, t_A) (4, 6) and the distance from the anchor (4,) of the expansion at the current B and L0."""
-        x = np.concatenate([np.broadcast_to(self._B, (4, 3)), self._L0[:, None]], axis=1) - self._x_a
-        return self._y_a + (self._J @ x[:, :, None])[:, :, 0], np.sqrt((x * x).sum(1))
-
     def _loads(self) -> None:
-        y, moved = self._expansion()
-        if (moved > self._radius).any():
-            self._anchor(y[:, :3], moved)
-            y, _ = self._expansion()
-        chord = self._B - self._A
-        l = np.sqrt((chord * chord).sum(1))
-        t = chord / l[:, None]
-        strain_rate = (t @ self._v - l / self._L0 * self._rate) / self._L0
-        f_B = (self._C_drag @ -self._v) - y[:, :3] - (self._BA * strain_rate)[:, None] * t
-        tA = y[:, 3:]
-        self._end = EndLoads(f_B, np.sqrt((tA * tA).sum(1)), np.sqrt((f_B * f_B).sum(1)))
+        why = self._c.loads(self._rows)[0]
+        if why:
+            raise CableEngineError(why)
 
     def set_lengths(self, L0_m: np.ndarray, rate_mps: np.ndarray) -> None:
-        self._L0, self._rate = np.asarray(L0_m, float).reshape(4).copy(), np.asarray(rate_mps, float).reshape(4).copy()
+        self._c.L0[0], self._c.rate[0] = np.asarray(L0_m, float).reshape(4), np.asarray(rate_mps, float).reshape(4)
 
     def advance(self, B_m: np.ndarray, dt_s: float) -> None:
         t0 = time.perf_counter()
         try:
-            B = np.asarray(B_m, float).reshape(3)
-            self._v = (B - self._B) / dt_s
-            self._B, self._L0 = B.copy(), self._L0 + self._rate * dt_s
-            self._loads()
-            if not np.all(np.isfinite(self._end.force_B_N)):
-                raise CableEngineError("quasi-static engine: non-finite cable force")
+            why = self._c.advance(np.reshape(B_m, (1, 3)), dt_s, self._rows)[0]
+            if why:
+                raise CableEngineError(why)
         finally:
             self.compute_time_s += time.perf_counter() - t0
 
     def end_loads(self) -> EndLoads:
-        return self._end
+        c = self._c
+        return EndLoads(c.force_B_N[0].copy(), c.tension_A_N[0].copy(), c.tension_B_N[0].copy())
 
     def lengths(self) -> np.ndarray:
-        return self._L0.copy()
+        return self._c.L0[0].copy()
 
     def nodes(self) -> np.ndarray:
-        """(4, :data:`PROFILE_POINTS`, 3): a drawing of the cables, the closed-form (Eq. 10) profile under the
-        exact end force, its end's distance to B (the Eq. 7 error, mm) spread linearly along the cable, so
-        that it runs from A to B."""
-        t_B = self._expansion()[0][:, :3]
-        prof = cable_profile(t_B, self._L0, PROFILE_POINTS, self._env, model="closed")
-        xyz = prof.xyz_m
-        s = np.linspace(0.0, 1.0, PROFILE_POINTS)[None, :, None]
-        return self._A[:, None, :] + xyz + s * ((self._B[None, :] - self._A) - xyz[:, -1])[:, None, :]
+        """(4, :data:`PROFILE_POINTS`, 3): :meth:`QuasiStaticCables.nodes` of this run."""
+        return self._c.nodes(self._rows)[0]
 
     def energy(self) -> float:
         raise NotImplementedError("the quasi-static engine has no energy output (its cables have no kinetic energy "
                                   "and their drag is not conservative): use the MoorDyn engine for an energy record")
+
+
+def check_steady(model: CaptureModel) -> None:
+    """Refuse (ValueError naming ``carrier``) a carrier's gust or turbulence: the quasi-static cables hold the
+    steady airflow only."""
+    if model.airflow is not None:
+        raise ValueError("carrier: the quasi-static engine holds the steady airflow only (no gust or turbulence);"
+                         " use the MoorDyn engine")

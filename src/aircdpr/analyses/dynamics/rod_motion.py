@@ -57,7 +57,7 @@ if TYPE_CHECKING:  # names of the annotations only (pdoc resolves them: docs/bui
 
 __all__ = ["RodState", "Rod", "rotate", "normal_part", "STRIP_POINTS", "strip_coefficient", "strip_moment",
            "strip_damping_matrix", "LinearModes", "linear_modes",
-           "cable_damping_matrices"]
+           "cable_damping_matrices", "strip_moments", "strip_coefficients", "rotate_many"]
 
 # Gauss-Legendre points along the rod for the strip integral: exact for polynomials of degree 15 in s; the
 # integrand s |w_n| w_n is smooth unless the rod's own speed reaches the cross-flow's (|omega| |OP| ~ |V_n|)
@@ -187,6 +187,35 @@ class Rod:
         return RodState(u, omega, length, length - self._pb, inertia)
 
 
+def strip_moments(k: np.ndarray, u: np.ndarray, omega: np.ndarray, length_m: np.ndarray,
+                  airflow_mps: np.ndarray) -> np.ndarray:
+    """:func:`strip_moment` of R rods at once in the steady airflow V (3,): k (R,), u, omega (R, 3),
+    length_m (R,) -> dM (R, 3) [N m]."""
+    V = np.asarray(airflow_mps, float)
+    Vn = V - (u @ V)[:, None] * u
+    s = length_m[:, None] * _GL_X
+    w = Vn[:, None, :] - s[:, :, None] * np.cross(omega, u)[:, None, :]
+    f = np.linalg.norm(w, axis=-1)[..., None] * w - (np.linalg.norm(Vn, axis=-1)[:, None] * Vn)[:, None, :]
+    return (k * length_m)[:, None] * np.cross(u, ((_GL_W * s)[:, None, :] @ f)[:, 0])
+
+
+def strip_coefficients(F_w_N: np.ndarray, u: np.ndarray, length_m: np.ndarray, airflow_mps: np.ndarray) -> np.ndarray:
+    """:func:`strip_coefficient` of R rods at once: F_w_N, u (R, 3), length_m (R,) -> k (R,)."""
+    V = np.asarray(airflow_mps, float)
+    Vn = V - (u @ V)[:, None] * u
+    vn2_L = (Vn * Vn).sum(-1) * length_m
+    return np.where(vn2_L > 0, np.linalg.norm(F_w_N, axis=-1) / np.where(vn2_L > 0, vn2_L, 1.0), 0.0)
+
+
+def rotate_many(v: np.ndarray, axis_angle: np.ndarray) -> np.ndarray:
+    """:func:`rotate` of R vectors v (R, 3) by R rotation vectors (R, 3) [rad]."""
+    th = np.linalg.norm(axis_angle, axis=-1)
+    k = axis_angle / np.where(th > 0, th, 1.0)[:, None]
+    c, s = np.cos(th)[:, None], np.sin(th)[:, None]
+    out = v * c + np.cross(k, v) * s + k * (k * v).sum(-1)[:, None] * (1.0 - c)
+    return np.where(th[:, None] > 0, out, v)
+
+
 @dataclass(frozen=True)
 class LinearModes:
     """The rod's two damped modes about a static pose (:func:`linear_modes`), by frequency.
@@ -251,24 +280,25 @@ def linear_modes(model: CaptureModel, pose: ForwardResult, L0_m: np.ndarray) -> 
 
 
 def cable_damping_matrices(model: CaptureModel, B_m: np.ndarray, L0_m: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """The four cables' damping of B's motion, linearised, per cable: (C_int, C_drag) (4, 3, 3) [N s/m],
-    force on B -C v_B, for straight chords A_i -> B_m (tangent t_i) of unstretched lengths ``L0_m`` (4,) in
-    the steady airflow V: the internal damping, an axial dashpot BA_i / L0_i t_i t_i^T (MoorDyn's BA x
+    """The four cables' damping of B's motion, linearised, per cable: (C_int, C_drag) (..., 4, 3, 3) [N s/m],
+    force on B -C v_B, for straight chords A_i -> B_m (..., 3) (tangent t_i) of unstretched lengths ``L0_m``
+    (..., 4) in the steady airflow V: the internal damping, an axial dashpot BA_i / L0_i t_i t_i^T (MoorDyn's BA x
     strain rate over a uniformly stretching cable), and the drag linearised about V for a cable whose
     velocity grows linearly from 0 at A_i to B's, projected on B by the same shape (virtual work):
     L0_i / 3 x 0.5 rho_a d [c_n (|V_n| (1 - t t^T) + V_n V_n^T / |V_n|) + 2 pi c_t |V_t| t t^T]
     (MoorDyn's drag per unstretched length). Used by :func:`linear_modes` and the quasi-static engine."""
-    L0 = np.asarray(L0_m, float).reshape(4)
-    t = np.asarray(B_m, float)[None, :] - model.robot.anchors_m
-    t /= np.linalg.norm(t, axis=1)[:, None]
-    tt = t[:, :, None] * t[:, None, :]
+    B = np.asarray(B_m, float)
+    L0 = np.asarray(L0_m, float).reshape(B.shape[:-1] + (4,))
+    t = B[..., None, :] - model.robot.anchors_m
+    t /= np.linalg.norm(t, axis=-1)[..., None]
+    tt = t[..., :, None] * t[..., None, :]
     V = np.asarray(model.airflow_mps, float)
     Vt = t @ V
-    Vn = V[None, :] - Vt[:, None] * t
-    vn = np.linalg.norm(Vn, axis=1)
-    VnVn = Vn[:, :, None] * Vn[:, None, :] / np.where(vn > 0, vn, 1.0)[:, None, None]
-    normal = model.drag_normal * (vn[:, None, None] * (np.eye(3) - tt) + VnVn)
+    Vn = V - Vt[..., None] * t
+    vn = np.linalg.norm(Vn, axis=-1)
+    VnVn = Vn[..., :, None] * Vn[..., None, :] / np.where(vn > 0, vn, 1.0)[..., None, None]
+    normal = model.drag_normal * (vn[..., None, None] * (np.eye(3) - tt) + VnVn)
     half_rho_d = 0.5 * model.air_density_kg_m3 * model.diameter_m
-    C_drag = (L0 / 3.0 * half_rho_d)[:, None, None] * (normal + (2.0 * np.pi * model.drag_axial * np.abs(Vt))[:, None, None] * tt)
-    C_int = (model.internal_damping_N_s(L0) / L0)[:, None, None] * tt
+    C_drag = (L0 / 3.0 * half_rho_d)[..., None, None] * (normal + (2.0 * np.pi * model.drag_axial * np.abs(Vt))[..., None, None] * tt)
+    C_int = (model.internal_damping_N_s(L0) / L0)[..., None, None] * tt
     return C_int, C_drag

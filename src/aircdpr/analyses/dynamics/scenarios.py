@@ -287,7 +287,13 @@ class PreparedCapture:
         pose = st.pose
         r = simulate(setup.model, st.L0_m, st.rod_length_m, pose.P_m[0], setup.duration_s, actors,
                      t_B_N=pose.t_B_N[0], engine=engine, progress=progress)
-        static = pose
+        return self.finish(r)
+
+    def finish(self, r: CaptureResult) -> CaptureResult:
+        """The capture's result from the loop's ``r`` (:func:`simulate`'s, or a batch's run): the scenario, the
+        point, the CTLL, the static pose it settles at, T_max and the margins."""
+        st, setup = self.start, self.start.setup
+        static = st.pose
         if self.held is not None and (self.plan.held_if is None or self.plan.held_if(r)):
             static = self.held
         params = setup.params
