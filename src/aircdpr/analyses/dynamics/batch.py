@@ -62,6 +62,13 @@ __all__ = ["CatchRun", "iter_catches", "run_catches", "CHUNK_RUNS"]
 CHUNK_RUNS = 250  # runs integrated together: the per-step overhead shared (~100 us), the series' memory bounded
 
 
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """np.cross of (r, 3) arrays, the same products and differences without its axis handling (its overhead
+    per call is that of the whole step's arithmetic for a few hundred runs)."""
+    a0, a1, a2, b0, b1, b2 = a[:, 0], a[:, 1], a[:, 2], b[:, 0], b[:, 1], b[:, 2]
+    return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], axis=1)
+
+
 @dataclass(frozen=True)
 class CatchRun:
     """One catch of a batch: its ``scenario`` (a :class:`~.scenarios.Catch`), ``point_m`` (None: the design's
@@ -125,6 +132,7 @@ class _Uavs:
                                        ("rope_stiffness_N_per_m", "rope_damping_N_s_per_m", "rope_slack_m"))
         self.window = np.array([c.hook_window_m for c in cs])
         self.thrust_cut = np.array([c.thrust_cut_s for c in cs])
+        self.sliding = np.array([c.hook_contact != POINT for c in cs])
         self.catch_time = np.array([c.catch_time_s for c in cs])
         bodies = [c.body() for c in cs]
         self.cd = np.array([b.cd0 for b in bodies])  # the point body: C_D A on a unit area, no lift or moment
@@ -152,15 +160,16 @@ class _Uavs:
         self.rope = np.full((R, n + 1), np.nan)
         self.pos = np.full((R, n + 1, 3), np.nan)
 
-    def observe(self, a: np.ndarray, k: int, P: np.ndarray, omega: np.ndarray, u: np.ndarray) -> list[str]:
-        """CaughtUav.observe for runs ``a`` at sample k (P, omega, u (r, 3)); per run why it stopped ('' if not)."""
+    def observe(self, a: np.ndarray, k: int, P: np.ndarray, omega: np.ndarray, u: np.ndarray) -> dict[int, str]:
+        """CaughtUav.observe for runs ``a`` at sample k (P, omega, u (r, 3)); why those that stop do
+        ({position in a: reason})."""
         t, x, v = k * self.dt, self.x[a], self.v[a]
         self.pos[a, k] = x  # the hook at the c.g. (the point body's arm is 0)
         engaged = self.engaged[a]
-        sliding = np.array([c.hook_contact != POINT for c in (self.c[i] for i in a)])
+        sliding = self.sliding[a]
         along = np.where(sliding, np.clip(x[:, 1] - P[:, 1], -self.window[a, 0], self.window[a, 0]), 0.0)
         point = P + np.stack([np.zeros_like(along), along, np.zeros_like(along)], axis=1)
-        pv = np.cross(omega, point)
+        pv = _cross(omega, point)
         r_vec = x - point
         d = np.sqrt((r_vec * r_vec).sum(-1))
         e = np.where(d[:, None] > 0, r_vec / np.where(d > 0, d, 1.0)[:, None], 0.0)
@@ -198,17 +207,17 @@ class _Uavs:
                 rec[name][ae, k] = self.works[ae, j]
         self._rope = (tension, stretch, e, pv, force, aero, thrust, along, point - P, P, u)
         bad = ~np.all(np.isfinite(np.concatenate([x, v, self.theta[a, None]], axis=1)), axis=1)
-        return [f"the caught UAV's state is not finite (c.g. {x[i]}, velocity {v[i]}, pitch {self.theta[a[i]]} rad, "
-                f"pitch rate 0.0 rad/s)" if bad[i] else "" for i in range(len(a))]
+        return {int(i): f"the caught UAV's state is not finite (c.g. {x[i]}, velocity {v[i]}, pitch "
+                        f"{self.theta[a[i]]} rad, pitch rate 0.0 rad/s)" for i in np.flatnonzero(bad)}
 
     def force_on_rod(self) -> np.ndarray:
         """The rope's force at P (r, 3) whose moment about O normal to the rod is the pull's at its force
         point (the catch's _Rope.on_rod, over runs)."""
         force, along, off, P, u = self._rope[4], *self._rope[7:]
         f = -force
-        arm = np.cross(off, f)
+        arm = _cross(off, f)
         arm = arm - (arm * u).sum(-1)[:, None] * u
-        return np.where((along == 0.0)[:, None], f, f + np.cross(arm, P) / (P * P).sum(-1)[:, None])
+        return np.where((along == 0.0)[:, None], f, f + _cross(arm, P) / (P * P).sum(-1)[:, None])
 
     def advance(self, a: np.ndarray, k: int, P: np.ndarray, P_new: np.ndarray) -> None:
         """CaughtUav.advance for runs ``a`` (the rod's P before and after the step)."""
@@ -232,10 +241,10 @@ class _Uavs:
         x_new = x + dt * self.v[a]
         crossing = (self.captured[a] == -1) & (x[:, 0] - P[:, 0] < 0) & (0 <= x_new[:, 0] - P_new[:, 0])
         for j in np.flatnonzero(crossing):
-            self._cross(a[j], k, P[j], P_new[j], x[j], x_new[j])
+            self._crossing(a[j], k, P[j], P_new[j], x[j], x_new[j])
         self.x[a] = x_new
 
-    def _cross(self, i: int, k: int, P, P_new, x, x_new) -> None:
+    def _crossing(self, i: int, k: int, P, P_new, x, x_new) -> None:
         """CaughtUav._cross for run i."""
         w = self.window[i]
         f = (P[0] - x[0]) / ((x_new[0] - x[0]) - (P_new[0] - P[0]))
@@ -302,10 +311,9 @@ def _integrate(preps: Sequence[PreparedCapture]) -> list[CaptureResult]:
     # single run (each of which repeats it exactly)
     for j in range(min(n_settle, 1)):
         whys = cables.advance(cables.B[a], dt, a)
-        bad = [i for i, w in enumerate(whys) if w]
-        if bad:
-            fail(a[bad], [f"blew up at t = {dt - n_settle * dt:.6g} s (the cables settling, B held, before the "
-                          f"release at t = 0): {whys[i]}" for i in bad])
+        if whys:
+            fail(a[list(whys)], [f"blew up at t = {dt - n_settle * dt:.6g} s (the cables settling, B held, before the "
+                                 f"release at t = 0): {w}" for w in whys.values()])
     engine_time = time.perf_counter() - t_engine
     breaking = model.robot.breaking_strength_N
     limit = 100.0 * np.maximum(max(breaking if np.isfinite(breaking) else 0.0, 1.0),
@@ -326,12 +334,11 @@ def _integrate(preps: Sequence[PreparedCapture]) -> list[CaptureResult]:
             nodes[a, snap_of[k]] = dr
         kept[a] = k + 1
         whys = uav.observe(a, k, P, omega[a], u[a])
-        stop = [i for i, w in enumerate(whys) if w]
         big = np.abs(fB).max(axis=(1, 2))
         blown = ~(np.all(np.isfinite(fB), axis=(1, 2)) & (big < limit[a]))
-        ends = [(i, f"stopped at t = {k * dt:.6g} s: {whys[i]}") if whys[i] else
-                (i, f"blew up at t = {k * dt:.6g} s: a cable end force reached {big[i]:.3g} N (limit {limit[a][i]:.3g} N)")
-                for i in range(len(a)) if whys[i] or blown[i]]
+        ends = [(i, f"stopped at t = {k * dt:.6g} s: {w}") for i, w in whys.items()]
+        ends += [(int(i), f"blew up at t = {k * dt:.6g} s: a cable end force reached {big[i]:.3g} N (limit "
+                          f"{limit[a][i]:.3g} N)") for i in np.flatnonzero(blown) if i not in whys]
         if ends:
             go = np.ones(len(a), bool)
             go[[i for i, _ in ends]] = False
@@ -344,13 +351,13 @@ def _integrate(preps: Sequence[PreparedCapture]) -> list[CaptureResult]:
         # the step: the moment of the cables, the rod's loads, the strip theory and the rope at P; the rod; the UAV
         ua, wa, La = u[a], omega[a], length[a]
         loads = rod_loads(P, model.robot.rod)
-        M = np.cross(lever[a, None] * ua, fB.sum(1)) + loads.moment
+        M = _cross(lever[a, None] * ua, fB.sum(1)) + loads.moment
         if strip:
             moving = wa.any(axis=1)
             if moving.any():
                 kk = strip_coefficients(loads.F_w, ua, La, V)
                 M = M + np.where(moving[:, None], strip_moments(kk, ua, wa, La, V), 0.0)
-        M = M + np.cross(P, uav.force_on_rod())
+        M = M + _cross(P, uav.force_on_rod())
         Ia = inertia[a]
         Mn = M - (M * ua).sum(-1)[:, None] * ua
         w_new = (Ia[:, None] * wa + dt * Mn) / Ia[:, None]
@@ -361,9 +368,8 @@ def _integrate(preps: Sequence[PreparedCapture]) -> list[CaptureResult]:
         t0 = time.perf_counter()
         whys = cables.advance(lever[a, None] * u_new, dt, a)
         engine_time += time.perf_counter() - t0
-        bad = [i for i, w in enumerate(whys) if w]
-        if bad:
-            fail(a[bad], [f"blew up at t = {(k + 1) * dt:.6g} s: {whys[i]}" for i in bad])
+        if whys:
+            fail(a[list(whys)], [f"blew up at t = {(k + 1) * dt:.6g} s: {w}" for w in whys.values()])
     wall = (time.perf_counter() - wall0) / R
     out = []
     for i, p in enumerate(preps):

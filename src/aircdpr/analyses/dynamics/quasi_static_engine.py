@@ -57,8 +57,9 @@ class QuasiStaticCables:
     """The four cables of R runs at once, quasi-static on the exact cable model (the state and the step of
     :class:`QuasiStaticEngine`, batched over runs for :mod:`.batch`): unstretched lengths ``L0_m`` (R, 4),
     B ``B_m`` (R, 3), the exact static shapes under ``t_B_N`` (R, 4, 3) at the start (None: solved here).
-    :meth:`advance` steps the runs ``rows`` (indices into R; None: all) and returns for each of them why it
-    failed ('' where it did not): a failed run's state is left as it was, the others go on."""
+    :meth:`advance` steps the runs ``rows`` (indices into R; None: all) and returns why those that failed did
+    ({position in rows: reason}, empty when none did): a failed run's loads are left as they were, the
+    others go on."""
 
     def __init__(self, model: CaptureModel, L0_m: np.ndarray, B_m: np.ndarray, t_B_N: np.ndarray | None = None):
         self._model, self._env = model, model.robot.cable
@@ -79,8 +80,8 @@ class QuasiStaticCables:
         rows = np.arange(R)
         self._anchor(rows, np.asarray(sol.t_B_N, float).reshape(R, 4, 3), np.zeros((R, 4)))
         why = self.loads(rows)
-        if any(why):
-            raise CableEngineError(next(w for w in why if w))
+        if why:
+            raise CableEngineError(next(iter(why.values())))
 
     def _anchor(self, rows: np.ndarray, t_p: np.ndarray, moved_m: np.ndarray) -> np.ndarray:
         """Expand runs ``rows`` about the exact solutions (end(t_p), L0, t_p) (t_p (r, 4, 3)); ``moved_m``
@@ -123,16 +124,16 @@ class QuasiStaticCables:
                             self.L0[rows][..., None]], axis=-1) - self.x_a[rows]
         return self.y_a[rows] + (self.J[rows] @ x[..., None])[..., 0], np.sqrt((x * x).sum(-1))
 
-    def loads(self, rows: np.ndarray) -> list[str]:
+    def loads(self, rows: np.ndarray) -> dict[int, str]:
         """The end loads of runs ``rows`` at their current state (re-anchoring where beyond the radius);
-        per run why it failed ('' where it did not)."""
+        why those that failed did ({position in rows: reason})."""
         y, moved = self.expansion(rows)
         out = (moved > self.radius[rows]).any(axis=1)
-        why = [""] * len(rows)
+        why = {}
         if out.any():
             slack = self._anchor(rows[out], y[out][..., :3], moved[out])
             for j in np.flatnonzero(out)[slack]:
-                why[j] = "quasi-static engine: a cable went slack (the exact kernel cannot resolve it)"
+                why[int(j)] = "quasi-static engine: a cable went slack (the exact kernel cannot resolve it)"
             y, _ = self.expansion(rows)
         chord = self.B[rows][:, None, :] - self.A
         l = np.sqrt((chord * chord).sum(-1))
@@ -141,17 +142,18 @@ class QuasiStaticCables:
         strain_rate = ((t @ v[:, :, None])[..., 0] - l / L0 * self.rate[rows]) / L0
         f_B = (self.C_drag[rows] @ -v[:, None, :, None])[..., 0] - y[..., :3] - (self.BA[rows] * strain_rate)[..., None] * t
         tA = y[..., 3:]
-        ok = np.array([not w for w in why])
+        ok = np.ones(len(rows), bool)
+        ok[list(why)] = False
         for j in np.flatnonzero(ok & ~np.all(np.isfinite(f_B), axis=(1, 2))):
-            why[j], ok[j] = "quasi-static engine: non-finite cable force", False
+            why[int(j)], ok[j] = "quasi-static engine: non-finite cable force", False
         keep = rows[ok]
         self.force_B_N[keep], self.tension_A_N[keep] = f_B[ok], np.sqrt((tA[ok] * tA[ok]).sum(-1))
         self.tension_B_N[keep] = np.sqrt((f_B[ok] * f_B[ok]).sum(-1))
         return why
 
-    def advance(self, B_m: np.ndarray, dt_s: float, rows: np.ndarray | None = None) -> list[str]:
+    def advance(self, B_m: np.ndarray, dt_s: float, rows: np.ndarray | None = None) -> dict[int, str]:
         """B of runs ``rows`` (None: all) moved to ``B_m`` (r, 3) over the step ``dt_s``, the lengths at their
-        rates; their end loads; per run why it failed ('' where it did not)."""
+        rates; their end loads; why those that failed did ({position in rows: reason})."""
         rows = np.arange(len(self.B)) if rows is None else np.asarray(rows)
         B = np.asarray(B_m, float).reshape(len(rows), 3)
         self.v[rows] = (B - self.B[rows]) / dt_s
@@ -208,7 +210,7 @@ class QuasiStaticEngine:
         pass
 
     def _loads(self) -> None:
-        why = self._c.loads(self._rows)[0]
+        why = self._c.loads(self._rows).get(0)
         if why:
             raise CableEngineError(why)
 
@@ -218,7 +220,7 @@ class QuasiStaticEngine:
     def advance(self, B_m: np.ndarray, dt_s: float) -> None:
         t0 = time.perf_counter()
         try:
-            why = self._c.advance(np.reshape(B_m, (1, 3)), dt_s, self._rows)[0]
+            why = self._c.advance(np.reshape(B_m, (1, 3)), dt_s, self._rows).get(0)
             if why:
                 raise CableEngineError(why)
         finally:
