@@ -99,6 +99,9 @@ SLOW = {
     "tests/test_quasi_static_engine.py::test_the_expansion_between_anchors_is_the_exact_cable_to_its_tolerance",
     "tests/test_quasi_static_engine.py::test_impulse_ring_down_matches_the_natural_frequencies_of_the_stiffness_analysis",
     "tests/test_quasi_static_engine.py::test_a_default_catch_follows_moordyn",
+    # issue 23 item 2: three 1.5 s catches batched and each alone (~10-20 s each at load ~3)
+    "tests/test_batch.py::test_a_batch_is_each_run_alone",
+    "tests/test_batch.py::test_a_failing_run_is_flagged_and_the_others_go_on",
 }
 
 

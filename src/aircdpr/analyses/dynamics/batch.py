@@ -16,7 +16,16 @@ tests/test_batch.py). Each run is prepared by :func:`~.scenarios.prepare_capture
 single run, before any work) and finished by its :meth:`~.scenarios.PreparedCapture.finish` (the static
 pose, T_max, the margins); the records are the single run's (the common series, the cables' drawn shapes
 at the same snapshots, the :class:`~.catch.CatchRecord` with its energy budget, the carrier's). A run's
-``wall_time_s`` and ``engine_time_s`` are its share (1 / R) of its chunk's.
+``wall_time_s`` and ``engine_time_s`` are its share (1 / R) of its chunk's integration. The settling (B held)
+is one step, not ``capture.settle_s`` of them: on the quasi-static cables it is a fixed point (B's velocity and
+the winches' rates 0, the expansion at its anchor), which each of the single run's settling steps repeats
+exactly.
+
+The preparation is not batched: each run's checks and statics (:func:`~.scenarios.prepare_capture`: the
+release pose and the pose holding its UAV, two exact forward statics, ~0.1 s a run on this machine) run one
+run at a time before the integration; for thousands of runs they cost more than the integration
+(bench/bench_batch.py), and batching them over runs (the statics kernels are batched over points) is the next
+step. No ``progress`` callback.
 
 What is not batched (refused with a ValueError naming the option, before any work): ``uav.model = 'rigid'``
 (its pitch dynamics and stall stop), the carrier's gust or turbulence
