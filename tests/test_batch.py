@@ -58,7 +58,9 @@ def _same(b, s, rtol=1e-9):
         np.testing.assert_allclose(getattr(cb, name), getattr(cs, name), rtol=rtol, atol=rtol * 1e3)
     qb, qs = b.summary(), s.summary()
     for key in ("peak_tension_N", "peak_rope_force_N", "max_excursion_m", "energy_residual_J"):
-        assert qb[key] == pytest.approx(qs[key], rel=rtol)
+        assert (qb[key] is None) == (qs[key] is None)  # a miss has no energy budget
+        if qs[key] is not None:
+            assert qb[key] == pytest.approx(qs[key], rel=rtol, abs=1e-9)
 
 
 def test_a_batch_is_each_run_alone(paper):
