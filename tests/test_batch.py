@@ -111,7 +111,7 @@ def test_what_is_not_batched_is_refused(paper):
         run_catches(paper.replace(**{"uav.model": "rigid"}), [CatchRun()], duration_s=0.5)
     with pytest.raises(ValueError, match="^scenario: "):
         run_catches(paper, [CatchRun(dyn.Hold())], duration_s=0.5)
-    with pytest.raises(ValueError, match="^carrier: "):
+    with pytest.raises(ValueError, match="^engine: the quasi-static engine holds the steady airflow only"):
         run_catches(paper.replace(**{"carrier.gust_amplitude_mps": 2.0}), [CatchRun()], duration_s=0.5)
     with pytest.raises(ValueError, match="^chunk_runs: "):
         run_catches(paper, [CatchRun()], duration_s=0.5, chunk_runs=0)

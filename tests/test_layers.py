@@ -12,7 +12,7 @@ import aircdpr
 FOLDERS = {
     "ground": [{"params", "newton", "csmath", "paper_values", "decision", "files", "progress", "atmosphere", "door", "results", "names",
                 "plotting"}],
-    "kernels": [{"cable", "rod", "load", "capacity"}, {"statics"}],
+    "kernels": [{"cable", "cable_rk", "rod", "load", "capacity"}, {"statics"}],
     "analyses": [{"cable_study", "workspace", "reference", "dynamics"}, {"design", "mission"}, {"optimizers"},
                  {"approximation", "holding"}, {"sweep"}],  # dynamics: a package, every module of it
     "output": [None],  # the output wing: its modules import one another freely

@@ -544,11 +544,17 @@ _Speed = Annotated[StrictFloat, Field(gt=0, le=MAX_SPEED_MPS)]
 
 
 class CaptureParams(_Model):
-    """Capture dynamics on MoorDyn; all defaults are ours, documented in the preset.
+    """Capture dynamics (on MoorDyn, or the quasi-static cables); all defaults are ours, documented in the preset.
 
     Bounds: every time within :data:`MAX_CAPTURE_DURATION_S`, every speed below :data:`MAX_SPEED_MPS`;
     the work a run implies (:func:`capture_work`) is bounded with the robot (``Params``)."""
 
+    engine: Literal["moordyn", "quasi-static"] = Field(
+        "moordyn", description="the cable engine: 'moordyn' (default) the cables' own dynamics, lumped mass on "
+        "MoorDyn, the reference (the cables' transverse modes and inertia, an energy budget, gusts and turbulence); "
+        "'quasi-static' each cable in its exact static shape at every step with its drag and internal damping "
+        "linearised, ~100x faster, within issue 23's agreement with MoorDyn inside its validity range (a run "
+        "outside it is flagged), the steady airflow only")
     segments: StrictInt = Field(ge=2, le=MAX_CAPTURE_SEGMENTS, description="MoorDyn segments per cable")
     coupling_dt_s: StrictFloat = Field(gt=0, description="coupling step between the rod and MoorDyn [s], at most "
                                        "duration_s (a run of at least one step)")

@@ -189,3 +189,15 @@ class PerPoint(Result):
     def reason(self) -> str:
         flag, reasons, noun = self.POINT_FLAGS
         return failure_summary(getattr(self, flag), getattr(self, reasons), noun)
+
+    def take(self, i: int):
+        """The result of point i alone (every per-point array at rows [i:i+1], per-point results within too)."""
+        n = len(getattr(self, self.POINT_FLAGS[0]))
+        rows = {}
+        for f in dataclasses.fields(self):
+            v = getattr(self, f.name)
+            if isinstance(v, PerPoint):
+                rows[f.name] = v.take(i)
+            elif isinstance(v, np.ndarray) and v.ndim and v.shape[0] == n:
+                rows[f.name] = v[i:i + 1]
+        return dataclasses.replace(self, **rows)

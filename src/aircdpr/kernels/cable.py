@@ -43,6 +43,8 @@ from ..ground.params import Params
 from ..ground.results import PerPoint
 
 __all__ = [
+    "EXACT_STEPS",
+    "exact_tableau",
     "CableEnv",
     "CableProfile",
     "CableSolution",
@@ -486,6 +488,11 @@ def _exact_rhs(T, env: CableEnv, with_dr: bool = True, out: np.ndarray | None = 
 # here with fixed steps so that one call integrates every cable at once and the complex step goes
 # straight through it (step counts are decided on real parts, so the imaginary parts carry the exact
 # derivative of the discrete solution).
+def exact_tableau() -> tuple[np.ndarray, np.ndarray]:
+    """(A (12, 12), B (12,)) of the exact kernel's Runge-Kutta scheme (DOP853)."""
+    return _rk_tableau()[:2]
+
+
 @functools.cache
 def _rk_tableau() -> tuple[np.ndarray, np.ndarray, int]:
     """(A, B, stages) of DOP853, read from scipy when the exact kernel first runs (importing
@@ -497,99 +504,31 @@ def _rk_tableau() -> tuple[np.ndarray, np.ndarray, int]:
 _TURN_PER_STEP = 0.2  # [rad] largest tangent turn per step (tests/test_cable_exact.py: error <= 1e-10 L0)
 _MAX_STEPS = 1024  # beyond: the cable is (nearly) slack; it gets _UNRESOLVED_STEPS and resolved = False
 _UNRESOLVED_STEPS = 64
-_BLOCK = 2048  # cables per integration block: the stages of a block stay in cache (2x faster at 10^4)
+# the complex step, the turn per step and the largest and the unresolved step counts: what cable_rk.cable_ends
+# takes besides the cable (for callers that integrate without exact_cable_ends: the quasi-static engine)
+EXACT_STEPS = (_CS_STEP, _TURN_PER_STEP, _MAX_STEPS, _UNRESOLVED_STEPS)
 # What tests/test_cable_exact.py proves (measured in brackets): against solve_ivp (DOP853, rtol 1e-12)
 # on random cables (|t_B| 50 N-10 kN, L0 1-10 m, airflow 0-120 m/s) end points to 5e-10 m (3.0e-10)
 # and t_A to 5e-10 relative (3.7e-10); refining the steps 8x moves them by < 1e-10 L0 (5.9e-11 L0).
 EXACT_ACCURACY = "end point within 1e-10 L0 and t_A within 1e-10 relative of the converged integral"
 
 
-def _rk_step(T0, hL, env: CableEnv):
-    """One Runge-Kutta step of length hL = h L0 [m] (broadcast over columns) from the tensions T0 (3, m).
-
-    Returns (T1, dr, q0): the tension after the step, the increment of r_B - r (the position's
-    integral of T/EA + T/|T|) and the load at T0. Only T feeds the stages; r is their quadrature."""
-    rk_a, rk_b, stages = _rk_tableau()
-    K = np.empty((stages,) + T0.shape, dtype=np.result_type(T0, hL))
-    # the tableau is real: combine stages on a real view of K (a real BLAS product, ~5x faster
-    # than numpy's complex one with a real operand)
-    Kr = K.view(float).reshape(stages, -1)
-    cplx = np.iscomplexobj(K)
-
-    def combine(coef, k):
-        c = coef @ Kr[:k]
-        return c.view(complex).reshape(T0.shape) if cplx else c.reshape(T0.shape)
-
-    dr = 0.0
-    for s in range(stages):
-        Ts = T0 if s == 0 else T0 + hL * combine(rk_a[s, :s], s)
-        _, d = _exact_rhs(Ts, env, with_dr=rk_b[s] != 0.0, out=K[s])
-        if d is not None:
-            dr = dr + rk_b[s] * d
-    return T0 + hL * combine(rk_b, stages), hL * dr, K[0]
-
-
-def _tangent_wind(T, env: CableEnv):
-    return T[0] * env.wind[0] + T[1] * env.wind[1] + T[2] * env.wind[2]
-
-
-def _kink_split(T0, T1, f0, hL, env: CableEnv):
-    """Where V_w . T changes sign within a step: the friction term kt |V_w.T| V_wt has a kink there
-    (its second derivative jumps), which costs an 8th-order step its order. Locate the crossing on
-    the step's cubic Hermite interpolant of V_w . T (a few Newton iterations; the kink is then
-    O(h^4) from the split, an error of O(h^12)) and redo the step as two."""
-    f1, _ = _exact_rhs(T1, env, with_dr=False)
-    a0, a1 = _tangent_wind(T0, env), _tangent_wind(T1, env)
-    d0, d1 = hL * _tangent_wind(f0, env), hL * _tangent_wind(f1, env)
-    th = a0 / (a0 - a1)
-    for _ in range(4):  # Hermite p(th) = h00 a0 + h10 d0 + h01 a1 + h11 d1
-        t2, t3 = th * th, th * th * th
-        p = (2 * t3 - 3 * t2 + 1) * a0 + (t3 - 2 * t2 + th) * d0 + (3 * t2 - 2 * t3) * a1 + (t3 - t2) * d1
-        dp = (6 * t2 - 6 * th) * (a0 - a1) + (3 * t2 - 4 * th + 1) * d0 + (3 * t2 - 2 * th) * d1
-        th = th - p / dp
-    th = np.where((np.real(th) > 0.0) & (np.real(th) < 1.0), th, a0 / (a0 - a1))
-    Tm, dr1, _ = _rk_step(T0, hL * th, env)
-    T2, dr2, _ = _rk_step(Tm, hL * (1.0 - th), env)
-    return T2, dr1 + dr2
-
-
-def _exact_integrate(tb, L, n_steps: int, env: CableEnv):
-    """Integrate cables (columns) from B to A in ``n_steps`` equal steps.
-
-    ``tb`` (3, m) end forces, ``L`` (m,) unstretched lengths (either may be complex). Returns
-    (t_A (3, m), end (3, m) = r_B - r_A, smallest and largest |T| at the step points (m,), real)."""
-    hL = L / n_steps
-    T = tb
-    r = np.zeros_like(T)
-    tmin = tmax = np.sqrt(np.real(dot(tb.T, tb.T)))
-    kinks = env.kt > 0 and float(env.wind @ env.wind) > 0
-    for _ in range(n_steps):
-        T1, dr, f0 = _rk_step(T, hL, env)
-        if kinks:
-            a0, a1 = np.real(_tangent_wind(T, env)), np.real(_tangent_wind(T1, env))
-            cross = np.flatnonzero(a0 * a1 < 0.0)
-            if cross.size:
-                hc = hL[cross] if np.ndim(hL) else hL
-                T1[:, cross], dr[:, cross] = _kink_split(T[:, cross], T1[:, cross], f0[:, cross], hc, env)
-        T, r = T1, r + dr
-        tm = np.sqrt(np.real(dot(T.T, T.T)))
-        tmin, tmax = np.minimum(tmin, tm), np.maximum(tmax, tm)
-    return T, r, tmin, tmax
-
-
 def _steps_needed(L, tmin, env: CableEnv):
     """Step count from the curvature: the tangent turns at |q_n|/|T| <= q_max/|T| per metre, so
-    over the cable by at most q_max L0/|T|min; allow _TURN_PER_STEP per step (rounded up to 2^k or 3 2^k).
+    over the cable by at most q_max L0/|T|min; allow _TURN_PER_STEP per step (rounded up to 2^k or 3 2^k:
+    1, 2, 3, 4, 6, 8, 12, ...: few distinct counts, little excess; 2 _MAX_STEPS beyond the limit).
     q_max/|T| also bounds how fast the load changes with the tension's direction (the right-hand
-    side's Lipschitz constant), so h L0 q_max/|T|min <= 0.2 bounds the step on both counts."""
-    qmax = max(env.kn, env.kt) * float(env.wind @ env.wind) + float(np.linalg.norm(env.weight))
-    with np.errstate(divide="ignore", invalid="ignore"):
-        turn = qmax * L / tmin
-        n = np.ceil(np.maximum(turn / _TURN_PER_STEP, 1.0))
-    fine = np.isfinite(n) & (n <= _MAX_STEPS)
-    p2 = 2 ** np.ceil(np.log2(np.where(fine, n, 1.0)))
-    p2 = np.where(0.75 * p2 >= n, 0.75 * p2, p2)  # 1, 2, 3, 4, 6, 8, 12, ...: few groups, little excess
-    return np.where(fine, p2, 2 * _MAX_STEPS).astype(int)
+    side's Lipschitz constant), so h L0 q_max/|T|min <= 0.2 bounds the step on both counts.
+    (:func:`aircdpr.kernels.cable_rk.steps_needed`, which also checks each integration.)"""
+    from . import cable_rk
+
+    return cable_rk.steps_needed_many(np.ascontiguousarray(L, float), np.ascontiguousarray(tmin, float),
+                                      _qmax(env), _TURN_PER_STEP, _MAX_STEPS)
+
+
+def _qmax(env: CableEnv) -> float:
+    """The largest load per length a cable of ``env`` can carry [N/m]: the drag at the whole airflow and the weight."""
+    return max(env.kn, env.kt) * float(env.wind @ env.wind) + float(np.linalg.norm(env.weight))
 
 
 @dataclass(frozen=True)
@@ -623,8 +562,9 @@ def exact_cable_ends(t_B: np.ndarray, L0: np.ndarray, env: CableEnv, derivatives
     ``t_B`` (..., 3) [N], ``L0`` (...) [m]. With ``derivatives`` the Jacobians with respect to t_B
     and L0 come from the complex step through the integrator (4 perturbed copies of every cable),
     exact to round-off for the discrete scheme. ``steps`` forces the step count (tests only).
-    Cables are grouped by step count (2^k or 3 2^k, chosen from the curvature, checked after the
-    integration against the smallest tension met and redone finer if that was optimistic).
+    Each cable's step count (2^k or 3 2^k) is chosen from the curvature, checked after the integration
+    against the smallest tension met and redone finer if that was optimistic (the integrations compiled:
+    :func:`aircdpr.kernels.cable_rk.cable_ends`).
     """
     if np.iscomplexobj(t_B) or np.iscomplexobj(L0):  # never drop an imaginary part silently
         raise TypeError("exact_cable_ends: real input only (its derivatives come with derivatives=True)")
@@ -649,45 +589,19 @@ def exact_cable_ends(t_B: np.ndarray, L0: np.ndarray, env: CableEnv, derivatives
     tmin_guess = np.linalg.norm(tb + q * u[:, None], axis=1)
     n_steps = (_steps_needed(L, tmin_guess, env) if steps is None else
                np.broadcast_to(np.asarray(steps, int), shape).reshape(-1).copy())
-    end = np.empty((m, 3))
-    tA = np.empty((m, 3))
-    jac = np.empty((m, 6, 4)) if derivatives else None  # rows: end, t_A; columns: t_B, L0
-    tmax = np.empty(m)
-    used = np.zeros(m, int)
-    todo = np.arange(m)
-    h = _CS_STEP
-    while todo.size:
-        redo = []
-        groups = []
-        for n in np.unique(n_steps[todo]):  # blocks small enough for the stages to stay in cache
-            gn = todo[n_steps[todo] == n]
-            groups += [(n, gn[k:k + _BLOCK]) for k in range(0, gn.size, _BLOCK)]
-        for n, g in groups:
-            nr = int(n) if n <= _MAX_STEPS else _UNRESOLVED_STEPS
-            if derivatives:  # columns (direction, cable): t_B + ih e_x, e_y, e_z
-                tbc = np.repeat(tb[g].T[:, None, :], 3, axis=1).astype(complex)
-                for j in range(3):
-                    tbc[j, j] += 1j * h
-                TA, R, tlo, thi = _exact_integrate(tbc.reshape(3, -1), np.tile(L[g], 3), nr, env)
-                TA, R = TA.reshape(3, 3, -1), R.reshape(3, 3, -1)
-                end[g], tA[g] = R[:, 0].real.T, TA[:, 0].real.T
-                jac[g, :3, :3] = np.moveaxis(R.imag, 2, 0) / h
-                jac[g, 3:, :3] = np.moveaxis(TA.imag, 2, 0) / h
-                # L0 only sets where the integration stops (u = L0): the derivatives are the
-                # integrands at A, dr/dl = T/EA + T/|T| and dT/du = q(T), evaluated at t_A
-                qA, drA = _exact_rhs(tA[g].T, env)
-                jac[g, :3, 3], jac[g, 3:, 3] = drA.T, qA.T
-                tlo, thi = tlo.reshape(3, -1)[0], thi.reshape(3, -1)[0]
-            else:
-                TA, R, tlo, thi = _exact_integrate(tb[g].T, L[g], nr, env)
-                end[g], tA[g] = R.T, TA.T
-            tmax[g], used[g] = thi, nr
-            if steps is None:  # the curvature estimate was from the closed form: check it
-                need = _steps_needed(L[g], tlo, env)
-                finer = (need > n) & (n <= _MAX_STEPS)
-                n_steps[g[finer]] = need[finer]
-                redo.append(g[finer & (need <= _MAX_STEPS)])  # beyond the limit: flagged, not redone
-        todo = np.concatenate(redo) if redo else np.empty(0, int)
+    from . import cable_rk  # numba: compiled on first use, cached on disk
+
+    end, tA, tmax = np.empty((m, 3)), np.empty((m, 3)), np.empty(m)
+    jac = np.empty((m, 6, 4)) if derivatives else np.empty((0, 6, 4))  # rows: end, t_A; columns: t_B, L0
+    used, n_final = np.empty(m, np.int64), np.empty(m, np.int64)
+    rk_a, rk_b, _ = _rk_tableau()
+    cable_rk.cable_ends(np.ascontiguousarray(tb), L, np.ascontiguousarray(n_steps, np.int64), steps is None,
+                        bool(derivatives), np.asarray(env.wind, float), np.asarray(env.weight, float), float(env.kn),
+                        float(env.kt), float(env.EA), rk_a, rk_b, _CS_STEP, _TURN_PER_STEP, _MAX_STEPS,
+                        _UNRESOLVED_STEPS, end, tA, jac, used, n_final, tmax)
+    n_steps = n_final
+    if not derivatives:
+        jac = None
     resolved = n_steps <= _MAX_STEPS
     if not (np.all(np.isfinite(end[resolved])) and np.all(np.isfinite(tA[resolved]))):
         raise RuntimeError("exact cable kernel: non-finite result for finite, in-range input")

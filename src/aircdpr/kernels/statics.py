@@ -129,7 +129,8 @@ def cable_geometry(P: np.ndarray, robot: RobotModel) -> tuple[np.ndarray, np.nda
 @dataclass(frozen=True, repr=False)
 class TensionDistribution(PerPoint):
     """Inverse step at N points: tau_N (N,4) straight-cable tensions, L0_m (N,4) commanded
-    unstretched lengths, feasible (N,), reasons (N,) ('' if feasible), ctll_N, compensated;
+    unstretched lengths, feasible (N,), reasons (N,) ('' if feasible), ctll_N (a number, or (N,) one per
+    point), compensated;
     ``success`` every point feasible, ``reason`` why not (the result protocol)."""
 
     P_m: np.ndarray
@@ -161,8 +162,8 @@ def moment_matrix(B: np.ndarray, e: np.ndarray, u: np.ndarray) -> tuple[np.ndarr
     return W, ea, eb
 
 
-def _min_norm_bounded(W: np.ndarray, b: np.ndarray, lo: float, hi: float | None, tol: float = 1e-9):
-    """min ||tau||_2 s.t. W tau = b, lo <= tau <= hi, for N problems with W (N,2,4), b (N,2).
+def _min_norm_bounded(W: np.ndarray, b: np.ndarray, lo: float | np.ndarray, hi: float | None, tol: float = 1e-9):
+    """min ||tau||_2 s.t. W tau = b, lo <= tau <= hi, for N problems with W (N,2,4), b (N,2), lo a number or (N,).
 
     Written by hand because no library solves many tiny QPs at once: the optimum is the
     minimum-norm solution on one face of the box, so we enumerate the faces with >= 2 free
@@ -173,30 +174,32 @@ def _min_norm_bounded(W: np.ndarray, b: np.ndarray, lo: float, hi: float | None,
     best = np.full((n, 4), np.nan)
     best_norm = np.full(n, np.inf)
     states = (0, 1) if hi is None else (0, 1, 2)  # 0 free, 1 at lo, 2 at hi
-    scale = np.maximum(np.abs(b).max(-1), np.abs(W).max((-1, -2)) * max(lo, 1.0))
+    lo = np.broadcast_to(np.asarray(lo, float), (n,))
+    scale = np.maximum(np.abs(b).max(-1), np.abs(W).max((-1, -2)) * np.maximum(lo, 1.0))
     for combo in itertools.product(states, repeat=4):
         free = np.array([c == 0 for c in combo])
         if free.sum() < 2:
             continue
-        fixed_val = np.array([0.0 if c == 0 else (lo if c == 1 else hi) for c in combo])
+        at = np.array(combo)
+        fixed_val = np.where(at == 1, lo[:, None], np.where(at == 2, hi if hi is not None else 0.0, 0.0))  # (N, 4)
         WF = W[:, :, free]
-        r = b - W @ fixed_val
+        r = b - (W @ fixed_val[..., None])[..., 0]
         G = WF @ np.swapaxes(WF, 1, 2)  # (N,2,2)
         det = G[:, 0, 0] * G[:, 1, 1] - G[:, 0, 1] * G[:, 1, 0]
         ok = np.abs(det) > 1e-14 * (G[:, 0, 0] * G[:, 1, 1] + 1e-300)
         inv = np.stack([np.stack([G[:, 1, 1], -G[:, 0, 1]], -1), np.stack([-G[:, 1, 0], G[:, 0, 0]], -1)], 1)
         y = (inv @ r[..., None])[..., 0] / np.where(ok, det, 1.0)[:, None]
         tau_f = (np.swapaxes(WF, 1, 2) @ y[..., None])[..., 0]
-        tau = np.broadcast_to(fixed_val, (n, 4)).copy()
+        tau = fixed_val.copy()
         tau[:, free] = tau_f
         slack_tol = tol * np.maximum(1.0, np.abs(tau).max(-1))
-        feas = ok & np.all(tau >= lo - slack_tol[:, None], -1)
+        feas = ok & np.all(tau >= (lo - slack_tol)[:, None], -1)
         if hi is not None:
             feas &= np.all(tau <= hi + slack_tol[:, None], -1)
         feas &= np.abs((W @ tau[..., None])[..., 0] - b).max(-1) <= 1e-9 * scale
         nrm = (tau * tau).sum(-1)
         better = feas & (nrm < best_norm)
-        best[better] = np.clip(tau[better], lo, hi if hi is not None else np.inf)
+        best[better] = np.clip(tau[better], lo[better, None], hi if hi is not None else np.inf)
         best_norm[better] = nrm[better]
     return best, np.isfinite(best_norm)
 
@@ -213,14 +216,14 @@ def required_moment(P: np.ndarray, robot: RobotModel, load: np.ndarray | None = 
     return W, -_normal_components(M, ea, eb)
 
 
-def tension_distribution(P: np.ndarray, ctll_N: float, robot: RobotModel, compensated: bool = False,
+def tension_distribution(P: np.ndarray, ctll_N: float | np.ndarray, robot: RobotModel, compensated: bool = False,
                          upper: float | None = None, load_N: np.ndarray | None = None) -> TensionDistribution:
     """Inverse step: cable tensions and commanded lengths that hold the rod end at P.
 
     Parameters
     ----------
     P : (N, 3) target end-effector points [m] (body frame, z down).
-    ctll_N : cable tension lower limit [N], >= 0.
+    ctll_N : cable tension lower limit [N], >= 0: one for all points, or (N,) one per point.
     compensated : include the rod's own loads M_w + M_mg (the paper does not).
     upper : optional tension upper limit [N] (default ``robot.ctll_upper_N``).
     load_N : (3,) or (N, 3) external force F_P at P [N]; balanced only when ``compensated`` (a
@@ -228,22 +231,28 @@ def tension_distribution(P: np.ndarray, ctll_N: float, robot: RobotModel, compen
     """
     _check_model(robot, "tension_distribution(P, ctll_N, robot)")
     P = door.points(P, "P")
-    ctll = door.number(ctll_N, "ctll_N", "N", minimum=0.0)
+    P = np.atleast_2d(np.asarray(P, float))
+    if isinstance(ctll_N, np.ndarray) and ctll_N.ndim == 1:  # one per point
+        ctll = door.array(ctll_N, "ctll_N", "N", "CTLLs (N,)")
+        if ctll.shape != (P.shape[0],) or not np.all(np.isfinite(ctll)) or np.any(ctll < 0):
+            raise ValueError(f"ctll_N: expected {P.shape[0]} finite CTLLs >= 0 (one per point), got shape {ctll.shape}")
+    else:
+        ctll = door.number(ctll_N, "ctll_N", "N", minimum=0.0)
     door.flag(compensated, "compensated")
     hi = robot.ctll_upper_N if upper is None else upper
-    if hi is not None and hi < ctll:
-        raise ValueError(f"upper: tension upper limit {hi} N is below the CTLL {ctll} N")
-    P = np.atleast_2d(np.asarray(P, float))
+    if hi is not None and hi < np.max(ctll):
+        raise ValueError(f"upper: tension upper limit {hi} N is below the CTLL {np.max(ctll)} N")
     chord = cable_geometry(P, robot)[4]
     load = external_load(load_N, P.shape[0])  # checked even when not used
     W, b = required_moment(P, robot, load)
     if not compensated:
         b = np.zeros_like(b)
-    tau, feasible = _min_norm_bounded(W, b, float(ctll), hi)
-    reason = np.where(feasible, "", f"infeasible: no tensions in [{ctll:g}, {hi if hi else 'inf'}] N "
-                                     "balance the moment normal to the rod")
+    tau, feasible = _min_norm_bounded(W, b, ctll, hi)
+    lows = np.broadcast_to(ctll, feasible.shape)
+    reason = np.array(["" if ok else f"infeasible: no tensions in [{lo:g}, {hi if hi else 'inf'}] N balance the moment "
+                       "normal to the rod" for ok, lo in zip(feasible, lows)], dtype=object)
     L0 = chord / (1.0 + tau / robot.cable.EA)
-    return TensionDistribution(P, tau, L0, feasible, reason.astype(object), float(ctll), compensated)
+    return TensionDistribution(P, tau, L0, feasible, reason, ctll if np.ndim(ctll) else float(ctll), compensated)
 
 
 @dataclass(frozen=True, repr=False)

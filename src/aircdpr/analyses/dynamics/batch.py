@@ -50,13 +50,13 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from ... import __version__
-from ...kernels.rod import rod_loads
+from .quasi_static_kernel import FAIL_FORCE, FAIL_NONE, FAIL_SLACK, FAIL_UAV, UAV_SERIES, steps
 from .catch import CatchRecord, CaughtUav
-from .engine import CableEngineError
 from .loop import RunSeries, RunStart, node_snapshot_indices, series_result, settle_steps
-from .quasi_static_engine import QuasiStaticCables, QuasiStaticEngine, check_steady
-from .rod_motion import Rod, rotate_many, strip_coefficients, strip_moments
-from .scenarios import Catch, prepare_capture
+from .quasi_static_engine import (NON_FINITE_REASON, PROFILE_POINTS, SLACK_REASON, QuasiStaticCables, QuasiStaticEngine,
+                                  check_steady)
+from .rod_motion import STRIP_W, STRIP_X, Rod
+from .scenarios import Catch, prepare_captures
 from .uav import POINT, aero_loads, approach_trim, body_axes
 
 if TYPE_CHECKING:  # names of the annotations only (pdoc resolves them: docs/build_api.py)
@@ -64,18 +64,13 @@ if TYPE_CHECKING:  # names of the annotations only (pdoc resolves them: docs/bui
 
     from ...ground.params import Params
     from .result import CaptureResult
+    from ...ground.progress import Progress
     from .scenarios import PreparedCapture
 
-__all__ = ["CatchRun", "iter_catches", "run_catches", "CHUNK_RUNS"]
+__all__ = ["CatchRun", "iter_catches", "run_catches", "run_prepared", "CHUNK_RUNS", "PROGRESS_STEPS"]
 
-CHUNK_RUNS = 250  # runs integrated together: the per-step overhead shared (~100 us), the series' memory bounded
-
-
-def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """np.cross of (r, 3) arrays, the same products and differences without its axis handling (its overhead
-    per call is that of the whole step's arithmetic for a few hundred runs)."""
-    a0, a1, a2, b0, b1, b2 = a[:, 0], a[:, 1], a[:, 2], b[:, 0], b[:, 1], b[:, 2]
-    return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], axis=1)
+CHUNK_RUNS = 250  # runs integrated together: the series' memory bounded (~0.3 MB per run and simulated second)
+PROGRESS_STEPS = 500  # coupling steps between progress reports
 
 
 @dataclass(frozen=True)
@@ -100,32 +95,38 @@ def _prepare(params: Params, runs: Sequence[CatchRun], duration_s, compensated: 
             raise TypeError(f"runs[{i}]: expected a CatchRun, got {type(r).__name__}")
         if not isinstance(r.scenario, Catch):
             raise ValueError(f"scenario: runs[{i}] is '{getattr(r.scenario, 'name', r.scenario)}'; only the catch is batched")
-    prepared = [prepare_capture(params, r.scenario, point_m=r.point_m, ctll_N=r.ctll_N, duration_s=duration_s,
-                                compensated=compensated) for r in runs]
+    prepared = prepare_captures(params, [(r.scenario, r.point_m, r.ctll_N) for r in runs], duration_s=duration_s,
+                                compensated=compensated)
     check_steady(prepared[0].start.setup.model)
     return prepared
 
 
 def iter_catches(params: Params, runs: Sequence[CatchRun], *, duration_s: float | None = None,
-                 compensated: bool = False, chunk_runs: int = CHUNK_RUNS) -> Iterator[CaptureResult]:
+                 compensated: bool = False, chunk_runs: int = CHUNK_RUNS,
+                 progress: Progress | None = None) -> Iterator[CaptureResult]:
     """The catches ``runs`` (:class:`CatchRun`) for ``duration_s`` (None: ``capture.duration_s``) on the
     quasi-static cables, integrated ``chunk_runs`` at a time, each run's :class:`~.result.CaptureResult`
-    yielded in order (the module docstring). Bad input raises ValueError naming the option, before any run."""
+    yielded in order (the module docstring); ``progress(n)`` after n more coupling steps (summed over the
+    runs: the total is runs x (duration / capture.coupling_dt_s)). Bad input raises ValueError naming the
+    option, before any run."""
     if isinstance(chunk_runs, bool) or not isinstance(chunk_runs, int) or chunk_runs < 1:
         raise ValueError(f"chunk_runs: must be an integer >= 1, got {chunk_runs!r}")
     prepared = _prepare(params, runs, duration_s, compensated)
     for j in range(0, len(prepared), chunk_runs):
-        yield from _integrate(prepared[j:j + chunk_runs])
+        yield from run_prepared(prepared[j:j + chunk_runs], progress)
 
 
 def run_catches(params: Params, runs: Sequence[CatchRun], *, duration_s: float | None = None,
-                compensated: bool = False, chunk_runs: int = CHUNK_RUNS) -> list[CaptureResult]:
+                compensated: bool = False, chunk_runs: int = CHUNK_RUNS,
+                progress: Progress | None = None) -> list[CaptureResult]:
     """:func:`iter_catches` as a list."""
-    return list(iter_catches(params, runs, duration_s=duration_s, compensated=compensated, chunk_runs=chunk_runs))
+    return list(iter_catches(params, runs, duration_s=duration_s, compensated=compensated, chunk_runs=chunk_runs,
+                             progress=progress))
 
 
 class _Uavs:
-    """The point-mass UAVs of R runs and their ropes (:class:`~.catch.CaughtUav`'s state and step, batched)."""
+    """The point-mass UAVs of R runs and their ropes (:class:`~.catch.CaughtUav`'s state, batched; its step is
+    :func:`.batch_kernel.steps`'): the constants and the state at the start, the series, the records."""
 
     def __init__(self, preps: Sequence[PreparedCapture], run_starts: Sequence[RunStart], n: int):
         R = len(preps)
@@ -139,10 +140,9 @@ class _Uavs:
         self.m = np.array([c.mass_kg for c in cs])
         self.k, self.cr, self.slack = (np.array([getattr(c, a) for c in cs]) for a in
                                        ("rope_stiffness_N_per_m", "rope_damping_N_s_per_m", "rope_slack_m"))
-        self.window = np.array([c.hook_window_m for c in cs])
-        self.thrust_cut = np.array([c.thrust_cut_s for c in cs])
+        self.window = np.array([c.hook_window_m for c in cs], float).reshape(R, 2)
+        self.thrust_cut = np.array([c.thrust_cut_s for c in cs], float)
         self.sliding = np.array([c.hook_contact != POINT for c in cs])
-        self.catch_time = np.array([c.catch_time_s for c in cs])
         bodies = [c.body() for c in cs]
         self.cd = np.array([b.cd0 for b in bodies])  # the point body: C_D A on a unit area, no lift or moment
         self.v_approach = np.array([[c.closing_speed_mps, 0.0, 0.0] for c in cs])
@@ -158,131 +158,59 @@ class _Uavs:
             hook = run.rod.P_m + np.array([-c.closing_speed_mps * c.catch_time_s, c.hook_offset_m[0], -c.hook_offset_m[1]])
             x[i] = hook - b.hook_arm(theta[i])
         self.g, self.theta, self.thrust0, self.x = g, theta, thrust0, x
-        self.x_b, self.z_b = (np.array(a) for a in zip(*(body_axes(t) for t in theta)))
+        self.x_b, self.z_b = (np.array(a, float).reshape(R, 3) for a in zip(*(body_axes(t) for t in theta)))
         self.weight = self.m[:, None] * np.stack([np.zeros(R), np.zeros(R), g], axis=1)
         self.engaged = np.zeros(R, bool)
         self.captured = np.full(R, -1)  # -1: not crossed yet, 0 missed, 1 captured
-        self.why, self.t_engage = [""] * R, np.full(R, np.nan)
+        self.t_engage = np.full(R, np.nan)
+        self.crossing = np.full((R, 3), np.nan)  # t, lateral and vertical offsets at the rope plane
         self.rope_J, self.load_J, self.works = np.zeros((R, 3)), np.zeros((R, 3)), np.zeros((R, 4))
         self.z_prev, self.elastic_prev = x[:, 2].copy(), np.zeros(R)
-        self.series = {name: np.full((R, n + 1), np.nan) for name in CatchRecord._SERIES}
+        self.series = np.full((R, len(UAV_SERIES), n + 1), np.nan)
         self.rope = np.full((R, n + 1), np.nan)
         self.pos = np.full((R, n + 1, 3), np.nan)
 
-    def observe(self, a: np.ndarray, k: int, P: np.ndarray, omega: np.ndarray, u: np.ndarray) -> dict[int, str]:
-        """CaughtUav.observe for runs ``a`` at sample k (P, omega, u (r, 3)); why those that stop do
-        ({position in a: reason})."""
-        t, x, v = k * self.dt, self.x[a], self.v[a]
-        self.pos[a, k] = x  # the hook at the c.g. (the point body's arm is 0)
-        engaged = self.engaged[a]
-        sliding = self.sliding[a]
-        along = np.where(sliding, np.clip(x[:, 1] - P[:, 1], -self.window[a, 0], self.window[a, 0]), 0.0)
-        point = P + np.stack([np.zeros_like(along), along, np.zeros_like(along)], axis=1)
-        pv = _cross(omega, point)
-        r_vec = x - point
-        d = np.sqrt((r_vec * r_vec).sum(-1))
-        e = np.where(d[:, None] > 0, r_vec / np.where(d > 0, d, 1.0)[:, None], 0.0)
-        on = engaged & (d > self.slack[a])
-        stretch = np.where(on, d - self.slack[a], 0.0)
-        rate = np.where(on, (e * (v - pv)).sum(-1), 0.0)
-        tension = np.where(on, np.maximum(0.0, self.k[a] * stretch + self.cr[a] * rate), 0.0)
-        force = -tension[:, None] * e
-        since = np.where(engaged, t - np.where(engaged, self.t_engage[a], 0.0), -1.0)
-        v_rel = v - self.V
-        speed = np.sqrt((v_rel * v_rel).sum(-1))
-        alpha = np.arctan2((v_rel * self.z_b[a]).sum(-1), (v_rel * self.x_b[a]).sum(-1))
-        aero = -(0.5 * self.rho * self.cd[a] * speed)[:, None] * v_rel
-        drag = 0.5 * self.rho * self.cd[a] * speed ** 2
-        cut = self.thrust_cut[a]  # uav.fade(since, cut), over runs
-        share = np.where(since < 0, 1.0, np.where(cut == 0, 0.0,
-                                                  np.maximum(0.0, 1.0 - since / np.where(cut == 0, 1.0, cut))))
-        thrust = self.thrust0[a] * share[:, None]
-        self.rope[a, k] = tension
-        rec = self.series
-        for name, val in (("uav_pitch_deg", np.degrees(self.theta[a])), ("uav_alpha_deg", np.degrees(alpha)),
-                          ("uav_lift_N", 0.0), ("uav_drag_N", drag), ("uav_thrust_N", np.sqrt((thrust * thrust).sum(-1))),
-                          ("hook_along_rope_m", along), ("rope_angle_deg", np.degrees(np.arctan2(e[:, 2], -e[:, 0])))):
-            rec[name][a, k] = val
-        elastic = 0.5 * self.k[a] * stretch ** 2
-        z_prev, elastic_prev = self.z_prev[a], self.elastic_prev[a]
-        self.z_prev[a], self.elastic_prev[a] = x[:, 2], elastic
-        if engaged.any():
-            ae = a[engaged]
-            m = self.m[ae]
-            vv = v[engaged]
-            rec["uav_energy_J"][ae, k] = (0.5 * m * (vv * vv).sum(-1) - m * self.g[ae] * (x[engaged, 2] + z_prev[engaged]) / 2
-                                          + (elastic[engaged] + elastic_prev[engaged]) / 2)
-            for j, name in enumerate(("uav_aero_work_J", "uav_thrust_work_J", "rope_damping_work_J", "rope_rod_work_J")):
-                rec[name][ae, k] = self.works[ae, j]
-        self._rope = (tension, stretch, e, pv, force, aero, thrust, along, point - P, P, u)
-        bad = ~np.all(np.isfinite(np.concatenate([x, v, self.theta[a, None]], axis=1)), axis=1)
-        return {int(i): f"the caught UAV's state is not finite (c.g. {x[i]}, velocity {v[i]}, pitch "
-                        f"{self.theta[a[i]]} rad, pitch rate 0.0 rad/s)" for i in np.flatnonzero(bad)}
+    def kernel_arguments(self) -> tuple:
+        """The arguments of :func:`.batch_kernel.steps` that are the UAVs', in its order."""
+        return (self.m, self.k, self.cr, self.slack, self.window, self.thrust_cut, self.sliding, self.cd, self.theta,
+                self.x_b, self.z_b, self.thrust0, self.weight, self.g, self.rho, self.x, self.v, self.engaged,
+                self.captured, self.t_engage, self.works, self.rope_J, self.load_J, self.z_prev, self.elastic_prev,
+                self.crossing)
 
-    def force_on_rod(self) -> np.ndarray:
-        """The rope's force at P (r, 3) whose moment about O normal to the rod is the pull's at its force
-        point (the catch's _Rope.on_rod, over runs)."""
-        force, along, off, P, u = self._rope[4], *self._rope[7:]
-        f = -force
-        arm = _cross(off, f)
-        arm = arm - (arm * u).sum(-1)[:, None] * u
-        return np.where((along == 0.0)[:, None], f, f + _cross(arm, P) / (P * P).sum(-1)[:, None])
-
-    def advance(self, a: np.ndarray, k: int, P: np.ndarray, P_new: np.ndarray) -> None:
-        """CaughtUav.advance for runs ``a`` (the rod's P before and after the step)."""
-        dt = self.dt
-        tension, stretch, e, pv, force, aero, thrust = self._rope[:7]
-        engaged = self.engaged[a]
-        if engaged.any():
-            ae, E = a[engaged], engaged
-            F_load = self.weight[ae] + aero[E] + thrust[E]
-            v_old = self.v[ae]
-            v_new = v_old + dt * (F_load + force[E]) / self.m[ae][:, None]
-            self.v[ae] = v_new
-            v_mid = (v_old + v_new) / 2
-            damper = tension[E] - self.k[ae] * stretch[E]
-            rate = (e[E] * (v_mid - pv[E])).sum(-1)
-            self.works[ae] += dt * np.stack([(aero[E] * v_mid).sum(-1), (thrust[E] * v_mid).sum(-1), -damper * rate,
-                                             ((-tension[E][:, None] * e[E]) * pv[E]).sum(-1)], axis=1)
-            self.rope_J[ae] += dt * force[E]
-            self.load_J[ae] += dt * F_load
-        x = self.x[a]
-        x_new = x + dt * self.v[a]
-        crossing = (self.captured[a] == -1) & (x[:, 0] - P[:, 0] < 0) & (0 <= x_new[:, 0] - P_new[:, 0])
-        for j in np.flatnonzero(crossing):
-            self._crossing(a[j], k, P[j], P_new[j], x[j], x_new[j])
-        self.x[a] = x_new
-
-    def _crossing(self, i: int, k: int, P, P_new, x, x_new) -> None:
-        """CaughtUav._cross for run i."""
+    def why(self, i: int) -> str:
+        """CaughtUav._cross's reason of a miss (run i), '' if captured; none if it never crossed."""
+        if self.captured[i] == -1:
+            return "the hook never reached the rope plane within the run"
+        if self.captured[i] == 1:
+            return ""
+        t_cross, lat, ver = self.crossing[i]
         w = self.window[i]
-        f = (P[0] - x[0]) / ((x_new[0] - x[0]) - (P_new[0] - P[0]))
-        hook, rp = x + f * (x_new - x), P + f * (P_new - P)
-        lat, ver = hook[1] - rp[1], rp[2] - hook[2]
-        t_cross = (k + f) * self.dt
-        if abs(lat) <= w[0] and abs(ver) <= w[1]:
-            self.captured[i], self.engaged[i], self.t_engage[i] = 1, True, t_cross
-            return
         side = ("lateral", lat, w[0], "mission.rope_span_m / 2") if abs(lat) > w[0] \
             else ("vertical", ver, w[1], "mission.hook_height_m / 2")
-        self.captured[i], self.why[i] = 0, (f"missed: the hook crossed the rope plane at t = {t_cross:.4g} s "
-                                            f"with a {side[0]} offset {side[1]:.4g} m from P, outside the "
-                                            f"hook window +-{side[2]:.4g} m ({side[3]})")
+        return (f"missed: the hook crossed the rope plane at t = {t_cross:.4g} s with a {side[0]} offset "
+                f"{side[1]:.4g} m from P, outside the hook window +-{side[2]:.4g} m ({side[3]})")
 
     def record(self, i: int, kept: int) -> CatchRecord:
-        captured, why = bool(self.captured[i] == 1), self.why[i]
-        if self.captured[i] == -1:
-            why = "the hook never reached the rope plane within the run"
         c = self.c[i]
-        series = {name: v[i, :kept] for name, v in self.series.items()}
+        series = {name: self.series[i, j, :kept] for j, name in enumerate(UAV_SERIES)}
         t_engage = None if np.isnan(self.t_engage[i]) else float(self.t_engage[i])
-        return CatchRecord(self.rope[i, :kept], self.pos[i, :kept], c.mass_kg, captured, why, t_engage,
-                           self.rope_J[i], self.load_J[i], c.mass_kg * (self.v[i] - self.v_approach[i]), **series,
-                           uav_model=c.uav_model, hook_contact=c.hook_contact, uav_cg_m=self.pos[i, :kept])
+        return CatchRecord(self.rope[i, :kept], self.pos[i, :kept], c.mass_kg, bool(self.captured[i] == 1), self.why(i),
+                           t_engage, self.rope_J[i], self.load_J[i], c.mass_kg * (self.v[i] - self.v_approach[i]),
+                           **series, uav_model=c.uav_model, hook_contact=c.hook_contact, uav_cg_m=self.pos[i, :kept])
 
 
-def _integrate(preps: Sequence[PreparedCapture]) -> list[CaptureResult]:
-    """The runs ``preps`` (one model, one duration) integrated together: :func:`.loop.simulate`'s loop, batched."""
+def _rod_constants(rod) -> np.ndarray:
+    """The RodModel's constants in :data:`.batch_kernel.ROD_CONSTANTS`' order."""
+    return np.array([*rod.mu_coefficients, rod.fx_amp_N_m, rod.fx_rate_per_deg, rod.fx_centre_deg, rod.fx_phase_rad,
+                     rod.fx_offset_N_m, rod.fyz_amp_N_m, rod.fyz_rate_per_deg, rod.fyz_phase_rad, rod.fyz_offset_N,
+                     rod.mw_amp_N_per_m, rod.mw_rate_per_deg, rod.mw_centre_deg, rod.mw_phase_rad,
+                     rod.mw_offset_N_per_m, rod.q_ratio, rod.mw_sign_z, *rod.weight_N], float)
+
+
+def run_prepared(preps: Sequence[PreparedCapture], progress: Progress | None = None) -> list[CaptureResult]:
+    """The runs ``preps`` (catches of a point UAV prepared by :func:`~.scenarios.prepare_captures`: one model, one
+    duration; :func:`~.scenarios.batched`) integrated together: :func:`.loop.simulate`'s loop, batched,
+    its steps compiled (:func:`.quasi_static_kernel.steps`, the re-anchorings of the cables' expansions in them)."""
     wall0 = time.perf_counter()
     setup = preps[0].start.setup
     model, duration = setup.model, float(setup.duration_s)
@@ -300,92 +228,82 @@ def _integrate(preps: Sequence[PreparedCapture]) -> list[CaptureResult]:
     t_engine = time.perf_counter()
     cables = QuasiStaticCables(model, np.array([p.start.L0_m for p in preps]), lever[:, None] * u,
                                np.array([p.start.pose.t_B_N[0] for p in preps]))
-    # the series (the single run's RunSeries, over runs)
+    # the series (the single run's RunSeries, over runs); the cables' end forces and B at the snapshots
     P_s, rod_s, fB_s = np.full((R, n + 1, 3), np.nan), np.full((R, n + 1), np.nan), np.full((R, n + 1, 3), np.nan)
     tA_s, tB_s, L0_s = (np.full((R, n + 1, 4), np.nan) for _ in range(3))
     snap_at = node_snapshot_indices(n + 1)
-    snap_of = {int(k): j for j, k in enumerate(snap_at)}
-    nodes = None
-    success, reason, kept = np.ones(R, bool), [""] * R, np.zeros(R, int)
-    a = np.arange(R)  # the runs still going
-
-    def fail(rows, whys):
-        nonlocal a
-        for i, w in zip(rows, whys):
-            success[i], reason[i] = False, w
-        a = a[~np.isin(a, rows)]
+    snap_of = np.full(n + 1, -1)
+    snap_of[snap_at] = np.arange(snap_at.size)
+    tB_snap, B_snap = np.full((R, snap_at.size, 4, 3), np.nan), np.full((R, snap_at.size, 3), np.nan)
+    kept, fail_code, fail_k, fail_val = np.zeros(R, int), np.zeros(R, int), np.zeros(R, int), np.full((R, 6), np.nan)
+    active = np.ones(R, bool)
 
     # The cables settle with B held: on the quasi-static cables a fixed point (B's velocity and the winches' rates
     # 0, the expansion at its anchor: the same loads every step), so one step stands for all n_settle of the
     # single run (each of which repeats it exactly)
-    for j in range(min(n_settle, 1)):
-        whys = cables.advance(cables.B[a], dt, a)
-        if whys:
-            fail(a[list(whys)], [f"blew up at t = {dt - n_settle * dt:.6g} s (the cables settling, B held, before the "
-                                 f"release at t = 0): {w}" for w in whys.values()])
-    engine_time = time.perf_counter() - t_engine
+    settle_fail = {}
+    if n_settle:
+        settle_fail = cables.advance(cables.B, dt, np.arange(R))
+        for i in settle_fail:
+            active[i] = False
+        if progress is not None:
+            progress(R * n_settle)
     breaking = model.robot.breaking_strength_N
     limit = 100.0 * np.maximum(max(breaking if np.isfinite(breaking) else 0.0, 1.0),
                                np.abs(cables.force_B_N).sum(axis=(1, 2)))
-    strip = model.rod_aerodynamic_damping == "strip"
-    V = np.asarray(model.airflow_mps, float)
-    for k in range(n + 1):
-        if not a.size:
-            break
-        P = length[a, None] * u[a]
-        fB = cables.force_B_N[a]
-        P_s[a, k], tA_s[a, k], tB_s[a, k], rod_s[a, k] = P, cables.tension_A_N[a], cables.tension_B_N[a], length[a]
-        fB_s[a, k], L0_s[a, k] = fB.sum(1), cables.L0[a]
-        if k in snap_of:
-            dr = cables.nodes(a)
-            if nodes is None:
-                nodes = np.full((R, snap_at.size) + dr.shape[1:], np.nan)
-            nodes[a, snap_of[k]] = dr
-        kept[a] = k + 1
-        whys = uav.observe(a, k, P, omega[a], u[a])
-        big = np.abs(fB).max(axis=(1, 2))
-        blown = ~(np.all(np.isfinite(fB), axis=(1, 2)) & (big < limit[a]))
-        ends = [(i, f"stopped at t = {k * dt:.6g} s: {w}") for i, w in whys.items()]
-        ends += [(int(i), f"blew up at t = {k * dt:.6g} s: a cable end force reached {big[i]:.3g} N (limit "
-                          f"{limit[a][i]:.3g} N)") for i in np.flatnonzero(blown) if i not in whys]
-        if ends:
-            go = np.ones(len(a), bool)
-            go[[i for i, _ in ends]] = False
-            rows = a[[i for i, _ in ends]]
-            fail(rows, [w for _, w in ends])
-            uav._rope = tuple(x[go] for x in uav._rope)
-            P, fB = P[go], fB[go]
-        if k == n or not a.size:
-            break
-        # the step: the moment of the cables, the rod's loads, the strip theory and the rope at P; the rod; the UAV
-        ua, wa, La = u[a], omega[a], length[a]
-        loads = rod_loads(P, model.robot.rod)
-        M = _cross(lever[a, None] * ua, fB.sum(1)) + loads.moment
-        if strip:
-            moving = wa.any(axis=1)
-            if moving.any():
-                kk = strip_coefficients(loads.F_w, ua, La, V)
-                M = M + np.where(moving[:, None], strip_moments(kk, ua, wa, La, V), 0.0)
-        M = M + _cross(P, uav.force_on_rod())
-        Ia = inertia[a]
-        Mn = M - (M * ua).sum(-1)[:, None] * ua
-        w_new = (Ia[:, None] * wa + dt * Mn) / Ia[:, None]
-        u_new = rotate_many(ua, w_new * dt)
-        u_new /= np.sqrt((u_new * u_new).sum(-1))[:, None]
-        omega[a], u[a] = w_new, u_new
-        uav.advance(a, k, P, La[:, None] * u_new)
-        t0 = time.perf_counter()
-        whys = cables.advance(lever[a, None] * u_new, dt, a)
-        engine_time += time.perf_counter() - t0
-        if whys:
-            fail(a[list(whys)], [f"blew up at t = {(k + 1) * dt:.6g} s: {w}" for w in whys.values()])
+    c = cables
+    args = (u, omega, length, lever, inertia, _rod_constants(model.robot.rod), model.rod_aerodynamic_damping == "strip",
+            np.asarray(model.airflow_mps, float), STRIP_X, STRIP_W, c.A, c.B, c.v, c.L0, c.rate, c.J, c.y_a, c.x_a,
+            c.C_drag, c.BA, c.radius, c.force_B_N, c.tension_A_N, c.tension_B_N, c.cab, c.rk_a, c.rk_b, c.n_steps,
+            c.anchorings, *uav.kernel_arguments(),
+            P_s, rod_s, fB_s, tA_s, tB_s, L0_s, uav.series, uav.rope, uav.pos, snap_of, tB_snap, B_snap,
+            kept, limit, fail_code, fail_k, fail_val)
+    k = 0
+    while k <= n and active.any():
+        k0, going = k, int(active.sum())
+        k = steps(k, k + PROGRESS_STEPS, n, dt, active, *args)
+        if progress is not None:
+            progress(going * (min(k, n) - k0))
+    engine_time = time.perf_counter() - t_engine  # the cables' steps are compiled with the rest: all of it
     wall = (time.perf_counter() - wall0) / R
+    nodes = _snapshot_nodes(cables, tB_snap, B_snap, L0_s[:, snap_at])
     out = []
     for i, p in enumerate(preps):
+        ok, reason = _outcome(i, settle_fail, fail_code, fail_k, fail_val, dt, n_settle, uav.theta[i])
         rec = RunSeries.of(np.arange(n + 1) * dt, P_s[i], rod_s[i], tA_s[i], tB_s[i], L0_s[i], np.zeros((n + 1, 4)),
-                           fB_s[i], None if nodes is None else nodes[i], int(kept[i]))
-        r = series_result(model, rec, s0[i], bool(success[i]), reason[i], (uav.record(i, int(kept[i])),),
+                           fB_s[i], nodes[i], int(kept[i]))
+        r = series_result(model, rec, s0[i], ok, reason, (uav.record(i, int(kept[i])),),
                           engine_dt_s=dt, version=f"aircdpr {__version__}", description=QuasiStaticEngine.description,
-                          wall_s=wall, engine_time_s=engine_time / R)
+                          wall_s=wall, engine_time_s=engine_time / R, name=QuasiStaticEngine.name)
         out.append(p.finish(r))
     return out
+
+
+def _snapshot_nodes(cables: QuasiStaticCables, tB_snap, B_snap, L0_snap) -> np.ndarray:
+    """The cables' drawn shapes (R, S, 4, PROFILE_POINTS, 3) at the snapshots from their end forces, B and L0 there
+    (:meth:`QuasiStaticCables.draw`, all in one call); NaN where a run had ended."""
+    R, S = B_snap.shape[:2]
+    shapes = np.full((R, S, 4, PROFILE_POINTS, 3), np.nan)
+    done = np.isfinite(B_snap).all(axis=-1)
+    if done.any():
+        shapes[done] = cables.draw(tB_snap[done], L0_snap[done], B_snap[done])
+    return shapes
+
+
+def _outcome(i, settle_fail, fail_code, fail_k, fail_val, dt, n_settle, theta) -> tuple[bool, str]:
+    """Run i's success and the single run's reason."""
+    if i in settle_fail:
+        return False, (f"blew up at t = {dt - n_settle * dt:.6g} s (the cables settling, B held, before the release at "
+                       f"t = 0): {settle_fail[i]}")
+    code, k = int(fail_code[i]), int(fail_k[i])
+    if code == FAIL_NONE:
+        return True, ""
+    if code == FAIL_UAV:
+        x, v = fail_val[i, :3], fail_val[i, 3:]
+        return False, (f"stopped at t = {k * dt:.6g} s: the caught UAV's state is not finite (c.g. {x}, velocity {v}, "
+                       f"pitch {theta} rad, pitch rate 0.0 rad/s)")
+    if code == FAIL_FORCE:
+        return False, (f"blew up at t = {k * dt:.6g} s: a cable end force reached {fail_val[i, 0]:.3g} N (limit "
+                       f"{fail_val[i, 1]:.3g} N)")
+    why = SLACK_REASON if code == FAIL_SLACK else NON_FINITE_REASON
+    return False, f"blew up at t = {(k + 1) * dt:.6g} s: {why}"

@@ -47,10 +47,12 @@ class CableEngine(Protocol):
     """Four cables from the anchors to B, for one run.
 
     ``version``: provenance of the engine (e.g. the library's version), recorded with the run;
+    ``name``: its name in ``capture.engine`` ('moordyn', 'quasi-static'; another engine: its own);
     ``description``: one line on what computes the cables; ``dt_s``: its internal step [s];
     ``compute_time_s``: wall time spent in :meth:`advance` so far [s]."""
 
     version: str
+    name: str
     description: str
     dt_s: float
     compute_time_s: float

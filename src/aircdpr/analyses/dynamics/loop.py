@@ -291,16 +291,17 @@ def simulate(model: CaptureModel, L0: np.ndarray, rod_length: float, u0: np.ndar
         except _Blowup as why:
             success, reason = False, str(why)
         engine_dt, version, what, engine_time = cables.dt_s, cables.version, cables.description, cables.compute_time_s
+        name = getattr(cables, "name", "")
     if progress is not None and n % _PROGRESS_EVERY:
         progress(n % _PROGRESS_EVERY)
     records = tuple(r for a in actors if (r := a.record(rec.kept)) is not None)
     return series_result(model, rec, s0, success, reason, records, engine_dt_s=engine_dt, version=version,
-                         description=what, wall_s=time.perf_counter() - wall0, engine_time_s=engine_time)
+                         description=what, wall_s=time.perf_counter() - wall0, engine_time_s=engine_time, name=name)
 
 
 def series_result(model: CaptureModel, rec: RunSeries, s0: RodState, success: bool, reason: str,
                   records: tuple[Record, ...], *, engine_dt_s: float, version: str, description: str, wall_s: float,
-                  engine_time_s: float) -> CaptureResult:
+                  engine_time_s: float, name: str = "") -> CaptureResult:
     """The :class:`CaptureResult` of a run's series ``rec`` (up to the samples kept), released at ``s0``, with the
     actors' ``records`` (the carrier's added) and the engine's step, version and description, the run's wall
     time and the engine's share of it (scenario '': :func:`aircdpr.analyses.dynamics.run_capture` names it)."""
@@ -314,4 +315,4 @@ def series_result(model: CaptureModel, rec: RunSeries, s0: RodState, success: bo
                          model.segments, dt, engine_dt_s, n_settle * dt, version, wall_s,
                          engine_time_s, description, records, breaking_strength_N=model.robot.breaking_strength_N,
                          cable_force_B_N=rec.fB[keep], rod_length_series_m=rec.rod[keep],
-                         node_sample_index=rec.snap_at[kept_snaps], cable_nodes_m=nodes)
+                         node_sample_index=rec.snap_at[kept_snaps], cable_nodes_m=nodes, engine=name)

@@ -123,10 +123,13 @@ def segment_distances(points: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.nd
     """Distance [m] from points (..., 3) to the segments a-b (..., 3), broadcast: the projection onto each
     segment's line clipped to its ends (a zero-length segment: the distance to its point)."""
     d = b - a
-    dd = np.einsum("...i,...i->...", d, d)
-    t = np.einsum("...i,...i->...", points - a, d) / np.where(dd > 0, dd, 1.0)
+    pa = points - a
+    d0, d1, d2 = d[..., 0], d[..., 1], d[..., 2]  # components: a reduction over a length-3 axis is slower
+    dd = d0 * d0 + d1 * d1 + d2 * d2
+    t = (pa[..., 0] * d0 + pa[..., 1] * d1 + pa[..., 2] * d2) / np.where(dd > 0, dd, 1.0)
     t = np.clip(np.where(dd > 0, t, 0.0), 0.0, 1.0)
-    return np.linalg.norm(points - (a + t[..., None] * d), axis=-1)
+    r0, r1, r2 = pa[..., 0] - t * d0, pa[..., 1] - t * d1, pa[..., 2] - t * d2
+    return np.sqrt(r0 * r0 + r1 * r1 + r2 * r2)
 
 
 def _polyline_distances(points: np.ndarray, nodes: np.ndarray) -> np.ndarray:

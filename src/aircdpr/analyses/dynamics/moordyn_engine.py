@@ -266,6 +266,7 @@ class MoorDynEngine:
     under ``t_B_N`` (None: MoorDyn's windless straight start); a run of ``duration_s`` is first checked
 (:func:`check_work`). Use as a context manager."""
 
+    name = "moordyn"
     description = "MoorDyn (lumped mass, RK4), air as the fluid"
 
     def __init__(self, model: CaptureModel, L0_m: np.ndarray, B_m: np.ndarray, t_B_N: np.ndarray | None = None,

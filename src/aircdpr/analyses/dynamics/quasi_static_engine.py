@@ -36,12 +36,12 @@ import time
 import numpy as np
 
 from ... import __version__
-from ...kernels.cable import cable_profile, exact_cable_ends, solve_cable
+from ...kernels.cable import EXACT_STEPS, cable_profile, exact_tableau, solve_cable
 from .engine import CableEngineError, EndLoads
 from .model import CaptureModel
-from .rod_motion import cable_damping_matrices
 
-__all__ = ["QuasiStaticEngine", "QuasiStaticCables", "check_steady", "FORCE_TOLERANCE_N", "RADIUS_M", "PROFILE_POINTS"]
+__all__ = ["QuasiStaticEngine", "QuasiStaticCables", "check_steady", "FORCE_TOLERANCE_N", "RADIUS_M", "PROFILE_POINTS",
+           "SLACK_REASON", "NON_FINITE_REASON"]
 
 # The expansion's target force error [N] per cable between anchors: 0.05 % of the initial design's
 # ~1000 N tensions, far inside issue 23's 3 % on the peak tension (measured in tests/test_quasi_static_engine.py)
@@ -51,6 +51,8 @@ FORCE_TOLERANCE_N = 0.5
 # estimate comes from one sample: never trusted beyond a few of the measured ~1 cm radii)
 RADIUS_M = {"first": 5e-3, "min": 1e-3, "max": 5e-2}
 PROFILE_POINTS = 11  # points of each cable's drawn profile (nodes())
+SLACK_REASON = "quasi-static engine: a cable went slack (the exact kernel cannot resolve it)"
+NON_FINITE_REASON = "quasi-static engine: non-finite cable force"
 
 
 class QuasiStaticCables:
@@ -75,46 +77,41 @@ class QuasiStaticCables:
             raise CableEngineError(f"quasi-static engine: no exact static shape at the start: {sol.reason}")
         self.radius = np.full((R, 4), RADIUS_M["first"])
         self.J, self.y_a, self.x_a = np.zeros((R, 4, 6, 4)), np.zeros((R, 4, 6)), np.zeros((R, 4, 4))
-        self.C_int, self.C_drag, self.BA = np.zeros((R, 4, 3, 3)), np.zeros((R, 4, 3, 3)), np.zeros((R, 4))
+        self.C_drag, self.BA = np.zeros((R, 4, 3, 3)), np.zeros((R, 4))
         self.force_B_N, self.tension_A_N, self.tension_B_N = np.zeros((R, 4, 3)), np.zeros((R, 4)), np.zeros((R, 4))
+        self.n_steps = np.ones((R, 4), np.int64)  # each cable's first step count at its next anchoring (refined there)
+        env = self._env
+        self.rk_a, self.rk_b = exact_tableau()
+        self.cab = np.array([*env.wind, *env.weight, env.kn, env.kt, env.EA, *EXACT_STEPS, model.drag_normal,
+                             model.drag_axial, 0.5 * model.air_density_kg_m3 * model.diameter_m, FORCE_TOLERANCE_N,
+                             RADIUS_M["min"], RADIUS_M["max"]], float)  # quasi_static_kernel.anchor_run's constants
         rows = np.arange(R)
-        self._anchor(rows, np.asarray(sol.t_B_N, float).reshape(R, 4, 3), np.zeros((R, 4)))
+        self.anchor(rows, np.asarray(sol.t_B_N, float).reshape(R, 4, 3), np.zeros((R, 4)))
         why = self.loads(rows)
         if why:
             raise CableEngineError(next(iter(why.values())))
 
-    def _anchor(self, rows: np.ndarray, t_p: np.ndarray, moved_m: np.ndarray) -> np.ndarray:
+    def anchor(self, rows: np.ndarray, t_p: np.ndarray, moved_m: np.ndarray) -> np.ndarray:
         """Expand runs ``rows`` about the exact solutions (end(t_p), L0, t_p) (t_p (r, 4, 3)); ``moved_m``
         (r, 4) how far each cable was from its former anchor (0: none), to measure the former expansion's
         curvature and set the next radius. Returns (r,) True where a cable went slack (not anchored).
 
         The expansion is one affine map per cable from x = (c - c_a, L0 - L_a) (4,) to (t_B, t_A) (6,):
-        t_B = t_a + G (dc - e_L dL), t_A = t_A,a + (d t_A / d t_B) (t_B - t_a) + (d t_A / d L0) dL."""
-        L0 = self.L0[rows]
-        r = exact_cable_ends(t_p, L0, self._env)
-        slack = ~np.all(r.resolved, axis=1)
-        if slack.any():
-            rows, t_p, moved_m, L0 = rows[~slack], t_p[~slack], moved_m[~slack], L0[~slack]
-            r = exact_cable_ends(t_p, L0, self._env) if rows.size else None
-        if r is None:
-            return slack
-        G = np.linalg.inv(r.d_end_d_tB)
-        B = self.B[rows]
-        chord = B[:, None, :] - self.A
-        if np.any(moved_m > 0):  # the former expansion's force error at this chord: second order in the move
-            err = np.linalg.norm((G @ (chord - r.end_m)[..., None])[..., 0], axis=-1)
-            with np.errstate(divide="ignore"):
-                radius = np.sqrt(FORCE_TOLERANCE_N / np.maximum(err, 1e-300)) * moved_m
-            self.radius[rows] = np.where(moved_m > 0, np.clip(radius, RADIUS_M["min"], RADIUS_M["max"]), self.radius[rows])
-        J_B = np.concatenate([G, -(G @ r.d_end_d_L0[..., None])], axis=-1)  # (r, 4, 3, 4)
-        J_A = r.d_tA_d_tB @ J_B
-        J_A[..., 3] += r.d_tA_d_L0
-        self.J[rows] = np.concatenate([J_B, J_A], axis=-2)  # (r, 4, 6, 4)
-        self.y_a[rows] = np.concatenate([t_p, r.t_A_N], axis=-1)  # (r, 4, 6)
-        self.x_a[rows] = np.concatenate([r.end_m + self.A, L0[..., None]], axis=-1)  # B and L0 at the anchors
-        self.C_int[rows], self.C_drag[rows] = cable_damping_matrices(self._model, B, L0)
-        self.BA[rows] = self._model.internal_damping_N_s(L0)
-        self.anchorings[rows] += 1
+        t_B = t_a + G (dc - e_L dL), t_A = t_A,a + (d t_A / d t_B) (t_B - t_a) + (d t_A / d L0) dL
+        (:func:`.quasi_static_kernel.anchor_run`, the batch's too). A non-finite prediction or result raises
+        :class:`CableEngineError`."""
+        from .quasi_static_kernel import anchor_run  # compiled (numba): imported when an engine runs
+
+        slack = np.zeros(len(rows), bool)
+        for j, i in enumerate(rows):
+            why = anchor_run(int(i), np.ascontiguousarray(t_p[j], float), np.ascontiguousarray(moved_m[j], float),
+                             self.B, self.L0, self.A, self.cab, self.rk_a, self.rk_b, self.n_steps, self.radius,
+                             self.J, self.y_a, self.x_a, self.C_drag, self.anchorings)
+            if why == 2:
+                raise CableEngineError(NON_FINITE_REASON)
+            slack[j] = why == 1
+        done = rows[~slack]
+        self.BA[done] = self._model.internal_damping_N_s(self.L0[done])
         return slack
 
     def expansion(self, rows) -> tuple[np.ndarray, np.ndarray]:
@@ -131,9 +128,9 @@ class QuasiStaticCables:
         out = (moved > self.radius[rows]).any(axis=1)
         why = {}
         if out.any():
-            slack = self._anchor(rows[out], y[out][..., :3], moved[out])
+            slack = self.anchor(rows[out], y[out][..., :3], moved[out])
             for j in np.flatnonzero(out)[slack]:
-                why[int(j)] = "quasi-static engine: a cable went slack (the exact kernel cannot resolve it)"
+                why[int(j)] = SLACK_REASON
             y, _ = self.expansion(rows)
         chord = self.B[rows][:, None, :] - self.A
         l = np.sqrt((chord * chord).sum(-1))
@@ -145,7 +142,7 @@ class QuasiStaticCables:
         ok = np.ones(len(rows), bool)
         ok[list(why)] = False
         for j in np.flatnonzero(ok & ~np.all(np.isfinite(f_B), axis=(1, 2))):
-            why[int(j)], ok[j] = "quasi-static engine: non-finite cable force", False
+            why[int(j)], ok[j] = NON_FINITE_REASON, False
         keep = rows[ok]
         self.force_B_N[keep], self.tension_A_N[keep] = f_B[ok], np.sqrt((tA[ok] * tA[ok]).sum(-1))
         self.tension_B_N[keep] = np.sqrt((f_B[ok] * f_B[ok]).sum(-1))
@@ -164,12 +161,16 @@ class QuasiStaticCables:
         """(r, 4, :data:`PROFILE_POINTS`, 3): a drawing of the cables of runs ``rows``, the closed-form
         (Eq. 10) profile under the exact end force, its end's distance to B (the Eq. 7 error, mm) spread
         linearly along the cable, so that it runs from A to B."""
-        t_B = self.expansion(rows)[0][..., :3]
-        prof = cable_profile(t_B.reshape(-1, 3), self.L0[rows].reshape(-1), PROFILE_POINTS, self._env, model="closed")
-        xyz = prof.xyz_m.reshape(t_B.shape[:2] + prof.xyz_m.shape[-2:])
-        s = np.linspace(0.0, 1.0, PROFILE_POINTS)[None, None, :, None]
-        end = self.B[rows][:, None, :] - self.A
-        return self.A[None, :, None, :] + xyz + s * (end - xyz[:, :, -1])[:, :, None, :]
+        return self.draw(self.expansion(rows)[0][..., :3], self.L0[rows], self.B[rows])
+
+    def draw(self, t_B_N: np.ndarray, L0_m: np.ndarray, B_m: np.ndarray) -> np.ndarray:
+        """(..., 4, :data:`PROFILE_POINTS`, 3): cables of end forces ``t_B_N`` (..., 4, 3) and lengths ``L0_m``
+        (..., 4) ending at ``B_m`` (..., 3), drawn as :meth:`nodes` says."""
+        prof = cable_profile(t_B_N.reshape(-1, 3), L0_m.reshape(-1), PROFILE_POINTS, self._env, model="closed")
+        xyz = prof.xyz_m.reshape(t_B_N.shape[:-1] + prof.xyz_m.shape[-2:])
+        s = np.linspace(0.0, 1.0, PROFILE_POINTS)[:, None]
+        end = B_m[..., None, :] - self.A
+        return self.A[..., None, :] + xyz + s * (end - xyz[..., -1, :])[..., None, :]
 
 
 class QuasiStaticEngine:
@@ -180,6 +181,7 @@ class QuasiStaticEngine:
     gust or turbulence (an airflow varying in time) is refused: ValueError naming ``carrier``. One run of
     :class:`QuasiStaticCables`."""
 
+    name = "quasi-static"
     description = "quasi-static exact cables (elastic catenary in the airflow, linearised drag and internal damping)"
 
     def __init__(self, model: CaptureModel, L0_m: np.ndarray, B_m: np.ndarray, t_B_N: np.ndarray | None = None,
@@ -243,8 +245,8 @@ class QuasiStaticEngine:
 
 
 def check_steady(model: CaptureModel) -> None:
-    """Refuse (ValueError naming ``carrier``) a carrier's gust or turbulence: the quasi-static cables hold the
+    """Refuse (ValueError naming ``engine``) a carrier's gust or turbulence: the quasi-static cables hold the
     steady airflow only."""
     if model.airflow is not None:
-        raise ValueError("carrier: the quasi-static engine holds the steady airflow only (no gust or turbulence);"
-                         " use the MoorDyn engine")
+        raise ValueError("engine: the quasi-static engine holds the steady airflow only: the carrier's gust or "
+                         "turbulence (carrier.gust_amplitude_mps, carrier.turbulence_intensity_mps) needs the MoorDyn engine")

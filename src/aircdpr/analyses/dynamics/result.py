@@ -74,7 +74,8 @@ class CaptureResult(Result):
     them; reel_speed_mps (n, 4) commanded reel speed from each sample to the next (reeling in > 0);
     winch_power_W (n, 4) drive power tension_A x reel speed (Eq. 12); success, reason ('' if the run
     ended); the numerics (``engine_dt_s`` the engine's own step) and provenance (``engine_version``,
-    ``cable_engine`` what computed the cables, ``engine_time_s`` the wall time in the engine);
+    ``engine`` the cable engine's name (``capture.engine``), ``cable_engine`` what computed the cables,
+    ``engine_time_s`` the wall time in the engine);
     ``records`` each actor's own record (:class:`Record`), also by key: ``result.impulse``,
     ``result.catch``, ``result.path``, ``result.energy`` (None when absent), and their fields through
     the result (``result.rope_force_N``, ``result.P_command_m``, ...: None when absent); static_P_m (3,) the
@@ -110,6 +111,7 @@ class CaptureResult(Result):
     engine_time_s: float
     cable_engine: str = ""
     records: tuple = ()
+    engine: str = ""
     static_P_m: np.ndarray | None = None
     static_tension_B_N: np.ndarray | None = None
     tension_limit_N: float = np.inf
@@ -196,7 +198,7 @@ class CaptureResult(Result):
                     "slack_time_s": float(self.time_s[slack[0]]) if slack.size else None,
                     "min_clearance_m": float(self.P_m[:, 2].min()),
                     "peak_winch_power_W": float(self.winch_power_W.sum(1).max()),
-                    "moordyn_version": self.engine_version, "wall_time_s": self.wall_time_s,
+                    "engine": self.engine, "moordyn_version": self.engine_version, "wall_time_s": self.wall_time_s,
                     "moordyn_time_s": self.engine_time_s,
                     "max_excursion_m": float(np.linalg.norm(self.P_m - self.P_m[0], axis=1).max())})
         out.update(self._slot(1, settle_band_m))
@@ -227,7 +229,7 @@ class CaptureResult(Result):
             out["captured"] = bool(self.catch.captured)
         if self.margins is not None:
             out.update({"binding_margin": self.margins.binding_margin, "holds": self.margins.holds})
-        out["cable_engine"] = self.cable_engine
+        out["engine"], out["cable_engine"] = self.engine, self.cable_engine
         return out
 
     def sizes(self) -> dict:
@@ -267,7 +269,7 @@ class CaptureResult(Result):
             "coupling_dt_s": self.coupling_dt_s, "moordyn_dt_s": self.engine_dt_s, "settle_s": self.settle_s,
             "moordyn_version": self.engine_version, "wall_time_s": self.wall_time_s,
             "moordyn_time_s": self.engine_time_s, "tension_limit_N": float(self.tension_limit_N),
-            "cable_engine": f"{self.cable_engine}; rod: symplectic Euler about O",
+            "engine": self.engine, "cable_engine": f"{self.cable_engine}; rod: symplectic Euler about O",
             "breaking_strength_N": float(self.breaking_strength_N)})
         if self.cable_force_B_N is not None:
             ds["cable_force_B_N"] = (("time_s", "axis"), self.cable_force_B_N,

@@ -56,14 +56,14 @@ if TYPE_CHECKING:  # names of the annotations only (pdoc resolves them: docs/bui
     from ...kernels.statics import ForwardResult
 
 __all__ = ["RodState", "Rod", "rotate", "normal_part", "STRIP_POINTS", "strip_coefficient", "strip_moment",
-           "strip_damping_matrix", "LinearModes", "linear_modes",
+           "strip_damping_matrix", "LinearModes", "linear_modes", "STRIP_X", "STRIP_W",
            "cable_damping_matrices", "strip_moments", "strip_coefficients", "rotate_many"]
 
 # Gauss-Legendre points along the rod for the strip integral: exact for polynomials of degree 15 in s; the
 # integrand s |w_n| w_n is smooth unless the rod's own speed reaches the cross-flow's (|omega| |OP| ~ |V_n|)
 STRIP_POINTS = 8
-_GL_X, _GL_W = np.polynomial.legendre.leggauss(STRIP_POINTS)
-_GL_X, _GL_W = 0.5 * (_GL_X + 1.0), 0.5 * _GL_W  # on [0, 1]
+STRIP_X, STRIP_W = np.polynomial.legendre.leggauss(STRIP_POINTS)
+STRIP_X, STRIP_W = 0.5 * (STRIP_X + 1.0), 0.5 * STRIP_W  # the points and weights on [0, 1]
 
 
 def strip_coefficient(F_w_N: np.ndarray, u: np.ndarray, length_m: float, airflow_mps: np.ndarray) -> float:
@@ -84,10 +84,10 @@ def strip_moment(k: float, u: np.ndarray, omega: np.ndarray, length_m: float, ai
     :data:`STRIP_POINTS`)."""
     Vn = normal_part(np.asarray(airflow_mps, float), u)
     V0n = Vn if rest_airflow_mps is None else normal_part(np.asarray(rest_airflow_mps, float), u)
-    s = length_m * _GL_X
+    s = length_m * STRIP_X
     w = Vn[None, :] - s[:, None] * np.cross(omega, u)[None, :]
     f = np.linalg.norm(w, axis=1)[:, None] * w - np.linalg.norm(V0n) * V0n
-    return k * length_m * np.cross(u, (_GL_W * s) @ f)
+    return k * length_m * np.cross(u, (STRIP_W * s) @ f)
 
 
 def _cross_matrix(u: np.ndarray) -> np.ndarray:
@@ -193,10 +193,10 @@ def strip_moments(k: np.ndarray, u: np.ndarray, omega: np.ndarray, length_m: np.
     length_m (R,) -> dM (R, 3) [N m]."""
     V = np.asarray(airflow_mps, float)
     Vn = V - (u @ V)[:, None] * u
-    s = length_m[:, None] * _GL_X
+    s = length_m[:, None] * STRIP_X
     w = Vn[:, None, :] - s[:, :, None] * np.cross(omega, u)[:, None, :]
     f = np.linalg.norm(w, axis=-1)[..., None] * w - (np.linalg.norm(Vn, axis=-1)[:, None] * Vn)[:, None, :]
-    return (k * length_m)[:, None] * np.cross(u, ((_GL_W * s)[:, None, :] @ f)[:, 0])
+    return (k * length_m)[:, None] * np.cross(u, ((STRIP_W * s)[:, None, :] @ f)[:, 0])
 
 
 def strip_coefficients(F_w_N: np.ndarray, u: np.ndarray, length_m: np.ndarray, airflow_mps: np.ndarray) -> np.ndarray:

@@ -32,7 +32,9 @@ from .loop import capture_steps, simulate
 from .margins import MarginLimits, capture_margins
 from .model import CaptureModel, capture_model, check_number, check_rod_step, with_arguments
 from .moordyn_engine import MoorDynEngine
+from .quasi_static_engine import QuasiStaticEngine, check_steady
 from .result import SLACK_N, CaptureResult
+from .uav import POINT
 from typing import TYPE_CHECKING
 
 if TYPE_CHECKING:  # names of the annotations only (pdoc resolves them: docs/build_api.py)
@@ -41,7 +43,8 @@ if TYPE_CHECKING:  # names of the annotations only (pdoc resolves them: docs/bui
     from ...ground.progress import Progress
 
 __all__ = ["Scenario", "Hold", "Impulse", "Catch", "Move", "Track", "SCENARIOS", "as_scenario", "CaptureSetup",
-           "CaptureStart", "Plan", "PreparedCapture", "prepare_capture", "run_capture", "check_times"]
+           "CaptureStart", "Plan", "PreparedCapture", "prepare_capture", "prepare_captures", "run_capture", "check_times",
+           "ENGINES", "engine_factory", "batched"]
 
 
 @dataclass(frozen=True)
@@ -73,11 +76,15 @@ class Plan:
     """A scenario planned for one run: the loop's ``actors``; ``at_release(start)`` its checks against
     the release (ValueError naming the option) and the static pose the run should settle at instead
     of the release pose (a ForwardResult of one point; None: the release pose), taken only if
-    ``held_if(result)`` (None: always)."""
+    ``held_if(result)`` (None: always). ``held_load_N`` (3,): that pose is instead the forward statics
+    (exact cable model) at the release's lengths under this load at P (solved for many runs at once by
+    :func:`prepare_captures`), ``held_failure(reason)`` the ValueError's message where it has none."""
 
     actors: tuple = ()
     at_release: Callable[[CaptureStart], object] | None = None
     held_if: Callable[[CaptureResult], bool] | None = None
+    held_load_N: np.ndarray | None = None
+    held_failure: Callable[[str], str] | None = None
 
 
 class Scenario:
@@ -166,17 +173,15 @@ class Catch(Scenario):
         uav = dataclasses.replace(uav_model(params), mass_kg=catch.mass_kg, lift_fraction=catch.lift_fraction,
                                   drag_area_m2=catch.drag_area_m2)
 
-        def held(start: CaptureStart):  # after the rod's step check (:func:`_release`), the rope's
+        def check(start: CaptureStart) -> None:  # after the rod's step check (:func:`_release`), the rope's
             L = start.rod_length_m
             catch.check_step(model.coupling_dt_s, model.inertia(L) / L ** 2)
-            fw = forward_statics(np.array([start.rod_length_m]), start.L0_m[None], model.robot,
-                                 start_P=start.pose.P_m[:1], cable_model="exact", load_N=uav_load_N(uav))
-            if not fw.converged[0]:
-                raise ValueError(f"uav_load: {setup.point_m.tolist()} at ctll {setup.ctll_N} N cannot hold the UAV's "
-                                 f"load ({catch.mass_kg:g} kg) on the exact cable model: {fw.reasons[0]}")
-            return fw
 
-        return Plan((CaughtUav(catch),), held, lambda r: bool(r.catch.captured))
+        def failure(reason: str) -> str:
+            return (f"uav_load: {setup.point_m.tolist()} at ctll {setup.ctll_N} N cannot hold the UAV's load "
+                    f"({catch.mass_kg:g} kg) on the exact cable model: {reason}")
+
+        return Plan((CaughtUav(catch),), check, lambda r: bool(r.catch.captured), uav_load_N(uav), failure)
 
 
 def _path_plan(setup: CaptureSetup, controller: WinchController, speed_mps: float) -> Plan:
@@ -280,9 +285,16 @@ class PreparedCapture:
     def steps(self) -> int:
         return capture_steps(self.start.setup.model, self.start.setup.duration_s)
 
-    def run(self, engine: EngineFactory = MoorDynEngine, progress: Progress | None = None) -> CaptureResult:
-        """The coupled run on the cable ``engine``, ``progress(n)`` after n more steps."""
+    def run(self, engine: EngineFactory | str | None = None, progress: Progress | None = None) -> CaptureResult:
+        """The coupled run on the cable ``engine`` (:func:`run_capture`'s), ``progress(n)`` after n more steps."""
         st, setup = self.start, self.start.setup
+        fast = engine is None or isinstance(engine, str)
+        name, engine = engine_factory(engine, setup.params)
+        if name == QuasiStaticEngine.name:
+            check_steady(setup.model)
+            if fast and batched(self):
+                from .batch import run_prepared  # the compiled steps: imported (numba) only when used
+                return run_prepared([self], progress)[0]
         actors = copy.deepcopy(self.plan.actors)  # actors are stateful: a fresh set per run
         pose = st.pose
         r = simulate(setup.model, st.L0_m, st.rod_length_m, pose.P_m[0], setup.duration_s, actors,
@@ -309,6 +321,29 @@ class PreparedCapture:
         return dataclasses.replace(r, margins=capture_margins(r, setup.model, limits))
 
 
+ENGINES: dict[str, EngineFactory] = {MoorDynEngine.name: MoorDynEngine, QuasiStaticEngine.name: QuasiStaticEngine}
+
+
+def engine_factory(engine: EngineFactory | str | None, params: Params) -> tuple[str, EngineFactory]:
+    """(name, factory) of ``engine``: a name in :data:`ENGINES` (None: ``capture.engine``; ValueError naming
+    ``engine`` if unknown) or a factory itself (its ``name`` attribute, '' if none)."""
+    if engine is None:
+        engine = params.capture.engine
+    if isinstance(engine, str):
+        if engine not in ENGINES:
+            raise ValueError(f"engine: unknown '{engine}' ({'|'.join(ENGINES)})")
+        return engine, ENGINES[engine]
+    return getattr(engine, "name", ""), engine
+
+
+def batched(prepared: PreparedCapture) -> bool:
+    """Whether the quasi-static engine's compiled batch (:mod:`.batch`) runs ``prepared``: a catch of a point UAV
+    in the steady airflow (else the generic loop does, on :class:`QuasiStaticEngine`)."""
+    params = prepared.start.setup.params
+    return (isinstance(prepared.scenario, Catch) and prepared.start.setup.model.airflow is None
+            and (params.uav is None or params.uav.model == POINT))
+
+
 def check_times(params: Params, scenario: str, duration_s: float) -> None:
     """Refuse (ValueError naming ``duration``) a run of ``duration_s`` that ends before its event: the
     impulse at ``capture.impulse_time_s``, the hook crossing the rope at ``capture.catch_time_s``."""
@@ -319,13 +354,18 @@ def check_times(params: Params, scenario: str, duration_s: float) -> None:
             raise ValueError(f"duration: {duration_s:g} s ends before {what} = {event:g} s")
 
 
-def _setup(params: Params, point_m, ctll_N, duration_s, compensated: bool) -> CaptureSetup:
-    """The run's common inputs with their defaults, checked (ValueError naming the option): ``duration_s``
-    by the rules of ``capture.duration_s`` (:func:`~aircdpr.analyses.dynamics.model.with_arguments`), the CTLL below
-    the breaking strength (:func:`aircdpr.ground.params.check_ctll`)."""
+def _common(params: Params, duration_s) -> tuple[Params, CaptureModel]:
+    """The parameters every run of a call shares (``duration_s`` by the rules of ``capture.duration_s``:
+    :func:`~aircdpr.analyses.dynamics.model.with_arguments`; the carrier's load factor on every mass the
+    scenario's statics see, the UAV's) and the capture model."""
     params = with_arguments(params, duration=duration_s)
     model = capture_model(params)
-    params = apparent_params(params)  # the carrier's load factor on every mass the scenario's statics see (the UAV's)
+    return apparent_params(params), model
+
+
+def _run_setup(params: Params, model: CaptureModel, point_m, ctll_N, compensated: bool) -> CaptureSetup:
+    """One run's inputs with their defaults, checked (ValueError naming the option): the point in the
+    workspace, the CTLL below the breaking strength (:func:`aircdpr.ground.params.check_ctll`)."""
     if point_m is None:
         params.require("design")
         point_m = params.design.reference_center_m
@@ -340,20 +380,28 @@ def _setup(params: Params, point_m, ctll_N, duration_s, compensated: bool) -> Ca
     return CaptureSetup(params, model, P, ctll_N, params.capture.duration_s, bool(compensated))
 
 
-def _release(setup: CaptureSetup) -> CaptureStart:
-    """The held lengths and the release pose of the commanded point (ValueError naming ``point``)."""
-    P, ctll_N, model = setup.point_m, setup.ctll_N, setup.model
-    td = tension_distribution(P[None], float(ctll_N), model.robot, compensated=setup.compensated)
-    if not td.feasible[0]:
-        raise ValueError(f"point: {P.tolist()} at ctll {ctll_N} N: {td.reasons[0]}")
-    L0 = td.L0_m[0]
-    rod_length = float(np.linalg.norm(P))
-    pose = forward_statics(np.array([rod_length]), L0[None], model.robot, start_P=P[None], cable_model="exact")
-    if not pose.converged[0]:
-        raise ValueError(f"point: {P.tolist()} at ctll {ctll_N} N has no static pose on the exact cable model: "
-                         f"{pose.reasons[0]}")
-    check_rod_step(model, pose, rod_length)
-    return CaptureStart(setup, L0, rod_length, pose)
+def _release_many(setups: Sequence[CaptureSetup]) -> list[CaptureStart]:
+    """The held lengths and the release poses of the commanded points (ValueError naming ``point``, the first
+    that has none), the inverse and the forward statics of all in one call each (one ``compensated`` for all)."""
+    model = setups[0].model
+    P = np.array([st.point_m for st in setups])
+    td = tension_distribution(P, np.array([float(st.ctll_N) for st in setups]), model.robot,
+                              compensated=setups[0].compensated)
+    for j, st in enumerate(setups):
+        if not td.feasible[j]:
+            raise ValueError(f"point: {P[j].tolist()} at ctll {st.ctll_N} N: {td.reasons[j]}")
+    L0 = td.L0_m
+    rod_length = np.linalg.norm(P, axis=1)
+    poses = forward_statics(rod_length, L0, model.robot, start_P=P, cable_model="exact")
+    starts = []
+    for j, st in enumerate(setups):
+        if not poses.converged[j]:
+            raise ValueError(f"point: {P[j].tolist()} at ctll {st.ctll_N} N has no static pose on the exact cable "
+                             f"model: {poses.reasons[j]}")
+        pose = poses.take(j)
+        check_rod_step(model, pose, float(rod_length[j]))
+        starts.append(CaptureStart(st, L0[j], float(rod_length[j]), pose))
+    return starts
 
 
 def _door(params, point_m, ctll_N, duration_s, compensated, name: str) -> None:
@@ -374,21 +422,54 @@ def prepare_capture(params: Params, scenario: Scenario | str, *, point_m: Sequen
     """Every check of :func:`run_capture` and its plan, without running (cheap: the statics of the
     point and the scenario's own). Raises ValueError naming the option on bad input."""
     _door(params, point_m, ctll_N, duration_s, compensated, "prepare_capture")
-    scenario = as_scenario(scenario)
-    setup = _setup(params, point_m, ctll_N, duration_s, compensated)
-    plan = scenario.plan(setup)
-    start = _release(setup)
-    return PreparedCapture(scenario, start, plan, None if plan.at_release is None else plan.at_release(start))
+    return prepare_captures(params, [(scenario, point_m, ctll_N)], duration_s=duration_s, compensated=compensated)[0]
+
+
+def prepare_captures(params: Params, runs: Sequence[tuple], *, duration_s: float | None = None,
+                     compensated: bool = False) -> list[PreparedCapture]:
+    """:func:`prepare_capture` of many runs (scenario, point_m, ctll_N) sharing ``params``, ``duration_s`` and
+    ``compensated``, their statics solved together (the release poses in one forward statics, the poses held
+    under a load in another): the same checks, the same plans. Raises ValueError naming the option (the first
+    run that breaks a rule) before any work."""
+    base, model = _common(params, duration_s)
+    if base.capture.engine == QuasiStaticEngine.name:  # before any work: what the engine cannot run
+        check_steady(model)
+    setups, scenarios = [], []
+    for scenario, point_m, ctll_N in runs:
+        if point_m is not None:
+            door.vector(point_m, "point_m", unit="m")
+        if ctll_N is not None:
+            door.number(ctll_N, "ctll_N", "N", several="one run each")
+        scenarios.append(as_scenario(scenario))
+        setups.append(_run_setup(base, model, point_m, ctll_N, compensated))
+    plans = [sc.plan(st) for sc, st in zip(scenarios, setups)]
+    starts = _release_many(setups)
+    held = [None if plan.at_release is None else plan.at_release(start) for plan, start in zip(plans, starts)]
+    loaded = [j for j, plan in enumerate(plans) if plan.held_load_N is not None]
+    if loaded:
+        fw = forward_statics(np.array([starts[j].rod_length_m for j in loaded]), np.array([starts[j].L0_m for j in loaded]),
+                             model.robot, start_P=np.array([starts[j].pose.P_m[0] for j in loaded]), cable_model="exact",
+                             load_N=np.array([plans[j].held_load_N for j in loaded]))
+        for k, j in enumerate(loaded):
+            if not fw.converged[k]:
+                raise ValueError(plans[j].held_failure(fw.reasons[k]))
+            held[j] = fw.take(k)
+    return [PreparedCapture(sc, start, plan, h) for sc, start, plan, h in zip(scenarios, starts, plans, held)]
 
 
 def run_capture(params: Params, scenario: Scenario | str, *, point_m: Sequence[float] | None = None,
                 ctll_N: float | None = None, duration_s: float | None = None, compensated: bool = False,
-                engine: EngineFactory = MoorDynEngine, progress: Progress | None = None, check_only: bool = False) -> CaptureResult | None:
+                engine: EngineFactory | str | None = None, progress: Progress | None = None,
+                check_only: bool = False) -> CaptureResult | None:
     """A scenario (a :class:`Scenario`, or the name of one whose fields all default: "hold",
     "catch") at the commanded point ``point_m`` (default: the design's reference centre) and CTLL
     ``ctll_N`` (default ``design.reference_ctll_N``) for ``duration_s`` (default
     ``capture.duration_s``), the winches holding the inverse-statics L0 (``compensated``: the
-    load-aware inverse), on the cable ``engine`` (MoorDyn unless given); the numerics are ``[capture]``'s
+    load-aware inverse), on the cable ``engine``: a name in :data:`ENGINES` ('moordyn', 'quasi-static'; None:
+    ``capture.engine``) runs that engine's fastest path (the quasi-static engine's catch of a point UAV: its
+    compiled batch of one run, :mod:`.batch`, each record the generic loop's to rounding), an
+    :class:`EngineFactory` (a class: ``MoorDynEngine``, ``QuasiStaticEngine``) the generic loop
+    (:func:`.loop.simulate`) on it; the numerics are ``[capture]``'s
     (``capture.segments``, ``capture.settle_s`` ...: ``params.replace`` to change them). The tension
     limit is T_max (``Params.tension_limit_N``). ``progress(n)`` after n more coupling steps. Bad
     input raises ValueError naming the option, before any run (:func:`prepare_capture`); ``check_only``:

@@ -1,4 +1,5 @@
-"""`aircdpr capture`: the robot in time on MoorDyn, one scenario (catch, hold, impulse, move, track)."""
+"""`aircdpr capture`: the robot in time on a cable engine (MoorDyn or the quasi-static cables), one scenario
+(catch, hold, impulse, move, track)."""
 
 from __future__ import annotations
 
@@ -27,6 +28,8 @@ _CAPTURE_BLAME = {
     "duration": ("--duration", "capture.duration_s", "capture.catch_time_s", "capture.impulse_time_s",
                  "capture.duration_s"),
     "segments": ("--segments", "capture.segments"),
+    "engine": ("--engine", "--gust", "--turbulence", "carrier.gust_amplitude_mps", "carrier.turbulence_intensity_mps",
+               "capture.engine"),
     "coupling_dt_s": ("capture.coupling_dt_s",),
     "impulse": ("--impulse",), "to": ("--to",), "speed": ("--speed",), "path": ("--seed",),
     "feedback_gain": ("--feedback-gain", "capture.feedback_gain"),
@@ -153,7 +156,8 @@ def _hand_over(r, summary, run, params: Params, stage_out, out: Path, scenario: 
     robot = run.start.setup.model.robot  # anchors and |PB| for the 3-D figure, the animation
     with stage_out as stage:
         files = write_capture(r, summary, params.model_dump(mode="json"), stage, robot.anchors_m, robot.pb_m)
-    typer.echo(f"{scenario} at {tuple(np.round(P, 4).tolist())}, CTLL {num(ctll)} N, {r.segments} segments: "
+    cables = f"{r.segments} segments" if r.engine == "moordyn" else f"{r.engine or 'custom'} engine"
+    typer.echo(f"{scenario} at {tuple(np.round(P, 4).tolist())}, CTLL {num(ctll)} N, {cables}: "
                f"final P {tuple(np.round(r.P_m[-1], 5).tolist())} (static {tuple(np.round(r.static_P_m, 5).tolist())}), "
                f"peak tension {summary['peak_tension_N']:.1f} N (cable {summary['peak_tension_cable']}, "
                f"T_max {summary['tension_limit_N']:.0f} N)"
@@ -176,6 +180,7 @@ def capture_cmd(
     ctll: Annotated[Optional[float], typer.Option("--ctll", help="CTLL [N] (default: the design's).")] = None,
     design_opt: Annotated[str, typer.Option("--design", help="initial | optimal: the Table 4 design giving the default point and CTLL.")] = "initial",
     duration: Annotated[Optional[float], typer.Option("--duration", help=f"Simulated time after the release [s], at most {MAX_CAPTURE_DURATION_S:g} (default capture.duration_s).")] = None,
+    engine: Annotated[Optional[str], typer.Option("--engine", help="moordyn | quasi-static: the cable engine (default capture.engine, moordyn: the reference; quasi-static: the exact static cables, ~100x faster, the steady airflow only).")] = None,
     segments: Annotated[Optional[int], typer.Option("--segments", help=f"MoorDyn segments per cable, 2 to {MAX_CAPTURE_SEGMENTS} (default capture.segments).")] = None,
     impulse: Annotated[Optional[str], typer.Option("--impulse", help="Impulse at P IX,IY,IZ [N s] at capture.impulse_time_s (--scenario impulse).")] = None,
     compensated: Annotated[bool, typer.Option("--compensated", help="Winch lengths from the load-aware inverse (with M_w + M_mg).")] = False,
@@ -192,7 +197,8 @@ def capture_cmd(
     out: OutOpt = Path("results/capture"),
     preset: preset_opt(_CAPTURE) = None, config: ConfigOpt = None, set_: SetOpt = None,
 ) -> None:
-    """The robot in time on MoorDyn: winches hold the inverse-statics lengths and the rod is
+    """The robot in time on a cable engine (--engine: MoorDyn, or the quasi-static exact cables): winches hold
+    the inverse-statics lengths and the rod is
     released at the forward-statics pose of the exact cable model; 'hold' keeps it there; 'impulse'
     strikes P; 'catch' flies the UAV into the blocking rope at P; 'move' drives P from --point to
     --to at --speed (feed-forward of the inverse-statics lengths, winch-limited); 'track' drives P
@@ -204,6 +210,7 @@ def capture_cmd(
     # the options that set a parameter pass its rules (bounds, the UAV's load, the capture's work)
     options = {key: (name, value) for key, name, value in (
         ("capture.duration_s", "--duration", duration), ("capture.segments", "--segments", segments),
+        ("capture.engine", "--engine", engine),
         ("uav.mass_kg", "--uav-mass", uav_mass), ("capture.closing_speed_mps", "--closing-speed", closing_speed),
         ("capture.feedback_gain", "--feedback-gain", feedback_gain), ("carrier.load_factor", "--load-factor", load_factor),
         ("carrier.gust_amplitude_mps", "--gust", U), ("carrier.gust_length_m", "--gust", H),
