@@ -135,19 +135,22 @@ class CaptureTable(BaseModel):
     """[capture]: a catch per case (its UAV, rope and numerics from the case's parameters, so
     ``uav.mass_kg``, ``capture.closing_speed_mps``, ``design.reference_ctll_N`` ... can be swept).
     ``at``: ``reference`` (the case's ``design.reference_center_m`` and ``reference_ctll_N``) or
-    ``optimum`` (its exhaustive optimum's centre and CTLL). ``duration_s``, ``segments`` and ``settle_s``
-    are the case's ``capture.duration_s``, ``capture.segments`` and ``capture.settle_s`` and pass their
-    rules (:data:`CAPTURE_KEYS`), with every case's parameters, when the file is read."""
+    ``optimum`` (its exhaustive optimum's centre and CTLL). ``duration_s``, ``segments``, ``settle_s`` and
+    ``engine`` are the case's ``capture.duration_s``, ``capture.segments``, ``capture.settle_s`` and
+    ``capture.engine`` (moordyn | quasi-static) and pass their rules (:data:`CAPTURE_KEYS`), with every
+    case's parameters, when the file is read."""
 
     model_config = ConfigDict(extra="forbid")
     duration_s: Any = 0.5
     segments: Any = None
     settle_s: Any = None
+    engine: Any = None
     at: Any = "reference"
 
 
 CAPTURE_AT = ("reference", "optimum")
-CAPTURE_KEYS = {"duration_s": "capture.duration_s", "segments": "capture.segments", "settle_s": "capture.settle_s"}
+CAPTURE_KEYS = {"duration_s": "capture.duration_s", "segments": "capture.segments", "settle_s": "capture.settle_s",
+                "engine": "capture.engine"}
 
 
 class _Range(BaseModel):
@@ -402,8 +405,8 @@ def _catch(params: Params, capture: dict[str, Any], point_m, ctll_N: float) -> d
     """The catch's figures (:data:`CAPTURE_METRICS`) at ``point_m`` and ``ctll_N``; a run that
     blows up is the case's error."""
     from . import dynamics as dyn
-    numerics = {f"capture.{k}": kind(capture[k]) for k, kind in (("segments", int), ("settle_s", float))
-                if capture[k] is not None}
+    numerics = {f"capture.{k}": kind(capture[k]) for k, kind in (("segments", int), ("settle_s", float),
+                                                                  ("engine", str)) if capture.get(k) is not None}
     r = dyn.run_capture(params.replace(**numerics) if numerics else params, dyn.Catch(), point_m=point_m,
                         ctll_N=float(ctll_N), duration_s=float(capture["duration_s"]))
     if not r.success:
@@ -412,7 +415,7 @@ def _catch(params: Params, capture: dict[str, Any], point_m, ctll_N: float) -> d
     out = {k: (np.nan if s[k] is None else float(s[k])) for k in CAPTURE_METRICS}
     out.update(capture_reason=s["capture_reason"] or "", capture_tension_reason=s["tension_reason"],
                capture_point_m=[float(x) for x in np.asarray(point_m, float)], capture_ctll_N=float(ctll_N),
-               moordyn_version=s["moordyn_version"])
+               capture_engine=s["engine"], moordyn_version=s["moordyn_version"])
     return out
 
 

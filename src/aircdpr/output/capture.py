@@ -56,8 +56,11 @@ def _normal_plane(P0: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 def _subtitle(summary: dict) -> str:
     P = summary.get("point_m")
     where = "" if P is None else f" at ({', '.join(f'{v:g}' for v in P)}) m"
-    return (f"{summary['scenario']}{where}, CTLL {summary['ctll_N']:g} N, {summary['segments']} segments, "
-            f"MoorDyn {summary['moordyn_version']}")
+    if summary.get("engine", "moordyn") == "moordyn":
+        cables = f"{summary['segments']} segments, MoorDyn {summary['moordyn_version']}"
+    else:
+        cables = f"{summary['engine']} cables, {summary['moordyn_version']}"
+    return f"{summary['scenario']}{where}, CTLL {summary['ctll_N']:g} N, {cables}"
 
 
 def cables_drawn(snapshots: int) -> str:

@@ -23,8 +23,9 @@ if TYPE_CHECKING:  # names of the annotations only (pdoc resolves them: docs/bui
 __all__ = ["sweep_frame", "sweep_axis_label", "figure_sweep", "figure_sweep_capture", "capture_warnings",
            "write_sweep", "OPTIMUM_PANELS", "CAPTURE_PANELS"]
 
-# the catch's text next to its metrics in sweep.csv (a [capture] table): why not captured, why over T_max
-_CAPTURE_TEXT = ("capture_reason", "capture_tension_reason")
+# the catch's text next to its metrics in sweep.csv (a [capture] table): why not captured, why over T_max, the
+# cable engine that computed it
+_CAPTURE_TEXT = ("capture_reason", "capture_tension_reason", "capture_engine")
 
 
 def sweep_frame(results: list[dict], spec: SweepSpec) -> pd.DataFrame:

@@ -198,7 +198,7 @@ class CaptureResult(Result):
                     "slack_time_s": float(self.time_s[slack[0]]) if slack.size else None,
                     "min_clearance_m": float(self.P_m[:, 2].min()),
                     "peak_winch_power_W": float(self.winch_power_W.sum(1).max()),
-                    "engine": self.engine, "moordyn_version": self.engine_version, "wall_time_s": self.wall_time_s,
+                    "engine": self.engine, "cable_engine": self.cable_engine, "moordyn_version": self.engine_version, "wall_time_s": self.wall_time_s,
                     "moordyn_time_s": self.engine_time_s,
                     "max_excursion_m": float(np.linalg.norm(self.P_m - self.P_m[0], axis=1).max())})
         out.update(self._slot(1, settle_band_m))
