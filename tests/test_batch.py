@@ -75,24 +75,21 @@ def test_a_batch_is_each_run_alone(paper):
 
 
 def test_a_failing_run_is_flagged_and_the_others_go_on(paper, monkeypatch):
-    """The second run's cables are made to go slack (the exact kernel says it cannot resolve them) from 0.5 s
-    on: that run ends there with the single loop's reason, its series up to it those of the run alone; the
-    other two are unaffected (the same as alone)."""
+    """The second run's cables are made unresolvable at its next re-anchoring (their step count set beyond the
+    exact kernel's limit, which is how a cable gone slack shows: kernels.cable._MAX_STEPS): that run ends there
+    with the single loop's reason, its series up to it those of the run alone; the other two are unaffected
+    (the same as alone)."""
     runs = _runs(paper)
     alone = [_alone(paper, r) for r in runs]
-    L0_bad = alone[1].L0_m[0]
-    real = qse.exact_cable_ends
-    calls = {"n": 0}
+    real = qse.QuasiStaticCables.__init__
 
-    def slack_after(t_B, L0, env, *args, **kwargs):  # the second run's cables unresolved once B moves far enough
-        r = real(t_B, L0, env, *args, **kwargs)
-        hit = np.all(np.isclose(np.asarray(L0), L0_bad, rtol=0, atol=1e-6), axis=-1)
-        calls["n"] += int(hit.any())
-        if hit.any() and calls["n"] > 3:
-            r = dataclasses.replace(r, resolved=r.resolved & ~hit[..., None])
-        return r
+    def slack_second(self, *args, **kwargs):
+        real(self, *args, **kwargs)
+        if len(self.L0) == len(runs):  # the batch's cables, not a run alone's
+            self.n_steps[1] = 10**6
+            self.cache[6][1] = 0  # and no former anchor to fall back on
 
-    monkeypatch.setattr(qse, "exact_cable_ends", slack_after)
+    monkeypatch.setattr(qse.QuasiStaticCables, "__init__", slack_second)
     batch = run_catches(paper, runs, duration_s=DURATION_S)
     monkeypatch.undo()
     bad = batch[1]

@@ -109,3 +109,4 @@ def test_a_default_catch_follows_moordyn(paper):
     assert q["peak_tension_N"] == pytest.approx(m["peak_tension_N"], rel=5e-3)
     assert q["peak_rope_force_N"] == pytest.approx(m["peak_rope_force_N"], rel=5e-3)
     assert q["max_excursion_m"] == pytest.approx(m["max_excursion_m"], rel=1e-2)
+    assert (round(q["peak_tension_N"], 1), round(m["peak_tension_N"], 1)) == (3129.3, 3127.8)  # the README's figures

@@ -255,7 +255,7 @@ def run_prepared(preps: Sequence[PreparedCapture], progress: Progress | None = N
     args = (u, omega, length, lever, inertia, _rod_constants(model.robot.rod), model.rod_aerodynamic_damping == "strip",
             np.asarray(model.airflow_mps, float), STRIP_X, STRIP_W, c.A, c.B, c.v, c.L0, c.rate, c.J, c.y_a, c.x_a,
             c.C_drag, c.BA, c.radius, c.force_B_N, c.tension_A_N, c.tension_B_N, c.cab, c.rk_a, c.rk_b, c.n_steps,
-            c.anchorings, *uav.kernel_arguments(),
+            c.anchorings, c.cache, *uav.kernel_arguments(),
             P_s, rod_s, fB_s, tA_s, tB_s, L0_s, uav.series, uav.rope, uav.pos, snap_of, tB_snap, B_snap,
             kept, limit, fail_code, fail_k, fail_val)
     k = 0

@@ -188,7 +188,8 @@ def _distances(result: CaptureResult, model: CaptureModel) -> tuple[np.ndarray, 
     length = np.linalg.norm(P, axis=1) if result.rod_length_series_m is None else result.rod_length_series_m[after]
     B = (length - model.robot.pb_m)[:, None] * u
     x, t = uav[after], result.time_s[after]
-    chords = segment_distances(x[:, None, :], model.robot.anchors_m[None], B[:, None, :])  # (m, 4)
+    # (m, 4), a cable at a time: broadcasting (m, 1, 3) against (1, 4, 3) is ~4x slower in numpy
+    chords = np.stack([segment_distances(x, A, B) for A in model.robot.anchors_m], axis=1)
     rod = segment_distances(x, np.zeros_like(B), B)
     per_cable = chords.min(0)
     snaps = result.node_sample_index

@@ -51,6 +51,9 @@ FORCE_TOLERANCE_N = 0.5
 # estimate comes from one sample: never trusted beyond a few of the measured ~1 cm radii)
 RADIUS_M = {"first": 5e-3, "min": 1e-3, "max": 5e-2}
 PROFILE_POINTS = 11  # points of each cable's drawn profile (nodes())
+# former anchors a run keeps (quasi_static_kernel.reanchor): a catch's ring-down revisits the same few centimetres;
+# 16 of the ~1 cm radii cover its swing (more only lengthen the search, a few ns each)
+ANCHOR_CACHE = 16
 SLACK_REASON = "quasi-static engine: a cable went slack (the exact kernel cannot resolve it)"
 NON_FINITE_REASON = "quasi-static engine: non-finite cable force"
 
@@ -85,6 +88,10 @@ class QuasiStaticCables:
         self.cab = np.array([*env.wind, *env.weight, env.kn, env.kt, env.EA, *EXACT_STEPS, model.drag_normal,
                              model.drag_axial, 0.5 * model.air_density_kg_m3 * model.diameter_m, FORCE_TOLERANCE_N,
                              RADIUS_M["min"], RADIUS_M["max"]], float)  # quasi_static_kernel.anchor_run's constants
+        K = ANCHOR_CACHE
+        self.cache = (np.zeros((R, K, 4, 4)), np.zeros((R, K, 4, 6, 4)), np.zeros((R, K, 4, 6)), np.ones((R, K, 4)),
+                      np.zeros((R, K, 4, 3, 3)), np.ones((R, K, 4), np.int64), np.zeros(R, np.int64),
+                      np.zeros(R, np.int64))  # quasi_static_kernel.reanchor's former anchors
         rows = np.arange(R)
         self.anchor(rows, np.asarray(sol.t_B_N, float).reshape(R, 4, 3), np.zeros((R, 4)))
         why = self.loads(rows)
@@ -98,15 +105,16 @@ class QuasiStaticCables:
 
         The expansion is one affine map per cable from x = (c - c_a, L0 - L_a) (4,) to (t_B, t_A) (6,):
         t_B = t_a + G (dc - e_L dL), t_A = t_A,a + (d t_A / d t_B) (t_B - t_a) + (d t_A / d L0) dL
-        (:func:`.quasi_static_kernel.anchor_run`, the batch's too). A non-finite prediction or result raises
+        (:func:`.quasi_static_kernel.reanchor`, the batch's too: a former anchor whose radius covers the
+        current state, else a new one). A non-finite prediction or result raises
         :class:`CableEngineError`."""
-        from .quasi_static_kernel import anchor_run  # compiled (numba): imported when an engine runs
+        from .quasi_static_kernel import reanchor  # compiled (numba): imported when an engine runs
 
         slack = np.zeros(len(rows), bool)
         for j, i in enumerate(rows):
-            why = anchor_run(int(i), np.ascontiguousarray(t_p[j], float), np.ascontiguousarray(moved_m[j], float),
-                             self.B, self.L0, self.A, self.cab, self.rk_a, self.rk_b, self.n_steps, self.radius,
-                             self.J, self.y_a, self.x_a, self.C_drag, self.anchorings)
+            why = reanchor(int(i), np.ascontiguousarray(t_p[j], float), np.ascontiguousarray(moved_m[j], float),
+                           self.B, self.L0, self.A, self.cab, self.rk_a, self.rk_b, self.n_steps, self.radius,
+                           self.J, self.y_a, self.x_a, self.C_drag, self.anchorings, self.cache)
             if why == 2:
                 raise CableEngineError(NON_FINITE_REASON)
             slack[j] = why == 1

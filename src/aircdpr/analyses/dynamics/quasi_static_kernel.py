@@ -9,7 +9,7 @@ the 1 ms coupling step 20 s. Compiled, a run-step costs ~1 us and a re-anchoring
 single run's, operation for operation (:class:`~.rod_motion.Rod`, :func:`~.rod_motion.strip_moment`,
 :class:`~.catch.CaughtUav` with a point body, :class:`~.quasi_static_engine.QuasiStaticCables`), with IEEE
 semantics (no fast-math), so each batched run's record equals the single run's to rounding (tests/test_batch.py);
-the re-anchoring (:func:`anchor_run`) is the one both use.
+the re-anchoring (:func:`reanchor`, :func:`anchor_run`) is the one both use.
 
 Layout: every array's first axis is the run (R); ``active`` (R,) the runs still going. The caller owns all
 state; :func:`steps` updates it in place from step ``k`` to ``k_stop`` and returns the next k.
@@ -24,7 +24,7 @@ from numba import njit
 
 from ...kernels.cable_rk import cable_ends
 
-__all__ = ["steps", "anchor_run", "expansion", "UAV_SERIES", "ROD_CONSTANTS", "FAIL_NONE", "FAIL_FORCE", "FAIL_UAV",
+__all__ = ["steps", "anchor_run", "reanchor", "expansion", "UAV_SERIES", "ROD_CONSTANTS", "FAIL_NONE", "FAIL_FORCE", "FAIL_UAV",
            "FAIL_CABLE", "FAIL_SLACK"]
 
 # failure codes (fail_code): none, a cable end force beyond the loop's limit or not finite at a sample, the UAV's
@@ -179,13 +179,44 @@ def anchor_run(i, t_p, moved, B, L0, A, cab, rk_a, rk_b, n_steps, radius, J, y_a
 
 
 @njit(cache=True)
+def reanchor(i, t_p, moved, B, L0, A, cab, rk_a, rk_b, n_steps, radius, J, y_a, x_a, C_drag, anchorings, cache):
+    """Run i's expansion beyond its radius: take the nearest of its former anchors whose radius covers the
+    current (B, L0) for all four cables (the ratio of distance to radius, the worst cable's, the least), else
+    :func:`anchor_run` a new one at the prediction ``t_p`` and keep it. ``cache`` = (x_a (R, K, 4, 4), J (R, K, 4,
+    6, 4), y_a (R, K, 4, 6), radius (R, K, 4), C_drag (R, K, 4, 3, 3), n_steps (R, K, 4), filled (R,), next (R,)):
+    the run's last K anchors. Why: a ring-down swings B back and forth over the same few centimetres, each
+    former anchor exact within its radius there. Returns :func:`anchor_run`'s status (0 for a former anchor)."""
+    cx, cJ, cy, cr, cC, cn, filled, nxt = cache
+    best, best_k = 1.0, -1
+    for k in range(filled[i]):
+        worst = 0.0
+        for c in range(4):
+            d0, d1, d2 = B[i, 0] - cx[i, k, c, 0], B[i, 1] - cx[i, k, c, 1], B[i, 2] - cx[i, k, c, 2]
+            d3 = L0[i, c] - cx[i, k, c, 3]
+            worst = max(worst, math.sqrt(d0 * d0 + d1 * d1 + d2 * d2 + d3 * d3) / cr[i, k, c])
+        if worst <= best:
+            best, best_k = worst, k
+    if best_k >= 0:
+        J[i], y_a[i], x_a[i], radius[i], C_drag[i] = cJ[i, best_k], cy[i, best_k], cx[i, best_k], cr[i, best_k], cC[i, best_k]
+        n_steps[i] = cn[i, best_k]
+        return 0
+    why = anchor_run(i, t_p, moved, B, L0, A, cab, rk_a, rk_b, n_steps, radius, J, y_a, x_a, C_drag, anchorings)
+    if why == 0:
+        k = nxt[i]
+        cJ[i, k], cy[i, k], cx[i, k], cr[i, k], cC[i, k], cn[i, k] = J[i], y_a[i], x_a[i], radius[i], C_drag[i], n_steps[i]
+        nxt[i] = (k + 1) % cx.shape[1]
+        filled[i] = min(filled[i] + 1, cx.shape[1])
+    return why
+
+
+@njit(cache=True)
 def steps(k, k_stop, n, dt, active,
           # the rod: u, omega (R, 3), |OP|, |OB|, I (R,); its loads' constants; the strip theory
           u, omega, length, lever, inertia, rodc, strip, V, gl_x, gl_w,
           # the cables: anchors (4, 3); B, v (R, 3); L0, rate (R, 4); the expansions; the damping; the loads; what
           # a re-anchoring needs (anchor_run)
           A, B, vB, L0, rate, J, y_a, x_a, C_drag, BA, radius, force_B, tension_A, tension_B, cab, rk_a, rk_b,
-          n_steps, anchorings,
+          n_steps, anchorings, cache,
           # the UAVs: constants (R,) / (R, 2) / (R, 3) and their state
           m, k_rope, c_rope, slack, window, thrust_cut, sliding, cd, theta, x_b, z_b, thrust0, weight, g, rho,
           x, v, engaged, captured, t_engage, works, rope_J, load_J, z_prev, elastic_prev, crossing,
@@ -396,8 +427,8 @@ def steps(k, k_stop, n, dt, active,
                 if moved[c] > radius[i, c]:
                     out = True
             if out:  # beyond the trust radius: re-anchor at the expansion's prediction, then expand again
-                why = anchor_run(i, y[:, :3], moved, B, L0, A, cab, rk_a, rk_b, n_steps, radius, J, y_a, x_a, C_drag,
-                                 anchorings)
+                why = reanchor(i, y[:, :3], moved, B, L0, A, cab, rk_a, rk_b, n_steps, radius, J, y_a, x_a, C_drag,
+                               anchorings, cache)
                 if why != 0:
                     fail_code[i], fail_k[i], active[i] = FAIL_SLACK if why == 1 else FAIL_CABLE, k, False
                     continue
