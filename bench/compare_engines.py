@@ -55,6 +55,8 @@ MASS_KG = (5.0, 100.0)
 SPEED_MPS = (0.2, 5.0)
 WINDOW_FRACTION = 0.9  # hook offsets within 90 % of the hook window (its edge is a miss)
 FIT_DELAY_S = 1.0  # the ring-down fit starts this long after the engagement (the impact's peaks are over)
+PROBE_SPEEDS_MPS = (0.5, 1.0, 2.0, 4.0, 8.0)  # the moves' path speeds
+PROBE_IMPULSES_NS = (30.0, 100.0, 200.0)  # along body x at P, at CTLL 0
 TOLERANCES = {"peak_tension": 0.03, "rope_force": 0.03, "excursion": 0.05, "settled_mm": 2.0,
               "frequency": 0.01, "damping": 0.25}  # issue 23's acceptance
 METRICS = ("peak_tension", "rope_force", "excursion", "settled_mm", "frequency", "damping")
@@ -190,32 +192,33 @@ def run_case(params, case: dict, duration_s: float) -> dict:
     return case | compare(params, _scenario(params, case), case["point_m"], case["ctll_N"], duration_s, after)
 
 
-def probes(params, duration_s: float) -> list[tuple[str, object, dict, float]]:
-    """(label, params, run_capture's arguments, fit start) of the probe runs: moves at rising speed (limits
-    raised), impulses at CTLL 0."""
-    fast = params.replace(**{"capture.winch_speed_max_mps": 10.0, "capture.winch_accel_max_mps2": 20.0,
-                             "capture.rod_speed_max_mps": 10.0, "capture.move_ramp_s": 0.2})
+def probes(params) -> list[tuple[str, object, dict]]:
+    """(label, params, the run's arguments) of the probe runs: moves across the interception space's diagonal
+    at rising speed (the winch and rod rate limits raised, ramps of 0.2 s), 3 s of ring-down after the
+    arrival; impulses at CTLL 0, 3.8 s after them."""
+    fast = params.replace(**{"capture.winch_speed_max_mps": 20.0, "capture.winch_accel_max_mps2": 50.0,
+                             "capture.rod_speed_max_mps": 20.0, "capture.move_ramp_s": 0.2})
     centre = np.asarray(params.design.reference_center_m, float)
+    frm, to = centre + [0.0, -0.4, -0.4], centre + [0.0, 0.4, 0.4]
     out = []
-    for speed in (0.1, 0.3, 1.0, 2.0, 4.0):
-        frm, to = centre + [0.0, -0.4, -0.4], centre + [0.0, 0.4, 0.4]
-        travel = float(np.linalg.norm(to - frm)) / speed + 0.2
-        out.append((f"move {speed:g} m/s", fast, {"scenario": dyn.Move(to_m=tuple(to), speed_mps=speed),
-                                                   "point": frm, "ctll": 500.0}, travel + 0.5))
-    for J in (20.0, 60.0, 120.0):
+    for speed in PROBE_SPEEDS_MPS:
+        arrival = float(np.linalg.norm(to - frm)) / speed + 0.2
+        out.append((f"move {speed:g} m/s", fast, {"scenario": dyn.Move(to_m=tuple(to), speed_mps=speed), "point": frm,
+                                                  "ctll": 500.0, "after_s": arrival + 0.5, "duration": arrival + 3.5}))
+    for J in PROBE_IMPULSES_NS:
         out.append((f"impulse {J:g} N s, CTLL 0", params, {"scenario": dyn.Impulse(impulse_Ns=(J, 0.0, 0.0), time_s=0.2),
-                                                          "point": centre, "ctll": 0.0}, 0.7))
+                                                          "point": centre, "ctll": 0.0, "after_s": 0.7, "duration": 4.5}))
     return out
 
 
-def run_probes(params, duration_s: float, only) -> list[dict]:
+def run_probes(params, only) -> list[dict]:
     rows = []
-    for k, (label, p, a, after_s) in enumerate(probes(params, duration_s)):
+    for k, (label, p, a) in enumerate(probes(params)):
         if only and k not in only:
             continue
-        row = {"probe": label, "point_m": a["point"].tolist(), "ctll_N": a["ctll"]}
+        row = {"number": k, "probe": label, "point_m": a["point"].tolist(), "ctll_N": a["ctll"]}
         try:
-            row |= compare(p, a["scenario"], a["point"], a["ctll"], duration_s, after_s)
+            row |= compare(p, a["scenario"], a["point"], a["ctll"], a["duration"], a["after_s"])
         except ValueError as exc:
             row |= {"success": False, "reason": f"refused: {exc}"}
         rows.append(row)
@@ -240,7 +243,7 @@ def _pct(v) -> str:
 def table(rows: list[dict], key: str) -> str:
     head = (f"{'#':>2} {'design/probe':<24} {'point':<17} {'CTLL':>5} {'kg':>5} {'m/s':>4} {'offset':<12} "
             f"{'Tpk%':>6} {'rope%':>6} {'exc%':>6} {'set mm':>6} {'f%':>6} {'zeta%':>6} {'ok':<4} "
-            f"{'ratio':>5} {'rate':>5} {'fid':<3} {'MD s':>5} {'QS s':>5}")
+            f"{'ratio':>5} {'rate':>5} {'fid':<3} {'MD s':>5} {'QS s':>5} {'dP mm':>6}")
     lines = [head]
     for i, r in enumerate(rows):
         label = r.get(key, "")
@@ -258,7 +261,7 @@ def table(rows: list[dict], key: str) -> str:
                      f"{_pct(e['peak_tension'])} {_pct(e['rope_force'])} {_pct(e['excursion'])} {e['settled_mm']:6.2f} "
                      f"{_pct(e['frequency'])} {_pct(e['damping'])} {'pass' if r['pass'] else 'FAIL':<4} "
                      f"{f['frequency_ratio']:5.2f} {f['length_rate_mps']:5.2f} {'ok' if inside else 'no':<3} "
-                     f"{r['wall_s']['moordyn']:5.1f} {r['wall_s']['qs']:5.1f}  {flags}")
+                     f"{r['wall_s']['moordyn']:5.1f} {r['wall_s']['qs']:5.1f} {1e3 * r['max_P_deviation_m']:6.2f}  {flags}")
     return "\n".join(lines)
 
 
@@ -280,7 +283,7 @@ def totals(rows: list[dict]) -> dict:
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--only", nargs="*", type=int, help="only these case numbers (0 ...); with --probes, probe numbers")
-    ap.add_argument("--duration", type=float, default=10.0, help="simulated seconds per run")
+    ap.add_argument("--duration", type=float, default=10.0, help="simulated seconds per catch (the probes: their own)")
     ap.add_argument("--probes", action="store_true", help="run the probes (moves, impulses at CTLL 0) instead")
     ap.add_argument("--list", action="store_true", help="print the cases and stop")
     ap.add_argument("--merge", nargs="*", help="print the table of these JSON files (runs made in parts)")
@@ -295,9 +298,9 @@ def main() -> None:
         return
     params = load_params("paper")
     if args.probes:
-        rows = run_probes(params, args.duration, set(args.only or ()))
+        rows = run_probes(params, set(args.only or ()))
         print(table(rows, "probe"))
-        emit(totals(rows), args.json, extra={"tolerances": TOLERANCES, "rows": rows, "duration_s": args.duration})
+        emit(totals(rows), args.json, extra={"tolerances": TOLERANCES, "rows": rows})
         return
     every = cases(params)
     if args.list:
