@@ -24,7 +24,8 @@ quasi-static run's :class:`~aircdpr.analyses.dynamics.fidelity.Fidelity` (freque
 
 Probes (``--probes``): where the agreement breaks, for the thresholds of fidelity.py: moves of the rod at
 increasing speed (the winch and rod rate limits raised so the length rate can grow) and impulses at CTLL 0
-(slack-ish cables: low tension, low cable frequency), with the same figures (no rope; the ring-down after
+(slack-ish cables: low tension, low cable frequency), then the fastest moves and the largest impulse at a
+high CTLL (the length rate without the low frequency), with the same figures (no rope; the ring-down after
 the move's arrival or the impulse).
 
 Run: python bench/compare_engines.py [--only K ...] [--duration S] [--probes] [--json FILE]
@@ -55,8 +56,11 @@ MASS_KG = (5.0, 100.0)
 SPEED_MPS = (0.2, 5.0)
 WINDOW_FRACTION = 0.9  # hook offsets within 90 % of the hook window (its edge is a miss)
 FIT_DELAY_S = 1.0  # the ring-down fit starts this long after the engagement (the impact's peaks are over)
-PROBE_SPEEDS_MPS = (0.5, 1.0, 2.0, 4.0, 8.0)  # the moves' path speeds
-PROBE_IMPULSES_NS = (30.0, 100.0, 200.0)  # along body x at P, at CTLL 0
+PROBE_MOVES = ((0.5, 500.0), (1.0, 500.0), (2.0, 500.0), (4.0, 500.0), (8.0, 500.0))  # path speed [m/s], CTLL [N]
+PROBE_IMPULSES = ((30.0, 0.0), (100.0, 0.0), (200.0, 0.0))  # along body x at P [N s], CTLL [N]
+# the same moves and impulse with taut cables: the length rate without the low cable frequency; then two
+# more moves to find where the rate alone breaks the agreement
+PROBE_TAUT = {"moves": ((4.0, 1500.0), (8.0, 1500.0)), "impulses": ((200.0, 1000.0),), "more": ((6.0, 1500.0), (8.0, 2500.0))}
 TOLERANCES = {"peak_tension": 0.03, "rope_force": 0.03, "excursion": 0.05, "settled_mm": 2.0,
               "frequency": 0.01, "damping": 0.25}  # issue 23's acceptance
 METRICS = ("peak_tension", "rope_force", "excursion", "settled_mm", "frequency", "damping")
@@ -195,19 +199,22 @@ def run_case(params, case: dict, duration_s: float) -> dict:
 def probes(params) -> list[tuple[str, object, dict]]:
     """(label, params, the run's arguments) of the probe runs: moves across the interception space's diagonal
     at rising speed (the winch and rod rate limits raised, ramps of 0.2 s), 3 s of ring-down after the
-    arrival; impulses at CTLL 0, 3.8 s after them."""
+    arrival; impulses at CTLL 0, 3.8 s after them; then the fast moves and the largest impulse with taut cables."""
     fast = params.replace(**{"capture.winch_speed_max_mps": 20.0, "capture.winch_accel_max_mps2": 50.0,
                              "capture.rod_speed_max_mps": 20.0, "capture.move_ramp_s": 0.2})
     centre = np.asarray(params.design.reference_center_m, float)
     frm, to = centre + [0.0, -0.4, -0.4], centre + [0.0, 0.4, 0.4]
     out = []
-    for speed in PROBE_SPEEDS_MPS:
-        arrival = float(np.linalg.norm(to - frm)) / speed + 0.2
-        out.append((f"move {speed:g} m/s", fast, {"scenario": dyn.Move(to_m=tuple(to), speed_mps=speed), "point": frm,
-                                                  "ctll": 500.0, "after_s": arrival + 0.5, "duration": arrival + 3.5}))
-    for J in PROBE_IMPULSES_NS:
-        out.append((f"impulse {J:g} N s, CTLL 0", params, {"scenario": dyn.Impulse(impulse_Ns=(J, 0.0, 0.0), time_s=0.2),
-                                                          "point": centre, "ctll": 0.0, "after_s": 0.7, "duration": 4.5}))
+    for moves, impulses in ((PROBE_MOVES, PROBE_IMPULSES), (PROBE_TAUT["moves"], PROBE_TAUT["impulses"]),
+                            (PROBE_TAUT["more"], ())):
+        for speed, ctll in moves:
+            arrival = float(np.linalg.norm(to - frm)) / speed + 0.2
+            out.append((f"move {speed:g} m/s", fast, {"scenario": dyn.Move(to_m=tuple(to), speed_mps=speed),
+                                                      "point": frm, "ctll": ctll, "after_s": arrival + 0.5,
+                                                      "duration": arrival + 3.5}))
+        for J, ctll in impulses:
+            out.append((f"impulse {J:g} N s", params, {"scenario": dyn.Impulse(impulse_Ns=(J, 0.0, 0.0), time_s=0.2),
+                                                        "point": centre, "ctll": ctll, "after_s": 0.7, "duration": 4.5}))
     return out
 
 
@@ -272,6 +279,12 @@ def totals(rows: list[dict]) -> dict:
         vals = [abs(r["errors"][m]) for r in done if np.isfinite(r["errors"][m])]
         res[f"{m}: passed"] = sum(bool(r["passes"][m]) for r in done)
         res[f"{m}: largest |error|"] = max(vals) if vals else float("nan")
+    failing, passing = [r for r in done if not r["pass"]], [r for r in done if r["pass"]]
+    # the thresholds' measure (fidelity.py): every run above the failing runs' largest ratio agreed; the
+    # fastest reeling that agreed
+    res["failing runs: largest frequency ratio"] = max((r["fidelity"]["frequency_ratio"] for r in failing), default=None)
+    res["agreeing runs: largest length rate [m/s]"] = max((r["fidelity"]["length_rate_mps"] for r in passing),
+                                                          default=None)
     flagged = [r for r in done if not _inside(r["fidelity"])]
     res["flagged by fidelity (of failing)"] = sum(not r["pass"] for r in flagged)
     res["flagged by fidelity (of passing)"] = sum(r["pass"] for r in flagged)

@@ -14,6 +14,7 @@ import pytest
 from aircdpr.analyses import dynamics as dyn
 from aircdpr.analyses.dynamics.fidelity import (FREQUENCY_RATIO_MIN, LENGTH_RATE_MAX_MPS, cable_frequencies_Hz,
                                                 fidelity_of, rod_frequency_Hz)
+from aircdpr.analyses.dynamics.quasi_static_engine import QuasiStaticEngine
 from aircdpr.kernels.rod import natural_frequencies
 from aircdpr.kernels.statics import forward_statics, tension_distribution
 
@@ -98,3 +99,17 @@ def test_the_rod_frequency_is_the_stiffness_analysis_at_the_release_pose(paper):
     I_rod = model.inertia(L) - m_P * L * L
     ref = natural_frequencies(fw.compliance.stiffness_N_per_m, I_rod, m_P, L)
     assert rod_frequency_Hz(model, fw.P_m[0], L0) == pytest.approx(float(np.max(ref.frequencies_Hz)), rel=1e-11)
+
+
+def test_a_quasi_static_hold_where_moordyn_rings_differently_is_flagged(paper):
+    """At the initial design at CTLL 0 an impulse's ring-down on the quasi-static engine was measured 1.4 % off
+    MoorDyn's (bench/compare_engines.py --probes: the issue allows 1 %); a hold there (its static pose: the
+    cables' lowest string frequency 1.16 x the rod's highest) is outside the range, at CTLL 1000 N (3.8 x) it
+    is inside; neither reels."""
+    p = paper.replace(**{"capture.settle_s": 0.05})
+    model = dyn.capture_model(p)
+    for ctll, ok in ((0.0, False), (1000.0, True)):
+        r = dyn.run_capture(p, dyn.Hold(), point_m=P_DESIGN, ctll_N=ctll, duration_s=0.2, engine=QuasiStaticEngine)
+        fid = fidelity_of(r, model)
+        assert r.success and fid.ok is ok and fid.length_rate_mps == 0.0, fid
+        assert ("transverse frequency" in fid.reason) is not ok

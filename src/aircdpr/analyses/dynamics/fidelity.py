@@ -34,9 +34,15 @@ from .rod_motion import linear_modes
 __all__ = ["Fidelity", "fidelity_of", "cable_frequencies_Hz", "rod_frequency_Hz", "FREQUENCY_RATIO_MIN",
            "LENGTH_RATE_MAX_MPS"]
 
-# Measured with bench/compare_engines.py (see its docstring and README, "Quasi-static engine: validity").
-FREQUENCY_RATIO_MIN = 1.0  # placeholder until measured
-LENGTH_RATE_MAX_MPS = 1.0  # placeholder until measured
+# Measured with bench/compare_engines.py (2026-12-18; its probes and the 32 catches, the issue's tolerances):
+# every run at a ratio of 1.16 or more agreed (the lowest: a move at 2 m/s, CTLL 500 N); below it, the probes
+# that failed: impulses at CTLL 0 (1.12, 1.05, 0.99: the ring-down frequency 1.2-1.6 % high, the cables'
+# mass missing) and the fastest moves (0.82, 0.77, 1.08). Catches down to 0.83 agreed (flagged all the same:
+# the rod's frequency here is without the UAV, the catch rings lower).
+FREQUENCY_RATIO_MIN = 1.15
+# the fastest reeling measured to agree: a move at 4 m/s with taut cables (CTLL 1500 N, ratio 1.64: 3.0 m/s);
+# the faster runs that failed also had a low ratio; beyond 3 m/s the engine is not measured, so not trusted
+LENGTH_RATE_MAX_MPS = 3.0
 
 
 @dataclass(frozen=True)
