@@ -39,7 +39,9 @@ def catches(bench, paper):
 # catch. Measured errors at 4 s (peak tension, rope force, excursion, settled [mm], frequency, damping):
 #   0: +0.05 %, -0.15 %, +0.21 %, 0.02 mm, +0.29 %, -0.83 %
 #   1: -0.10 %, -0.00 %, +0.20 %, 0.18 mm, +0.08 %, +3.0 %
-#  16: see below (measured in the final run)
+#  16: +0.22 %, -0.05 %, +0.91 %, 0.06 mm, +0.44 %, -9.4 %
+# (python bench/compare_engines.py --only 0 1 16 --duration 4). The tolerances are the issue's acceptance, not
+# fitted to these: the largest measured error is within a factor 2.3 of its tolerance (case 16's frequency).
 CASES = (0, 1, 16)
 
 
