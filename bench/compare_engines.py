@@ -252,8 +252,8 @@ def table(rows: list[dict], key: str) -> str:
             f"{'Tpk%':>6} {'rope%':>6} {'exc%':>6} {'set mm':>6} {'f%':>6} {'zeta%':>6} {'ok':<4} "
             f"{'ratio':>5} {'rate':>5} {'fid':<3} {'MD s':>5} {'QS s':>5} {'dP mm':>6}")
     lines = [head]
-    for i, r in enumerate(rows):
-        label = r.get(key, "")
+    for k, r in enumerate(rows):
+        i, label = r.get("number", k), r.get(key, "")
         pt = ",".join(f"{x:.1f}" for x in r["point_m"])
         mass = f"{r['mass_kg']:5.1f}" if "mass_kg" in r else "    -"
         speed = f"{r['speed_mps']:4.2f}" if "speed_mps" in r else "   -"

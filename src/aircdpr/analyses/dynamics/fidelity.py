@@ -34,14 +34,15 @@ from .rod_motion import linear_modes
 __all__ = ["Fidelity", "fidelity_of", "cable_frequencies_Hz", "rod_frequency_Hz", "FREQUENCY_RATIO_MIN",
            "LENGTH_RATE_MAX_MPS"]
 
-# Measured with bench/compare_engines.py (2026-12-18; its probes and the 32 catches, the issue's tolerances):
-# every run at a ratio of 1.16 or more agreed (the lowest: a move at 2 m/s, CTLL 500 N); below it, the probes
-# that failed: impulses at CTLL 0 (1.12, 1.05, 0.99: the ring-down frequency 1.2-1.6 % high, the cables'
-# mass missing) and the fastest moves (0.82, 0.77, 1.08). Catches down to 0.83 agreed (flagged all the same:
-# the rod's frequency here is without the UAV, the catch rings lower).
-FREQUENCY_RATIO_MIN = 1.15
-# the fastest reeling measured to agree: a move at 4 m/s with taut cables (CTLL 1500 N, ratio 1.64: 3.0 m/s);
-# the faster runs that failed also had a low ratio; beyond 3 m/s the engine is not measured, so not trusted
+# Measured with bench/compare_engines.py (2026-12-18, commit of this line; 32 catches of 10 s and 13 probes, the
+# issue's six tolerances): every run whose ratio was 3.4 or more agreed on all six figures; the failing runs
+# with the highest ratios were catches (3.37, 2.91, 2.67, 2.12 at CTLL 214, 321, 107, 750 N: the ring-down's
+# damping ratio 26-31 % low, its frequency 1.4 % high, the settled pose 2.3 mm off), the probes' below 1.31
+# (impulses at CTLL 0, moves at 4-8 m/s). The peaks alone (tension, rope force, excursion) agreed in every
+# catch down to 0.83 and failed first at 0.99 (an impulse of 200 N s at CTLL 0: peak tension +3.02 %).
+FREQUENCY_RATIO_MIN = 3.4
+# the fastest reeling measured to agree on all six: a move at 4 m/s with taut cables (CTLL 1500 N): 3.0 m/s;
+# the faster moves failed, each with a ratio of 1.30 or less; beyond 3 m/s the engine is not measured
 LENGTH_RATE_MAX_MPS = 3.0
 
 
