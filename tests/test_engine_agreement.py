@@ -36,13 +36,14 @@ def catches(bench, paper):
 
 # case numbers of the bench's list (python bench/compare_engines.py --list): the initial design's own catch,
 # a corner of its interception space with a heavy, fast UAV off the rope's middle, the optimal design's own
-# catch. Measured errors at 4 s (peak tension, rope force, excursion, settled [mm], frequency, damping):
+# catch; all three inside the validity range (fidelity.py). Measured errors at 4 s (peak tension, rope force,
+# excursion, settled [mm], frequency, damping ratio; python bench/compare_engines.py --only 0 8 16 --duration 4):
 #   0: +0.05 %, -0.15 %, +0.21 %, 0.02 mm, +0.29 %, -0.83 %
-#   1: -0.10 %, -0.00 %, +0.20 %, 0.18 mm, +0.08 %, +3.0 %
+#   8: +0.23 %, +0.08 %, +0.43 %, 0.07 mm, +0.20 %, -2.3 %
 #  16: +0.22 %, -0.05 %, +0.91 %, 0.06 mm, +0.44 %, -9.4 %
-# (python bench/compare_engines.py --only 0 1 16 --duration 4). The tolerances are the issue's acceptance, not
-# fitted to these: the largest measured error is within a factor 2.3 of its tolerance (case 16's frequency).
-CASES = (0, 1, 16)
+# The tolerances are the issue's acceptance, not fitted to these: the largest measured error is within a factor
+# 2.3 of its tolerance (case 16's frequency).
+CASES = (0, 8, 16)
 
 
 @pytest.mark.parametrize("number", CASES)

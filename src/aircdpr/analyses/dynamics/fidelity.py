@@ -1,4 +1,4 @@
-"""The quasi-static engine's range of validity (issue 23, item 3): whether a run stayed where the engine was
+"""The quasi-static engine's range of validity: whether a run stayed where the engine was
 measured to agree with MoorDyn (``bench/compare_engines.py``).
 
 The quasi-static engine puts each cable in its static shape at every step: right while the cables' own
@@ -34,7 +34,7 @@ from .rod_motion import linear_modes
 __all__ = ["Fidelity", "fidelity_of", "cable_frequencies_Hz", "rod_frequency_Hz", "FREQUENCY_RATIO_MIN",
            "LENGTH_RATE_MAX_MPS"]
 
-# Measured with bench/compare_engines.py (2026-12-18, commit of this line; 32 catches of 10 s and 13 probes, the
+# Measured with bench/compare_engines.py (2026-12-18, the engines of commit 7859277; 32 catches of 10 s and 13 probes, the
 # issue's six tolerances): every run whose ratio was 3.4 or more agreed on all six figures; the failing runs
 # with the highest ratios were catches (3.37, 2.91, 2.67, 2.12 at CTLL 214, 321, 107, 750 N: the ring-down's
 # damping ratio 26-31 % low, its frequency 1.4 % high, the settled pose 2.3 mm off), the probes' below 1.31
