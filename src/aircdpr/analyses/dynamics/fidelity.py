@@ -34,12 +34,13 @@ from .rod_motion import linear_modes
 __all__ = ["Fidelity", "fidelity_of", "cable_frequencies_Hz", "rod_frequency_Hz", "FREQUENCY_RATIO_MIN",
            "LENGTH_RATE_MAX_MPS"]
 
-# Measured with bench/compare_engines.py (2026-12-18, the engines of commit 7859277; 32 catches of 10 s and 13 probes, the
-# issue's six tolerances): every run whose ratio was 3.4 or more agreed on all six figures; the failing runs
-# with the highest ratios were catches (3.37, 2.91, 2.67, 2.12 at CTLL 214, 321, 107, 750 N: the ring-down's
-# damping ratio 26-31 % low, its frequency 1.4 % high, the settled pose 2.3 mm off), the probes' below 1.31
-# (impulses at CTLL 0, moves at 4-8 m/s). The peaks alone (tension, rope force, excursion) agreed in every
-# catch down to 0.83 and failed first at 0.99 (an impulse of 200 N s at CTLL 0: peak tension +3.02 %).
+# Measured with bench/compare_engines.py (2026-12-18, the engines of commit 7859277; 32 catches of 10 s and
+# 13 probes, the acceptance's six tolerances): every run whose ratio was 3.4 or more agreed on all six
+# figures; the failing runs with the highest ratios were catches (3.37, 2.91, 2.67, 2.12 at CTLL 214, 321,
+# 107, 750 N: the ring-down's damping ratio 26-31 % low, its frequency 1.4 % high, the settled pose 2.3 mm
+# off), the probes' below 1.31 (impulses at CTLL 0, moves at 4-8 m/s). The peaks alone (tension, rope
+# force, excursion) agreed in every catch down to 0.83 and failed first at 0.99 (an impulse of 200 N s at
+# CTLL 0: peak tension +3.02 %).
 FREQUENCY_RATIO_MIN = 3.4
 # the fastest reeling measured to agree on all six: a move at 4 m/s with taut cables (CTLL 1500 N): 3.0 m/s;
 # the faster moves failed, each with a ratio of 1.30 or less; beyond 3 m/s the engine is not measured
