@@ -52,6 +52,7 @@ import numpy as np
 from ... import __version__
 from .quasi_static_kernel import FAIL_FORCE, FAIL_NONE, FAIL_SLACK, FAIL_UAV, UAV_SERIES, steps
 from .catch import CatchRecord, CaughtUav
+from .fidelity import warn_outside
 from .loop import RunSeries, RunStart, node_snapshot_indices, series_result, settle_steps
 from .quasi_static_engine import (NON_FINITE_REASON, PROFILE_POINTS, SLACK_REASON, QuasiStaticCables, QuasiStaticEngine,
                                   check_steady)
@@ -120,8 +121,10 @@ def run_catches(params: Params, runs: Sequence[CatchRun], *, duration_s: float |
                 compensated: bool = False, chunk_runs: int = CHUNK_RUNS,
                 progress: Progress | None = None) -> list[CaptureResult]:
     """:func:`iter_catches` as a list."""
-    return list(iter_catches(params, runs, duration_s=duration_s, compensated=compensated, chunk_runs=chunk_runs,
-                             progress=progress))
+    out = list(iter_catches(params, runs, duration_s=duration_s, compensated=compensated, chunk_runs=chunk_runs,
+                            progress=progress))
+    warn_outside(out)
+    return out
 
 
 class _Uavs:

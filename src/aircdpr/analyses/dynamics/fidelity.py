@@ -22,6 +22,7 @@ dynamics are fast beside the rod's motion. Two figures say how far a run is from
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
@@ -31,7 +32,8 @@ from .model import CaptureModel
 from .result import CaptureResult
 from .rod_motion import linear_modes
 
-__all__ = ["Fidelity", "fidelity_of", "cable_frequencies_Hz", "rod_frequency_Hz", "FREQUENCY_RATIO_MIN",
+__all__ = ["Fidelity", "fidelity_of", "cable_frequencies_Hz", "rod_frequency_Hz", "pose_frequency_Hz",
+           "FidelityWarning", "warn_outside", "FREQUENCY_RATIO_MIN",
            "LENGTH_RATE_MAX_MPS"]
 
 # Measured with bench/compare_engines.py (2026-12-18, the engines of commit 7859277; 32 catches of 10 s and
@@ -63,11 +65,35 @@ class Fidelity:
     frequency_ratio_min: float
     length_rate_max_mps: float
 
+    def summary(self) -> dict:
+        """capture.json's ``fidelity_*`` keys."""
+        return {f"fidelity_{k}": (bool(v) if k == "ok" else v) for k, v in dataclasses.asdict(self).items()}
+
+
+class FidelityWarning(UserWarning):
+    """Runs on the quasi-static engine outside its measured range of validity (their ``fidelity``)."""
+
+
+def warn_outside(results) -> None:
+    """One warning (:class:`FidelityWarning`) for the ``results`` whose ``fidelity`` is not ok: how many, the
+    first one's reason."""
+    bad = [r for r in results if r.fidelity is not None and not r.fidelity.ok]
+    if bad:
+        import warnings
+        warnings.warn(FidelityWarning(f"{len(bad)} of {len(results)} quasi-static run(s) outside the engine's measured "
+                                      f"range (result.fidelity): {bad[0].fidelity.reason}"), stacklevel=3)
+
 
 def cable_frequencies_Hz(tension_N: np.ndarray, mass_per_length_kg_m: float, chord_m: np.ndarray) -> np.ndarray:
     """The first transverse frequency of a taut string, sqrt(T / mu) / (2 l) [Hz], elementwise (T < 0: 0)."""
     T = np.maximum(np.asarray(tension_N, float), 0.0)
     return np.sqrt(T / mass_per_length_kg_m) / (2.0 * np.asarray(chord_m, float))
+
+
+def pose_frequency_Hz(model: CaptureModel, pose, L0_m: np.ndarray) -> float:
+    """The rod's highest natural frequency [Hz] about the static ``pose`` (a ForwardResult of one point with its
+    compliance) of the unstretched lengths ``L0_m`` (4,) (:func:`~aircdpr.analyses.dynamics.rod_motion.linear_modes`)."""
+    return float(np.max(linear_modes(model, pose, np.asarray(L0_m, float).reshape(4)).frequencies_Hz))
 
 
 def rod_frequency_Hz(model: CaptureModel, P_m: np.ndarray, L0_m: np.ndarray) -> float:
@@ -79,7 +105,7 @@ def rod_frequency_Hz(model: CaptureModel, P_m: np.ndarray, L0_m: np.ndarray) -> 
                            start_P=P[None], cable_model="exact")
     if not pose.converged[0]:
         raise ValueError(f"pose: no exact static pose near {P.tolist()}: {pose.reasons[0]}")
-    return float(np.max(linear_modes(model, pose, np.asarray(L0_m, float).reshape(4)).frequencies_Hz))
+    return pose_frequency_Hz(model, pose, L0_m)
 
 
 def fidelity_of(result: CaptureResult, model: CaptureModel, *, rod_frequency: float | None = None,

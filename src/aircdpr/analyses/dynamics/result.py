@@ -16,6 +16,7 @@ if TYPE_CHECKING:  # names of the annotations only (pdoc resolves them: docs/bui
     import pandas as pd
     import xarray as xr
 
+    from .fidelity import Fidelity
     from .margins import Margins
 
 from ...ground.names import annotate
@@ -87,7 +88,8 @@ class CaptureResult(Result):
     the cables' node positions (body frame, from A to B) at the samples ``node_sample_index`` (m,):
     snapshots evenly spread over the run (the frames of the animation), for drawing the cables' shape;
     ``margins`` every limit's margin and the binding one (:class:`~aircdpr.analyses.dynamics.margins.Margins`;
-    None: not computed, e.g. a bare :func:`~aircdpr.analyses.dynamics.loop.simulate`).
+    None: not computed, e.g. a bare :func:`~aircdpr.analyses.dynamics.loop.simulate`); ``fidelity`` a quasi-static
+    run's range of validity (:class:`~aircdpr.analyses.dynamics.fidelity.Fidelity`; None: another engine's run).
     """
 
     scenario: str
@@ -123,6 +125,7 @@ class CaptureResult(Result):
     node_sample_index: np.ndarray | None = None
     cable_nodes_m: np.ndarray | None = None
     margins: Margins | None = None
+    fidelity: Fidelity | None = None
 
     def __getattr__(self, name: str):
         """A record by its key (``result.catch``), or a field of a record kind through the result
@@ -210,6 +213,8 @@ class CaptureResult(Result):
         out.update(self._slot(3, settle_band_m))
         if self.margins is not None:
             out.update(self.margins.summary())
+        if self.fidelity is not None:
+            out.update(self.fidelity.summary())
         return out
 
     def stays_within(self, target: np.ndarray, band_m: float) -> float | None:
@@ -289,6 +294,8 @@ class CaptureResult(Result):
             ds["joint_load_N"] = (("time_s", "axis"), self.margins.joint_load_N)  # units, name: the table
             ds.attrs.update({k: ("" if v is None else v if not isinstance(v, bool) else int(v))
                              for k, v in self.margins.summary().items() if not isinstance(v, list)})
+        if self.fidelity is not None:
+            ds.attrs.update({k: int(v) if isinstance(v, bool) else v for k, v in self.fidelity.summary().items()})
         annotate(ds)  # the table's units and long names (aircdpr.ground.names)
         if self.point_m is not None:
             ds.attrs.update({"point_m": _floats(self.point_m), "ctll_N": float(self.ctll_N)})

@@ -28,6 +28,7 @@ from .carrier import apparent_params
 from .catch import CaughtUav, catch_model
 from .control import WinchController, check_path, move_controller, track_controller
 from .engine import EngineFactory
+from .fidelity import fidelity_of, pose_frequency_Hz, warn_outside
 from .loop import capture_steps, simulate
 from .margins import MarginLimits, capture_margins
 from .model import CaptureModel, capture_model, check_number, check_rod_step, with_arguments
@@ -318,7 +319,14 @@ class PreparedCapture:
         cap = params.capture
         limits = MarginLimits(r.tension_limit_N, r.breaking_strength_N, SLACK_N, float(setup.ctll_N),
                               cap.strike_clearance_m, cap.platform_clearance_m)
-        return dataclasses.replace(r, margins=capture_margins(r, setup.model, limits))
+        fidelity = None
+        if r.engine == QuasiStaticEngine.name:  # its range of validity, the rod's frequency at the release pose
+            try:
+                f_rod = pose_frequency_Hz(setup.model, st.pose, st.L0_m)
+            except ValueError:
+                f_rod = float("nan")  # no underdamped modes at the pose: out of the measured range
+            fidelity = fidelity_of(r, setup.model, rod_frequency=f_rod)
+        return dataclasses.replace(r, margins=capture_margins(r, setup.model, limits), fidelity=fidelity)
 
 
 ENGINES: dict[str, EngineFactory] = {MoorDynEngine.name: MoorDynEngine, QuasiStaticEngine.name: QuasiStaticEngine}
@@ -480,4 +488,6 @@ def run_capture(params: Params, scenario: Scenario | str, *, point_m: Sequence[f
                                compensated=compensated)
     if check_only:
         return None
-    return prepared.run(engine=engine, progress=progress)
+    r = prepared.run(engine=engine, progress=progress)
+    warn_outside([r])
+    return r

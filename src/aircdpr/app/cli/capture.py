@@ -153,6 +153,9 @@ def _hand_over(r, summary, run, params: Params, stage_out, out: Path, scenario: 
         print(f"aircdpr: capture: {summary['tension_reason']}", file=sys.stderr)
     if r.captured is False:
         print(f"aircdpr: capture: not captured: {r.capture_reason}", file=sys.stderr)
+    if r.fidelity is not None and not r.fidelity.ok:
+        print(f"aircdpr: warning: capture: outside the quasi-static engine's measured range: {r.fidelity.reason}",
+              file=sys.stderr)
     robot = run.start.setup.model.robot  # anchors and |PB| for the 3-D figure, the animation
     with stage_out as stage:
         files = write_capture(r, summary, params.model_dump(mode="json"), stage, robot.anchors_m, robot.pb_m)
