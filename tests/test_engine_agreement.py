@@ -2,8 +2,8 @@
 (issue 23, acceptance): peak tension within 3 %, peak rope force 3 %, largest excursion of P 5 %, settled pose
 2 mm, ring-down frequency 1 %, damping ratio 25 %, with the bench's definitions of each figure (its
 ``figures``, ``errors``). The tolerances are the issue's acceptance; the truth is MoorDyn's lumped-mass cables
-(its own error against the continuous cable at 20 segments: the impulse ring-down within 0.1 % of the
-stiffness analysis, tests/test_dynamics.py). SLOW (tests/conftest.py): MoorDyn, ~30 s a catch."""
+(its impulse ring-down at 20 segments is 0.5 % below the stiffness analysis's massless cables, about the
+cables' own mass: README, tests/test_dynamics.py). SLOW (tests/conftest.py): MoorDyn, ~30 s a catch."""
 
 import importlib.util
 import sys
