@@ -553,7 +553,7 @@ class CaptureParams(_Model):
         "moordyn", description="the cable engine: 'moordyn' (default) the cables' own dynamics, lumped mass on "
         "MoorDyn, the reference (the cables' transverse modes and inertia, an energy budget, gusts and turbulence); "
         "'quasi-static' each cable in its exact static shape at every step with its drag and internal damping "
-        "linearised, ~100x faster, within issue 23's agreement with MoorDyn inside its validity range (a run "
+        "linearised, ~100x faster, within 3 % of MoorDyn's peaks inside its validity range (a run "
         "outside it is flagged), the steady airflow only")
     segments: StrictInt = Field(ge=2, le=MAX_CAPTURE_SEGMENTS, description="MoorDyn segments per cable")
     coupling_dt_s: StrictFloat = Field(gt=0, description="coupling step between the rod and MoorDyn [s], at most "

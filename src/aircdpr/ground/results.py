@@ -190,7 +190,7 @@ class PerPoint(Result):
         flag, reasons, noun = self.POINT_FLAGS
         return failure_summary(getattr(self, flag), getattr(self, reasons), noun)
 
-    def take(self, i: int):
+    def take(self, i: int) -> "PerPoint":
         """The result of point i alone (every per-point array at rows [i:i+1], per-point results within too)."""
         n = len(getattr(self, self.POINT_FLAGS[0]))
         rows = {}

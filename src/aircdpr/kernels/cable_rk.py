@@ -21,14 +21,14 @@ from numba import njit
 __all__ = ["cable_ends", "steps_needed", "steps_needed_many", "rhs_columns"]
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _csqrt(z):
     """csmath.sqrt: the first-order complex-step rule."""
     r = math.sqrt(z.real)
     return complex(r, z.imag / (2.0 * r))
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _crsqrt(z):
     """csmath.rsqrt: 1/sqrt, the first-order complex-step rule."""
     r = 1.0 / math.sqrt(z.real)
@@ -58,7 +58,8 @@ def _rhs(T, V, w, kn, kt, EA, a3, q, d):
 
 
 @njit(cache=True)
-def rhs_columns(T, V, w, kn, kt, EA):
+def rhs_columns(T: np.ndarray, V: np.ndarray, w: np.ndarray, kn: float, kt: float, EA: float) -> tuple[np.ndarray,
+                np.ndarray]:
     """(q, dr) (3, m) complex of tensions T (3, m) complex: :func:`_rhs` per column."""
     m = T.shape[1]
     q, dr = np.empty((3, m), np.complex128), np.empty((3, m), np.complex128)
@@ -107,7 +108,8 @@ def _integrate_one(tb, L, n_steps, V, w, kn, kt, EA, A, B, a3, S, K, K2, T_out, 
     interpolant of V_w . T (a few Newton iterations; the kink is then O(h^4) from the split, an error of
     O(h^12)) and the step redone as two. S (12, 3), K, K2 (stages, 3): scratch."""
     kinks = kt > 0 and a3 > 0
-    T, T1, Tm, T2, r, dr, dr1, dr2, Ts, d, f0, f1 = S[0], S[1], S[2], S[3], S[4], S[5], S[6], S[7], S[8], S[9], S[10], S[11]
+    T, T1, Tm, T2, r, dr = S[0], S[1], S[2], S[3], S[4], S[5]
+    dr1, dr2, Ts, d, f0, f1 = S[6], S[7], S[8], S[9], S[10], S[11]
     hL = L / n_steps
     for k in range(3):
         T[k], r[k] = tb[k], 0.0j
@@ -146,7 +148,7 @@ def _integrate_one(tb, L, n_steps, V, w, kn, kt, EA, A, B, a3, S, K, K2, T_out, 
 
 
 @njit(cache=True)
-def steps_needed(L, tmin, qmax, turn_per_step, max_steps):
+def steps_needed(L: float, tmin: float, qmax: float, turn_per_step: float, max_steps: int) -> int:
     """kernels.cable._steps_needed for one cable: the step count from the curvature (2^k or 3 2^k), 2 max_steps
     beyond the limit."""
     turn = qmax * L / tmin if tmin > 0 else math.inf
@@ -158,7 +160,7 @@ def steps_needed(L, tmin, qmax, turn_per_step, max_steps):
 
 
 @njit(cache=True)
-def steps_needed_many(L, tmin, qmax, turn_per_step, max_steps):
+def steps_needed_many(L: np.ndarray, tmin: np.ndarray, qmax: float, turn_per_step: float, max_steps: int) -> np.ndarray:
     """:func:`steps_needed` of cables L, tmin (m,)."""
     out = np.empty(L.shape[0], np.int64)
     for j in range(L.shape[0]):
@@ -167,8 +169,11 @@ def steps_needed_many(L, tmin, qmax, turn_per_step, max_steps):
 
 
 @njit(cache=True)
-def cable_ends(tb, L, n_first, check, derivatives, V, w, kn, kt, EA, A, B, h, turn_per_step, max_steps,
-               unresolved_steps, end, tA, jac, used, n_final, tmax):
+def cable_ends(tb: np.ndarray, L: np.ndarray, n_first: np.ndarray, check: bool, derivatives: bool, V: np.ndarray,
+               w: np.ndarray, kn: float, kt: float, EA: float, A: np.ndarray, B: np.ndarray, h: float,
+               turn_per_step: float, max_steps: int,
+               unresolved_steps: int, end: np.ndarray, tA: np.ndarray, jac: np.ndarray, used: np.ndarray,
+               n_final: np.ndarray, tmax: np.ndarray) -> None:
     """kernels.cable.exact_cable_ends's integrations: cables tb (m, 3) real, L (m,), each from ``n_first`` (m,)
     steps, with ``check`` redone finer while the smallest tension met says the count was optimistic (up to
     ``max_steps``; beyond, unresolved: integrated with ``unresolved_steps``). Fills end, tA (m, 3), with

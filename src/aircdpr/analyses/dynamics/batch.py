@@ -1,5 +1,5 @@
 """Many catches in one call: the coupling loop of :mod:`.loop` with the Catch scenario, batched over runs on the
-quasi-static cables (issue 23, item 2).
+quasi-static cables.
 
 What is batched: R catches (each a :class:`CatchRun`: its own :class:`~.scenarios.Catch` -- UAV mass, lift
 fraction, drag area, closing speed, hook offset -- its point and its CTLL) share one ``params`` (the robot, the

@@ -27,7 +27,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ...kernels.statics import forward_statics
+from ...kernels.statics import ForwardResult, forward_statics
 from .model import CaptureModel
 from .result import CaptureResult
 from .rod_motion import linear_modes
@@ -74,7 +74,7 @@ class FidelityWarning(UserWarning):
     """Runs on the quasi-static engine outside its measured range of validity (their ``fidelity``)."""
 
 
-def warn_outside(results) -> None:
+def warn_outside(results: list[CaptureResult]) -> None:
     """One warning (:class:`FidelityWarning`) for the ``results`` whose ``fidelity`` is not ok: how many, the
     first one's reason."""
     bad = [r for r in results if r.fidelity is not None and not r.fidelity.ok]
@@ -90,7 +90,7 @@ def cable_frequencies_Hz(tension_N: np.ndarray, mass_per_length_kg_m: float, cho
     return np.sqrt(T / mass_per_length_kg_m) / (2.0 * np.asarray(chord_m, float))
 
 
-def pose_frequency_Hz(model: CaptureModel, pose, L0_m: np.ndarray) -> float:
+def pose_frequency_Hz(model: CaptureModel, pose: ForwardResult, L0_m: np.ndarray) -> float:
     """The rod's highest natural frequency [Hz] about the static ``pose`` (a ForwardResult of one point with its
     compliance) of the unstretched lengths ``L0_m`` (4,) (:func:`~aircdpr.analyses.dynamics.rod_motion.linear_modes`)."""
     return float(np.max(linear_modes(model, pose, np.asarray(L0_m, float).reshape(4)).frequencies_Hz))

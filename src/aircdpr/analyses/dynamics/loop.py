@@ -19,7 +19,7 @@ from typing import NamedTuple
 import numpy as np
 
 from .carrier import CarrierRecord
-from .engine import CableEngine, CableEngineError, EngineFactory
+from .engine import CableEngine, CableEngineError, EndLoads, EngineFactory
 from .model import CaptureModel, check_number, settling_steps
 from .moordyn_engine import MoorDynEngine
 from .result import CaptureResult, Record
@@ -145,7 +145,8 @@ class RunSeries:
         self.kept = 0
 
     @classmethod
-    def of(cls, time_s, P, rod, tA, tB, L0, reel, fB, nodes, kept: int) -> "RunSeries":
+    def of(cls, time_s: np.ndarray, P: np.ndarray, rod: np.ndarray, tA: np.ndarray, tB: np.ndarray, L0: np.ndarray,
+           reel: np.ndarray, fB: np.ndarray, nodes: np.ndarray | None, kept: int) -> "RunSeries":
         """The series of a run recorded elsewhere (a batch's run): the arrays (n + 1, ...), the nodes at
         :func:`node_snapshot_indices` (None: none), the samples kept."""
         rec = cls.__new__(cls)
@@ -155,7 +156,7 @@ class RunSeries:
         rec.nodes, rec.kept = nodes, kept
         return rec
 
-    def sample(self, k: int, dt: float, s: RodState, loads, cables: CableEngine) -> None:
+    def sample(self, k: int, dt: float, s: RodState, loads: EndLoads, cables: CableEngine) -> None:
         self.time_s[k], self.P[k], self.tA[k], self.tB[k] = k * dt, s.P_m, loads.tension_A_N, loads.tension_B_N
         self.rod[k] = s.length_m
         self.fB[k] = loads.force_B_N.sum(0)

@@ -5,7 +5,7 @@ The force on B of cable i is the exact elastic catenary's in the steady airflow 
 drag on the local tangent: :func:`aircdpr.kernels.cable.exact_cable_ends`) for the current chord
 B - A_i and unstretched length L0_i; the cables have no mass of their own in the dynamics (their inertia,
 about 1 % of the rod's effective mass, and their transverse modes, above the rod's, are left out: the
-range where this holds is issue 23's item 3). Two damping forces are added to it, from B's velocity v_B
+range where this holds, measured against MoorDyn, is :mod:`.fidelity`'s). Two damping forces are added to it, from B's velocity v_B
 over the step (the cables at rest in the air contribute their steady drag through the static shape):
 
 * the cables' drag at the relative velocity, linearised about the airflow for a cable whose velocity grows
@@ -18,15 +18,19 @@ over the step (the cables at rest in the air contribute their steady drag throug
   -BA / L0 (t . v_B - (l / L0) dL0/dt) t (``model.internal_damping_N_s``), the material strain rate
   d(l / L0)/dt of a uniformly stretching cable of chord length l.
 
-How the exact force is made fast (measured, see the README's engine row and issue 23's report): the exact
-kernel costs ~2 ms per call on four cables, far beyond the ~50 us a step may take, so the engine keeps per
+How the exact force is made fast (measured: bench/bench_batch.py, the README's "Measured"): an exact solution of
+four cables with its derivatives costs ~60 us compiled, beyond the ~2 us a step may take, so the engine keeps per
 cable a *first-order expansion about an exact solution* (t_a, c_a = end(t_a, L_a), L_a) with the kernel's
 exact derivatives (complex step): t_B = t_a + G (c - c_a - d end/d L0 (L0 - L_a)), G = (d end/d t_B)^-1.
-It is re-anchored, in one batched kernel call without iteration, at the expansion's own prediction t_p:
-(end(t_p), L0, t_p) is again an exact solution, next to the current chord. The distance between anchors
-adapts so that the expansion's error stays near :data:`FORCE_TOLERANCE_N`: at each re-anchoring the
-force error the old expansion made (|G (c - end(t_p))|, second order in the distance d from the old
-anchor) gives its curvature h = error / d^2 and the next radius sqrt(tol / h).
+It is re-anchored, without iteration, at the expansion's own prediction t_p: (end(t_p), L0, t_p) is again an
+exact solution, next to the current chord. The distance between anchors adapts so that the expansion's error
+stays near :data:`FORCE_TOLERANCE_N`: at each re-anchoring the force error the old expansion made
+(|G (c - end(t_p))|, second order in the distance d from the old anchor) gives its curvature h = error / d^2 and
+the next radius sqrt(tol / h). A run keeps its last :data:`ANCHOR_CACHE` anchors and goes back to the nearest
+that covers its state (a ring-down revisits them). The expansion, the re-anchoring and the loads are compiled
+(:mod:`.quasi_static_kernel`, numba); a (much slower) table of the end force over (B - A, L0) or the batched
+Newton at every step were the alternatives: the first needs a 4-D table per airflow at 0.05 % accuracy, the
+second ~5 kernel calls a step.
 """
 
 from __future__ import annotations
@@ -44,7 +48,7 @@ __all__ = ["QuasiStaticEngine", "QuasiStaticCables", "check_steady", "FORCE_TOLE
            "SLACK_REASON", "NON_FINITE_REASON"]
 
 # The expansion's target force error [N] per cable between anchors: 0.05 % of the initial design's
-# ~1000 N tensions, far inside issue 23's 3 % on the peak tension (measured in tests/test_quasi_static_engine.py)
+# ~1000 N tensions, far inside the 3 % on the peak tension asked of it (measured in tests/test_quasi_static_engine.py)
 FORCE_TOLERANCE_N = 0.5
 # Bounds of the distance [m] (chord and unstretched length together) between anchors: the first radius
 # before any curvature is measured, the smallest (a floor on the work) and the largest (the curvature
@@ -122,7 +126,7 @@ class QuasiStaticCables:
         self.BA[done] = self._model.internal_damping_N_s(self.L0[done])
         return slack
 
-    def expansion(self, rows) -> tuple[np.ndarray, np.ndarray]:
+    def expansion(self, rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(t_B, t_A) (r, 4, 6) and the distance from the anchor (r, 4) of the expansion of runs ``rows``
         at their current B and L0."""
         x = np.concatenate([np.broadcast_to(self.B[rows][:, None, :], (len(self.B[rows]), 4, 3)),
@@ -165,7 +169,7 @@ class QuasiStaticCables:
         self.B[rows], self.L0[rows] = B, self.L0[rows] + self.rate[rows] * dt_s
         return self.loads(rows)
 
-    def nodes(self, rows) -> np.ndarray:
+    def nodes(self, rows: np.ndarray) -> np.ndarray:
         """(r, 4, :data:`PROFILE_POINTS`, 3): a drawing of the cables of runs ``rows``, the closed-form
         (Eq. 10) profile under the exact end force, its end's distance to B (the Eq. 7 error, mm) spread
         linearly along the cable, so that it runs from A to B."""
