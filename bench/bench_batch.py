@@ -15,11 +15,13 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import time
+import warnings
 
 import numpy as np
 
 from _util import emit
 from aircdpr.analyses import dynamics as dyn
+from aircdpr.analyses.dynamics.fidelity import FidelityWarning
 from aircdpr.analyses.dynamics.batch import CHUNK_RUNS, CatchRun, iter_catches
 from aircdpr.ground.params import load_params
 from aircdpr.kernels.load import uav_model
@@ -37,6 +39,7 @@ def catches(params, n: int, seed: int = 23) -> list[CatchRun]:
 
 
 def main() -> None:
+    warnings.simplefilter("ignore", FidelityWarning)  # a timing: whether the runs are in range is not its question
     ap = argparse.ArgumentParser()
     ap.add_argument("--runs", type=int, default=1000)
     ap.add_argument("--duration", type=float, default=10.0)

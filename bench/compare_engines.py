@@ -7,8 +7,8 @@ about the design's centre), CTLL 0-1500 N, UAV mass 5-100 kg, closing speed 0.2-
 across the rope (within 90 % of the hook window, lateral +-rope_span/2, vertical +-hook_height/2), each
 spread evenly over its range and shuffled by the seed (every range's two ends are in the list). A case the
 statics refuse (no release pose, the UAV's load not held) is redrawn from the same generator. Each case runs
-on MoorDyn (``capture.segments`` = 20) and on the QuasiStaticEngine with the same parameters, through
-``run_capture``; per case the figures and the quasi-static engine's error against MoorDyn:
+on MoorDyn (``capture.segments`` = 20) and on the quasi-static engine with the same parameters, through
+``run_capture(engine=...)``; per case the figures and the quasi-static engine's error against MoorDyn:
 
 * peak tension: the largest of tension_A_N and tension_B_N over the cables and the run (relative error);
 * peak rope force: the largest of the caught UAV's rope tension (relative);
@@ -38,14 +38,16 @@ import argparse
 import dataclasses
 import json
 import time
+import warnings
 
 import numpy as np
 from scipy.optimize import curve_fit
 
 from _util import emit
 from aircdpr.analyses import dynamics as dyn
-from aircdpr.analyses.dynamics.fidelity import FREQUENCY_RATIO_MIN, LENGTH_RATE_MAX_MPS, fidelity_of
-from aircdpr.analyses.dynamics.quasi_static_engine import QuasiStaticEngine
+from aircdpr.analyses.dynamics.fidelity import FREQUENCY_RATIO_MIN, LENGTH_RATE_MAX_MPS, FidelityWarning, fidelity_of
+
+warnings.simplefilter("ignore", FidelityWarning)  # the table has each run's fidelity
 from aircdpr.ground.params import interception_offsets_m, load_params
 from aircdpr.kernels.load import uav_model
 
@@ -169,7 +171,9 @@ def _passes(err: dict) -> dict:
 def compare(params, scenario, point, ctll, duration_s: float, after_s) -> dict:
     """Both engines on one run: figures, errors, passes, wall times and the quasi-static run's fidelity."""
     runs, walls = {}, {}
-    for name, engine in (("moordyn", dyn.MoorDynEngine), ("qs", QuasiStaticEngine)):
+    # by name: the engine's fastest path (a point-UAV catch on the quasi-static engine: its compiled batch of one,
+    # the generic loop's run to rounding, tests/test_batch.py); the probes' moves and impulses: the generic loop
+    for name, engine in (("moordyn", "moordyn"), ("qs", "quasi-static")):
         t0 = time.perf_counter()
         runs[name] = dyn.run_capture(params, scenario, point_m=point, ctll_N=ctll, duration_s=duration_s, engine=engine)
         walls[name] = time.perf_counter() - t0

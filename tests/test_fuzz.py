@@ -211,6 +211,7 @@ COMMANDS = {
         "--duration": st.one_of(bad_float(True), st.floats(600.001, 1e308).map(repr),
                                 st.floats(1e-9, 0.2).map(repr)),  # ends before the hook crosses the rope at 0.2 s
         "--segments": bad_int(2, MAX_CAPTURE_SEGMENTS),
+        "--engine": bad_word({"moordyn", "quasi-static"}),
         # more than 4 x the breaking strength in weight (5260 kg); a smaller mass the point cannot hold takes
         # the exact statics (~1 s): tests/test_params.py
         "--uav-mass": st.one_of(bad_float(True), st.floats(5300.0, 1e308).map(repr)),
@@ -467,7 +468,7 @@ REFUSED_WITHIN_S = 2.0  # the Acceptance of issue 19: no more than 2 s before th
 def test_the_capture_and_uav_keys_have_ranges():
     """A new key of [capture] or [uav] states its lower bound (a tiny value is then refused by its own rule)."""
     assert {"capture.segments", "capture.coupling_dt_s", "capture.settle_s", "uav.mass_kg"} <= {k for k, _ in PARAM_KEYS}
-    assert TABLE_KEYS == ["duration_s", "segments", "settle_s", "at"]
+    assert TABLE_KEYS == ["duration_s", "segments", "settle_s", "engine", "at"]
     for key, field in PARAM_KEYS:
         if typing.get_origin(field.annotation) is typing.Literal:  # a choice (uav.model): no range, its values
             continue

@@ -97,16 +97,13 @@ def test_impulse_ring_down_matches_the_natural_frequencies_of_the_stiffness_anal
 
 
 def test_a_default_catch_follows_moordyn(paper):
-    """The default catch at the initial design (CTLL 1000 N, 3 s) on both engines: issue 23 asks the peak
-    tension within 3 %, the peak rope force within 3 %, the excursion of P within 5 %. Measured +0.05 %,
-    -0.15 % and +0.21 % (3129.3 / 3127.8 N, 750.0 / 751.1 N, 0.10394 / 0.10372 m): the bounds below are
-    MoorDyn's own error at 20 segments (its hold's tension 1e-3 off the exact statics, tests/test_dynamics.py's
-    segment study) with room, not the issue's."""
-    runs = {name: dyn.run_capture(paper, dyn.Catch(), point_m=P_DESIGN, ctll_N=1000.0, duration_s=3.0, engine=engine)
-            for name, engine in (("quasi", QuasiStaticEngine), ("moordyn", dyn.MoorDynEngine))}
-    assert all(r.success for r in runs.values())
-    q, m = (runs[k].summary() for k in ("quasi", "moordyn"))
-    assert q["peak_tension_N"] == pytest.approx(m["peak_tension_N"], rel=5e-3)
-    assert q["peak_rope_force_N"] == pytest.approx(m["peak_rope_force_N"], rel=5e-3)
-    assert q["max_excursion_m"] == pytest.approx(m["max_excursion_m"], rel=1e-2)
-    assert (round(q["peak_tension_N"], 1), round(m["peak_tension_N"], 1)) == (3129.3, 3127.8)  # the README's figures
+    """The default catch at the initial design (CTLL 1000 N, 3 s): issue 23 asks the peak tension within 3 % of
+    MoorDyn's. MoorDyn's peak is the README's 3127.8 N, recomputed in every CI run by tests/test_catch_limits.py
+    (its DEFAULTS); measured here +0.05 % (3129.3 N), the bound MoorDyn's own error at 20 segments with room. The
+    other figures against MoorDyn: tests/test_engine_agreement.py (its case 0 is this catch)."""
+    from test_catch_limits import DEFAULTS
+    r = dyn.run_capture(paper, dyn.Catch(), point_m=P_DESIGN, ctll_N=1000.0, duration_s=3.0, engine="quasi-static")
+    assert r.success and r.engine == "quasi-static"
+    q = r.summary()
+    assert q["peak_tension_N"] == pytest.approx(DEFAULTS["initial"][0], rel=5e-3)
+    assert round(q["peak_tension_N"], 1) == 3129.3  # the README's figure

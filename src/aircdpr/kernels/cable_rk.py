@@ -21,21 +21,21 @@ from numba import njit
 __all__ = ["cable_ends", "steps_needed", "steps_needed_many", "rhs_columns"]
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _csqrt(z):
     """csmath.sqrt: the first-order complex-step rule."""
     r = math.sqrt(z.real)
     return complex(r, z.imag / (2.0 * r))
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _crsqrt(z):
     """csmath.rsqrt: 1/sqrt, the first-order complex-step rule."""
     r = 1.0 / math.sqrt(z.real)
     return complex(r, (-0.5 * z.imag) * (r * r * r))
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _rhs(T, V, w, kn, kt, EA, a3, q, d):
     """_exact_rhs of one tension T (3,) complex: the load q (3,) and, when d is not None, dr/dl (3,)."""
     a2 = T[0] * T[0] + T[1] * T[1] + T[2] * T[2]
@@ -57,7 +57,7 @@ def _rhs(T, V, w, kn, kt, EA, a3, q, d):
         d[k] = f * T[k]
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def rhs_columns(T: np.ndarray, V: np.ndarray, w: np.ndarray, kn: float, kt: float, EA: float) -> tuple[np.ndarray,
                 np.ndarray]:
     """(q, dr) (3, m) complex of tensions T (3, m) complex: :func:`_rhs` per column."""
@@ -74,7 +74,7 @@ def rhs_columns(T: np.ndarray, V: np.ndarray, w: np.ndarray, kn: float, kt: floa
     return q, dr
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _rk_step(T0, hL, A, B, V, w, kn, kt, EA, a3, K, Ts, d, T1, dr):
     """One step of length hL [m] from T0 (3,): T1 (3,) after it, dr (3,) the position's increment, K[0] the
     load at T0 (K (stages, 3) the stages)."""
@@ -99,7 +99,7 @@ def _rk_step(T0, hL, A, B, V, w, kn, kt, EA, a3, K, Ts, d, T1, dr):
         dr[k] = hL * dr[k]
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _integrate_one(tb, L, n_steps, V, w, kn, kt, EA, A, B, a3, S, K, K2, T_out, r_out):
     """One cable (tb (3,) complex, L [m]) from B to A in ``n_steps`` equal steps of the tableau's scheme
     into T_out (t_A), r_out (r_B - r_A) (3,); returns the smallest and largest |T| at the step points. Where
@@ -147,7 +147,7 @@ def _integrate_one(tb, L, n_steps, V, w, kn, kt, EA, A, B, a3, S, K, K2, T_out, 
     return tmin, tmax
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def steps_needed(L: float, tmin: float, qmax: float, turn_per_step: float, max_steps: int) -> int:
     """kernels.cable._steps_needed for one cable: the step count from the curvature (2^k or 3 2^k), 2 max_steps
     beyond the limit."""
@@ -159,7 +159,7 @@ def steps_needed(L: float, tmin: float, qmax: float, turn_per_step: float, max_s
     return int(0.75 * p2 if 0.75 * p2 >= n else p2)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def steps_needed_many(L: np.ndarray, tmin: np.ndarray, qmax: float, turn_per_step: float, max_steps: int) -> np.ndarray:
     """:func:`steps_needed` of cables L, tmin (m,)."""
     out = np.empty(L.shape[0], np.int64)
@@ -168,7 +168,7 @@ def steps_needed_many(L: np.ndarray, tmin: np.ndarray, qmax: float, turn_per_ste
     return out
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def cable_ends(tb: np.ndarray, L: np.ndarray, n_first: np.ndarray, check: bool, derivatives: bool, V: np.ndarray,
                w: np.ndarray, kn: float, kt: float, EA: float, A: np.ndarray, B: np.ndarray, h: float,
                turn_per_step: float, max_steps: int,

@@ -24,6 +24,11 @@ Where each part lives:
   (:class:`CableEnergy`); each records its own series (a :class:`Record`);
 * :mod:`.control` -- the commands themselves: :func:`winch_move`, :func:`straight_path`,
   :func:`sampled_path`, :class:`WinchController`, :func:`move_controller`, :func:`track_controller`;
+* :mod:`.setup` -- a run's inputs and release (:class:`CaptureSetup`, :class:`CaptureStart`, :class:`Plan`), the
+  statics of many runs at once; :mod:`.engines` -- the engines by name (:data:`ENGINES`, :func:`engine_factory`);
+* :mod:`.quasi_static_engine`, :mod:`.quasi_static_kernel` -- :class:`QuasiStaticEngine`, the cables in their exact
+  static shapes (compiled); :mod:`.batch`, :mod:`.batch_kernel` -- many catches at once; :mod:`.fidelity` -- the
+  quasi-static engine's range of validity;
 * :mod:`.scenarios` -- :class:`Hold`, :class:`Impulse`, :class:`Catch`, :class:`Move`,
   :class:`Track` (frozen, each checking its own fields; the table :data:`SCENARIOS`) and the entry
   point :func:`run_capture` (:func:`prepare_capture`: its checks without the run);
@@ -51,8 +56,10 @@ from .moordyn_engine import (DEPTH_M, WATER_DEPTH_M, MoorDynEngine, check_work, 
                              moordyn_mass_per_length, moordyn_version, to_moordyn, write_moordyn_input)
 from .result import CaptureResult, Record, ring_down_frequencies
 from .rod_motion import Rod, RodState
-from .scenarios import (SCENARIOS, Catch, CaptureSetup, CaptureStart, Hold, Impulse, Move, Plan, PreparedCapture,
-                        Scenario, Track, as_scenario, check_times, prepare_capture, run_capture)
+from .scenarios import (SCENARIOS, Catch, Hold, Impulse, Move, PreparedCapture, Scenario, Track, as_scenario,
+                        check_times, prepare_capture, prepare_captures, run_capture)
+from .engines import ENGINES, engine_factory
+from .setup import CaptureSetup, CaptureStart, Plan
 
 __all__ = [
     # the cable engine
@@ -74,7 +81,8 @@ __all__ = [
     "check_path",
     # scenarios, the entry point, the result
     "Scenario", "Hold", "Impulse", "Catch", "Move", "Track", "SCENARIOS", "as_scenario", "CaptureSetup",
-    "CaptureStart", "Plan", "PreparedCapture", "prepare_capture", "run_capture", "check_times", "CaptureResult",
+    "CaptureStart", "Plan", "PreparedCapture", "prepare_capture", "prepare_captures", "run_capture", "check_times",
+    "ENGINES", "engine_factory", "CaptureResult",
     "Record",
     "ring_down_frequencies",
 ]

@@ -50,7 +50,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from ... import __version__
-from .quasi_static_kernel import FAIL_FORCE, FAIL_NONE, FAIL_SLACK, FAIL_UAV, UAV_SERIES, steps
+from .batch_kernel import FAIL_FORCE, FAIL_NONE, FAIL_SLACK, FAIL_UAV, UAV_SERIES, steps
 from .catch import CatchRecord, CaughtUav
 from .fidelity import warn_outside
 from .loop import RunSeries, RunStart, node_snapshot_indices, series_result, settle_steps
@@ -213,7 +213,7 @@ def _rod_constants(rod) -> np.ndarray:
 def run_prepared(preps: Sequence[PreparedCapture], progress: Progress | None = None) -> list[CaptureResult]:
     """The runs ``preps`` (catches of a point UAV prepared by :func:`~.scenarios.prepare_captures`: one model, one
     duration; :func:`~.scenarios.batched`) integrated together: :func:`.loop.simulate`'s loop, batched,
-    its steps compiled (:func:`.quasi_static_kernel.steps`, the re-anchorings of the cables' expansions in them)."""
+    its steps compiled (:func:`.batch_kernel.steps`, the re-anchorings of the cables' expansions in them)."""
     wall0 = time.perf_counter()
     setup = preps[0].start.setup
     model, duration = setup.model, float(setup.duration_s)

@@ -15,27 +15,26 @@ from __future__ import annotations
 import copy
 import dataclasses
 from dataclasses import dataclass
-from typing import Callable, ClassVar
+from typing import ClassVar
 
 import numpy as np
 
 from ...ground import door
 from ...kernels.load import UavModel, uav_load_N, uav_model
-from ...ground.params import Params, check_ctll, workspace_mask
+from ...ground.params import Params
 from ...kernels.statics import forward_statics, tension_distribution
 from .actors import ImpulseAt, PathControl, check_impulse
-from .carrier import apparent_params
 from .catch import CaughtUav, catch_model
 from .control import WinchController, check_path, move_controller, track_controller
 from .engine import EngineFactory
 from .fidelity import fidelity_of, pose_frequency_Hz, warn_outside
 from .loop import capture_steps, simulate
 from .margins import MarginLimits, capture_margins
-from .model import CaptureModel, capture_model, check_number, check_rod_step, with_arguments
-from .moordyn_engine import MoorDynEngine
+from .model import check_number
+from .engines import ENGINES, batched, engine_factory
 from .quasi_static_engine import QuasiStaticEngine, check_steady
 from .result import SLACK_N, CaptureResult
-from .uav import POINT
+from .setup import CaptureSetup, CaptureStart, Plan, common_inputs, release_many, run_setup
 from typing import TYPE_CHECKING
 
 if TYPE_CHECKING:  # names of the annotations only (pdoc resolves them: docs/build_api.py)
@@ -46,46 +45,6 @@ if TYPE_CHECKING:  # names of the annotations only (pdoc resolves them: docs/bui
 __all__ = ["Scenario", "Hold", "Impulse", "Catch", "Move", "Track", "SCENARIOS", "as_scenario", "CaptureSetup",
            "CaptureStart", "Plan", "PreparedCapture", "prepare_capture", "prepare_captures", "run_capture", "check_times",
            "ENGINES", "engine_factory", "batched"]
-
-
-@dataclass(frozen=True)
-class CaptureSetup:
-    """One run's common inputs, checked: ``params``, ``model``, ``point_m`` (3,) the commanded point,
-    ``ctll_N`` (as given), ``duration_s``, ``compensated`` (the load-aware inverse for the winches)."""
-
-    params: Params
-    model: CaptureModel
-    point_m: np.ndarray
-    ctll_N: float
-    duration_s: float
-    compensated: bool
-
-
-@dataclass(frozen=True)
-class CaptureStart:
-    """The release: the held lengths ``L0_m`` (4,), the rod's length ``rod_length_m`` = |point| and
-    the forward-statics ``pose`` (one point) it is released at."""
-
-    setup: CaptureSetup
-    L0_m: np.ndarray
-    rod_length_m: float
-    pose: object
-
-
-@dataclass(frozen=True)
-class Plan:
-    """A scenario planned for one run: the loop's ``actors``; ``at_release(start)`` its checks against
-    the release (ValueError naming the option) and the static pose the run should settle at instead
-    of the release pose (a ForwardResult of one point; None: the release pose), taken only if
-    ``held_if(result)`` (None: always). ``held_load_N`` (3,): that pose is instead the forward statics
-    (exact cable model) at the release's lengths under this load at P (solved for many runs at once by
-    :func:`prepare_captures`), ``held_failure(reason)`` the ValueError's message where it has none."""
-
-    actors: tuple = ()
-    at_release: Callable[[CaptureStart], object] | None = None
-    held_if: Callable[[CaptureResult], bool] | None = None
-    held_load_N: np.ndarray | None = None
-    held_failure: Callable[[str], str] | None = None
 
 
 class Scenario:
@@ -329,29 +288,6 @@ class PreparedCapture:
         return dataclasses.replace(r, margins=capture_margins(r, setup.model, limits), fidelity=fidelity)
 
 
-ENGINES: dict[str, EngineFactory] = {MoorDynEngine.name: MoorDynEngine, QuasiStaticEngine.name: QuasiStaticEngine}
-
-
-def engine_factory(engine: EngineFactory | str | None, params: Params) -> tuple[str, EngineFactory]:
-    """(name, factory) of ``engine``: a name in :data:`ENGINES` (None: ``capture.engine``; ValueError naming
-    ``engine`` if unknown) or a factory itself (its ``name`` attribute, '' if none)."""
-    if engine is None:
-        engine = params.capture.engine
-    if isinstance(engine, str):
-        if engine not in ENGINES:
-            raise ValueError(f"engine: unknown '{engine}' ({'|'.join(ENGINES)})")
-        return engine, ENGINES[engine]
-    return getattr(engine, "name", ""), engine
-
-
-def batched(prepared: PreparedCapture) -> bool:
-    """Whether the quasi-static engine's compiled batch (:mod:`.batch`) runs ``prepared``: a catch of a point UAV
-    in the steady airflow (else the generic loop does, on :class:`QuasiStaticEngine`)."""
-    params = prepared.start.setup.params
-    return (isinstance(prepared.scenario, Catch) and prepared.start.setup.model.airflow is None
-            and (params.uav is None or params.uav.model == POINT))
-
-
 def check_times(params: Params, scenario: str, duration_s: float) -> None:
     """Refuse (ValueError naming ``duration``) a run of ``duration_s`` that ends before its event: the
     impulse at ``capture.impulse_time_s``, the hook crossing the rope at ``capture.catch_time_s``."""
@@ -360,56 +296,6 @@ def check_times(params: Params, scenario: str, duration_s: float) -> None:
                               ("catch", cap.catch_time_s, "the hook crosses the rope at capture.catch_time_s")):
         if scenario == name and event >= duration_s:
             raise ValueError(f"duration: {duration_s:g} s ends before {what} = {event:g} s")
-
-
-def _common(params: Params, duration_s) -> tuple[Params, CaptureModel]:
-    """The parameters every run of a call shares (``duration_s`` by the rules of ``capture.duration_s``:
-    :func:`~aircdpr.analyses.dynamics.model.with_arguments`; the carrier's load factor on every mass the
-    scenario's statics see, the UAV's) and the capture model."""
-    params = with_arguments(params, duration=duration_s)
-    model = capture_model(params)
-    return apparent_params(params), model
-
-
-def _run_setup(params: Params, model: CaptureModel, point_m, ctll_N, compensated: bool) -> CaptureSetup:
-    """One run's inputs with their defaults, checked (ValueError naming the option): the point in the
-    workspace, the CTLL below the breaking strength (:func:`aircdpr.ground.params.check_ctll`)."""
-    if point_m is None:
-        params.require("design")
-        point_m = params.design.reference_center_m
-    P = np.asarray(point_m, float).reshape(3)
-    if params.workspace is not None and not workspace_mask(P[None], params.robot, params.workspace)[0]:
-        raise ValueError(f"point: {P.tolist()} is outside the workspace")
-    if ctll_N is None:
-        params.require("design")
-        ctll_N = params.design.reference_ctll_N
-    check_number("ctll", ctll_N, strict=False)
-    check_ctll(params, [ctll_N], "ctll")
-    return CaptureSetup(params, model, P, ctll_N, params.capture.duration_s, bool(compensated))
-
-
-def _release_many(setups: Sequence[CaptureSetup]) -> list[CaptureStart]:
-    """The held lengths and the release poses of the commanded points (ValueError naming ``point``, the first
-    that has none), the inverse and the forward statics of all in one call each (one ``compensated`` for all)."""
-    model = setups[0].model
-    P = np.array([st.point_m for st in setups])
-    td = tension_distribution(P, np.array([float(st.ctll_N) for st in setups]), model.robot,
-                              compensated=setups[0].compensated)
-    for j, st in enumerate(setups):
-        if not td.feasible[j]:
-            raise ValueError(f"point: {P[j].tolist()} at ctll {st.ctll_N} N: {td.reasons[j]}")
-    L0 = td.L0_m
-    rod_length = np.linalg.norm(P, axis=1)
-    poses = forward_statics(rod_length, L0, model.robot, start_P=P, cable_model="exact")
-    starts = []
-    for j, st in enumerate(setups):
-        if not poses.converged[j]:
-            raise ValueError(f"point: {P[j].tolist()} at ctll {st.ctll_N} N has no static pose on the exact cable "
-                             f"model: {poses.reasons[j]}")
-        pose = poses.take(j)
-        check_rod_step(model, pose, float(rod_length[j]))
-        starts.append(CaptureStart(st, L0[j], float(rod_length[j]), pose))
-    return starts
 
 
 def _door(params, point_m, ctll_N, duration_s, compensated, name: str) -> None:
@@ -439,7 +325,7 @@ def prepare_captures(params: Params, runs: Sequence[tuple], *, duration_s: float
     ``compensated``, their statics solved together (the release poses in one forward statics, the poses held
     under a load in another): the same checks, the same plans. Raises ValueError naming the option (the first
     run that breaks a rule) before any work."""
-    base, model = _common(params, duration_s)
+    base, model = common_inputs(params, duration_s)
     if base.capture.engine == QuasiStaticEngine.name:  # before any work: what the engine cannot run
         check_steady(model)
     setups, scenarios = [], []
@@ -449,9 +335,9 @@ def prepare_captures(params: Params, runs: Sequence[tuple], *, duration_s: float
         if ctll_N is not None:
             door.number(ctll_N, "ctll_N", "N", several="one run each")
         scenarios.append(as_scenario(scenario))
-        setups.append(_run_setup(base, model, point_m, ctll_N, compensated))
+        setups.append(run_setup(base, model, point_m, ctll_N, compensated))
     plans = [sc.plan(st) for sc, st in zip(scenarios, setups)]
-    starts = _release_many(setups)
+    starts = release_many(setups)
     held = [None if plan.at_release is None else plan.at_release(start) for plan, start in zip(plans, starts)]
     loaded = [j for j, plan in enumerate(plans) if plan.held_load_N is not None]
     if loaded:
