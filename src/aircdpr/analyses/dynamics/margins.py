@@ -123,10 +123,13 @@ def segment_distances(points: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.nd
     """Distance [m] from points (..., 3) to the segments a-b (..., 3), broadcast: the projection onto each
     segment's line clipped to its ends (a zero-length segment: the distance to its point)."""
     d = b - a
-    dd = np.einsum("...i,...i->...", d, d)
-    t = np.einsum("...i,...i->...", points - a, d) / np.where(dd > 0, dd, 1.0)
+    pa = points - a
+    d0, d1, d2 = d[..., 0], d[..., 1], d[..., 2]  # components: a reduction over a length-3 axis is slower
+    dd = d0 * d0 + d1 * d1 + d2 * d2
+    t = (pa[..., 0] * d0 + pa[..., 1] * d1 + pa[..., 2] * d2) / np.where(dd > 0, dd, 1.0)
     t = np.clip(np.where(dd > 0, t, 0.0), 0.0, 1.0)
-    return np.linalg.norm(points - (a + t[..., None] * d), axis=-1)
+    r0, r1, r2 = pa[..., 0] - t * d0, pa[..., 1] - t * d1, pa[..., 2] - t * d2
+    return np.sqrt(r0 * r0 + r1 * r1 + r2 * r2)
 
 
 def _polyline_distances(points: np.ndarray, nodes: np.ndarray) -> np.ndarray:
@@ -185,7 +188,8 @@ def _distances(result: CaptureResult, model: CaptureModel) -> tuple[np.ndarray, 
     length = np.linalg.norm(P, axis=1) if result.rod_length_series_m is None else result.rod_length_series_m[after]
     B = (length - model.robot.pb_m)[:, None] * u
     x, t = uav[after], result.time_s[after]
-    chords = segment_distances(x[:, None, :], model.robot.anchors_m[None], B[:, None, :])  # (m, 4)
+    # (m, 4), a cable at a time: broadcasting (m, 1, 3) against (1, 4, 3) is ~4x slower in numpy
+    chords = np.stack([segment_distances(x, A, B) for A in model.robot.anchors_m], axis=1)
     rod = segment_distances(x, np.zeros_like(B), B)
     per_cable = chords.min(0)
     snaps = result.node_sample_index

@@ -16,6 +16,7 @@ if TYPE_CHECKING:  # names of the annotations only (pdoc resolves them: docs/bui
     import pandas as pd
     import xarray as xr
 
+    from .fidelity import Fidelity
     from .margins import Margins
 
 from ...ground.names import annotate
@@ -74,7 +75,8 @@ class CaptureResult(Result):
     them; reel_speed_mps (n, 4) commanded reel speed from each sample to the next (reeling in > 0);
     winch_power_W (n, 4) drive power tension_A x reel speed (Eq. 12); success, reason ('' if the run
     ended); the numerics (``engine_dt_s`` the engine's own step) and provenance (``engine_version``,
-    ``cable_engine`` what computed the cables, ``engine_time_s`` the wall time in the engine);
+    ``engine`` the cable engine's name (``capture.engine``), ``cable_engine`` what computed the cables,
+    ``engine_time_s`` the wall time in the engine);
     ``records`` each actor's own record (:class:`Record`), also by key: ``result.impulse``,
     ``result.catch``, ``result.path``, ``result.energy`` (None when absent), and their fields through
     the result (``result.rope_force_N``, ``result.P_command_m``, ...: None when absent); static_P_m (3,) the
@@ -86,7 +88,8 @@ class CaptureResult(Result):
     the cables' node positions (body frame, from A to B) at the samples ``node_sample_index`` (m,):
     snapshots evenly spread over the run (the frames of the animation), for drawing the cables' shape;
     ``margins`` every limit's margin and the binding one (:class:`~aircdpr.analyses.dynamics.margins.Margins`;
-    None: not computed, e.g. a bare :func:`~aircdpr.analyses.dynamics.loop.simulate`).
+    None: not computed, e.g. a bare :func:`~aircdpr.analyses.dynamics.loop.simulate`); ``fidelity`` a quasi-static
+    run's range of validity (:class:`~aircdpr.analyses.dynamics.fidelity.Fidelity`; None: another engine's run).
     """
 
     scenario: str
@@ -110,6 +113,7 @@ class CaptureResult(Result):
     engine_time_s: float
     cable_engine: str = ""
     records: tuple = ()
+    engine: str = ""
     static_P_m: np.ndarray | None = None
     static_tension_B_N: np.ndarray | None = None
     tension_limit_N: float = np.inf
@@ -121,6 +125,7 @@ class CaptureResult(Result):
     node_sample_index: np.ndarray | None = None
     cable_nodes_m: np.ndarray | None = None
     margins: Margins | None = None
+    fidelity: Fidelity | None = None
 
     def __getattr__(self, name: str):
         """A record by its key (``result.catch``), or a field of a record kind through the result
@@ -196,7 +201,7 @@ class CaptureResult(Result):
                     "slack_time_s": float(self.time_s[slack[0]]) if slack.size else None,
                     "min_clearance_m": float(self.P_m[:, 2].min()),
                     "peak_winch_power_W": float(self.winch_power_W.sum(1).max()),
-                    "moordyn_version": self.engine_version, "wall_time_s": self.wall_time_s,
+                    "engine": self.engine, "cable_engine": self.cable_engine, "moordyn_version": self.engine_version, "wall_time_s": self.wall_time_s,
                     "moordyn_time_s": self.engine_time_s,
                     "max_excursion_m": float(np.linalg.norm(self.P_m - self.P_m[0], axis=1).max())})
         out.update(self._slot(1, settle_band_m))
@@ -208,6 +213,8 @@ class CaptureResult(Result):
         out.update(self._slot(3, settle_band_m))
         if self.margins is not None:
             out.update(self.margins.summary())
+        if self.fidelity is not None:
+            out.update(self.fidelity.summary())
         return out
 
     def stays_within(self, target: np.ndarray, band_m: float) -> float | None:
@@ -227,7 +234,7 @@ class CaptureResult(Result):
             out["captured"] = bool(self.catch.captured)
         if self.margins is not None:
             out.update({"binding_margin": self.margins.binding_margin, "holds": self.margins.holds})
-        out["cable_engine"] = self.cable_engine
+        out["engine"], out["cable_engine"] = self.engine, self.cable_engine
         return out
 
     def sizes(self) -> dict:
@@ -267,7 +274,7 @@ class CaptureResult(Result):
             "coupling_dt_s": self.coupling_dt_s, "moordyn_dt_s": self.engine_dt_s, "settle_s": self.settle_s,
             "moordyn_version": self.engine_version, "wall_time_s": self.wall_time_s,
             "moordyn_time_s": self.engine_time_s, "tension_limit_N": float(self.tension_limit_N),
-            "cable_engine": f"{self.cable_engine}; rod: symplectic Euler about O",
+            "engine": self.engine, "cable_engine": f"{self.cable_engine}; rod: symplectic Euler about O",
             "breaking_strength_N": float(self.breaking_strength_N)})
         if self.cable_force_B_N is not None:
             ds["cable_force_B_N"] = (("time_s", "axis"), self.cable_force_B_N,
@@ -287,6 +294,8 @@ class CaptureResult(Result):
             ds["joint_load_N"] = (("time_s", "axis"), self.margins.joint_load_N)  # units, name: the table
             ds.attrs.update({k: ("" if v is None else v if not isinstance(v, bool) else int(v))
                              for k, v in self.margins.summary().items() if not isinstance(v, list)})
+        if self.fidelity is not None:
+            ds.attrs.update({k: int(v) if isinstance(v, bool) else v for k, v in self.fidelity.summary().items()})
         annotate(ds)  # the table's units and long names (aircdpr.ground.names)
         if self.point_m is not None:
             ds.attrs.update({"point_m": _floats(self.point_m), "ctll_N": float(self.ctll_N)})

@@ -15,24 +15,26 @@ from __future__ import annotations
 import copy
 import dataclasses
 from dataclasses import dataclass
-from typing import Callable, ClassVar
+from typing import ClassVar
 
 import numpy as np
 
 from ...ground import door
 from ...kernels.load import UavModel, uav_load_N, uav_model
-from ...ground.params import Params, check_ctll, workspace_mask
+from ...ground.params import Params
 from ...kernels.statics import forward_statics, tension_distribution
 from .actors import ImpulseAt, PathControl, check_impulse
-from .carrier import apparent_params
 from .catch import CaughtUav, catch_model
 from .control import WinchController, check_path, move_controller, track_controller
 from .engine import EngineFactory
+from .fidelity import fidelity_of, pose_frequency_Hz, warn_outside
 from .loop import capture_steps, simulate
 from .margins import MarginLimits, capture_margins
-from .model import CaptureModel, capture_model, check_number, check_rod_step, with_arguments
-from .moordyn_engine import MoorDynEngine
+from .model import check_number
+from .engines import ENGINES, batched, engine_factory
+from .quasi_static_engine import QuasiStaticEngine, check_steady
 from .result import SLACK_N, CaptureResult
+from .setup import CaptureSetup, CaptureStart, Plan, common_inputs, release_many, run_setup
 from typing import TYPE_CHECKING
 
 if TYPE_CHECKING:  # names of the annotations only (pdoc resolves them: docs/build_api.py)
@@ -41,43 +43,8 @@ if TYPE_CHECKING:  # names of the annotations only (pdoc resolves them: docs/bui
     from ...ground.progress import Progress
 
 __all__ = ["Scenario", "Hold", "Impulse", "Catch", "Move", "Track", "SCENARIOS", "as_scenario", "CaptureSetup",
-           "CaptureStart", "Plan", "PreparedCapture", "prepare_capture", "run_capture", "check_times"]
-
-
-@dataclass(frozen=True)
-class CaptureSetup:
-    """One run's common inputs, checked: ``params``, ``model``, ``point_m`` (3,) the commanded point,
-    ``ctll_N`` (as given), ``duration_s``, ``compensated`` (the load-aware inverse for the winches)."""
-
-    params: Params
-    model: CaptureModel
-    point_m: np.ndarray
-    ctll_N: float
-    duration_s: float
-    compensated: bool
-
-
-@dataclass(frozen=True)
-class CaptureStart:
-    """The release: the held lengths ``L0_m`` (4,), the rod's length ``rod_length_m`` = |point| and
-    the forward-statics ``pose`` (one point) it is released at."""
-
-    setup: CaptureSetup
-    L0_m: np.ndarray
-    rod_length_m: float
-    pose: object
-
-
-@dataclass(frozen=True)
-class Plan:
-    """A scenario planned for one run: the loop's ``actors``; ``at_release(start)`` its checks against
-    the release (ValueError naming the option) and the static pose the run should settle at instead
-    of the release pose (a ForwardResult of one point; None: the release pose), taken only if
-    ``held_if(result)`` (None: always)."""
-
-    actors: tuple = ()
-    at_release: Callable[[CaptureStart], object] | None = None
-    held_if: Callable[[CaptureResult], bool] | None = None
+           "CaptureStart", "Plan", "PreparedCapture", "prepare_capture", "prepare_captures", "run_capture", "check_times",
+           "ENGINES", "engine_factory", "batched"]
 
 
 class Scenario:
@@ -166,17 +133,15 @@ class Catch(Scenario):
         uav = dataclasses.replace(uav_model(params), mass_kg=catch.mass_kg, lift_fraction=catch.lift_fraction,
                                   drag_area_m2=catch.drag_area_m2)
 
-        def held(start: CaptureStart):  # after the rod's step check (:func:`_release`), the rope's
+        def check(start: CaptureStart) -> None:  # after the rod's step check (:func:`_release`), the rope's
             L = start.rod_length_m
             catch.check_step(model.coupling_dt_s, model.inertia(L) / L ** 2)
-            fw = forward_statics(np.array([start.rod_length_m]), start.L0_m[None], model.robot,
-                                 start_P=start.pose.P_m[:1], cable_model="exact", load_N=uav_load_N(uav))
-            if not fw.converged[0]:
-                raise ValueError(f"uav_load: {setup.point_m.tolist()} at ctll {setup.ctll_N} N cannot hold the UAV's "
-                                 f"load ({catch.mass_kg:g} kg) on the exact cable model: {fw.reasons[0]}")
-            return fw
 
-        return Plan((CaughtUav(catch),), held, lambda r: bool(r.catch.captured))
+        def failure(reason: str) -> str:
+            return (f"uav_load: {setup.point_m.tolist()} at ctll {setup.ctll_N} N cannot hold the UAV's load "
+                    f"({catch.mass_kg:g} kg) on the exact cable model: {reason}")
+
+        return Plan((CaughtUav(catch),), check, lambda r: bool(r.catch.captured), uav_load_N(uav), failure)
 
 
 def _path_plan(setup: CaptureSetup, controller: WinchController, speed_mps: float) -> Plan:
@@ -280,14 +245,27 @@ class PreparedCapture:
     def steps(self) -> int:
         return capture_steps(self.start.setup.model, self.start.setup.duration_s)
 
-    def run(self, engine: EngineFactory = MoorDynEngine, progress: Progress | None = None) -> CaptureResult:
-        """The coupled run on the cable ``engine``, ``progress(n)`` after n more steps."""
+    def run(self, engine: EngineFactory | str | None = None, progress: Progress | None = None) -> CaptureResult:
+        """The coupled run on the cable ``engine`` (:func:`run_capture`'s), ``progress(n)`` after n more steps."""
         st, setup = self.start, self.start.setup
+        fast = engine is None or isinstance(engine, str)
+        name, engine = engine_factory(engine, setup.params)
+        if name == QuasiStaticEngine.name:
+            check_steady(setup.model)
+            if fast and batched(self):
+                from .batch import run_prepared  # the compiled steps: imported (numba) only when used
+                return run_prepared([self], progress)[0]
         actors = copy.deepcopy(self.plan.actors)  # actors are stateful: a fresh set per run
         pose = st.pose
         r = simulate(setup.model, st.L0_m, st.rod_length_m, pose.P_m[0], setup.duration_s, actors,
                      t_B_N=pose.t_B_N[0], engine=engine, progress=progress)
-        static = pose
+        return self.finish(r)
+
+    def finish(self, r: CaptureResult) -> CaptureResult:
+        """The capture's result from the loop's ``r`` (:func:`simulate`'s, or a batch's run): the scenario, the
+        point, the CTLL, the static pose it settles at, T_max and the margins."""
+        st, setup = self.start, self.start.setup
+        static = st.pose
         if self.held is not None and (self.plan.held_if is None or self.plan.held_if(r)):
             static = self.held
         params = setup.params
@@ -300,7 +278,14 @@ class PreparedCapture:
         cap = params.capture
         limits = MarginLimits(r.tension_limit_N, r.breaking_strength_N, SLACK_N, float(setup.ctll_N),
                               cap.strike_clearance_m, cap.platform_clearance_m)
-        return dataclasses.replace(r, margins=capture_margins(r, setup.model, limits))
+        fidelity = None
+        if r.engine == QuasiStaticEngine.name:  # its range of validity, the rod's frequency at the release pose
+            try:
+                f_rod = pose_frequency_Hz(setup.model, st.pose, st.L0_m)
+            except ValueError:
+                f_rod = float("nan")  # no underdamped modes at the pose: out of the measured range
+            fidelity = fidelity_of(r, setup.model, rod_frequency=f_rod)
+        return dataclasses.replace(r, margins=capture_margins(r, setup.model, limits), fidelity=fidelity)
 
 
 def check_times(params: Params, scenario: str, duration_s: float) -> None:
@@ -311,43 +296,6 @@ def check_times(params: Params, scenario: str, duration_s: float) -> None:
                               ("catch", cap.catch_time_s, "the hook crosses the rope at capture.catch_time_s")):
         if scenario == name and event >= duration_s:
             raise ValueError(f"duration: {duration_s:g} s ends before {what} = {event:g} s")
-
-
-def _setup(params: Params, point_m, ctll_N, duration_s, compensated: bool) -> CaptureSetup:
-    """The run's common inputs with their defaults, checked (ValueError naming the option): ``duration_s``
-    by the rules of ``capture.duration_s`` (:func:`~aircdpr.analyses.dynamics.model.with_arguments`), the CTLL below
-    the breaking strength (:func:`aircdpr.ground.params.check_ctll`)."""
-    params = with_arguments(params, duration=duration_s)
-    model = capture_model(params)
-    params = apparent_params(params)  # the carrier's load factor on every mass the scenario's statics see (the UAV's)
-    if point_m is None:
-        params.require("design")
-        point_m = params.design.reference_center_m
-    P = np.asarray(point_m, float).reshape(3)
-    if params.workspace is not None and not workspace_mask(P[None], params.robot, params.workspace)[0]:
-        raise ValueError(f"point: {P.tolist()} is outside the workspace")
-    if ctll_N is None:
-        params.require("design")
-        ctll_N = params.design.reference_ctll_N
-    check_number("ctll", ctll_N, strict=False)
-    check_ctll(params, [ctll_N], "ctll")
-    return CaptureSetup(params, model, P, ctll_N, params.capture.duration_s, bool(compensated))
-
-
-def _release(setup: CaptureSetup) -> CaptureStart:
-    """The held lengths and the release pose of the commanded point (ValueError naming ``point``)."""
-    P, ctll_N, model = setup.point_m, setup.ctll_N, setup.model
-    td = tension_distribution(P[None], float(ctll_N), model.robot, compensated=setup.compensated)
-    if not td.feasible[0]:
-        raise ValueError(f"point: {P.tolist()} at ctll {ctll_N} N: {td.reasons[0]}")
-    L0 = td.L0_m[0]
-    rod_length = float(np.linalg.norm(P))
-    pose = forward_statics(np.array([rod_length]), L0[None], model.robot, start_P=P[None], cable_model="exact")
-    if not pose.converged[0]:
-        raise ValueError(f"point: {P.tolist()} at ctll {ctll_N} N has no static pose on the exact cable model: "
-                         f"{pose.reasons[0]}")
-    check_rod_step(model, pose, rod_length)
-    return CaptureStart(setup, L0, rod_length, pose)
 
 
 def _door(params, point_m, ctll_N, duration_s, compensated, name: str) -> None:
@@ -368,21 +316,54 @@ def prepare_capture(params: Params, scenario: Scenario | str, *, point_m: Sequen
     """Every check of :func:`run_capture` and its plan, without running (cheap: the statics of the
     point and the scenario's own). Raises ValueError naming the option on bad input."""
     _door(params, point_m, ctll_N, duration_s, compensated, "prepare_capture")
-    scenario = as_scenario(scenario)
-    setup = _setup(params, point_m, ctll_N, duration_s, compensated)
-    plan = scenario.plan(setup)
-    start = _release(setup)
-    return PreparedCapture(scenario, start, plan, None if plan.at_release is None else plan.at_release(start))
+    return prepare_captures(params, [(scenario, point_m, ctll_N)], duration_s=duration_s, compensated=compensated)[0]
+
+
+def prepare_captures(params: Params, runs: Sequence[tuple], *, duration_s: float | None = None,
+                     compensated: bool = False) -> list[PreparedCapture]:
+    """:func:`prepare_capture` of many runs (scenario, point_m, ctll_N) sharing ``params``, ``duration_s`` and
+    ``compensated``, their statics solved together (the release poses in one forward statics, the poses held
+    under a load in another): the same checks, the same plans. Raises ValueError naming the option (the first
+    run that breaks a rule) before any work."""
+    base, model = common_inputs(params, duration_s)
+    if base.capture.engine == QuasiStaticEngine.name:  # before any work: what the engine cannot run
+        check_steady(model)
+    setups, scenarios = [], []
+    for scenario, point_m, ctll_N in runs:
+        if point_m is not None:
+            door.vector(point_m, "point_m", unit="m")
+        if ctll_N is not None:
+            door.number(ctll_N, "ctll_N", "N", several="one run each")
+        scenarios.append(as_scenario(scenario))
+        setups.append(run_setup(base, model, point_m, ctll_N, compensated))
+    plans = [sc.plan(st) for sc, st in zip(scenarios, setups)]
+    starts = release_many(setups)
+    held = [None if plan.at_release is None else plan.at_release(start) for plan, start in zip(plans, starts)]
+    loaded = [j for j, plan in enumerate(plans) if plan.held_load_N is not None]
+    if loaded:
+        fw = forward_statics(np.array([starts[j].rod_length_m for j in loaded]), np.array([starts[j].L0_m for j in loaded]),
+                             model.robot, start_P=np.array([starts[j].pose.P_m[0] for j in loaded]), cable_model="exact",
+                             load_N=np.array([plans[j].held_load_N for j in loaded]))
+        for k, j in enumerate(loaded):
+            if not fw.converged[k]:
+                raise ValueError(plans[j].held_failure(fw.reasons[k]))
+            held[j] = fw.take(k)
+    return [PreparedCapture(sc, start, plan, h) for sc, start, plan, h in zip(scenarios, starts, plans, held)]
 
 
 def run_capture(params: Params, scenario: Scenario | str, *, point_m: Sequence[float] | None = None,
                 ctll_N: float | None = None, duration_s: float | None = None, compensated: bool = False,
-                engine: EngineFactory = MoorDynEngine, progress: Progress | None = None, check_only: bool = False) -> CaptureResult | None:
+                engine: EngineFactory | str | None = None, progress: Progress | None = None,
+                check_only: bool = False) -> CaptureResult | None:
     """A scenario (a :class:`Scenario`, or the name of one whose fields all default: "hold",
     "catch") at the commanded point ``point_m`` (default: the design's reference centre) and CTLL
     ``ctll_N`` (default ``design.reference_ctll_N``) for ``duration_s`` (default
     ``capture.duration_s``), the winches holding the inverse-statics L0 (``compensated``: the
-    load-aware inverse), on the cable ``engine`` (MoorDyn unless given); the numerics are ``[capture]``'s
+    load-aware inverse), on the cable ``engine``: a name in :data:`ENGINES` ('moordyn', 'quasi-static'; None:
+    ``capture.engine``) runs that engine's fastest path (the quasi-static engine's catch of a point UAV: its
+    compiled batch of one run, :mod:`.batch`, each record the generic loop's to rounding), an
+    :class:`EngineFactory` (a class: ``MoorDynEngine``, ``QuasiStaticEngine``) the generic loop
+    (:func:`.loop.simulate`) on it; the numerics are ``[capture]``'s
     (``capture.segments``, ``capture.settle_s`` ...: ``params.replace`` to change them). The tension
     limit is T_max (``Params.tension_limit_N``). ``progress(n)`` after n more coupling steps. Bad
     input raises ValueError naming the option, before any run (:func:`prepare_capture`); ``check_only``:
@@ -393,4 +374,6 @@ def run_capture(params: Params, scenario: Scenario | str, *, point_m: Sequence[f
                                compensated=compensated)
     if check_only:
         return None
-    return prepared.run(engine=engine, progress=progress)
+    r = prepared.run(engine=engine, progress=progress)
+    warn_outside([r])
+    return r
