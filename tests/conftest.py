@@ -95,18 +95,18 @@ SLOW = {
     "tests/test_carrier.py::test_the_rod_and_the_uav_feel_the_gust_at_the_steps_time",
     # issue 23 item 1: the quasi-static engine's hold, expansion, impulse (~3-10 s each at load ~3) and a
     # 3 s catch on it and on MoorDyn (~1 min)
-    "tests/test_quasi_static_engine.py::test_a_hold_is_the_exact_forward_statics",
-    "tests/test_quasi_static_engine.py::test_the_expansion_between_anchors_is_the_exact_cable_to_its_tolerance",
-    "tests/test_quasi_static_engine.py::test_impulse_ring_down_matches_the_natural_frequencies_of_the_stiffness_analysis",
-    "tests/test_quasi_static_engine.py::test_a_default_catch_follows_moordyn",
+    "tests/test_cable_engine_quasi_static.py::test_a_hold_is_the_exact_forward_statics",
+    "tests/test_cable_engine_quasi_static.py::test_the_expansion_between_anchors_is_the_exact_cable_to_its_tolerance",
+    "tests/test_cable_engine_quasi_static.py::test_impulse_ring_down_matches_the_natural_frequencies_of_the_stiffness_analysis",
+    "tests/test_cable_engine_quasi_static.py::test_a_default_catch_follows_moordyn",
     # issue 23 item 2: three 1.5 s catches batched and each alone (~10-20 s each at load ~3)
     "tests/test_batch.py::test_a_batch_is_each_run_alone",
     "tests/test_batch.py::test_a_failing_run_is_flagged_and_the_others_go_on",
     # issue 23 items 1 and 3: three 4 s catches on MoorDyn and the quasi-static engine (~1 min each at load ~3),
     # an exact forward statics with its compliance (~2-5 s)
-    "tests/test_engine_agreement.py::test_a_catch_on_the_quasi_static_engine_agrees_with_moordyn",
-    "tests/test_fidelity.py::test_the_rod_frequency_is_the_stiffness_analysis_at_the_release_pose",
-    "tests/test_fidelity.py::test_a_quasi_static_hold_where_moordyn_rings_differently_is_flagged",  # ~3-9 s
+    "tests/test_cable_engine_agreement.py::test_a_catch_on_the_quasi_static_engine_agrees_with_moordyn",
+    "tests/test_cable_engine_fidelity.py::test_the_rod_frequency_is_the_stiffness_analysis_at_the_release_pose",
+    "tests/test_cable_engine_fidelity.py::test_a_quasi_static_hold_where_moordyn_rings_differently_is_flagged",  # ~3-9 s
 }
 
 

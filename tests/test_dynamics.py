@@ -350,8 +350,8 @@ def test_capture_command_refuses_bad_options_before_any_work(capsys, tmp_path, a
 
 
 def test_capture_command_that_blows_up_writes_no_file(capsys, tmp_path, monkeypatch):
-    real = dyn.capture_model  # the model the capture runs on (the scenarios' entry point builds it)
-    monkeypatch.setattr(dyn.scenarios, "capture_model", lambda *a, **k: dataclasses.replace(real(*a, **k), axial_cfl=3.0,
+    real = dyn.capture_model  # the model the capture runs on (the run's setup builds it)
+    monkeypatch.setattr(dyn.setup, "capture_model", lambda *a, **k: dataclasses.replace(real(*a, **k), axial_cfl=3.0,
                                                                                           cable_damping="per_segment"))
     code, _, err = _cli(capsys, "capture", "--scenario", "hold", "--duration", "0.1", "--out", str(tmp_path / "cap"))
     assert code == 1 and "capture: blew up at t = " in err and "no files written" in err

@@ -48,7 +48,7 @@ __all__ = ["QuasiStaticEngine", "QuasiStaticCables", "check_steady", "FORCE_TOLE
            "SLACK_REASON", "NON_FINITE_REASON"]
 
 # The expansion's target force error [N] per cable between anchors: 0.05 % of the initial design's
-# ~1000 N tensions, far inside the 3 % on the peak tension asked of it (measured in tests/test_quasi_static_engine.py)
+# ~1000 N tensions, far inside the 3 % on the peak tension asked of it (measured in tests/test_cable_engine_quasi_static.py)
 FORCE_TOLERANCE_N = 0.5
 # Bounds of the distance [m] (chord and unstretched length together) between anchors: the first radius
 # before any curvature is measured, the smallest (a floor on the work) and the largest (the curvature

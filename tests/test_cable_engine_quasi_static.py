@@ -100,7 +100,7 @@ def test_a_default_catch_follows_moordyn(paper):
     """The default catch at the initial design (CTLL 1000 N, 3 s): issue 23 asks the peak tension within 3 % of
     MoorDyn's. MoorDyn's peak is the README's 3127.8 N, recomputed in every CI run by tests/test_catch_limits.py
     (its DEFAULTS); measured here +0.05 % (3129.3 N), the bound MoorDyn's own error at 20 segments with room. The
-    other figures against MoorDyn: tests/test_engine_agreement.py (its case 0 is this catch)."""
+    other figures against MoorDyn: tests/test_cable_engine_agreement.py (its case 0 is this catch)."""
     from test_catch_limits import DEFAULTS
     r = dyn.run_capture(paper, dyn.Catch(), point_m=P_DESIGN, ctll_N=1000.0, duration_s=3.0, engine="quasi-static")
     assert r.success and r.engine == "quasi-static"
