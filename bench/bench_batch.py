@@ -4,7 +4,7 @@ the compiled batch of one run), the same catch on MoorDyn (the ratio), and N cat
 checks and statics, :func:`prepare_captures`, all runs together; each result's margins) and the integration. The
 catches spread over the design's points (the reference centre and tests/test_dynamics.py's C1), CTLL 600-1200 N,
 UAV mass 5-100 kg, closing speed 0.2-5 m/s and hook offsets within the window (seeded). A warm-up catch first
-(numba loads its compiled code from the cache on disk, or compiles it: ~30 s the first time). Issue 23's targets:
+(numba loads its compiled code from the cache on disk, or compiles it: ~70 s the first time). Issue 23's targets:
 a 10 s catch in <= 0.5 s, 1000 catches of 10 s in <= 60 s.
 
 Run: python bench/bench_batch.py [--runs 1000] [--duration 10] [--chunk 250] [--no-moordyn] [--json FILE]
