@@ -107,6 +107,34 @@ SLOW = {
     "tests/test_cable_engine_agreement.py::test_a_catch_on_the_quasi_static_engine_agrees_with_moordyn",
     "tests/test_cable_engine_fidelity.py::test_the_rod_frequency_is_the_stiffness_analysis_at_the_release_pose",
     "tests/test_cable_engine_fidelity.py::test_a_quasi_static_hold_where_moordyn_rings_differently_is_flagged",  # ~3-9 s
+    # the default suite's slowest (2.5-14 s each, measured 2026-12-18 with --durations): kept under its 90 s by
+    # running them with the slow ones (CI runs all)
+    "tests/test_docs.py::test_readme_numbers_are_what_the_examples_compute",
+    "tests/test_dynamics.py::test_capture_command_catch_writes_the_rope_and_the_uav",
+    "tests/test_dynamics.py::test_catch_without_air_and_damping_conserves_energy",
+    "tests/test_mission.py::test_mission_cli_outputs",
+    "tests/test_design.py::test_ga_reaches_the_exhaustive_optimum",
+    "tests/test_mission.py::test_outcomes_sum_to_runs",
+    "tests/test_workspace.py::test_infeasible_points_are_flagged_through_the_map_files",
+    "tests/test_cable_engine_choice.py::test_capture_command_takes_the_engine_and_records_it",
+    "tests/test_design.py::test_nsga2_front_is_non_dominated_over_every_candidate",
+    "tests/test_design.py::test_every_parameter_that_changes_e_and_p_reaches_the_cache_key",
+    "tests/test_dynamics.py::test_feedback_divides_the_static_error_by_one_plus_the_gain",
+    "tests/test_dynamics.py::test_track_winches_feed_forward_the_inverse_statics_of_the_missions_command",
+    "tests/test_statics.py::test_retry_recovers_from_a_bad_start",
+    "tests/test_workspace.py::test_forward_failures_are_flagged_through_the_map_files",
+    "tests/test_cache.py::test_optimize_cli_recovers_from_an_empty_cache_file",
+    "tests/test_dynamics.py::test_capture_command_move_writes_the_tracking_figures",
+    "tests/test_holding.py::test_holding_study_of_a_weightless_uav_is_the_free_robot",
+    "tests/test_capacity.py::test_margin_is_zero_where_the_min_norm_tensions_stop_being_feasible",
+    "tests/test_cli.py::test_reproduce_cable_writes_tables_and_figures",
+    "tests/test_design.py::test_cache_reuses_and_invalidates",
+    "tests/test_layers.py::test_importing_a_non_output_module_leaves_matplotlib_out",
+    "tests/test_lazy_imports.py::test_closed_form_map_needs_no_integrator_and_exact_loads_it",
+    "tests/test_params.py::test_any_value_for_any_key_is_accepted_or_refused_naming_it",
+    "tests/test_holding.py::test_database_holding_columns_are_the_interception_spaces",
+    "tests/test_holding.py::test_require_capacity_moves_the_optimum_when_the_uav_is_heavy",
+    "tests/test_cable_engine_choice.py::test_the_engine_is_chosen_by_name_by_the_parameters_or_by_a_factory",
 }
 
 
