@@ -57,7 +57,7 @@ if TYPE_CHECKING:  # names of the annotations only (pdoc resolves them: docs/bui
 
 __all__ = ["RodState", "Rod", "rotate", "normal_part", "STRIP_POINTS", "strip_coefficient", "strip_moment",
            "strip_damping_matrix", "LinearModes", "linear_modes", "STRIP_X", "STRIP_W",
-           "cable_damping_matrices", "strip_moments", "strip_coefficients", "rotate_many"]
+           "cable_damping_matrices"]
 
 # Gauss-Legendre points along the rod for the strip integral: exact for polynomials of degree 15 in s; the
 # integrand s |w_n| w_n is smooth unless the rod's own speed reaches the cross-flow's (|omega| |OP| ~ |V_n|)
@@ -185,35 +185,6 @@ class Rod:
         u = rotate(s.u, omega * dt)
         u /= np.linalg.norm(u)
         return RodState(u, omega, length, length - self._pb, inertia)
-
-
-def strip_moments(k: np.ndarray, u: np.ndarray, omega: np.ndarray, length_m: np.ndarray,
-                  airflow_mps: np.ndarray) -> np.ndarray:
-    """:func:`strip_moment` of R rods at once in the steady airflow V (3,): k (R,), u, omega (R, 3),
-    length_m (R,) -> dM (R, 3) [N m]."""
-    V = np.asarray(airflow_mps, float)
-    Vn = V - (u @ V)[:, None] * u
-    s = length_m[:, None] * STRIP_X
-    w = Vn[:, None, :] - s[:, :, None] * np.cross(omega, u)[:, None, :]
-    f = np.linalg.norm(w, axis=-1)[..., None] * w - (np.linalg.norm(Vn, axis=-1)[:, None] * Vn)[:, None, :]
-    return (k * length_m)[:, None] * np.cross(u, ((STRIP_W * s)[:, None, :] @ f)[:, 0])
-
-
-def strip_coefficients(F_w_N: np.ndarray, u: np.ndarray, length_m: np.ndarray, airflow_mps: np.ndarray) -> np.ndarray:
-    """:func:`strip_coefficient` of R rods at once: F_w_N, u (R, 3), length_m (R,) -> k (R,)."""
-    V = np.asarray(airflow_mps, float)
-    Vn = V - (u @ V)[:, None] * u
-    vn2_L = (Vn * Vn).sum(-1) * length_m
-    return np.where(vn2_L > 0, np.linalg.norm(F_w_N, axis=-1) / np.where(vn2_L > 0, vn2_L, 1.0), 0.0)
-
-
-def rotate_many(v: np.ndarray, axis_angle: np.ndarray) -> np.ndarray:
-    """:func:`rotate` of R vectors v (R, 3) by R rotation vectors (R, 3) [rad]."""
-    th = np.linalg.norm(axis_angle, axis=-1)
-    k = axis_angle / np.where(th > 0, th, 1.0)[:, None]
-    c, s = np.cos(th)[:, None], np.sin(th)[:, None]
-    out = v * c + np.cross(k, v) * s + k * (k * v).sum(-1)[:, None] * (1.0 - c)
-    return np.where(th[:, None] > 0, out, v)
 
 
 @dataclass(frozen=True)
